@@ -1,0 +1,69 @@
+"""Bill of materials and the component records of design.json."""
+
+import csv
+import io
+
+from .parts import PARTS
+from .units import eng, short
+
+__all__ = ["component_records", "bom_csv", "CHANNELS"]
+
+CHANNELS = 2
+_UNIT = {"R": "Ω", "C": "F"}
+_DESC = {
+    "R": "resistor, thin film",
+    "C": "capacitor, C0G/film",
+}
+
+
+def _description(c):
+    if c.kind == "U":
+        p = PARTS[c.part]
+        return f"{p.maker} {p.name}: {p.kind}"
+    if c.series == "bridge completion":
+        return "resistor, precision bridge-completion (strain-gauge dummy)"
+    if c.stage == "supply":
+        return "capacitor, X7R ceramic, decoupling"
+    if c.role == "exc.cref":
+        return "capacitor, X7R ceramic, reference output (REF50xx: 1–50 µF)"
+    if c.role == "force.rbias":
+        return "resistor, high-value thick film (≥ 100 MΩ class)"
+    return _DESC[c.kind]
+
+
+def component_records(circuit):
+    """One record per component of the channel, in signal order."""
+    out = []
+    for c in circuit.components:
+        rec = {"ref": c.ref, "kind": c.kind, "stage": c.stage, "role": c.role,
+               "nodes": list(c.nodes), "description": _description(c)}
+        if c.kind == "U":
+            rec.update(part=c.part, value=c.part, label=c.label)
+        else:
+            rec.update(value=short(c.value), value_si=c.value, unit=_UNIT[c.kind],
+                       display=eng(c.value, _UNIT[c.kind]), series=c.series,
+                       tolerance=c.tolerance, label=c.label)
+        out.append(rec)
+    return out
+
+
+def bom_csv(circuit):
+    """The BOM of the two-channel board: one line per distinct part and value."""
+    groups = {}
+    for c in circuit.components:
+        key = (c.kind, c.part or "", c.value or 0.0, c.series or "", c.tolerance or 0.0,
+               _description(c))
+        groups.setdefault(key, []).append(c)
+    kind_order = {"U": 0, "R": 1, "C": 2}
+    rows = sorted(groups.items(), key=lambda kv: (kind_order[kv[0][0]], kv[0][1], kv[0][2]))
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["references (per channel)", "quantity per channel", "quantity (board, 2 channels)",
+                "value", "part", "series", "tolerance", "description", "stages"])
+    for (kind, partname, value, series, tol, desc), comps in rows:
+        val = partname if kind == "U" else eng(value, _UNIT[kind])
+        tol_txt = "" if kind == "U" else f"±{tol * 100:g} %"
+        stages = sorted({c.stage for c in comps})
+        w.writerow([" ".join(c.ref for c in comps), len(comps), CHANNELS * len(comps), val,
+                    partname, series, tol_txt, desc, " ".join(stages)])
+    return buf.getvalue()

@@ -1,0 +1,60 @@
+"""The build step: design → synthesis → every output file, written atomically."""
+
+import dataclasses
+import json
+
+from . import __version__
+from .bom import bom_csv, component_records
+from .design import SOURCES, validate
+from .netlist import (BOARD_FILE, CHANNEL_FILE, MODELS_FILE, board_text, channel_text,
+                      models_text, part_objects)
+from .output import write_atomic
+from .synth import synthesize
+
+__all__ = ["DESIGN_FILE", "BOM_FILE", "render", "build"]
+
+DESIGN_FILE = "design.json"
+BOM_FILE = "bom.csv"
+
+
+def design_record(syn):
+    d = syn.design
+    inputs = d.to_dict()
+    return {
+        "circuitgen": __version__,
+        "inputs": inputs,
+        "alpha_source": syn.alpha_source,
+        "sources": SOURCES,
+        "derived": {
+            "f_hp_hz": d.f_hp_hz,
+            "g_h_requested": d.g_h,
+            "g_l_requested": d.g_l,
+            "pos_scale_m_per_v": d.plant.dc_gain_m_per_v,
+        },
+        "realized": syn.realized,
+        "parts": {p.name: {k: v for k, v in dataclasses.asdict(p).items()}
+                  for p in part_objects(d)},
+        "components": component_records(syn.circuit),
+        "ports": list(syn.circuit.ports),
+        "files": {"board": BOARD_FILE, "channel": CHANNEL_FILE, "models": MODELS_FILE,
+                  "bom": BOM_FILE},
+    }
+
+
+def render(design):
+    """Validate, synthesise and return (synthesis, {file name: text})."""
+    syn = synthesize(validate(design))
+    files = {
+        BOARD_FILE: board_text(syn),
+        CHANNEL_FILE: channel_text(syn),
+        MODELS_FILE: models_text(syn.design),
+        DESIGN_FILE: json.dumps(design_record(syn), indent=2, ensure_ascii=False) + "\n",
+        BOM_FILE: bom_csv(syn.circuit),
+    }
+    return syn, files
+
+
+def build(design, out_dir):
+    syn, files = render(design)
+    write_atomic(out_dir, files)
+    return syn, files

@@ -1,0 +1,93 @@
+"""The circuit description: components, their nets and their stages.
+
+One Circuit feeds every emitter (netlist, BOM, schematic); nothing about the
+board is described twice.
+"""
+
+from dataclasses import dataclass, field
+
+__all__ = ["Component", "Circuit", "PORTS", "STAGES"]
+
+#: Ports of the ``circuitgen_channel`` subcircuit, in order.
+PORTS = ("REF", "FSENSE", "SGP", "SGN", "SGEXC", "DRIVE", "POS", "VCC", "VEE")
+
+#: Stages of a channel in signal order: key, title.
+STAGES = (
+    ("force_buffer", "Force-sensor buffer"),
+    ("bridge", "Strain bridge completion and 5 V excitation"),
+    ("bridge_amp", "Bridge amplifier"),
+    ("scaling", "Path gains g_L and g_H"),
+    ("filter", "Complementary filter F_L, F_H"),
+    ("summing", "Summing stage: POS and error"),
+    ("integrator", "Integrator α/s"),
+    ("supply", "Supply decoupling"),
+)
+
+
+@dataclass(frozen=True)
+class Component:
+    """One placed component.
+
+    ``kind`` is ``R``, ``C`` or ``U`` (an active part from the library);
+    ``nodes`` are its terminals in netlist order (for ``U`` the part's pins).
+    ``value`` is in SI (Ω, F) and None for active parts.
+    """
+
+    ref: str
+    kind: str
+    nodes: tuple
+    stage: str
+    role: str
+    value: float = None
+    part: str = None
+    series: str = None
+    tolerance: float = None
+    noisy: bool = True
+
+    @property
+    def label(self):
+        """``R7 12.7k`` for passives, ``U2 AD8429`` for parts."""
+        from .units import short
+        if self.kind == "U":
+            return f"{self.ref} {self.part}"
+        return f"{self.ref} {short(self.value)}"
+
+
+@dataclass
+class Circuit:
+    """A channel: its components in signal order and the nets they join."""
+
+    name: str
+    ports: tuple = PORTS
+    components: list = field(default_factory=list)
+
+    def add(self, kind, nodes, stage, role, **kw):
+        n = 1 + sum(1 for c in self.components if c.kind == kind)
+        comp = Component(ref=f"{kind}{n}", kind=kind, nodes=tuple(nodes),
+                         stage=stage, role=role, **kw)
+        self.components.append(comp)
+        return comp
+
+    def __getitem__(self, ref):
+        for c in self.components:
+            if c.ref == ref:
+                return c
+        raise KeyError(ref)
+
+    def by_role(self, role):
+        """The one component whose role is ``role``."""
+        found = [c for c in self.components if c.role == role]
+        if len(found) != 1:
+            raise KeyError(role)
+        return found[0]
+
+    def stage(self, key):
+        return [c for c in self.components if c.stage == key]
+
+    def nets(self):
+        """Net name -> list of (ref, terminal index)."""
+        out = {}
+        for c in self.components:
+            for i, n in enumerate(c.nodes):
+                out.setdefault(n, []).append((c.ref, i))
+        return out

@@ -1,0 +1,137 @@
+"""Command line: ``circuitgen build``.
+
+Expected errors print one line ``circuitgen: error: ...`` on stderr and exit
+with status 2 (bad input) or 3 (simulator missing or failing); a traceback
+only with ``--traceback``.
+"""
+
+import argparse
+import math
+import sys
+from dataclasses import replace
+from enum import IntEnum
+
+from . import __version__
+from .errors import CircuitgenError, DesignFileError, ParameterError, SimulatorMissing
+from .series import CAPACITOR_SERIES, RESISTOR_SERIES
+
+__all__ = ["main", "ExitStatus", "parser"]
+
+
+class ExitStatus(IntEnum):
+    OK = 0
+    CHECK_FAILED = 1
+    BAD_INPUT = 2
+    SIMULATOR = 3
+
+
+def _float(name):
+    def conv(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be a number") from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be a finite number")
+        return v
+    return conv
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        self.exit(ExitStatus.BAD_INPUT, f"circuitgen: error: {message}\n")
+
+
+def parser():
+    p = _Parser(prog="circuitgen",
+                description="Synthesise the two-channel strain + force feedback controller "
+                            "board of a piezoelectric nanopositioner (Fleming & Leang 2010) "
+                            "as ngspice netlists with orderable component values.")
+    p.add_argument("--version", action="version", version=f"circuitgen {__version__}")
+    p.add_argument("--traceback", action="store_true", help="show a traceback on error")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    b = sub.add_parser("build", help="synthesise the board and write its netlists",
+                       description="Write board.cir, channel.cir, models.lib, design.json "
+                                   "and bom.csv into DIR.")
+    b.add_argument("--alpha", type=_float("alpha"), metavar="1/s",
+                   help="integrator gain α of C(s) = α/s, in 1/s (rad/s); omitted: the "
+                        "optimal IFF gain from the plant's root locus")
+    b.add_argument("--fc", type=_float("fc"), metavar="Hz", default=None,
+                   help="complementary-filter crossover f_c in Hz (default 10, paper §5)")
+    b.add_argument("--config", metavar="FILE",
+                   help="TOML design file: [plant], [force], [strain], [board], "
+                        "[tolerances], [limits], [parts]; see docs/design-file.md")
+    b.add_argument("--series", metavar="E24|E96", default=None,
+                   help="resistor series (default E96, 1 %%)")
+    b.add_argument("--cap-series", metavar="E6|E12", default=None,
+                   help="capacitor series (default E12)")
+    b.add_argument("--supply", type=_float("supply"), metavar="V", default=None,
+                   help="± supply rails in volts (default 15)")
+    b.add_argument("--out", metavar="DIR", default="build",
+                   help="output folder (default build/)")
+    return p
+
+
+def _design(args):
+    from .design import Design, load_design
+    d = load_design(args.config) if args.config else Design()
+    if args.alpha is not None:
+        d = replace(d, alpha=args.alpha)
+    if args.fc is not None:
+        d = replace(d, fc_hz=args.fc)
+    board = d.board
+    if args.series is not None:
+        if args.series not in RESISTOR_SERIES:
+            raise ParameterError("--series", args.series, f"must be one of {', '.join(RESISTOR_SERIES)}")
+        board = replace(board, resistor_series=args.series)
+    if args.cap_series is not None:
+        if args.cap_series not in CAPACITOR_SERIES:
+            raise ParameterError("--cap-series", args.cap_series,
+                                 f"must be one of {', '.join(CAPACITOR_SERIES)}")
+        board = replace(board, capacitor_series=args.cap_series)
+    if args.supply is not None:
+        board = replace(board, supply_v=args.supply)
+    return replace(d, board=board)
+
+
+def _report_build(syn, out, stream):
+    r = syn.realized
+    print(f"circuitgen {__version__}: board written to {out}/", file=stream)
+    if syn.design.alpha is None:
+        print(f"  alpha: {syn.alpha_source}", file=stream)
+    print(f"  {'quantity':<12} {'requested':>14} {'realized':>14} {'error':>9}", file=stream)
+    for key, label in (("alpha", "alpha"), ("fc", "fc"), ("g_h", "g_H"), ("g_l", "g_L"),
+                       ("bridge_gain", "bridge gain"), ("f_hp", "f_hp sensor")):
+        v = r[key]
+        print(f"  {label:<12} {v['requested']:>10.5g} {v['unit']:<3} "
+              f"{v['realized']:>10.5g} {v['unit']:<3} {v['error_pct']:>+8.3f}%", file=stream)
+    n = len(syn.circuit.components)
+    print(f"  {n} components per channel; files: board.cir channel.cir models.lib "
+          f"design.json bom.csv", file=stream)
+
+
+def main(argv=None, stdout=None, stderr=None):
+    stdout = stdout or sys.stdout
+    stderr = stderr or sys.stderr
+    args = parser().parse_args(argv)
+    try:
+        if args.command == "build":
+            from .build import build
+            syn, _ = build(_design(args), args.out)
+            _report_build(syn, args.out.rstrip("/"), stdout)
+        return ExitStatus.OK
+    except (ParameterError, DesignFileError) as exc:
+        if args.traceback:
+            raise
+        print(f"circuitgen: error: {exc}", file=stderr)
+        return ExitStatus.BAD_INPUT
+    except SimulatorMissing as exc:
+        if args.traceback:
+            raise
+        print(f"circuitgen: error: {exc}", file=stderr)
+        return ExitStatus.SIMULATOR
+    except CircuitgenError as exc:
+        if args.traceback:
+            raise
+        print(f"circuitgen: error: {exc}", file=stderr)
+        return ExitStatus.SIMULATOR

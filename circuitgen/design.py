@@ -1,0 +1,253 @@
+"""Design inputs: the stage, its sensors, the amplifier, parts and tolerances.
+
+The built-in default is the paper's system (Fleming & Leang 2010); each value
+cites its section of the paper. A TOML design file overrides any of them::
+
+    [plant]
+    resonance_hz = 2400.0
+
+Every quantity is in SI; the unit is in the key's name.
+"""
+
+import math
+import sys
+from dataclasses import asdict, dataclass, field, fields, replace
+
+from .errors import DesignFileError, ParameterError
+from .parts import ROLES, part
+from .series import CAPACITOR_SERIES, RESISTOR_SERIES
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["Plant", "ForceSensor", "StrainBridge", "Board", "Tolerances",
+           "Limits", "Design", "load_design", "default_design", "SOURCES"]
+
+
+@dataclass(frozen=True)
+class Plant:
+    """Single-mode stage model driven from the HV amplifier's input (DRIVE)."""
+
+    resonance_hz: float = 2400.0            # §2: y-axis first resonance
+    zero_hz: float = 1200.0                 # Eq. 21, ω_z = ω_p/2 (FACTS model)
+    damping_ratio: float = 0.01             # §1: "usually in the order of 0.01"
+    dc_gain_m_per_v: float = 1.0e-6         # §2: 10 µm over 200 V × PDL200 gain 20
+    hv_gain: float = 20.0                   # §2: PiezoDrive PDL200, gain 20 V/V
+    hv_bandwidth_hz: float = 22e3           # §2: ≈22 kHz into 330 nF
+    actuator_capacitance_f: float = 330e-9  # §2: Noliac SCMAP07
+
+
+@dataclass(frozen=True)
+class ForceSensor:
+    capacitance_f: float = 30e-9            # §4.2: CMAP06, 30 nF
+    sensitivity_v_per_m: float = 26e-3 / 38e-9  # Fig. 8: 26 mV ≙ 38 nm
+    bias_resistor_ohm: float = 100e6        # §4.2: 100 MΩ buffer input
+
+
+@dataclass(frozen=True)
+class StrainBridge:
+    gauge_ohm: float = 350.0                # §3.1: SGD-3/350-LY13, 350 Ω
+    excitation_v: float = 5.0               # §3.1: 5 V DC
+    amp_gain: float = 2000.0                # §3.1, Eq. 4: A_v = 2000
+    sensitivity_v_per_m: float = 0.3633e6   # §3.1: measured 0.3633 V/µm
+
+
+@dataclass(frozen=True)
+class Board:
+    supply_v: float = 15.0                  # ± rails
+    resistor_series: str = "E96"
+    capacitor_series: str = "E12"
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    resistor: float = 0.01                  # E96 thin film, 1 %
+    matched_resistor: float = 0.001         # difference amplifier, 0.1 %
+    capacitor: float = 0.05                 # C0G / film, 5 %
+    bridge_completion: float = 0.001        # 350 Ω completion resistors
+
+
+@dataclass(frozen=True)
+class Limits:
+    max_phase_error_deg: float = 6.0        # §4.2: 6° lead at 0.5 Hz = unusable
+    max_fc_fraction: float = 0.1            # fc at most this × resonance
+
+
+@dataclass(frozen=True)
+class Parts:
+    force_buffer: str = ROLES["force_buffer"]
+    bridge_amp: str = ROLES["bridge_amp"]
+    opamp: str = ROLES["opamp"]
+    reference: str = ROLES["reference"]
+
+
+@dataclass(frozen=True)
+class Design:
+    alpha: float = None                     # integrator gain, 1/s; None = optimum
+    fc_hz: float = 10.0                     # §5: crossover 10 Hz
+    plant: Plant = field(default_factory=Plant)
+    force: ForceSensor = field(default_factory=ForceSensor)
+    strain: StrainBridge = field(default_factory=StrainBridge)
+    board: Board = field(default_factory=Board)
+    tolerances: Tolerances = field(default_factory=Tolerances)
+    limits: Limits = field(default_factory=Limits)
+    parts: Parts = field(default_factory=Parts)
+
+    # derived quantities ------------------------------------------------
+    @property
+    def f_hp_hz(self):
+        """Force-sensor high-pass, Eq. 11: 1/(2π R C)."""
+        return 1.0 / (2 * math.pi * self.force.bias_resistor_ohm * self.force.capacitance_f)
+
+    @property
+    def g_l(self):
+        """Strain-path gain: unity sensitivity from DRIVE to the path (Eq. 26)."""
+        return 1.0 / (self.strain.sensitivity_v_per_m * self.plant.dc_gain_m_per_v)
+
+    @property
+    def g_h(self):
+        """Force-path gain: unity sensitivity from DRIVE to the path (Eq. 26)."""
+        return 1.0 / (self.force.sensitivity_v_per_m * self.plant.dc_gain_m_per_v)
+
+    def to_dict(self):
+        return asdict(self)
+
+
+#: Where each default comes from, for the docs and design.json.
+SOURCES = {
+    "fc_hz": "§5: f_c = 10 Hz, force-sensor phase error < 0.5° there",
+    "plant.resonance_hz": "§2: y-axis first resonance 2.4 kHz",
+    "plant.zero_hz": "Eq. 21: ω_z = √(k_l/M) < ω_p; ω_z = ω_p/2 (normalised model of FACTS.md)",
+    "plant.damping_ratio": "§1: damping ratio usually of the order of 0.01",
+    "plant.dc_gain_m_per_v": "§2: 10 µm range over 200 V, PDL200 gain 20 → 1 µm per volt at DRIVE (assumed; Fig. 3 is not in the text)",
+    "plant.hv_gain": "§2: PiezoDrive PDL200, gain 20 V/V",
+    "plant.hv_bandwidth_hz": "§2: ≈22 kHz bandwidth into the 330 nF actuator",
+    "plant.actuator_capacitance_f": "§2: Noliac SCMAP07, 330 nF",
+    "force.capacitance_f": "§4.2: CMAP06 force sensor, C = 30 nF",
+    "force.sensitivity_v_per_m": "Fig. 8: 38 nm p-p drift = 26 mV, 0.684 mV/nm",
+    "force.bias_resistor_ohm": "§4.2: 100 MΩ buffer input impedance, f_hp = 0.05 Hz",
+    "strain.gauge_ohm": "§3.1: Omega SGD-3/350-LY13, 350 Ω, two 350 Ω dummies",
+    "strain.excitation_v": "§3.1: 5 V DC excitation",
+    "strain.amp_gain": "§3.1, Eq. 4: differential gain A_v = 2000",
+    "strain.sensitivity_v_per_m": "§3.1: measured 0.3633 V/µm at the amplifier output",
+    "limits.max_phase_error_deg": "§4.2: below 0.5 Hz the sensor leads by more than 6°",
+}
+
+_SECTIONS = {"plant": Plant, "force": ForceSensor, "strain": StrainBridge,
+             "board": Board, "tolerances": Tolerances, "limits": Limits,
+             "parts": Parts}
+_TOP = {"alpha", "fc_hz"}
+
+
+def default_design():
+    return Design()
+
+
+def _number(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(name, repr(value), "must be a number")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ParameterError(name, value, "must be a finite number")
+    return value
+
+
+def load_design(path):
+    """Read a TOML design file over the defaults; DesignFileError if it is
+    malformed or names an unknown key."""
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise DesignFileError(f"--config {path}: no such file") from None
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise DesignFileError(f"--config {path}: not a valid TOML file ({exc})") from None
+    return design_from_dict(data, origin=str(path))
+
+
+def design_from_dict(data, origin="design"):
+    """Apply a nested mapping (as read from TOML or design.json) to the defaults."""
+    d = Design()
+    top = {}
+    for key, val in data.items():
+        if key in _TOP:
+            top[key] = None if val is None else _number(key, val)
+        elif key in _SECTIONS:
+            if not isinstance(val, dict):
+                raise DesignFileError(f"{origin}: [{key}] must be a table")
+            cls = _SECTIONS[key]
+            names = {f.name: f for f in fields(cls)}
+            kw = {}
+            for k, v in val.items():
+                if k not in names:
+                    raise DesignFileError(
+                        f"{origin}: unknown key {key}.{k}; accepted: {', '.join(names)}")
+                if isinstance(names[k].default, str):
+                    if not isinstance(v, str):
+                        raise ParameterError(f"{key}.{k}", repr(v), "must be a string")
+                    kw[k] = v
+                else:
+                    kw[k] = _number(f"{key}.{k}", v)
+            d = replace(d, **{key: replace(getattr(d, key), **kw)})
+        else:
+            raise DesignFileError(
+                f"{origin}: unknown key {key!r}; accepted: {', '.join(sorted(_TOP | set(_SECTIONS)))}")
+    return replace(d, **top)
+
+
+def _positive(name, value, unit=""):
+    if not value > 0:
+        raise ParameterError(name, value, f"must be > 0{unit}")
+
+
+def validate(d):
+    """Check a design; raise ParameterError naming the first bad parameter."""
+    if d.alpha is not None:
+        _positive("alpha", d.alpha, " (integrator gain, 1/s)")
+    _positive("fc", d.fc_hz, " Hz")
+    for sec in ("plant", "force", "strain", "tolerances", "limits"):
+        for f in fields(getattr(d, sec)):
+            _positive(f"{sec}.{f.name}", getattr(getattr(d, sec), f.name))
+    p = d.plant
+    if not p.zero_hz < p.resonance_hz:
+        raise ParameterError("plant.zero_hz", p.zero_hz,
+                             f"must be below plant.resonance_hz = {p.resonance_hz} Hz (Eq. 21)")
+    if not p.damping_ratio < 1:
+        raise ParameterError("plant.damping_ratio", p.damping_ratio, "must be in (0, 1)")
+    b = d.board
+    if b.resistor_series not in RESISTOR_SERIES:
+        raise ParameterError("series", b.resistor_series,
+                             f"must be one of {', '.join(RESISTOR_SERIES)}")
+    if b.capacitor_series not in CAPACITOR_SERIES:
+        raise ParameterError("capacitor series", b.capacitor_series,
+                             f"must be one of {', '.join(CAPACITOR_SERIES)}")
+    if not 6.0 <= b.supply_v <= 18.0:
+        raise ParameterError("supply", b.supply_v,
+                             "must be 6 to 18 V (5 V excitation headroom; 36 V op-amp maximum)")
+    for role in ("force_buffer", "bridge_amp", "opamp", "reference"):
+        part(role, getattr(d.parts, role))
+    ref = part("reference", d.parts.reference)
+    if abs(d.strain.excitation_v - ref.vout_v) > 1e-9:
+        raise ParameterError("strain.excitation_v", d.strain.excitation_v,
+                             f"must be {ref.vout_v} V, the output of the {ref.name} reference")
+    if b.supply_v < ref.vout_v + ref.dropout_v + 0.5:
+        raise ParameterError("supply", b.supply_v,
+                             f"must be at least {ref.vout_v + ref.dropout_v + 0.5} V for the "
+                             f"{ref.name} and its buffer")
+    # crossover against the force sensor's high-pass and the resonance
+    phase = math.degrees(math.atan(d.f_hp_hz / d.fc_hz))
+    lim = d.limits.max_phase_error_deg
+    if phase > lim:
+        fmin = d.f_hp_hz / math.tan(math.radians(lim))
+        raise ParameterError(
+            "fc", f"{d.fc_hz:g} Hz",
+            f"force-sensor phase lead {phase:.2f}° there exceeds {lim:g}°; "
+            f"accepted: {fmin:.3g} Hz ≤ fc ≤ {d.limits.max_fc_fraction * p.resonance_hz:.4g} Hz")
+    fmax = d.limits.max_fc_fraction * p.resonance_hz
+    if d.fc_hz > fmax:
+        raise ParameterError(
+            "fc", f"{d.fc_hz:g} Hz",
+            f"must be at most {d.limits.max_fc_fraction:g} × resonance = {fmax:.4g} Hz")
+    return d

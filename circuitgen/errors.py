@@ -1,0 +1,32 @@
+"""One family of errors. Each subclass also derives from the builtin that a
+caller would expect, so ``except ValueError`` catches a bad parameter."""
+
+__all__ = ["CircuitgenError", "ParameterError", "DesignFileError",
+           "SimulatorMissing", "SimulationError"]
+
+
+class CircuitgenError(Exception):
+    """Base of every error circuitgen raises on purpose."""
+
+
+class ParameterError(CircuitgenError, ValueError):
+    """A design parameter is out of its accepted range.
+
+    The message names the parameter, its value and what is accepted.
+    """
+
+    def __init__(self, name, value, accepted):
+        self.name, self.value, self.accepted = name, value, accepted
+        super().__init__(f"{name} = {value}: {accepted}")
+
+
+class DesignFileError(CircuitgenError, ValueError):
+    """The TOML design file cannot be read or is malformed or incomplete."""
+
+
+class SimulatorMissing(CircuitgenError, RuntimeError):
+    """ngspice or its shared library is not installed."""
+
+
+class SimulationError(CircuitgenError, RuntimeError):
+    """ngspice failed on a netlist or did not converge."""

@@ -1,0 +1,105 @@
+"""Ideal transfer functions of the plant, the sensors and the controller
+(paper Eqs. 15, 19–26), in python-control, and the optimal IFF gain.
+
+The plant input is DRIVE, the high-voltage amplifier's input, so the HV
+amplifier's gain and bandwidth are part of the plant.
+"""
+
+import math
+
+import control
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+__all__ = ["plant_displacement", "plant_force", "plant_strain", "filters",
+           "position_estimate", "loop", "closed_loop", "min_damping",
+           "alpha_iff_formula", "optimal_alpha"]
+
+_s = control.tf("s")
+
+
+def _w(f):
+    return 2 * math.pi * f
+
+
+def plant_displacement(d):
+    """DRIVE → displacement, m/V (Eq. 15 with the HV amplifier's pole)."""
+    p = d.plant
+    wp, wa = _w(p.resonance_hz), _w(p.hv_bandwidth_hz)
+    return (p.dc_gain_m_per_v * wp ** 2 / (_s ** 2 + 2 * p.damping_ratio * wp * _s + wp ** 2)
+            * wa / (_s + wa))
+
+
+def _sensor_hp(d):
+    whp = 1.0 / (d.force.bias_resistor_ohm * d.force.capacitance_f)
+    return _s / (_s + whp)
+
+
+def plant_force(d, high_pass=True):
+    """DRIVE → force-sensor voltage, V/V (Eqs. 19–20), with the buffer's
+    parasitic high-pass (Eq. 11) unless ``high_pass`` is False."""
+    p = d.plant
+    wp, wz = _w(p.resonance_hz), _w(p.zero_hz)
+    num = (_s ** 2 + 2 * p.damping_ratio * wp * _s + wz ** 2) / wz ** 2
+    g = d.force.sensitivity_v_per_m * num * plant_displacement(d)
+    return g * _sensor_hp(d) if high_pass else g
+
+
+def plant_strain(d):
+    """DRIVE → bridge-amplifier output, V/V (Eq. 6 with the measured gain)."""
+    return d.strain.sensitivity_v_per_m * plant_displacement(d)
+
+
+def filters(fc_hz):
+    """Normalised complementary filters (F_L, F_H) of Eq. 26 without gains."""
+    wc = _w(fc_hz)
+    return wc / (_s + wc), _s / (_s + wc)
+
+
+def position_estimate(d, g_l=None, g_h=None, fc_hz=None):
+    """DRIVE → POS: g_L F_L V_strain + g_H F_H V_force, as one rational function."""
+    g_l = d.g_l if g_l is None else g_l
+    g_h = d.g_h if g_h is None else g_h
+    fl, fh = filters(d.fc_hz if fc_hz is None else fc_hz)
+    return control.minreal(g_l * fl * plant_strain(d) + g_h * fh * plant_force(d),
+                           verbose=False)
+
+
+def loop(d, alpha):
+    """Loop gain (α/s)·P of the dual-sensor IFF loop (Fig. 11)."""
+    return alpha / _s * position_estimate(d)
+
+
+def closed_loop(d, alpha):
+    """REF → displacement (Eq. 27) and REF → POS."""
+    c = alpha / _s
+    p = position_estimate(d)
+    gd = plant_displacement(d)
+    return (control.minreal(c * gd / (1 + c * p), verbose=False),
+            control.minreal(c * p / (1 + c * p), verbose=False))
+
+
+def min_damping(d, alpha):
+    """Smallest damping ratio of the closed-loop poles; −inf if unstable."""
+    cl = control.feedback(loop(d, alpha), 1)
+    poles = control.poles(cl)
+    if np.any(poles.real >= 0):
+        return -math.inf
+    return float(np.min(-poles.real / np.abs(poles)))
+
+
+def alpha_iff_formula(d):
+    """Eq. 23 for the normalised plant: α* = ω_p (ω_z/ω_p)^{3/2}."""
+    wp, wz = _w(d.plant.resonance_hz), _w(d.plant.zero_hz)
+    return wp * (wz / wp) ** 1.5
+
+
+def optimal_alpha(d):
+    """The α that maximises the smallest closed-loop damping ratio (root
+    locus, §6), searched around Eq. 23. Returns (alpha, damping_ratio)."""
+    a0 = alpha_iff_formula(d)
+    res = minimize_scalar(lambda la: -min_damping(d, math.exp(la)),
+                          bounds=(math.log(a0 / 20), math.log(a0 * 20)),
+                          method="bounded", options={"xatol": 1e-4})
+    a = math.exp(res.x)
+    return a, min_damping(d, a)

@@ -1,0 +1,136 @@
+"""ngspice macro-models written from the datasheet figures of parts.py.
+
+Op-amp core (one subcircuit per part, numbers computed here, no params):
+
+* input voltage noise: the thermal noise of a resistor R_en = e_n²/4kT,
+  with a DC current through it so that its flicker noise (model kf, af = 2)
+  meets the white noise at the 1/f corner; a noiseless source removes the
+  DC it causes; an E source puts the noise in series with +IN;
+* input current noise: a resistor's thermal noise drives a G source from
+  each input to ground;
+* one gain node: a tanh-limited transconductance (small-signal gm, maximum
+  current SR·C) into R‖C gives A_ol, the dominant pole GBW/A_ol and the
+  slew rate; a clamp current holds the node inside the output swing;
+* an output buffer with the open-loop output resistance.
+
+Only the noise resistors make noise in ``.noise``; every other resistor is
+``noisy=0``. Native elements only (no XSPICE), so ``.noise`` is right in
+ngspice 39.
+"""
+
+import math
+
+from .parts import InAmp, OpAmp, Reference
+
+__all__ = ["KT4", "opamp_model", "inamp_model", "reference_model", "library"]
+
+#: 4kT at ngspice's default temperature, 27 °C.
+KT4 = 4 * 1.380649e-23 * 300.15
+
+_R_GAIN = 1e6          # gain-node resistance, Ω
+_I_NOISE = 1e-3        # DC current through the voltage-noise resistor, A
+_R_INOISE = 1e3        # current-noise generator resistance, Ω
+_G_CLAMP = 100.0       # swing clamp conductance, S
+
+
+def _g(x):
+    return f"{x:.6g}"
+
+
+def _core(name, *, aol, gbw, sr, swing, en, fnc, i_n, rout, comment):
+    gm = aol / _R_GAIN
+    c1 = gm / (2 * math.pi * gbw)
+    imax = sr * c1
+    ren = en ** 2 / KT4
+    kf = KT4 * fnc / (ren * _I_NOISE ** 2)
+    lines = [f"* {comment}",
+             f".subckt {name} inp inn out vcc vee",
+             f"* input voltage noise {en * 1e9:.3g} nV/rtHz, 1/f corner {fnc:g} Hz",
+             f"Inz_en 0 nv DC {_g(_I_NOISE)}",
+             f"Rnoise_en nv 0 rnz_{name} r={_g(ren)}",
+             f".model rnz_{name} R (kf={_g(kf)} af=2)",
+             f"Vnz_dc nref 0 DC {_g(ren * _I_NOISE)}",
+             "Enz inp_i inp nv nref 1"]
+    if i_n > 0:
+        gn = i_n / math.sqrt(KT4 * _R_INOISE)
+        lines += [f"* input current noise {i_n * 1e15:.3g} fA/rtHz at each input",
+                  f"Rnoise_inp np 0 {_g(_R_INOISE)}",
+                  f"Gnz_inp inp 0 np 0 {_g(gn)}",
+                  f"Rnoise_inn nn 0 {_g(_R_INOISE)}",
+                  f"Gnz_inn inn 0 nn 0 {_g(gn)}"]
+    lines += [f"* gain node: Aol {20 * math.log10(aol):.4g} dB, GBW {gbw / 1e6:g} MHz, "
+              f"SR {sr / 1e6:g} V/us",
+              "Rdiff inp_i inn 1e12 noisy=0",
+              f"Bgm 0 n1 I={_g(imax)}*tanh({_g(gm / imax)}*(V(inp_i)-V(inn)))",
+              f"R1 n1 0 {_g(_R_GAIN)} noisy=0",
+              f"C1 n1 0 {_g(c1)}",
+              f"* output swing to within {swing:g} V of each rail",
+              f"Bclamp n1 0 I={_g(_G_CLAMP)}*(uramp(V(n1)-V(vcc)+{_g(swing)})"
+              f"-uramp(V(vee)+{_g(swing)}-V(n1)))",
+              "Eout no 0 n1 0 1",
+              f"Rout no out {_g(rout)} noisy=0",
+              f".ends {name}", ""]
+    return lines
+
+
+def opamp_model(p: OpAmp):
+    return _core(p.name, aol=10 ** (p.aol_db / 20), gbw=p.gbw_hz, sr=p.slew_v_per_s,
+                 swing=p.swing_v, en=p.en_v, fnc=p.fnc_hz, i_n=p.in_a,
+                 rout=p.rout_ohm, comment=f"{p.name} ({p.maker}): {p.kind}. {p.datasheet}")
+
+
+def inamp_model(p: InAmp):
+    """Three-op-amp structure: two input amplifiers whose internal feedback
+    resistors (gain_k/2 each) and the external RG set G = 1 + gain_k/RG, and a
+    unity difference amplifier. The input amplifiers' GBW is G·BW at G = 100,
+    which gives the datasheet bandwidth at high gain; each carries e_n/√2 so
+    the pair is e_n referred to input; the difference amplifier (noise gain 2)
+    carries e_n,out/2."""
+    rf = p.gain_k_ohm / 2
+    lines = []
+    lines += _core(f"{p.name}_in", aol=1e6, gbw=100 * p.bw_hz_g100, sr=p.slew_v_per_s,
+                   swing=p.swing_v, en=p.en_in_v / math.sqrt(2), fnc=p.fnc_hz,
+                   i_n=p.in_a, rout=1.0, comment=f"{p.name} input amplifier")
+    lines += _core(f"{p.name}_out", aol=1e6, gbw=2 * p.bw_hz_g1, sr=p.slew_v_per_s,
+                   swing=p.swing_v, en=p.en_out_v / 2, fnc=p.fnc_hz, i_n=0.0,
+                   rout=1.0, comment=f"{p.name} difference amplifier")
+    lines += [f"* {p.name} ({p.maker}): {p.kind}. {p.datasheet}",
+              f".subckt {p.name} inp inn rg1 rg2 ref out vcc vee",
+              f"Xa1 inp rg1 o1 vcc vee {p.name}_in",
+              f"Xa2 inn rg2 o2 vcc vee {p.name}_in",
+              f"Rf1 o1 rg1 {_g(rf)} noisy=0",
+              f"Rf2 o2 rg2 {_g(rf)} noisy=0",
+              "Rd1 o2 dm 10k noisy=0",
+              "Rd2 dm out 10k noisy=0",
+              "Rd3 o1 dp 10k noisy=0",
+              "Rd4 dp ref 10k noisy=0",
+              f"Xa3 dp dm out vcc vee {p.name}_out",
+              f".ends {p.name}", ""]
+    return lines
+
+
+def reference_model(p: Reference):
+    ren = p.en_v ** 2 / KT4
+    return [f"* {p.name} ({p.maker}): {p.kind}. {p.datasheet}",
+            f".subckt {p.name} vin out gnd",
+            f"Breg nr gnd V=min({_g(p.vout_v)}, max(V(vin,gnd)-{_g(p.dropout_v)}, 0))",
+            f"* output noise {p.en_v * 1e6:.3g} uV/rtHz (white)",
+            f"Rnoise_en nv gnd {_g(ren)}",
+            "Enz no nr nv gnd 1",
+            "Rout no out 0.05 noisy=0",
+            f".ends {p.name}", ""]
+
+
+def library(parts):
+    """Text of the model library for the given part objects."""
+    lines = ["* circuitgen model library: macro-models from datasheet figures",
+             "* (see circuitgen/parts.py for each figure and its source).",
+             "* Written for ngspice 39; native elements only.", ""]
+    for p in parts:
+        if isinstance(p, OpAmp):
+            lines += opamp_model(p)
+        elif isinstance(p, InAmp):
+            lines += inamp_model(p)
+        elif isinstance(p, Reference):
+            lines += reference_model(p)
+    return "\n".join(lines)

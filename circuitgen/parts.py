@@ -1,0 +1,164 @@
+"""The part library: the active parts circuitgen may place, each described by
+its datasheet figures (typical values at 25 °C, ±15 V) and where each comes
+from. models.py turns these figures into ngspice macro-models; no vendor
+model file is used.
+
+Figures marked "derived" are not printed as such in the datasheet and are
+computed from one that is; the derivation is given beside them.
+"""
+
+from dataclasses import dataclass, field
+
+from .errors import ParameterError
+
+__all__ = ["OpAmp", "InAmp", "Reference", "PARTS", "part", "ROLES"]
+
+
+@dataclass(frozen=True)
+class OpAmp:
+    """A voltage-feedback operational amplifier, single pole."""
+
+    name: str
+    maker: str
+    kind: str
+    aol_db: float          # open-loop gain, dB
+    gbw_hz: float          # gain-bandwidth product, Hz
+    slew_v_per_s: float    # slew rate, V/s
+    swing_v: float         # output headroom to each rail at a 10 kΩ load, V
+    en_v: float            # input voltage noise density (white), V/√Hz
+    fnc_hz: float          # 1/f corner of the voltage noise, Hz
+    in_a: float            # input current noise density, A/√Hz
+    rout_ohm: float        # open-loop output resistance, Ω
+    iout_a: float          # output current capability, A
+    datasheet: str
+    sources: dict = field(default_factory=dict)
+    pins: tuple = ("+IN", "-IN", "OUT", "V+", "V-")
+
+
+@dataclass(frozen=True)
+class InAmp:
+    """An instrumentation amplifier, G = 1 + gain_k_ohm / RG."""
+
+    name: str
+    maker: str
+    kind: str
+    gain_k_ohm: float      # gain equation constant, Ω
+    en_in_v: float         # input-stage noise, V/√Hz (referred to input)
+    en_out_v: float        # output-stage noise, V/√Hz (referred to output)
+    fnc_hz: float          # 1/f corner of the input noise, Hz
+    in_a: float            # input current noise density, A/√Hz
+    bw_hz_g100: float      # −3 dB bandwidth at G = 100, Hz
+    bw_hz_g1: float        # −3 dB bandwidth at G = 1, Hz
+    slew_v_per_s: float
+    swing_v: float
+    datasheet: str
+    sources: dict = field(default_factory=dict)
+    pins: tuple = ("+IN", "-IN", "RG1", "RG2", "REF", "OUT", "V+", "V-")
+
+
+@dataclass(frozen=True)
+class Reference:
+    """A series voltage reference."""
+
+    name: str
+    maker: str
+    kind: str
+    vout_v: float
+    dropout_v: float
+    en_v: float            # output noise density, V/√Hz (white, derived)
+    iout_a: float
+    datasheet: str
+    sources: dict = field(default_factory=dict)
+    pins: tuple = ("VIN", "OUT", "GND")
+
+
+PARTS = {
+    "OPA140": OpAmp(
+        name="OPA140", maker="Texas Instruments",
+        kind="JFET-input precision op-amp (electrometer-grade bias and current noise)",
+        aol_db=126.0, gbw_hz=11e6, slew_v_per_s=20e6, swing_v=0.2,
+        en_v=5.1e-9, fnc_hz=10.0, in_a=0.8e-15, rout_ohm=10.0, iout_a=0.036,
+        datasheet="TI SBOS498, OPAx140, Electrical Characteristics (±15 V)",
+        sources={
+            "aol_db": "open-loop voltage gain, typ. 126 dB",
+            "gbw_hz": "gain-bandwidth product, 11 MHz",
+            "slew_v_per_s": "slew rate, 20 V/µs",
+            "swing_v": "rail-to-rail output, within ≈0.2 V of the rails at 10 kΩ",
+            "en_v": "input voltage noise density, 5.1 nV/√Hz at 1 kHz",
+            "fnc_hz": "derived: 0.1–10 Hz noise 250 nV p-p (÷6.6 → 38 nV RMS) "
+                      "with 5.1 nV/√Hz white gives a 1/f corner ≈ 10 Hz",
+            "in_a": "input current noise density, 0.8 fA/√Hz at 1 kHz",
+            "iout_a": "short-circuit current, ±36 mA",
+        }),
+    "OPA192": OpAmp(
+        name="OPA192", maker="Texas Instruments",
+        kind="precision e-trim CMOS op-amp, rail-to-rail in and out, 36 V",
+        aol_db=132.0, gbw_hz=10e6, slew_v_per_s=20e6, swing_v=0.1,
+        en_v=5.5e-9, fnc_hz=280.0, in_a=1.5e-15, rout_ohm=10.0, iout_a=0.065,
+        datasheet="TI SBOS620, OPAx192, Electrical Characteristics (±15 V)",
+        sources={
+            "aol_db": "open-loop voltage gain, typ. 132 dB",
+            "gbw_hz": "gain-bandwidth product, 10 MHz",
+            "slew_v_per_s": "slew rate, 20 V/µs",
+            "swing_v": "rail-to-rail output, within ≈0.1 V of the rails at 10 kΩ",
+            "en_v": "input voltage noise density, 5.5 nV/√Hz at 10 kHz",
+            "fnc_hz": "derived: 0.1–10 Hz noise 1.3 µV p-p (÷6.6 → 0.2 µV RMS) "
+                      "with 5.5 nV/√Hz white gives a 1/f corner ≈ 280 Hz",
+            "in_a": "input current noise density, 1.5 fA/√Hz",
+            "iout_a": "short-circuit current, ±65 mA",
+        }),
+    "AD8429": InAmp(
+        name="AD8429", maker="Analog Devices",
+        kind="ultralow-noise instrumentation amplifier, G = 1 + 6 kΩ/RG",
+        gain_k_ohm=6000.0, en_in_v=1.0e-9, en_out_v=45e-9, fnc_hz=10.0,
+        in_a=1.5e-12, bw_hz_g100=1.2e6, bw_hz_g1=15e6, slew_v_per_s=22e6,
+        swing_v=1.2,
+        datasheet="ADI AD8429 Rev. 0 data sheet, Features and Specifications",
+        sources={
+            "gain_k_ohm": "gain equation G = 1 + 6 kΩ/RG",
+            "en_in_v": "input voltage noise, 1 nV/√Hz",
+            "en_out_v": "output voltage noise, 45 nV/√Hz",
+            "fnc_hz": "read from the voltage-noise spectral density plot "
+                      "(approximate, ≈10 Hz)",
+            "in_a": "input current noise, 1.5 pA/√Hz",
+            "bw_hz_g100": "−3 dB bandwidth 1.2 MHz at G = 100",
+            "bw_hz_g1": "−3 dB bandwidth 15 MHz at G = 1",
+            "slew_v_per_s": "slew rate, 22 V/µs",
+            "swing_v": "output swing, ≈1.2 V from each rail at 10 kΩ",
+        }),
+    "REF5050": Reference(
+        name="REF5050", maker="Texas Instruments",
+        kind="5.000 V precision series reference, 0.05 %",
+        vout_v=5.0, dropout_v=0.2, en_v=0.72e-6, iout_a=0.010,
+        datasheet="TI SBOS410, REF50xx, Electrical Characteristics",
+        sources={
+            "vout_v": "output voltage 5.000 V, initial accuracy ±0.05 %",
+            "dropout_v": "dropout voltage, ≈0.2 V",
+            "en_v": "derived: 0.1–10 Hz noise 3 µV p-p/V × 5 V = 15 µV p-p "
+                    "(÷6.6 → 2.3 µV RMS over ≈10 Hz) taken as white",
+            "iout_a": "output current, ±10 mA",
+        }),
+}
+
+#: The role each library part plays on the board by default.
+ROLES = {
+    "force_buffer": "OPA140",
+    "bridge_amp": "AD8429",
+    "opamp": "OPA192",
+    "reference": "REF5050",
+}
+
+_KINDS = {"force_buffer": OpAmp, "bridge_amp": InAmp, "opamp": OpAmp,
+          "reference": Reference}
+
+
+def part(role, name):
+    """The library part ``name`` for ``role``; a ParameterError for an unknown
+    part or one of the wrong kind."""
+    p = PARTS.get(name)
+    want = _KINDS[role]
+    if p is None or not isinstance(p, want):
+        ok = sorted(k for k, v in PARTS.items() if isinstance(v, want))
+        raise ParameterError(f"parts.{role}", repr(name),
+                             f"must be one of {', '.join(ok)}")
+    return p

@@ -1,0 +1,61 @@
+"""IEC 60063 preferred-number series (E6, E12, E24, E96) and the searches
+that pick orderable resistor and capacitor values from them."""
+
+import math
+
+__all__ = ["SERIES", "RESISTOR_SERIES", "CAPACITOR_SERIES", "values",
+           "nearest", "ratio_pair"]
+
+_E6 = (1.0, 1.5, 2.2, 3.3, 4.7, 6.8)
+_E12 = (1.0, 1.2, 1.5, 1.8, 2.2, 2.7, 3.3, 3.9, 4.7, 5.6, 6.8, 8.2)
+_E24 = (1.0, 1.1, 1.2, 1.3, 1.5, 1.6, 1.8, 2.0, 2.2, 2.4, 2.7, 3.0,
+        3.3, 3.6, 3.9, 4.3, 4.7, 5.1, 5.6, 6.2, 6.8, 7.5, 8.2, 9.1)
+_E96 = (1.00, 1.02, 1.05, 1.07, 1.10, 1.13, 1.15, 1.18, 1.21, 1.24, 1.27, 1.30,
+        1.33, 1.37, 1.40, 1.43, 1.47, 1.50, 1.54, 1.58, 1.62, 1.65, 1.69, 1.74,
+        1.78, 1.82, 1.87, 1.91, 1.96, 2.00, 2.05, 2.10, 2.15, 2.21, 2.26, 2.32,
+        2.37, 2.43, 2.49, 2.55, 2.61, 2.67, 2.74, 2.80, 2.87, 2.94, 3.01, 3.09,
+        3.16, 3.24, 3.32, 3.40, 3.48, 3.57, 3.65, 3.74, 3.83, 3.92, 4.02, 4.12,
+        4.22, 4.32, 4.42, 4.53, 4.64, 4.75, 4.87, 4.99, 5.11, 5.23, 5.36, 5.49,
+        5.62, 5.76, 5.90, 6.04, 6.19, 6.34, 6.49, 6.65, 6.81, 6.98, 7.15, 7.32,
+        7.50, 7.68, 7.87, 8.06, 8.25, 8.45, 8.66, 8.87, 9.09, 9.31, 9.53, 9.76)
+
+SERIES = {"E6": _E6, "E12": _E12, "E24": _E24, "E96": _E96}
+RESISTOR_SERIES = ("E24", "E96")
+CAPACITOR_SERIES = ("E6", "E12")
+
+
+def values(series, lo, hi):
+    """Every value of ``series`` from ``lo`` to ``hi`` inclusive, ascending."""
+    mantissas = SERIES[series]
+    out = []
+    for decade in range(math.floor(math.log10(lo)) - 1, math.ceil(math.log10(hi)) + 1):
+        for m in mantissas:
+            v = float(f"{m:.2f}e{decade}")
+            if lo * (1 - 1e-9) <= v <= hi * (1 + 1e-9):
+                out.append(v)
+    return sorted(set(out))
+
+
+def nearest(x, series, lo=0.0, hi=math.inf):
+    """The value of ``series`` within [lo, hi] nearest to ``x`` in ratio."""
+    lo = lo or x / 100.0
+    hi = hi if math.isfinite(hi) else x * 100.0
+    return min(values(series, lo, hi), key=lambda v: abs(math.log(v / x)))
+
+
+def ratio_pair(ratio, series, lo, hi):
+    """Two values (a, b) of ``series`` in [lo, hi] with a/b closest to ``ratio``.
+
+    Ties go to the pair whose geometric mean is nearest 10 kΩ-scale middle of
+    the range, which keeps impedances moderate.
+    """
+    vals = values(series, lo, hi)
+    mid = math.sqrt(lo * hi)
+    best = None
+    for b in vals:
+        a = nearest(ratio * b, series, lo, hi)
+        err = abs(math.log((a / b) / ratio))
+        key = (round(err, 9), abs(math.log(math.sqrt(a * b) / mid)))
+        if best is None or key < best[0]:
+            best = (key, a, b)
+    return best[1], best[2]

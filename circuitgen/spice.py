@@ -1,0 +1,125 @@
+"""The ngspice driver: PySpice's shared-library mode (ngspice 39, libngspice0)
+for simulations from Python, and ``ngspice -b`` for the stand-alone check
+that a netlist runs without Python.
+
+PySpice 1.5 does not know ngspice 39 by name (it logs "Unsupported Ngspice
+version") and raises simulator failures as NameError; both are handled here.
+"""
+
+import ctypes.util
+import logging
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+
+from .errors import SimulationError, SimulatorMissing
+
+__all__ = ["INSTALL_HINT", "find_library", "find_executable", "Ngspice", "run_batch",
+           "have_ngspice"]
+
+INSTALL_HINT = ("install ngspice 39 and its shared library: "
+                "sudo apt-get install ngspice libngspice0 (Debian/Ubuntu), "
+                "or set NGSPICE_LIBRARY_PATH to libngspice.so")
+
+_CANDIDATES = ("/usr/lib/x86_64-linux-gnu/libngspice.so.0",
+               "/usr/lib/aarch64-linux-gnu/libngspice.so.0",
+               "/usr/lib/libngspice.so.0", "/usr/local/lib/libngspice.so.0",
+               "/usr/lib64/libngspice.so.0", "/usr/local/lib/libngspice.so")
+
+
+def find_library():
+    """Path of libngspice, or SimulatorMissing."""
+    env = os.environ.get("NGSPICE_LIBRARY_PATH")
+    if env and Path(env).exists():
+        return env
+    for c in _CANDIDATES:
+        if Path(c).exists():
+            return c
+    found = ctypes.util.find_library("ngspice")
+    if found:
+        for d in ("/usr/lib", "/usr/local/lib", "/usr/lib/x86_64-linux-gnu",
+                  "/usr/lib/aarch64-linux-gnu"):
+            if (Path(d) / found).exists():
+                return str(Path(d) / found)
+    raise SimulatorMissing(f"libngspice (the ngspice shared library) not found; {INSTALL_HINT}")
+
+
+def find_executable():
+    exe = shutil.which("ngspice")
+    if not exe:
+        raise SimulatorMissing(f"the ngspice program is not on PATH; {INSTALL_HINT}")
+    return exe
+
+
+def have_ngspice():
+    try:
+        find_library()
+        find_executable()
+        return True
+    except SimulatorMissing:
+        return False
+
+
+class Ngspice:
+    """One ngspice shared instance (a process holds one)."""
+
+    _instance = None
+
+    def __init__(self):
+        os.environ["NGSPICE_LIBRARY_PATH"] = find_library()
+        for name in ("PySpice", "PySpice.Spice.NgSpice.Shared"):
+            logging.getLogger(name).setLevel(logging.CRITICAL)
+        from PySpice.Spice.NgSpice.Shared import NgSpiceShared
+        self._ng = NgSpiceShared.new_instance()
+
+    @classmethod
+    def get(cls):
+        if cls._instance is None:
+            cls._instance = cls()
+        return cls._instance
+
+    def run(self, netlist):
+        """Load ``netlist`` (with its analysis lines) and run it.
+
+        Returns the plots it made, in order: a list of (plot name, {vector
+        name: numpy array}); complex vectors stay complex.
+        """
+        ng = self._ng
+        try:
+            ng.destroy()
+            ng.load_circuit(netlist)
+            before = set(ng.plot_names)
+            ng.run()
+            names = [n for n in reversed(ng.plot_names) if n not in before and n != "const"]
+            plots = []
+            for name in names:
+                plot = ng.plot(None, name)
+                plots.append((name, {k: np.asarray(v._data) for k, v in plot.items()}))
+        except Exception as exc:  # PySpice raises NameError and its own types
+            out = (ng.stdout or "") + (ng.stderr or "") if hasattr(ng, "stdout") else ""
+            lines = [ln for ln in out.splitlines() if "rror" in ln or "singular" in ln
+                     or "converge" in ln]
+            why = lines[0].strip() if lines else f"{type(exc).__name__}: {exc}"
+            raise SimulationError(f"ngspice failed: {why}") from None
+        finally:
+            try:
+                ng.remove_circuit()
+            except Exception:
+                pass
+        if not plots:
+            raise SimulationError("ngspice ran no analysis (check the netlist's analysis lines)")
+        return plots
+
+
+def run_batch(path, timeout=600):
+    """Run ``ngspice -b path`` in the file's folder, as a user would.
+
+    Returns (exit status, combined output)."""
+    exe = find_executable()
+    p = Path(path)
+    proc = subprocess.run([exe, "-b", p.name], cwd=p.parent, capture_output=True,
+                          text=True, timeout=timeout)
+    return proc.returncode, proc.stdout + proc.stderr
