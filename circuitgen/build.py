@@ -6,8 +6,8 @@ import json
 from . import __version__
 from .bom import bom_csv, component_records
 from .design import SOURCES, validate
-from .netlist import (BOARD_FILE, CHANNEL_FILE, MODELS_FILE, board_text, channel_text,
-                      models_text, part_objects)
+from .netlist import (BENCH_FILE, BOARD_FILE, CHANNEL_FILE, MODELS_FILE, bench_text,
+                      board_text, channel_text, models_text, part_objects)
 from .output import write_atomic
 from .synth import synthesize
 
@@ -37,7 +37,7 @@ def design_record(syn):
         "components": component_records(syn.circuit),
         "ports": list(syn.circuit.ports),
         "files": {"board": BOARD_FILE, "channel": CHANNEL_FILE, "models": MODELS_FILE,
-                  "bom": BOM_FILE},
+                  "bench": BENCH_FILE, "bom": BOM_FILE},
     }
 
 
@@ -47,6 +47,7 @@ def render(design):
     files = {
         BOARD_FILE: board_text(syn),
         CHANNEL_FILE: channel_text(syn),
+        BENCH_FILE: bench_text(syn),
         MODELS_FILE: models_text(syn.design),
         DESIGN_FILE: json.dumps(design_record(syn), indent=2, ensure_ascii=False) + "\n",
         BOM_FILE: bom_csv(syn.circuit),

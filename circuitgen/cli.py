@@ -94,7 +94,7 @@ def _design(args):
     return replace(d, board=board)
 
 
-def _report_build(syn, out, stream):
+def _report_build(syn, files, out, stream):
     r = syn.realized
     print(f"circuitgen {__version__}: board written to {out}/", file=stream)
     if syn.design.alpha is None:
@@ -106,8 +106,7 @@ def _report_build(syn, out, stream):
         print(f"  {label:<12} {v['requested']:>10.5g} {v['unit']:<3} "
               f"{v['realized']:>10.5g} {v['unit']:<3} {v['error_pct']:>+8.3f}%", file=stream)
     n = len(syn.circuit.components)
-    print(f"  {n} components per channel; files: board.cir channel.cir models.lib "
-          f"design.json bom.csv", file=stream)
+    print(f"  {n} components per channel; files: {' '.join(files)}", file=stream)
 
 
 def main(argv=None, stdout=None, stderr=None):
@@ -117,8 +116,8 @@ def main(argv=None, stdout=None, stderr=None):
     try:
         if args.command == "build":
             from .build import build
-            syn, _ = build(_design(args), args.out)
-            _report_build(syn, args.out.rstrip("/"), stdout)
+            syn, files = build(_design(args), args.out)
+            _report_build(syn, files, args.out.rstrip("/"), stdout)
         return ExitStatus.OK
     except (ParameterError, DesignFileError) as exc:
         if args.traceback:

@@ -5,13 +5,14 @@ from .circuit import PORTS
 from .parts import part
 from .units import spice_value
 
-__all__ = ["channel_text", "board_text", "models_text", "CHANNEL", "MODELS_FILE",
-           "CHANNEL_FILE", "BOARD_FILE", "part_objects"]
+__all__ = ["channel_text", "board_text", "bench_text", "models_text", "CHANNEL",
+           "MODELS_FILE", "CHANNEL_FILE", "BOARD_FILE", "BENCH_FILE", "part_objects"]
 
 CHANNEL = "circuitgen_channel"
 MODELS_FILE = "models.lib"
 CHANNEL_FILE = "channel.cir"
 BOARD_FILE = "board.cir"
+BENCH_FILE = "bench.cir"
 
 
 def _line(c):
@@ -69,5 +70,53 @@ def board_text(syn):
     for ch in (1, 2):
         nodes = " ".join(p if p in ("VCC", "VEE") else f"{p}_{ch}" for p in PORTS)
         out.append(f"X{ch} {nodes} {CHANNEL}")
-    out += [".end", ""]
+    out += ["* run alone, the deck computes the board's DC operating point",
+            ".op", ".end", ""]
     return "\n".join(out)
+
+
+def bench_text(syn):
+    """A stand-alone AC check of one channel for plain ngspice: it prints
+    the measured α, bridge gain, crossover fc and the two path gains."""
+    d = syn.design
+    v = d.board.supply_v
+    rg = spice_value(d.strain.gauge_ohm)
+    return "\n".join([
+        "* circuitgen bench: AC check of one channel in plain ngspice (ngspice -b bench.cir)",
+        "* drives REF, then the bridge (two gauges with series sources), then FSENSE",
+        f".include {MODELS_FILE}",
+        f".include {CHANNEL_FILE}",
+        f"VCC VCC 0 DC {spice_value(v)}",
+        f"VEE VEE 0 DC {spice_value(-v)}",
+        "VREF REF 0 DC 0 AC 1",
+        "VFS FSENSE 0 DC 0 AC 0",
+        f"RGAUGE1 SGP g1 {rg}",
+        "VGAUGE1 g1 0 DC 0 AC 0",
+        f"RGAUGE2 SGEXC g2 {rg}",
+        "VGAUGE2 g2 SGN DC 0 AC 0",
+        f"X1 REF FSENSE SGP SGN SGEXC DRIVE POS VCC VEE {CHANNEL}",
+        ".control",
+        "ac dec 50 0.01 100k",
+        "meas ac drive100 find vm(drive) at=100",
+        "let alpha = 2*pi*100*drive100",
+        "print alpha",
+        "alter @vref[acmag] = 0",
+        "alter @vgauge1[acmag] = 1m",
+        "alter @vgauge2[acmag] = 1m",
+        "ac dec 50 0.01 100k",
+        "let gain = vm(x1.sg)/vm(sgp,sgn)",
+        "meas ac bridge_gain find gain at=10",
+        "let phl = ph(v(pos)/v(sgp,sgn))",
+        "meas ac fc_strain when phl=-0.785398163",
+        "let hl = vm(pos)/vm(sgp,sgn)",
+        "meas ac pos_per_bridge_volt find hl at=0.01",
+        "alter @vgauge1[acmag] = 0",
+        "alter @vgauge2[acmag] = 0",
+        "alter @vfs[acmag] = 1",
+        "ac dec 50 0.01 100k",
+        "let phh = ph(v(pos)/v(fsense))",
+        "meas ac fc_force when phh=0.785398163",
+        "meas ac g_h find vm(pos) at=10k",
+        "quit",
+        ".endc",
+        ".end", ""])

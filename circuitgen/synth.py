@@ -40,7 +40,7 @@ class Synthesis:
         self.alpha_source = alpha_source
 
 
-def _rc_pair(tau, d, what, param, value):
+def _rc_pair(tau, d, what, param, value, unit, to_param):
     """(R, C) from the design's series with R·C nearest ``tau``; R in
     R_SIGNAL, C in C_SIGNAL. Ties go to R nearest 20 kΩ."""
     best = None
@@ -54,11 +54,11 @@ def _rc_pair(tau, d, what, param, value):
         if best is None or key < best[0]:
             best = (key, r, c)
     if best is None:
-        lo = 1 / (R_SIGNAL[1] * C_SIGNAL[1])
-        hi = 1 / (R_SIGNAL[0] * C_SIGNAL[0])
-        raise ParameterError(param, f"{value:g}",
+        lo = to_param(R_SIGNAL[1] * C_SIGNAL[1])
+        hi = to_param(R_SIGNAL[0] * C_SIGNAL[0])
+        raise ParameterError(param, f"{value:g} {unit}",
                              f"{what} needs R·C = {tau:.3g} s, outside R 1 kΩ–1 MΩ × "
-                             f"C 1 nF–10 µF; accepted range {lo:.3g}…{hi:.3g}")
+                             f"C 1 nF–10 µF; accepted {lo:.3g} to {hi:.3g} {unit}")
     return best[1], best[2]
 
 
@@ -156,7 +156,8 @@ def synthesize(d):
     # 5. complementary filter: X = (A + sRC·B)/(1 + sRC), so F_L + F_H = 1
     #    for any R and C.
     wc = 2 * math.pi * d.fc_hz
-    rc, cc = _rc_pair(1 / wc, d, "crossover", "fc", d.fc_hz)
+    rc, cc = _rc_pair(1 / wc, d, "crossover", "fc", d.fc_hz, "Hz",
+                      lambda tau: 1 / (2 * math.pi * tau))
     ckt.add("R", ("A", "X"), "filter", "filter.r", value=rc, series=rs, tolerance=tr)
     ckt.add("C", ("B", "X"), "filter", "filter.c", value=cc, series=cs, tolerance=tc)
 
@@ -170,7 +171,8 @@ def synthesize(d):
     ckt.add("U", ("sum_p", "sum_n", "ERR", "VCC", "VEE"), "summing", "err.amp", part=op)
 
     # 7. integrator: DRIVE = −ERR/(s Ri Ci) = (α/s)(REF − POS).
-    ri, ci = _rc_pair(1 / alpha, d, "integrator gain", "alpha", alpha)
+    ri, ci = _rc_pair(1 / alpha, d, "integrator gain", "alpha", alpha, "1/s",
+                      lambda tau: 1 / tau)
     ckt.add("R", ("ERR", "int_n"), "integrator", "int.r", value=ri, series=rs, tolerance=tr)
     ckt.add("C", ("int_n", "DRIVE"), "integrator", "int.c", value=ci, series=cs, tolerance=tc)
     ckt.add("U", ("0", "int_n", "DRIVE", "VCC", "VEE"), "integrator", "int.amp", part=op)

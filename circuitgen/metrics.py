@@ -1,0 +1,316 @@
+"""Figures of merit of the dual-sensor IFF loop, computed from the ideal model.
+
+The paper (Fleming & Leang 2010, §6 and Figs. 12–13) reports four figures
+for its y axis with α = 7700 and f_c = 10 Hz:
+
+* open-loop resonance 2.4 kHz: here the peak frequency of |DRIVE → d|;
+* the resonance "damped by 33 dB": here in two readings, see
+  :func:`damping_db`;
+* a closed-loop positioning bandwidth of 1.8 kHz: the −3 dB frequency of
+  REF → d normalised to its DC value;
+* a closed-loop damping ratio of 0.557: the smallest damping ratio of the
+  closed-loop poles (:func:`circuitgen.ideal.min_damping`).
+
+Every magnitude is taken relative to the response's own DC value, so the
+dB figures do not depend on the units of the transfer function (REF → d is
+in m/V: its DC value is ``plant.dc_gain_m_per_v`` when the sensitivities
+are unity).  Peaks and crossings are first bracketed on a dense logarithmic
+frequency grid and then refined with :func:`scipy.optimize.minimize_scalar`
+and :func:`scipy.optimize.brentq` on log-frequency, so the results are
+accurate well below the grid spacing.
+"""
+
+import math
+from dataclasses import asdict, dataclass
+
+import control
+import numpy as np
+from scipy.optimize import brentq, minimize_scalar
+
+from . import ideal
+
+__all__ = ["LoopMetrics", "frequency_magnitude", "peak_response",
+           "bandwidth_hz", "open_loop_resonance", "damping_db",
+           "closed_loop_bandwidth", "loop_metrics", "HALF_POWER"]
+
+#: Level of the "−3 dB" bandwidth: the half-power point, 1/√2 (−3.0103 dB).
+HALF_POWER = 1.0 / math.sqrt(2.0)
+
+_F_LO_HZ = 1e-3
+_F_HI_HZ = 1e6
+_N_GRID = 6001          # 750 points a decade over 1 mHz … 1 MHz
+
+
+@dataclass(frozen=True)
+class LoopMetrics:
+    """The paper's figures of merit for one design and integrator gain.
+
+    Attributes
+    ----------
+    alpha : float
+        Integrator gain α of C(s) = α/s, 1/s.
+    fc_hz : float
+        Complementary-filter crossover, Hz.
+    resonance_hz : float
+        Peak frequency of the open-loop |DRIVE → d|, Hz.
+    resonance_peak_db : float
+        Height of that peak above the open-loop DC gain, dB.
+    closed_loop_at_resonance_db : float
+        |REF → d| at ``resonance_hz`` relative to its DC value, dB.
+    closed_loop_peak_hz : float
+        Frequency of the largest |REF → d|, Hz (0 when the largest value is
+        the DC value, i.e. the closed loop has no resonant peak).
+    closed_loop_peak_db : float
+        Largest |REF → d| relative to its DC value, dB (≥ 0).
+    damping_at_resonance_db : float
+        ``resonance_peak_db − closed_loop_at_resonance_db``, dB: the
+        reduction of the response at the open-loop resonance frequency.
+    damping_peak_db : float
+        ``resonance_peak_db − closed_loop_peak_db``, dB: the reduction of the
+        resonant peak's height above DC.
+    bandwidth_hz : float
+        Lowest frequency at which |REF → d| falls to 1/√2 of its DC value, Hz.
+    min_damping_ratio : float
+        Smallest damping ratio of the closed-loop poles (−inf if unstable).
+    """
+
+    alpha: float
+    fc_hz: float
+    resonance_hz: float
+    resonance_peak_db: float
+    closed_loop_at_resonance_db: float
+    closed_loop_peak_hz: float
+    closed_loop_peak_db: float
+    damping_at_resonance_db: float
+    damping_peak_db: float
+    bandwidth_hz: float
+    min_damping_ratio: float
+
+    def as_dict(self):
+        """The fields as a plain ``dict`` of floats (SI units, Hz, dB)."""
+        return {k: float(v) for k, v in asdict(self).items()}
+
+
+class _Mag:
+    """|G(j2πf)| / |G(0)| of a SISO rational function, evaluated fast."""
+
+    def __init__(self, sys):
+        sys = control.tf(sys)
+        if sys.ninputs != 1 or sys.noutputs != 1:
+            raise ValueError("a SISO transfer function is needed")
+        self.num = np.asarray(sys.num[0][0], dtype=float)
+        self.den = np.asarray(sys.den[0][0], dtype=float)
+        dc = abs(self._eval(np.array([0.0]))[0])
+        if not (dc > 0 and math.isfinite(dc)):
+            raise ValueError("the response has no finite, non-zero DC value "
+                             f"(|G(0)| = {dc!r}); it cannot be normalised")
+        self.dc = dc
+
+    def _eval(self, f_hz):
+        s = 2j * math.pi * np.asarray(f_hz, dtype=float)
+        return np.polyval(self.num, s) / np.polyval(self.den, s)
+
+    def __call__(self, f_hz):
+        return np.abs(self._eval(f_hz)) / self.dc
+
+
+def _grid(f_lo, f_hi, n=_N_GRID):
+    return np.logspace(math.log10(f_lo), math.log10(f_hi), n)
+
+
+def frequency_magnitude(sys, f_hz):
+    """|G(j2πf)| normalised to |G(0)|.
+
+    Parameters
+    ----------
+    sys : control.TransferFunction or control.StateSpace
+        SISO system with a finite, non-zero DC gain.
+    f_hz : float or array_like
+        Frequencies, Hz.
+
+    Returns
+    -------
+    numpy.ndarray
+        Magnitude relative to DC (linear, not dB).
+    """
+    return _Mag(sys)(np.atleast_1d(f_hz))
+
+
+def _peak(mag, f_lo, f_hi):
+    f = _grid(f_lo, f_hi)
+    m = mag(f)
+    i = int(np.argmax(m))
+    if i == 0 and m[0] <= 1.0:
+        # decreasing from DC: the largest value is the DC value itself
+        return 0.0, 1.0
+    lo, hi = f[max(i - 1, 0)], f[min(i + 1, len(f) - 1)]
+    res = minimize_scalar(lambda lf: -mag(np.array([math.exp(lf)]))[0],
+                          bounds=(math.log(lo), math.log(hi)), method="bounded",
+                          options={"xatol": 1e-10})
+    fp = math.exp(res.x)
+    mp = float(mag(np.array([fp]))[0])
+    if mp < m[i]:                       # never worse than the grid point
+        fp, mp = float(f[i]), float(m[i])
+    if mp <= 1.0:
+        return 0.0, 1.0
+    return fp, mp
+
+
+def peak_response(sys, f_lo_hz=_F_LO_HZ, f_hi_hz=_F_HI_HZ):
+    """Largest magnitude of a SISO response relative to its DC value.
+
+    Parameters
+    ----------
+    sys : control.TransferFunction or control.StateSpace
+        SISO system with a finite, non-zero DC gain.
+    f_lo_hz, f_hi_hz : float, optional
+        Search band, Hz (default 1 mHz to 1 MHz).
+
+    Returns
+    -------
+    f_peak_hz : float
+        Frequency of the maximum, Hz; 0.0 when no frequency in the band
+        exceeds the DC value (a response without a resonant peak).
+    peak_db : float
+        The maximum relative to DC, dB (0.0 in the no-peak case).
+    """
+    fp, mp = _peak(_Mag(sys), f_lo_hz, f_hi_hz)
+    return fp, 20 * math.log10(mp)
+
+
+def bandwidth_hz(sys, level=HALF_POWER, f_lo_hz=_F_LO_HZ, f_hi_hz=_F_HI_HZ):
+    """Lowest frequency at which |G| falls to ``level`` × |G(0)|.
+
+    Parameters
+    ----------
+    sys : control.TransferFunction or control.StateSpace
+        SISO system with a finite, non-zero DC gain.
+    level : float, optional
+        Linear level relative to DC; default 1/√2 (the −3 dB bandwidth).
+    f_lo_hz, f_hi_hz : float, optional
+        Search band, Hz.
+
+    Returns
+    -------
+    float
+        The crossing frequency, Hz; ``inf`` if |G| stays above the level
+        up to ``f_hi_hz``.
+    """
+    mag = _Mag(sys)
+    f = _grid(f_lo_hz, f_hi_hz)
+    below = np.nonzero(mag(f) < level)[0]
+    if below.size == 0:
+        return math.inf
+    i = int(below[0])
+    if i == 0:
+        raise ValueError(f"|G| is already below the level at {f_lo_hz} Hz")
+    g = lambda lf: mag(np.array([math.exp(lf)]))[0] - level  # noqa: E731
+    return math.exp(brentq(g, math.log(f[i - 1]), math.log(f[i]), xtol=1e-13))
+
+
+def _alpha(d, alpha):
+    if alpha is not None:
+        return float(alpha)
+    if d.alpha is not None:
+        return float(d.alpha)
+    return ideal.optimal_alpha(d)[0]
+
+
+def open_loop_resonance(d):
+    """Open-loop resonance of DRIVE → displacement.
+
+    Parameters
+    ----------
+    d : circuitgen.design.Design
+
+    Returns
+    -------
+    f_hz : float
+        Peak frequency of |DRIVE → d|, Hz (≈ resonance_hz·√(1 − 2ζ²) for a
+        light damping ratio ζ, lowered slightly by the HV amplifier's pole).
+    peak_db : float
+        Peak height relative to the DC gain, dB (≈ 20 log10(1/(2ζ))).
+    """
+    return peak_response(ideal.plant_displacement(d))
+
+
+def damping_db(d, alpha=None):
+    """How much the closed loop reduces the resonance, in two readings.
+
+    The open-loop reference is the peak of |DRIVE → d| relative to its DC
+    gain, at the frequency f_r of :func:`open_loop_resonance`.
+
+    Parameters
+    ----------
+    d : circuitgen.design.Design
+    alpha : float, optional
+        Integrator gain, 1/s; default ``d.alpha`` (or the optimum if that
+        is None).
+
+    Returns
+    -------
+    at_resonance_db : float
+        Open-loop peak minus |REF → d| (relative to DC) at f_r, dB.  This
+        counts the closed loop's roll-off above its bandwidth as well as the
+        damping, because f_r lies above the closed-loop bandwidth.
+    peak_db : float
+        Open-loop peak minus the largest |REF → d| (relative to DC), dB: the
+        reduction of the resonant peak's height.  When the closed loop has no
+        peak this equals the open-loop peak height.
+    """
+    a = _alpha(d, alpha)
+    f_r, ol_db = open_loop_resonance(d)
+    t = ideal.closed_loop(d, a)[0]
+    at_db = 20 * math.log10(frequency_magnitude(t, f_r)[0])
+    _, cl_peak_db = peak_response(t)
+    return ol_db - at_db, ol_db - cl_peak_db
+
+
+def closed_loop_bandwidth(d, alpha=None):
+    """−3 dB (half-power) bandwidth of REF → d, Hz.
+
+    Parameters
+    ----------
+    d : circuitgen.design.Design
+    alpha : float, optional
+        Integrator gain, 1/s; default ``d.alpha`` (or the optimum).
+
+    Returns
+    -------
+    float
+        Lowest frequency where |REF → d| / |REF → d|(0) = 1/√2, Hz.
+    """
+    return bandwidth_hz(ideal.closed_loop(d, _alpha(d, alpha))[0])
+
+
+def loop_metrics(d, alpha=None):
+    """All figures of merit for a design at one integrator gain.
+
+    Parameters
+    ----------
+    d : circuitgen.design.Design
+    alpha : float, optional
+        Integrator gain, 1/s; default ``d.alpha`` (or the optimum from the
+        root locus, :func:`circuitgen.ideal.optimal_alpha`, if that is None).
+
+    Returns
+    -------
+    LoopMetrics
+    """
+    a = _alpha(d, alpha)
+    f_r, ol_db = open_loop_resonance(d)
+    t = ideal.closed_loop(d, a)[0]
+    mag = _Mag(t)
+    at_db = 20 * math.log10(mag(np.array([f_r]))[0])
+    fpk, mpk = _peak(mag, _F_LO_HZ, _F_HI_HZ)
+    pk_db = 20 * math.log10(mpk)
+    return LoopMetrics(
+        alpha=a, fc_hz=float(d.fc_hz),
+        resonance_hz=f_r, resonance_peak_db=ol_db,
+        closed_loop_at_resonance_db=at_db,
+        closed_loop_peak_hz=fpk, closed_loop_peak_db=pk_db,
+        damping_at_resonance_db=ol_db - at_db,
+        damping_peak_db=ol_db - pk_db,
+        bandwidth_hz=bandwidth_hz(t),
+        min_damping_ratio=ideal.min_damping(d, a),
+    )

@@ -1,0 +1,45 @@
+import os
+
+import numpy as np
+import pytest
+
+from circuitgen.build import build
+from circuitgen.design import Design
+from circuitgen.spice import Ngspice, have_ngspice
+
+IN_CI = os.environ.get("CI", "").lower() == "true"
+
+
+@pytest.fixture(scope="session")
+def ngspice():
+    """The shared ngspice; a skip on a machine without it, a failure in CI."""
+    if not have_ngspice():
+        if IN_CI:
+            pytest.fail("ngspice / libngspice0 missing in CI: .ci/run must install them")
+        pytest.skip("ngspice not installed (apt-get install ngspice libngspice0)")
+    return Ngspice.get()
+
+
+@pytest.fixture(scope="session")
+def ref_design():
+    return Design(alpha=7700.0, fc_hz=10.0)
+
+
+@pytest.fixture(scope="session")
+def ref_build(tmp_path_factory, ref_design):
+    out = tmp_path_factory.mktemp("ref") / "build"
+    syn, files = build(ref_design, out)
+    return out, syn
+
+
+def ac_plot(ngspice, deck):
+    """Run a deck with one .ac analysis; return (f, vectors)."""
+    plots = ngspice.run(deck)
+    name, vec = next((n, v) for n, v in plots if n.startswith("ac"))
+    return vec["frequency"].real, vec
+
+
+def interp_log(f, y, f0):
+    """Complex y interpolated at f0 on a log-frequency axis."""
+    lf = np.log(f)
+    return (np.interp(np.log(f0), lf, y.real) + 1j * np.interp(np.log(f0), lf, y.imag))

@@ -1,0 +1,181 @@
+"""circuitgen build from the command line: outputs, messages, bad input."""
+
+import csv
+import io
+import json
+import math
+
+import pytest
+
+from circuitgen.cli import main
+from circuitgen.series import SERIES
+
+
+def run(argv):
+    out, err = io.StringIO(), io.StringIO()
+    code = main(argv, stdout=out, stderr=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+def test_build_writes_every_file(tmp_path):
+    out = tmp_path / "b"
+    code, stdout, err = run(["build", "--alpha", "7700", "--fc", "10", "--out", str(out)])
+    assert code == 0, err
+    names = {"board.cir", "channel.cir", "models.lib", "design.json", "bom.csv"}
+    assert names <= {p.name for p in out.iterdir()}
+    assert "alpha" in stdout and "1/s" in stdout and "Hz" in stdout
+
+
+def test_design_json_components_orderable(tmp_path):
+    out = tmp_path / "b"
+    assert run(["build", "--alpha", "7700", "--fc", "10", "--out", str(out)])[0] == 0
+    rec = json.loads((out / "design.json").read_text())
+    comps = rec["components"]
+    assert comps and all({"ref", "value", "stage"} <= set(c) for c in comps)
+    for c in comps:
+        if c["kind"] == "U":
+            continue
+        assert {"series", "tolerance"} <= set(c)
+        if c["series"] in SERIES:
+            mant = c["value_si"] / 10 ** math.floor(math.log10(c["value_si"]) + 1e-9)
+            assert any(abs(mant - m) < 1e-6 for m in SERIES[c["series"]]), c
+    r = rec["realized"]
+    assert abs(r["alpha"]["realized"] / 7700 - 1) < 0.01
+    assert abs(r["fc"]["realized"] / 10 - 1) < 0.01
+    # realized α and fc recomputed by hand from the component values
+    by_role = {c["role"]: c for c in comps}
+    alpha = 1 / (by_role["int.r"]["value_si"] * by_role["int.c"]["value_si"])
+    fc = 1 / (2 * math.pi * by_role["filter.r"]["value_si"] * by_role["filter.c"]["value_si"])
+    assert math.isclose(alpha, r["alpha"]["realized"], rel_tol=1e-9)
+    assert math.isclose(fc, r["fc"]["realized"], rel_tol=1e-9)
+
+
+def test_bom_counts_match_design(tmp_path):
+    out = tmp_path / "b"
+    run(["build", "--alpha", "7700", "--fc", "10", "--out", str(out)])
+    rows = list(csv.DictReader(io.StringIO((out / "bom.csv").read_text(encoding="utf-8"))))
+    n = json.loads((out / "design.json").read_text())["components"]
+    assert sum(int(r["quantity per channel"]) for r in rows) == len(n)
+    assert sum(int(r["quantity (board, 2 channels)"]) for r in rows) == 2 * len(n)
+    refs = " ".join(r["references (per channel)"] for r in rows).split()
+    assert sorted(refs) == sorted(c["ref"] for c in n)
+
+
+@pytest.mark.parametrize("series", ["E24", "E96"])
+@pytest.mark.parametrize("alpha,fc", [(3000, 2), (12000, 30), (7700, 10)])
+def test_alpha_fc_within_1pct_e96(tmp_path, series, alpha, fc):
+    out = tmp_path / "b"
+    code, _, err = run(["build", "--alpha", str(alpha), "--fc", str(fc), "--series", series,
+                        "--out", str(out)])
+    assert code == 0, err
+    r = json.loads((out / "design.json").read_text())["realized"]
+    limit = 0.01 if series == "E96" else 0.03
+    assert abs(r["alpha"]["error_pct"]) < 100 * limit
+    assert abs(r["fc"]["error_pct"]) < 100 * limit
+
+
+def test_alpha_omitted_uses_root_locus_optimum(tmp_path):
+    out = tmp_path / "b"
+    code, stdout, _ = run(["build", "--fc", "10", "--out", str(out)])
+    assert code == 0
+    assert "optimal" in stdout
+    rec = json.loads((out / "design.json").read_text())
+    from circuitgen import ideal
+    from circuitgen.design import Design
+    a = rec["realized"]["alpha"]["requested"]
+    d = Design(fc_hz=10.0)
+    # the chosen α damps at least as well as its neighbours ±10 %
+    z = ideal.min_damping(d, a)
+    assert z >= ideal.min_damping(d, a * 1.1) and z >= ideal.min_damping(d, a / 1.1)
+
+
+BAD = [
+    (["--alpha", "0"], "alpha"),
+    (["--alpha", "-5"], "alpha"),
+    (["--alpha", "abc"], "alpha"),
+    (["--alpha", "nan"], "alpha"),
+    (["--alpha", "1e-3"], "alpha"),
+    (["--alpha", "1e9"], "alpha"),
+    (["--fc", "0"], "fc"),
+    (["--fc", "-1"], "fc"),
+    (["--fc", "0.2"], "fc"),
+    (["--fc", "500"], "fc"),
+    (["--series", "E48"], "series"),
+    (["--cap-series", "E3"], "cap-series"),
+    (["--supply", "30"], "supply"),
+]
+
+
+@pytest.mark.parametrize("extra,name", BAD)
+def test_bad_input_one_line_exit_2_nothing_written(tmp_path, extra, name):
+    out = tmp_path / "b"
+    argv = ["build", "--out", str(out)] + (["--alpha", "7700"] if "--alpha" not in extra else []) + extra
+    code, stdout, err = run(argv) if "abc" not in extra and "nan" not in extra else _sysexit(argv)
+    assert code == 2
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and name in lines[0], err
+    assert not out.exists()
+    assert not list(tmp_path.iterdir())
+
+
+def _sysexit(argv):
+    import contextlib
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), pytest.raises(SystemExit) as e:
+        main(argv)
+    return e.value.code, "", err.getvalue()
+
+
+def test_bad_input_keeps_existing_dir_untouched(tmp_path):
+    out = tmp_path / "b"
+    assert run(["build", "--alpha", "7700", "--fc", "10", "--out", str(out)])[0] == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    code, _, err = run(["build", "--alpha", "7700", "--fc", "0", "--out", str(out)])
+    assert code == 2
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+@pytest.mark.parametrize("text,word", [
+    ("[plant\nresonance_hz = 1", "TOML"),
+    ("[plant]\nresonance_hz = 'fast'\n", "plant.resonance_hz"),
+    ("[plant]\nwobble = 3\n", "plant.wobble"),
+    ("[stage]\nx = 1\n", "stage"),
+    ("[parts]\nforce_buffer = 'LM741'\n", "force_buffer"),
+    ("[plant]\nzero_hz = 3000.0\n", "plant.zero_hz"),
+    ("[force]\ncapacitance_f = -3e-9\n", "force.capacitance_f"),
+])
+def test_bad_design_file(tmp_path, text, word):
+    cfg = tmp_path / "d.toml"
+    cfg.write_text(text)
+    out = tmp_path / "b"
+    code, _, err = run(["build", "--alpha", "7700", "--config", str(cfg), "--out", str(out)])
+    assert code == 2
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and word in lines[0], err
+    assert not out.exists()
+
+
+def test_design_file_overrides(tmp_path):
+    cfg = tmp_path / "d.toml"
+    cfg.write_text("fc_hz = 20.0\n[board]\nresistor_series = 'E24'\n")
+    out = tmp_path / "b"
+    assert run(["build", "--alpha", "7700", "--config", str(cfg), "--out", str(out)])[0] == 0
+    rec = json.loads((out / "design.json").read_text())
+    assert rec["inputs"]["fc_hz"] == 20.0
+    assert {c["series"] for c in rec["components"] if c["kind"] == "R"} >= {"E24"}
+
+
+def test_missing_simulator_message(monkeypatch):
+    from circuitgen import spice
+    from circuitgen.errors import SimulatorMissing
+    monkeypatch.setenv("NGSPICE_LIBRARY_PATH", "/nonexistent/libngspice.so")
+    monkeypatch.setattr(spice, "_CANDIDATES", ())
+    monkeypatch.setattr(spice.ctypes.util, "find_library", lambda name: None)
+    with pytest.raises(SimulatorMissing) as e:
+        spice.find_library()
+    assert "apt-get install ngspice libngspice0" in str(e.value)
+    monkeypatch.setenv("PATH", "/nonexistent")
+    with pytest.raises(SimulatorMissing) as e:
+        spice.find_executable()
+    assert "apt-get install" in str(e.value)

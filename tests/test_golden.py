@@ -1,0 +1,87 @@
+"""netlists/ holds what `circuitgen build --alpha 7700 --fc 10 --out netlists`
+writes; regenerating it must give the same bytes."""
+
+from pathlib import Path
+
+import pytest
+
+from circuitgen.build import render
+from circuitgen.design import Design
+from circuitgen.spice import run_batch
+
+GOLDEN = Path(__file__).resolve().parent.parent / "netlists"
+
+
+def test_golden_netlists_byte_for_byte():
+    _, files = render(Design(alpha=7700.0, fc_hz=10.0))
+    on_disk = {p.name for p in GOLDEN.iterdir() if p.is_file()}
+    assert on_disk == set(files), "netlists/ and the build differ in their files"
+    for name, text in files.items():
+        data = text.encode("utf-8") if isinstance(text, str) else text
+        assert (GOLDEN / name).read_bytes() == data, (
+            f"netlists/{name} differs: regenerate with "
+            "`circuitgen build --alpha 7700 --fc 10 --out netlists` and review the diff")
+
+
+@pytest.mark.parametrize("name", ["board.cir", "bench.cir"])
+def test_netlists_run_in_plain_ngspice(ngspice, name):
+    """Each deck runs with `ngspice -b` alone, no Python around it; channel.cir
+    and models.lib are the include files both decks read."""
+    code, out = run_batch(GOLDEN / name)
+    assert code == 0, out
+    bad = [ln for ln in out.splitlines() if "error" in ln.lower() or "abort" in ln.lower()]
+    assert not bad, bad
+
+
+def _printed(out):
+    vals = {}
+    for ln in out.splitlines():
+        parts = ln.split()
+        if len(parts) >= 3 and parts[1] == "=":
+            try:
+                vals[parts[0].lower()] = float(parts[2].rstrip(","))
+            except ValueError:
+                pass
+    return vals
+
+
+def test_bench_deck_measures_the_design_in_plain_ngspice(ngspice):
+    """bench.cir, run by ngspice alone, measures α, fc and the bridge gain
+    within 1 % of the request (a check that needs no Python)."""
+    code, out = run_batch(GOLDEN / "bench.cir")
+    vals = _printed(out)
+    assert abs(vals["alpha"] / 7700 - 1) < 0.01, vals
+    assert abs(vals["bridge_gain"] / 2000 - 1) < 0.01
+    assert abs(vals["fc_strain"] / 10 - 1) < 0.01
+    assert abs(vals["fc_force"] / 10 - 1) < 0.01
+    # unity sensitivities (Eq. 26) by hand: POS per bridge volt = A_v / (S_s·G_dV(0))
+    assert abs(vals["pos_per_bridge_volt"] / (2000 / 0.3633) - 1) < 0.01
+    assert abs(vals["g_h"] / (1 / (26e-3 / 38e-9 * 1e-6)) - 1) < 0.01
+
+
+def test_board_operating_point_in_plain_ngspice(ngspice, tmp_path):
+    """The board with gauges and sensors attached converges and its DC levels
+    are the hand-computed ones: SGEXC = 5 V, bridge nodes at 2.5 V, outputs 0."""
+    deck = tmp_path / "op.cir"
+    text = (GOLDEN / "board.cir").read_text().replace(".include ", f".include {GOLDEN}/")
+    text = text.replace(".end\n", "")
+    lines = [text]
+    for ch in (1, 2):
+        lines += [f"RG1_{ch} SGP_{ch} 0 350", f"RG2_{ch} SGEXC_{ch} SGN_{ch} 350",
+                  f"CS_{ch} FSENSE_{ch} 0 30n", f"VR_{ch} REF_{ch} 0 0"]
+    lines += [".end", ""]
+    deck.write_text("\n".join(lines))
+    code, out = run_batch(deck)
+    assert code == 0, out
+    vals = {}
+    for ln in out.splitlines():  # the operating-point listing: "node value"
+        parts = ln.split()
+        if len(parts) == 2:
+            try:
+                vals[parts[0].lower()] = float(parts[1])
+            except ValueError:
+                pass
+    for ch in (1, 2):
+        assert abs(vals[f"sgexc_{ch}"] - 5.0) < 0.01, vals
+        assert abs(vals[f"sgp_{ch}"] - 2.5) < 0.01 and abs(vals[f"sgn_{ch}"] - 2.5) < 0.01
+        assert abs(vals[f"pos_{ch}"]) < 1e-3
