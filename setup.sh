@@ -9,8 +9,12 @@ cd "$(dirname "$0")"
 have_ngspice() {
   command -v ngspice >/dev/null 2>&1 || return 1
   [ -n "${NGSPICE_LIBRARY_PATH:-}" ] && [ -e "$NGSPICE_LIBRARY_PATH" ] && return 0
-  ls /usr/lib/*/libngspice.so.0 /usr/lib/libngspice.so.0 /usr/local/lib/libngspice.so* \
-     >/dev/null 2>&1
+  local lib
+  for lib in /usr/lib/*/libngspice.so.0 /usr/lib/libngspice.so.0 /usr/lib64/libngspice.so.0 \
+             /usr/local/lib/libngspice.so.0 /usr/local/lib/libngspice.so; do
+    [ -e "$lib" ] && return 0
+  done
+  return 1
 }
 
 if ! have_ngspice; then

@@ -5,6 +5,7 @@ import json
 
 from . import __version__
 from .bom import bom_csv, component_records
+from .budget import budget
 from .design import SOURCES, validate
 from .netlist import (BENCH_FILE, BOARD_FILE, CHANNEL_FILE, MODELS_FILE, bench_text,
                       board_text, channel_text, models_text, part_objects)
@@ -32,6 +33,7 @@ def design_record(syn):
             "pos_scale_m_per_v": d.plant.dc_gain_m_per_v,
         },
         "realized": syn.realized,
+        "noise_budget": budget(syn),
         "parts": {p.name: {k: v for k, v in dataclasses.asdict(p).items()}
                   for p in part_objects(d)},
         "components": component_records(syn.circuit),

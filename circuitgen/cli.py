@@ -105,6 +105,18 @@ def _report_build(syn, files, out, stream):
         v = r[key]
         print(f"  {label:<12} {v['requested']:>10.5g} {v['unit']:<3} "
               f"{v['realized']:>10.5g} {v['unit']:<3} {v['error_pct']:>+8.3f}%", file=stream)
+    from .budget import GROUP_OF, budget
+    b = budget(syn)
+    pm = 1e12 * syn.design.plant.dc_gain_m_per_v
+    w = b["at_100hz"]
+    top = next(k for k in b["sources_rms_v"] if GROUP_OF[k] != "bridge")
+    print(f"  noise at POS, board alone, 100 Hz: bridge (sensor) "
+          f"{w['bridge_v_per_rthz'] * pm:.3g} pm/√Hz, circuit {w['circuit_v_per_rthz'] * pm:.3g} "
+          f"pm/√Hz: the circuit adds {w['circuit_adds_pct']:.3g} %", file=stream)
+    print(f"  over {b['band_hz'][0]:g} Hz to {b['band_hz'][1]:g} Hz: bridge "
+          f"{b['displacement_rms_m']['bridge (sensor)'] * 1e12:.3g} pm RMS, circuit "
+          f"{b['displacement_rms_m']['circuit'] * 1e12:.3g} pm RMS (adds "
+          f"{b['circuit_adds_pct']:.3g} %; largest: {top})", file=stream)
     n = len(syn.circuit.components)
     print(f"  {n} components per channel; files: {' '.join(files)}", file=stream)
 
