@@ -69,7 +69,27 @@ def parser():
                    help="± supply rails in volts (default 15)")
     b.add_argument("--out", metavar="DIR", default="build",
                    help="output folder (default build/)")
+    b.add_argument("--no-verify", action="store_true",
+                   help="skip circuitgen verify after the build")
+    v = sub.add_parser("verify", help="prove a built board in ngspice",
+                       description="Simulate the board of DIR in ngspice (AC, transient, "
+                                   "noise) against python-control and the paper; print a "
+                                   "table, write DIR/verify.json; exit 1 if a check fails.")
+    v.add_argument("dir", nargs="?", default="build", metavar="DIR",
+                   help="build folder (default build/)")
     return p
+
+
+def _verify(out, stdout, stderr):
+    from .verify import table, verify
+    res = verify(out, progress=lambda m: print(m, file=stderr, flush=True))
+    print(table(res), file=stdout)
+    n_fail = sum(not c.passed for c in res.checks)
+    t = res.timing
+    print(f"verify: {len(res.checks)} checks, {n_fail} failed; {t['total_s']:.1f} s "
+          f"({t['ngspice_s']:.1f} s in ngspice, {t['runs']} runs); {out}/verify.json",
+          file=stdout)
+    return ExitStatus.OK if res.passed else ExitStatus.CHECK_FAILED
 
 
 def _design(args):
@@ -130,6 +150,10 @@ def main(argv=None, stdout=None, stderr=None):
             from .build import build
             syn, files = build(_design(args), args.out)
             _report_build(syn, files, args.out.rstrip("/"), stdout)
+            if not args.no_verify:
+                return _verify(args.out.rstrip("/"), stdout, stderr)
+        elif args.command == "verify":
+            return _verify(args.dir.rstrip("/"), stdout, stderr)
         return ExitStatus.OK
     except (ParameterError, DesignFileError) as exc:
         if args.traceback:

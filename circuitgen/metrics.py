@@ -39,6 +39,7 @@ HALF_POWER = 1.0 / math.sqrt(2.0)
 _F_LO_HZ = 1e-3
 _F_HI_HZ = 1e6
 _N_GRID = 6001          # 750 points a decade over 1 mHz … 1 MHz
+_FLAT = 1.0 + 1e-9      # a "peak" no higher than this above DC is rounding, not a peak
 
 
 @dataclass(frozen=True)
@@ -100,11 +101,12 @@ class _Mag:
             raise ValueError("a SISO transfer function is needed")
         self.num = np.asarray(sys.num[0][0], dtype=float)
         self.den = np.asarray(sys.den[0][0], dtype=float)
-        dc = abs(self._eval(np.array([0.0]))[0])
-        if not (dc > 0 and math.isfinite(dc)):
+        n0, d0 = self.num[-1], self.den[-1]
+        if d0 == 0 or n0 == 0:
             raise ValueError("the response has no finite, non-zero DC value "
-                             f"(|G(0)| = {dc!r}); it cannot be normalised")
-        self.dc = dc
+                             f"(numerator {n0!r}, denominator {d0!r} at s = 0); "
+                             "it cannot be normalised")
+        self.dc = abs(n0 / d0)
 
     def _eval(self, f_hz):
         s = 2j * math.pi * np.asarray(f_hz, dtype=float)
@@ -140,7 +142,7 @@ def _peak(mag, f_lo, f_hi):
     f = _grid(f_lo, f_hi)
     m = mag(f)
     i = int(np.argmax(m))
-    if i == 0 and m[0] <= 1.0:
+    if i == 0 and m[0] <= _FLAT:
         # decreasing from DC: the largest value is the DC value itself
         return 0.0, 1.0
     lo, hi = f[max(i - 1, 0)], f[min(i + 1, len(f) - 1)]
@@ -151,7 +153,7 @@ def _peak(mag, f_lo, f_hi):
     mp = float(mag(np.array([fp]))[0])
     if mp < m[i]:                       # never worse than the grid point
         fp, mp = float(f[i]), float(m[i])
-    if mp <= 1.0:
+    if mp <= _FLAT:
         return 0.0, 1.0
     return fp, mp
 

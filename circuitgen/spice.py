@@ -10,6 +10,7 @@ import ctypes.util
 import logging
 import os
 import shutil
+import re
 import subprocess
 from pathlib import Path
 
@@ -23,6 +24,9 @@ __all__ = ["INSTALL_HINT", "find_library", "find_executable", "Ngspice", "run_ba
 INSTALL_HINT = ("install ngspice 39 and its shared library: "
                 "sudo apt-get install ngspice libngspice0 (Debian/Ubuntu), "
                 "or set NGSPICE_LIBRARY_PATH to libngspice.so")
+
+_FATAL = re.compile(r"^\s*(error\b|fatal)|timestep too small|singular matrix|"
+                    r"aborted|no convergence|simulation interrupted", re.IGNORECASE)
 
 _CANDIDATES = ("/usr/lib/x86_64-linux-gnu/libngspice.so.0",
                "/usr/lib/aarch64-linux-gnu/libngspice.so.0",
@@ -88,27 +92,36 @@ class Ngspice:
         name: numpy array}); complex vectors stay complex.
         """
         ng = self._ng
+        failed = None
         try:
             ng.destroy()
             ng.load_circuit(netlist)
             before = set(ng.plot_names)
-            ng.run()
+            try:
+                ng.run()
+            except Exception as exc:
+                # PySpice 1.5 takes every stderr line that is not a
+                # "Warning:" as an error, ngspice's "Note: ... gmin stepping"
+                # included: judge by ngspice's own words and by the data.
+                failed = exc
+            log = list(ng.stdout.splitlines()) + list(ng.stderr.splitlines())
             names = [n for n in reversed(ng.plot_names) if n not in before and n != "const"]
             plots = []
             for name in names:
                 plot = ng.plot(None, name)
                 plots.append((name, {k: np.asarray(v._data) for k, v in plot.items()}))
         except Exception as exc:  # PySpice raises NameError and its own types
-            out = (ng.stdout or "") + (ng.stderr or "") if hasattr(ng, "stdout") else ""
-            lines = [ln for ln in out.splitlines() if "rror" in ln or "singular" in ln
-                     or "converge" in ln]
-            why = lines[0].strip() if lines else f"{type(exc).__name__}: {exc}"
-            raise SimulationError(f"ngspice failed: {why}") from None
+            raise SimulationError(f"ngspice failed on the netlist: {type(exc).__name__}: "
+                                  f"{str(exc).strip()[:200]}") from None
         finally:
             try:
                 ng.remove_circuit()
             except Exception:
                 pass
+        bad = [ln.strip() for ln in log if _FATAL.search(ln)]
+        if bad or (failed is not None and not plots):
+            why = bad[0] if bad else f"{type(failed).__name__}: {failed}"
+            raise SimulationError(f"ngspice failed: {why}")
         if not plots:
             raise SimulationError("ngspice ran no analysis (check the netlist's analysis lines)")
         return plots

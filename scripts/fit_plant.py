@@ -85,12 +85,13 @@ def figures(d, reading="peak"):
     return np.array([m.resonance_hz, damp, m.bandwidth_hz, m.min_damping_ratio])
 
 
-def fit(sigma, reading="peak", starts=((2400, 1200, 0.01), (3000, 1500, 0.03))):
+def fit(sigma, reading="peak",
+        starts=((2400, 1200, 0.01), (3000, 1500, 0.03), (2500, 1250, 0.008))):
     """Weighted least squares from a few starts; returns (params, figures, cost)."""
     best = None
     for s in starts:
         res = least_squares(lambda x: (figures(design(*_params(x)), reading) - TARGET) / sigma,
-                            _x(*s), diff_step=1e-5, xtol=1e-12, ftol=1e-12, gtol=1e-12)
+                            _x(*s), diff_step=1e-3, xtol=1e-12, ftol=1e-12, gtol=1e-12)
         if best is None or res.cost < best.cost:
             best = res
     p = _params(best.x)
@@ -122,9 +123,16 @@ def print_fit(title, p, figs, reading="peak"):
     return a_opt, xi_opt
 
 
-def iff_relations():
+def iff_relations(rec):
     """Why no single mode meets all four figures (Preumont's IFF relations)."""
     print("\n## IFF root-locus relations")
+    fp, fz, z = rec
+    d = design(*rec)
+    a_opt, xi_opt = ideal.optimal_alpha(d)
+    print(f"   recommended plant: Preumont ξ_max = (ω_p − ω_z)/(2 ω_z) = {(fp - fz) / (2 * fz):.4f} "
+          f"at α* = {ideal.alpha_iff_formula(d):.4g} 1/s; exact model (ζ, HV pole, filters) "
+          f"ξ = {xi_opt:.4f} at α* = {a_opt:.4g} 1/s; at α = 7700 1/s ξ = "
+          f"{ideal.min_damping(d, ALPHA):.4f}")
     r = 1 + 2 * TARGET[3]                         # ξ_max = (ω_p − ω_z)/(2 ω_z)
     wp = ALPHA * r ** 1.5                          # α* = ω_p (ω_z/ω_p)^{3/2}
     fp, fz = wp / (2 * math.pi), wp / r / (2 * math.pi)
@@ -153,6 +161,25 @@ def iff_relations():
           f"open-loop peak only {m.resonance_peak_db:.2f} dB, damping "
           f"{m.damping_peak_db:.2f} dB (peak) / {m.damping_at_resonance_db:.2f} dB (at f_r), "
           f"bandwidth {m.bandwidth_hz:.1f} Hz")
+
+
+def loop_gain_free():
+    """A fourth free parameter, a loop-gain scale κ (α_eff = κ · 7700 1/s):
+    tests whether a different normalisation of the paper's α would reconcile
+    the four figures (it does not)."""
+    def res(x):
+        m = metrics.loop_metrics(design(*_params(x[:3])), ALPHA * math.exp(x[3]))
+        f = np.array([m.resonance_hz, m.damping_peak_db, m.bandwidth_hz, m.min_damping_ratio])
+        return (f - TARGET) / SIGMA
+    r = least_squares(res, np.r_[_x(2400, 1200, 0.01), 0.0], diff_step=1e-3,
+                      xtol=1e-12, ftol=1e-12, gtol=1e-12)
+    p, kappa = _params(r.x[:3]), math.exp(r.x[3])
+    f = res(r.x) * SIGMA + TARGET
+    print("\n## Loop gain also free (α_eff = κ · 7700 1/s), recommended σ")
+    print(f"   resonance_hz = {p[0]:.4g} Hz, zero_hz = {p[1]:.4g} Hz, damping_ratio = {p[2]:.4g}, "
+          f"κ = {kappa:.4f} (α_eff = {kappa * ALPHA:.4g} 1/s)")
+    for name, u, t, v in zip(NAMES, UNITS, TARGET, f):
+        print(f"   {name:<18}{_fmt(t, u):>14}{_fmt(v, u):>14}{100 * (v / t - 1):>+9.1f}%")
 
 
 def main(argv=None):
@@ -189,7 +216,8 @@ def main(argv=None):
             q, f, _ = fit(np.array([50, 0.5, 50, sx]))
             print(f"   {sx:>8g}{q[0]:>9.1f}{q[1]:>9.1f}{q[2]:>8.4f}{f[0]:>9.1f}"
                   f"{f[1]:>7.2f}{f[2]:>9.1f}{f[3]:>8.4f}")
-        iff_relations()
+        iff_relations(rec)
+        loop_gain_free()
 
     fp, fz, z = rec
     print("\n## Recommended default plant (4 significant figures)")
