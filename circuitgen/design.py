@@ -30,9 +30,9 @@ __all__ = ["Plant", "ForceSensor", "StrainBridge", "Board", "Tolerances",
 class Plant:
     """Single-mode stage model driven from the HV amplifier's input (DRIVE)."""
 
-    resonance_hz: float = 2400.0            # §2: y-axis first resonance
-    zero_hz: float = 1200.0                 # Eq. 21, ω_z = ω_p/2 (FACTS model)
-    damping_ratio: float = 0.01             # §1: "usually in the order of 0.01"
+    resonance_hz: float = 2424.0            # §2, §6 fit: docs/plant-fit.md
+    zero_hz: float = 1229.0                 # Eq. 21 ω_z < ω_p; fit: docs/plant-fit.md
+    damping_ratio: float = 0.008394         # §1 "order of 0.01"; fit: docs/plant-fit.md
     dc_gain_m_per_v: float = 1.0e-6         # §2: 10 µm over 200 V × PDL200 gain 20
     hv_gain: float = 20.0                   # §2: PiezoDrive PDL200, gain 20 V/V
     hv_bandwidth_hz: float = 22e3           # §2: ≈22 kHz into 330 nF
@@ -118,9 +118,9 @@ class Design:
 #: Where each default comes from, for the docs and design.json.
 SOURCES = {
     "fc_hz": "§5: f_c = 10 Hz, force-sensor phase error < 0.5° there",
-    "plant.resonance_hz": "§2: y-axis first resonance 2.4 kHz",
-    "plant.zero_hz": "Eq. 21: ω_z = √(k_l/M) < ω_p; ω_z = ω_p/2 (normalised model of FACTS.md)",
-    "plant.damping_ratio": "§1: damping ratio usually of the order of 0.01",
+    "plant.resonance_hz": "§2 (2.4 kHz resonance), fitted with §6/Fig. 12–13 at α = 7700, fc = 10 Hz: docs/plant-fit.md",
+    "plant.zero_hz": "Eq. 21 (ω_z = √(k_l/M) < ω_p), fitted: docs/plant-fit.md",
+    "plant.damping_ratio": "§1 (order of 0.01), fitted to the 33 dB damping of §6: docs/plant-fit.md",
     "plant.dc_gain_m_per_v": "§2: 10 µm range over 200 V, PDL200 gain 20 → 1 µm per volt at DRIVE (assumed; Fig. 3 is not in the text)",
     "plant.hv_gain": "§2: PiezoDrive PDL200, gain 20 V/V",
     "plant.hv_bandwidth_hz": "§2: ≈22 kHz bandwidth into the 330 nF actuator",

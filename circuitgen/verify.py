@@ -152,6 +152,12 @@ def _path_errors(f, sim, ideal_resp, passband):
 
 
 # --------------------------------------------------------------------------
+def _realization_limit(d):
+    """% within which α and f_c are realized: 1 % with E96 (the build's
+    promise), 3 % with E24 (its steps are four times coarser)."""
+    return 1.0 if d.board.resistor_series == "E96" else 3.0
+
+
 def _stage_checks(sim, out, syn, res):
     d = syn.design
     add = res.checks.append
@@ -165,8 +171,9 @@ def _stage_checks(sim, out, syn, res):
     alpha_meas = float(np.median(np.abs(h[(f >= 1) & (f <= 1e3)]) * 2 * np.pi * f[(f >= 1) & (f <= 1e3)]))
     add(Check("AC stages", "integrator α (1 Hz–1 kHz)", alpha_meas, 0.01, "1/s", "info", a,
               "measured |DRIVE/(REF−POS)|·ω"))
-    add(Check("AC stages", "integrator α error", abs(alpha_meas / a - 1) * 100, 1.0, "%",
-              why="E-series realization (≤ 1 % with E96) plus finite A_ol"))
+    lim = _realization_limit(d)
+    add(Check("AC stages", "integrator α error", abs(alpha_meas / a - 1) * 100, lim, "%",
+              why="E-series realization (≤ 1 % with E96, ≤ 3 % with E24) plus finite A_ol"))
     add(Check("AC stages", "integrator |H| error 0.01 Hz–100 kHz", float(e_db.max()), 0.15, "dB",
               why="realization ≤ 1 % (0.09 dB) plus the A_ol leak below 0.01 Hz"))
     add(Check("AC stages", "integrator phase error 0.01 Hz–100 kHz", float(e_ph.max()), 3.0, "°",
@@ -201,8 +208,9 @@ def _stage_checks(sim, out, syn, res):
     lf = np.log(f)
     fc = math.exp(lf[i] - r[i] * (lf[i + 1] - lf[i]) / (r[i + 1] - r[i]))
     res.figures["fc_measured_hz"] = fc
-    add(Check("AC stages", "crossover fc error", abs(fc / d.fc_hz - 1) * 100, 1.0, "%",
-              reference=d.fc_hz, why="E96 × E12 product within 1 %"))
+    add(Check("AC stages", "crossover fc error", abs(fc / d.fc_hz - 1) * 100,
+              _realization_limit(d), "%", reference=d.fc_hz,
+              why="R × C from the series: within 1 % with E96, 3 % with E24"))
     s = (fl + fh)[(f >= 0.01) & (f <= 1e4)]
     flat = float(_db(s).max() - _db(s).min())
     add(Check("AC stages", "|F_H + F_L| flatness 0.01 Hz–10 kHz", flat, 0.05, "dB",
@@ -253,9 +261,13 @@ def _response_metrics(f, h_ol, h_cl):
     below = np.where(cl < 1 / math.sqrt(2))[0]
     k = int(below[0])
     bw = math.exp(np.interp(-3.0103, [_db(cl[k]), _db(cl[k - 1])], [lf[k], lf[k - 1]]))
+    # "damped by 33 dB" (§6) is read as the open-loop peak over the closed-
+    # loop peak, both relative to DC (docs/plant-fit.md); the level at the
+    # resonance frequency is kept too.
     return {"resonance_hz": fpk, "open_loop_peak_db": ol_pk, "closed_loop_at_resonance_db": cl_at,
-            "closed_loop_peak_db": float(_db(cl).max()), "damping_db": ol_pk - cl_at,
-            "damping_peak_to_peak_db": ol_pk - float(_db(cl).max()), "bandwidth_hz": bw}
+            "closed_loop_peak_db": float(_db(cl).max()),
+            "damping_db": ol_pk - float(_db(cl).max()),
+            "damping_at_resonance_db": ol_pk - cl_at, "bandwidth_hz": bw}
 
 
 def _loop_checks(sim, out, syn, res):

@@ -12,6 +12,9 @@ from circuitgen.series import SERIES
 
 
 def run(argv):
+    if argv and argv[0] == "build" and "--verify" not in argv:
+        argv = argv + ["--no-verify"]          # verify has its own tests
+    argv = [a for a in argv if a != "--verify"]
     out, err = io.StringIO(), io.StringIO()
     code = main(argv, stdout=out, stderr=err)
     return code, out.getvalue(), err.getvalue()

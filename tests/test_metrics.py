@@ -7,7 +7,6 @@ from dataclasses import replace
 import control
 import numpy as np
 import pytest
-from scipy.optimize import minimize_scalar
 
 from circuitgen import ideal, metrics
 from circuitgen.design import Design

@@ -1,0 +1,102 @@
+"""circuitgen verify on real builds: the paper's design and two others pass
+every check; verify.json carries every figure with its tolerance; bad
+folders and failing simulations give one-line errors."""
+
+import io
+import json
+
+import pytest
+
+from circuitgen.build import build
+from circuitgen.cli import main
+from circuitgen.design import Design
+
+
+def _run(argv):
+    out, err = io.StringIO(), io.StringIO()
+    code = main(argv, stdout=out, stderr=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module", params=[(7700.0, 10.0), (3000.0, 2.0), (12000.0, 30.0)],
+                ids=["paper-7700-10", "3000-2", "12000-30"])
+def verified(request, tmp_path_factory, ngspice):
+    alpha, fc = request.param
+    out = tmp_path_factory.mktemp("v") / "build"
+    code, stdout, err = _run(["build", "--alpha", str(alpha), "--fc", str(fc), "--out", str(out)])
+    return code, stdout, err, out, alpha, fc
+
+
+def test_every_check_passes(verified):
+    code, stdout, err, out, *_ = verified
+    rec = json.loads((out / "verify.json").read_text())
+    failed = [c["name"] for c in rec["checks"] if c["status"] == "FAIL"]
+    assert code == 0 and not failed, failed
+    assert "[1/4]" in err and "[4/4]" in err          # progress on the terminal
+    assert "PASS" in stdout
+
+
+def test_verify_json_states_every_tolerance(verified):
+    *_, out, alpha, fc = verified
+    rec = json.loads((out / "verify.json").read_text())
+    for c in rec["checks"]:
+        assert {"value", "limit", "unit", "status", "why", "kind"} <= set(c)
+        if c["kind"] != "info":
+            assert c["why"], c["name"]
+    groups = {c["group"] for c in rec["checks"]}
+    assert {"AC stages", "closed loop", "transient", "noise"} <= groups
+    f = rec["figures"]
+    # the measured crossover is the requested one (hand: within 1 %)
+    assert abs(f["fc_measured_hz"] / fc - 1) < 0.01
+    assert rec["timing"]["ngspice_s"] <= rec["timing"]["total_s"]
+
+
+def test_paper_design_reproduces_paper_scale(verified):
+    *_, out, alpha, fc = verified
+    if alpha != 7700.0:
+        pytest.skip("paper figures apply to the paper's design")
+    f = json.loads((out / "verify.json").read_text())["figures"]
+    cl = f["closed_loop"]["ngspice"]
+    assert abs(cl["resonance_hz"] / 2400 - 1) < 0.02
+    assert 1500 < cl["bandwidth_hz"] < 2100
+    n = f["closed_loop_noise"]
+    # Eq. 29 with the paper's 20 pm/√Hz is 0.112 nm: hand value
+    assert abs(n["formula_with_paper_20pm_m"] / 0.112e-9 - 1) < 0.01
+    assert 0.1e-9 < n["six_sigma_pp_m"] < 1.0e-9
+
+
+def test_verify_needs_a_design(tmp_path):
+    code, _, err = _run(["verify", str(tmp_path)])
+    assert code != 0
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "design.json" in lines[0]
+    assert not (tmp_path / "verify.json").exists()
+
+
+def test_verify_refuses_netlists_that_do_not_match(tmp_path):
+    out = tmp_path / "b"
+    build(Design(alpha=7700.0, fc_hz=10.0), out)
+    (out / "verify.json").write_text("{}")
+    ch = out / "channel.cir"
+    ch.write_text(ch.read_text().replace("59k", "60k"))
+    code, _, err = _run(["verify", str(out)])
+    assert code != 0
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "channel.cir" in lines[0] and "does not match" in lines[0]
+    assert (out / "verify.json").read_text() == "{}"
+
+
+def test_failing_simulation_is_one_line_and_writes_nothing(tmp_path, ngspice, monkeypatch):
+    """A deck ngspice rejects (a resistor without a value) stops verify with
+    one line naming ngspice, and verify.json is left as it was."""
+    out = tmp_path / "b"
+    build(Design(alpha=7700.0, fc_hz=10.0), out)
+    from circuitgen import verify as vmod
+    real = vmod.channel_bench
+    monkeypatch.setattr(vmod, "channel_bench",
+                        lambda *a, **k: real(*a, **k).replace(".end\n", "RBROKEN 1 2\n.end\n"))
+    code, _, err = _run(["verify", str(out)])
+    assert code == 3
+    lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith(("[", " "))]
+    assert len(lines) == 1 and "ngspice" in lines[0], err
+    assert not (out / "verify.json").exists()
