@@ -84,6 +84,11 @@ def _verify(out, stdout, stderr):
     from .verify import table, verify
     res = verify(out, progress=lambda m: print(m, file=stderr, flush=True))
     print(table(res), file=stdout)
+    noise = res.figures.get("closed_loop_noise", {})
+    top = list(noise.get("contributions_rms_m", {}).items())[:5]
+    if top:
+        print("largest contributions to the closed-loop position noise: " +
+              ", ".join(f"{k} {v * 1e12:.3g} pm" for k, v in top), file=stdout)
     n_fail = sum(not c.passed for c in res.checks)
     t = res.timing
     print(f"verify: {len(res.checks)} checks, {n_fail} failed; {t['total_s']:.1f} s "
@@ -148,7 +153,12 @@ def main(argv=None, stdout=None, stderr=None):
     try:
         if args.command == "build":
             from .build import build
-            syn, files = build(_design(args), args.out)
+            design = _design(args)
+            if not args.no_verify:            # say so before anything is written
+                from .spice import find_executable, find_library
+                find_library()
+                find_executable()
+            syn, files = build(design, args.out)
             _report_build(syn, files, args.out.rstrip("/"), stdout)
             if not args.no_verify:
                 return _verify(args.out.rstrip("/"), stdout, stderr)

@@ -507,6 +507,13 @@ def _noise_checks(sim, out, syn, res, fmin=0.1, fmax=100e3):
     add(Check("noise", "closed-loop σ / N_d·√((π/2)·f_c) (white strain noise through F_L)",
               sigma / first_order, 1.0, "×", "info", reference=first_order,
               why="above 1: the 1/f noise of the strain path and the force path's share"))
+    plots = sim.run(loop_bench(out, d, analyses=[f".noise v(POS) VREF dec 20 {fmin:g} {fmax:g} 1"]))
+    tot_pos = next(v for v in plots.values() if "onoise_total" in v)
+    sigma_pos = float(np.real(tot_pos["onoise_total"][0])) * d.plant.dc_gain_m_per_v
+    res.figures["closed_loop_noise"]["pos_sigma_m"] = sigma_pos
+    add(Check("noise", "closed-loop σ at POS / σ at the displacement", sigma_pos / sigma, 1.0,
+              "×", "info", why="POS is the estimate the loop holds still; the stage moves by "
+                               "the same noise within the loop's bandwidth"))
     # cross-check: .noise of gauge 1 / its density == .ac transfer == python-control
     g1 = tot.get("onoise_total_rgauge1")
     spec_g1 = np.real(sp["onoise_rgauge1"]) * um if "onoise_rgauge1" in sp else None

@@ -18,13 +18,28 @@ def _run(argv):
     return code, out.getvalue(), err.getvalue()
 
 
+_DONE = {}
+
+
+def _verified(tmp_path_factory, alpha, fc):
+    """build (which ends with verify) once per design."""
+    if (alpha, fc) not in _DONE:
+        out = tmp_path_factory.mktemp("v") / "build"
+        code, stdout, err = _run(["build", "--alpha", str(alpha), "--fc", str(fc),
+                                  "--out", str(out)])
+        _DONE[alpha, fc] = (code, stdout, err, out, alpha, fc)
+    return _DONE[alpha, fc]
+
+
 @pytest.fixture(scope="module", params=[(7700.0, 10.0), (3000.0, 2.0), (12000.0, 30.0)],
                 ids=["paper-7700-10", "3000-2", "12000-30"])
 def verified(request, tmp_path_factory, ngspice):
-    alpha, fc = request.param
-    out = tmp_path_factory.mktemp("v") / "build"
-    code, stdout, err = _run(["build", "--alpha", str(alpha), "--fc", str(fc), "--out", str(out)])
-    return code, stdout, err, out, alpha, fc
+    return _verified(tmp_path_factory, *request.param)
+
+
+@pytest.fixture(scope="module")
+def paper_verified(tmp_path_factory, ngspice):
+    return _verified(tmp_path_factory, 7700.0, 10.0)
 
 
 def test_every_check_passes(verified):
@@ -51,10 +66,8 @@ def test_verify_json_states_every_tolerance(verified):
     assert rec["timing"]["ngspice_s"] <= rec["timing"]["total_s"]
 
 
-def test_paper_design_reproduces_paper_scale(verified):
-    *_, out, alpha, fc = verified
-    if alpha != 7700.0:
-        pytest.skip("paper figures apply to the paper's design")
+def test_paper_design_reproduces_paper_scale(paper_verified):
+    *_, out, alpha, fc = paper_verified
     f = json.loads((out / "verify.json").read_text())["figures"]
     cl = f["closed_loop"]["ngspice"]
     assert abs(cl["resonance_hz"] / 2400 - 1) < 0.02
