@@ -51,8 +51,11 @@ def parser():
     p.add_argument("--traceback", action="store_true", help="show a traceback on error")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     b = sub.add_parser("build", help="synthesise the board and write its netlists",
-                       description="Write board.cir, channel.cir, models.lib, design.json "
-                                   "and bom.csv into DIR.")
+                       description="Write board.cir, channel.cir, bench.cir, models.lib, "
+                                   "design.json and bom.csv into DIR, then run circuitgen "
+                                   "verify on it (verify.json). Exit status: 0 all checks "
+                                   "pass, 1 a check fails, 2 bad input, 3 ngspice missing "
+                                   "or failing.")
     b.add_argument("--alpha", type=_float("alpha"), metavar="1/s",
                    help="integrator gain α of C(s) = α/s, in 1/s (rad/s); omitted: the "
                         "optimal IFF gain from the plant's root locus")

@@ -44,7 +44,7 @@ CHAR_EM = 0.6
 #: The ground net.
 GROUND = "0"
 
-_FS_PART, _FS_NET, _FS_RAIL, _FS_PIN, _FS_TITLE, _FS_NOTE = 10, 9, 8, 7, 12, 9
+_FS_PART, _FS_NET, _FS_RAIL, _FS_PIN, _FS_TITLE, _FS_NOTE = 11, 10, 9, 7.5, 13, 10
 _BLACK, _OFF, _NET, _RAIL, _TITLE = "black", "#808080", "#1a4f9c", "#9c1a1a", "#404040"
 _TITLES = dict(STAGES)
 
@@ -112,7 +112,9 @@ class Sheet:
 
     ``connections`` lists (net, xy) for every terminal of a circuit
     component on the sheet; ``grounds`` are the anchors of ground symbols,
-    ``ports`` (net, xy) the port circles, ``dots`` the junction dots.
+    ``ports`` (net, xy) the port circles, ``dots`` the junction dots,
+    ``bodies`` the part outlines and ``outlines`` the segments of the
+    off-board box.
     """
 
     name: str
@@ -125,6 +127,7 @@ class Sheet:
     ports: tuple
     dots: tuple
     bodies: tuple
+    outlines: tuple = ()
 
     @property
     def connections(self):
@@ -207,6 +210,8 @@ class _Drawer:
         self.drawn = []          # refs of circuit components placed
         self.hints = []          # (net, ref, index, dx, dy, halign, valign)
         self.offboard_items = []  # points of off-board geometry (for the box)
+        self.full = True          # False: a one-stage sheet (no stage titles)
+        self.outlines = []        # decoration lines (the off-board box)
 
     # -- primitives ------------------------------------------------------
     def _shape(self, *segments, zorder=None):
@@ -255,7 +260,8 @@ class _Drawer:
         self.d.add(elm.Dot(open=True, radius=0.12).at(xy))
         off = 0.22
         pos = {"left": ((-off, 0), "right", "center"), "right": ((off, 0), "left", "center"),
-               "up": ((0, off), "center", "bottom"), "down": ((0, -off), "center", "top")}
+               "up": ((0, off), "center", "bottom"), "down": ((0, -off), "center", "top"),
+               "upright": ((0.2, 0.1), "left", "bottom")}
         (dx, dy), ha, va = pos[side]
         self.ports.append((net, xy))
         self.text(net, _add(xy, dx, dy), ha, va, _FS_NET + 1, "port", _BLACK, net=net,
@@ -267,13 +273,19 @@ class _Drawer:
                                        direction, offboard))
         return xy
 
+    def title(self, s, xy):
+        """A stage title (only on the whole-channel sheet)."""
+        if self.full:
+            self.text(s, xy, "left", "bottom", _FS_TITLE, "title", _TITLE)
+
     def hint(self, net, comp, index, dx, dy, halign, valign):
         """Prefer to name ``net`` beside ``comp``'s terminal ``index``."""
         self.hints.append((net, comp.ref, index, dx, dy, halign, valign))
 
     # -- symbols ---------------------------------------------------------
-    def passive(self, comp, p0, p1, side, offboard=False, label=None):
-        """A resistor or capacitor from ``p0`` (terminal 0) to ``p1``."""
+    def passive(self, comp, p0, p1, side, offboard=False, label=None, note=None):
+        """A resistor or capacitor from ``p0`` (terminal 0) to ``p1``,
+        labelled on ``side``; ``note`` is a small grey line under the label."""
         p0, p1 = _pt(*p0), _pt(*p1)
         cls = elm.Resistor if comp.kind == "R" else elm.Capacitor
         e = cls().endpoints(p0, p1)
@@ -294,23 +306,29 @@ class _Drawer:
             self.offboard_items.extend(poly)
         else:
             self.drawn.append(comp.ref)
-        lines = [comp.label] if label is None else label
+        lines = [comp.label] if label is None else list(label)
+        sizes = [_FS_NET if offboard else _FS_PART] * len(lines)
+        if note:
+            lines.append(note)
+            sizes.append(_FS_RAIL)
         off = 0.4
         pos = {"above": ((0, off), "center", "bottom"), "below": ((0, -off), "center", "top"),
                "left": ((-off, 0), "right", "center"), "right": ((off, 0), "left", "center")}
         (dx, dy), ha, va = pos[side]
         h = _FS_PART / PT_PER_UNIT * 1.15
         n = len(lines)
-        for i, s in enumerate(lines):
+        for i, (s, fs) in enumerate(zip(lines, sizes)):
             if va == "center":
                 y = c[1] + dy + h * ((n - 1) / 2 - i)
             elif va == "bottom":
                 y = c[1] + dy + h * (n - 1 - i)
             else:
                 y = c[1] + dy - h * i
-            t = self.text(s, (c[0] + dx, y), ha, va, _FS_PART,
-                          "offboard" if offboard else "component",
-                          _OFF if offboard else _BLACK, ref=None if offboard else comp.ref)
+            main = i == 0 and not offboard
+            t = self.text(s, (c[0] + dx, y), ha, va, fs,
+                          "offboard" if offboard else ("component" if main else "note"),
+                          _OFF if offboard else (_BLACK if main else _TITLE),
+                          ref=comp.ref if main else None)
             if offboard:
                 b = t.box
                 self.offboard_items.extend([(b[0], b[1]), (b[2], b[3])])
@@ -454,8 +472,8 @@ def _stage_force_buffer(dr, o):
     vf = dr.net_of(amp, "OUT")
     x, y = o
     if fs in PORTS:
-        dr.port(fs, (x, y), "up")
-        sx = x - 3.0
+        dr.port(fs, (x, y), "upright")
+        sx = x - 3.4
         dr.wire(fs, (x, y), (sx, y), offboard=True)
         cs = dr.design.force.capacitance_f if dr.design is not None else None
         lines = ["force sensor"] + ([eng(cs, "F")] if cs else []) + ["off board"]
@@ -468,9 +486,8 @@ def _stage_force_buffer(dr, o):
     pos = dr.part(amp, (x + 4, y - 0.5), top="+")
     dr.wire(fs, (x, y), node, pos["+IN"])
     out = _follower_loop(dr, vf, pos, below=True)
-    dr.hint(vf, amp, 2, 0.12, 0.08, "left", "bottom")
-    dr.text(_TITLES["force_buffer"], (x + 1.0, y + 2.1), "left", "bottom", _FS_TITLE,
-            "title", _TITLE)
+    dr.hint(vf, amp, 2, 0.12, 0.12, "left", "bottom")
+    dr.title(_TITLES["force_buffer"], (x + 1.0, y + 2.1))
     return {}, {vf: out}
 
 
@@ -486,10 +503,10 @@ def _stage_bridge(dr, o):
     # ports and on-board bridge completion
     pe, pp, pn = (x, y + 5), (x, y + 2), (x, y - 2)
     for net, p in ((sgexc, pe), (sgp, pp), (sgn, pn)):
-        dr.port(net, p, "up")
+        dr.port(net, p, "upright")
     cx = x + 4.5
-    dr.passive(d1, (cx, y + 5), (cx, y + 2), "left")
-    dr.passive(d2, (cx, y - 2), (cx, y - 4), "left")
+    dr.passive(d1, (cx, y + 5), (cx, y + 2), "left", note="dummy gauge")
+    dr.passive(d2, (cx, y - 2), (cx, y - 4), "left", note="dummy gauge")
     if d2.nodes[1] == GROUND:
         dr.ground((cx, y - 4))
     dr.wire(sgexc, pe, (cx, y + 5))
@@ -504,7 +521,7 @@ def _stage_bridge(dr, o):
     dr.ground((x - 0.5, ye - 2))
     epos = dr.part(exc, (x + 1, ye - 0.5), top="+")
     dr.wire(vref, rpos["OUT"], cnode, epos["+IN"])
-    dr.hint(vref, ref, 1, 0.12, 0.08, "left", "bottom")
+    dr.hint(vref, ref, 1, 0.12, 0.12, "left", "bottom")
     out, neg = epos["OUT"], epos["-IN"]
     corner = (cx, ye - 2.5)
     dr.wire(sgexc, out, (cx, out[1]), corner, (cx, y + 5))
@@ -512,7 +529,7 @@ def _stage_bridge(dr, o):
     # off-board gauges
     g = dr.design.strain.gauge_ohm if dr.design is not None else None
     val = [eng(g, "Ω")] if g else []
-    gx2, gx1 = x - 4, x - 2
+    gx2, gx1 = x - 4, x - 1.7
     dr.wire(sgexc, pe, (gx2, pe[1]), offboard=True)
     dr.wire(sgn, pn, (gx2, pn[1]), offboard=True)
     dr.offboard("gauge 2", "R", (sgexc, sgn), (gx2, pe[1]), (gx2, pn[1]), "left",
@@ -521,8 +538,7 @@ def _stage_bridge(dr, o):
     dr.offboard("gauge 1", "R", (sgp, GROUND), (gx1, pp[1]), (gx1, y + 0.2), "left",
                 ["gauge 1"] + val)
     dr.ground((gx1, y + 0.2), offboard=True)
-    dr.text(_TITLES["bridge"], (x - 5.6, ye + 1.75), "left", "bottom", _FS_TITLE, "title",
-            _TITLE)
+    dr.title(_TITLES["bridge"], (x - 5.6, ye + 1.75))
     return {}, {sgp: (cx, y + 2), sgn: (cx, y - 2)}
 
 
@@ -540,12 +556,11 @@ def _stage_bridge_amp(dr, o):
         dr.passive(rg, a, b, "left")
         dr.wire(rg.nodes[0], pos["RG1"], a)
         dr.wire(rg.nodes[1], b, pos["RG2"])
-        dr.hint(rg.nodes[0], ina, 2, -0.1, 0.08, "right", "bottom")
-        dr.hint(rg.nodes[1], ina, 3, -0.1, -0.08, "right", "top")
+        dr.hint(rg.nodes[0], ina, 2, -0.1, 0.12, "right", "bottom")
+        dr.hint(rg.nodes[1], ina, 3, -0.1, -0.12, "right", "top")
     sg = dr.net_of(ina, "OUT")
-    dr.hint(sg, ina, 5, 0.12, 0.08, "left", "bottom")
-    dr.text(_TITLES["bridge_amp"], (x - 0.9, y + 3.35), "left", "bottom", _FS_TITLE, "title",
-            _TITLE)
+    dr.hint(sg, ina, 5, 0.12, 0.12, "left", "bottom")
+    dr.title(_TITLES["bridge_amp"], (x - 0.9, y + 3.35))
     return ({dr.net_of(ina, "+IN"): pos["+IN"], dr.net_of(ina, "-IN"): pos["-IN"]},
             {sg: _add(pos["OUT"], 0, 0)})
 
@@ -596,11 +611,11 @@ def _gain(dr, prefix, o, title=None):
         dr.passive(rb, (x + 3, y), (x + 3, y - 2), "left")
         if rb.nodes[1] == GROUND:
             dr.ground((x + 3, y - 2))
-        pos = dr.part(amp, (x + 4.5, y - 0.5), top="+")
+        pos = dr.part(amp, (x + 5.5, y - 0.5), top="+")
         dr.wire(p, (x + 3, y), pos["+IN"])
         dst = dr.net_of(amp, "OUT")
         out = _follower_loop(dr, dst, pos, below=True)
-        dr.hint(p, ra, 1, 0.12, 0.08, "left", "bottom")
+        dr.hint(p, ra, 1, 0.12, 0.12, "left", "bottom")
         inp = (x, y)
     else:                                                     # follower
         pos = dr.part(amp, (x, y - 0.5), top="+")
@@ -608,7 +623,7 @@ def _gain(dr, prefix, o, title=None):
         dst = dr.net_of(amp, "OUT")
         out = _follower_loop(dr, dst, pos, below=True)
         inp = pos["+IN"]
-    dr.hint(dst, amp, 2, 0.12, 0.08, "left", "bottom")
+    dr.hint(dst, amp, 2, 0.12, 0.12, "left", "bottom")
     if title:
         dr.text(title, (x - 0.5, y + 2.6), "left", "bottom", _FS_TITLE, "title", _TITLE)
     return {src: inp}, {dst: out}
@@ -625,12 +640,11 @@ def _stage_filter(dr, x0, ya, yb):
     node = (x0 + 3.5, ya)
     dr.wire(xn, (x0 + 3, ya), node)
     dr.wire(c.nodes[1], (x0 + 3, yb), (x0 + 3.5, yb), node)
-    dr.hint(xn, r, 1, 0.12, 0.08, "left", "bottom")
-    dr.hint(a, r, 0, -0.12, 0.08, "right", "bottom")
-    dr.hint(b, c, 0, -0.12, 0.08, "right", "bottom")
-    dr.text("Complementary", (x0 - 0.3, ya + 2.0), "left", "bottom", _FS_TITLE, "title", _TITLE)
-    dr.text("filter F_L, F_H", (x0 - 0.3, ya + 1.6), "left", "bottom", _FS_TITLE, "title",
-            _TITLE)
+    dr.hint(xn, r, 1, 0.12, 0.12, "left", "bottom")
+    dr.hint(a, r, 0, -0.12, 0.12, "right", "bottom")
+    dr.hint(b, c, 0, -0.12, 0.12, "right", "bottom")
+    dr.title("Complementary", (x0 - 0.3, ya + 2.1))
+    dr.title("filter F_L, F_H", (x0 - 0.3, ya + 1.65))
     return {a: (x0, ya), b: (x0, yb)}, {xn: node}
 
 
@@ -675,8 +689,7 @@ def _stage_summing(dr, o):
     if ref_net in PORTS:
         dr.wire(ref_net, p_ref, (x + 5.5, y + 4))
         dr.port(ref_net, (x + 5.5, y + 4), "up")
-    dr.text(_TITLES["summing"], (x - 0.5, y + 4.6), "left", "bottom", _FS_TITLE, "title",
-            _TITLE)
+    dr.title(_TITLES["summing"], (x - 0.5, y + 4.6))
     return {xin: bpos["+IN"]}, {err: n5}
 
 
@@ -697,12 +710,11 @@ def _stage_integrator(dr, o):
     dr.wire(n, (x + 3, y), (x + 3, y + 2))
     dr.wire(drive, pos["OUT"], dn, (dn[0], y + 2))
     dr.hint(n, c, 0, -0.15, 0.0, "right", "center")
-    dr.hint(err, r, 0, 0.12, 0.08, "left", "bottom")
+    dr.hint(err, r, 0, 0.12, 0.12, "left", "bottom")
     if drive in PORTS:
         dr.wire(drive, dn, _add(dn, 1.0, 0))
         dr.port(drive, _add(dn, 1.0, 0), "right")
-    dr.text(_TITLES["integrator"], (x + 0.2, y + 3.3), "left", "bottom", _FS_TITLE, "title",
-            _TITLE)
+    dr.title(_TITLES["integrator"], (x + 0.2, y + 3.3))
     return {err: (x, y)}, {drive: dn}
 
 
@@ -713,8 +725,7 @@ def _stage_supply(dr, o):
         if c.nodes[0] not in rails:
             rails.append(c.nodes[0])
     x, y = o
-    dr.text(_TITLES["supply"], (x - 0.6, y + 1.0), "left", "bottom", _FS_TITLE, "title",
-            _TITLE)
+    dr.title(_TITLES["supply"], (x - 0.6, y + 1.0))
     for row, rail in enumerate(rails):
         yr = y - 3.2 * row
         group = [c for c in caps if c.nodes[0] == rail]
@@ -722,13 +733,11 @@ def _stage_supply(dr, o):
         dr.port(rail, (x, yr), "left")
         dr.wire(rail, (x, yr), *[(xi, yr) for xi in xs])
         for c, xi in zip(group, xs):
-            dr.passive(c, (xi, yr), (xi, yr - 1.5), "right")
+            parts = c.role.split(".")
+            note = f"at {parts[1]}" if len(parts) == 3 and parts[0] == "dec" else None
+            dr.passive(c, (xi, yr), (xi, yr - 1.5), "right", note=note)
             if c.nodes[1] == GROUND:
                 dr.ground((xi, yr - 1.5))
-            parts = c.role.split(".")
-            if len(parts) == 3 and parts[0] == "dec":
-                dr.text(f"at {parts[1]}", (xi + 0.4, yr - 1.12), "left", "center", _FS_RAIL,
-                        "note", _TITLE)
     return {}, {}
 
 
@@ -802,8 +811,7 @@ def _full(dr):
     en = next(iter(sm_out.values()), (xn[0] + 13, xn[1]))
     it_in, _ = _stage_integrator(dr, (en[0] + 1.0, en[1]))
     _join(dr, sm_out, it_in)
-    ymin = min(min(p[1] for w in dr.wires for p in (w.a, w.b)), yf - 6)
-    _stage_supply(dr, (xp + 1.0, ymin - 3.0))
+    _stage_supply(dr, (x0 + 7.0, yf + 0.5))
 
 
 def _stage_sheet(dr, key):
@@ -833,11 +841,11 @@ def _offboard_box(dr):
     ys = [p[1] for p in dr.offboard_items]
     x0, x1 = min(xs) - 0.35, max(xs) + 0.35
     y0, y1 = min(ys) - 0.35, max(ys) + 0.75
-    x1 = max(x1, -0.5) if dr.ports else x1
-    x1 = min(x1, -0.45)
+    x1 = min(x1, -0.45)       # left of the port column (x = 0)
     box = [_pt(x0, y0), _pt(x1, y0), _pt(x1, y1), _pt(x0, y1)]
     dr._shape(SegmentPoly(box, closed=True, color=_OFF, ls="--", lw=1))
-    dr.text("OFF BOARD (sensors)", (x0 + 0.15, y1 - 0.15), "left", "top", _FS_NOTE, "note",
+    dr.outlines.extend(zip(box, box[1:] + box[:1]))
+    dr.text("OFF BOARD", (x0 + 0.15, y1 - 0.15), "left", "top", _FS_NOTE, "note",
             _OFF)
 
 
@@ -870,7 +878,7 @@ def _name_nets(dr, external):
         if chosen is None:
             ux, uy = t.direction
             if abs(ux) >= abs(uy):
-                chosen = (t, 0.12 * ux, 0.08, "left" if ux > 0 else "right", "bottom")
+                chosen = (t, 0.12 * ux, 0.12, "left" if ux > 0 else "right", "bottom")
             else:
                 chosen = (t, 0.12, 0.1 * uy, "left", "bottom" if uy > 0 else "top")
         h, dx, dy, ha, va = chosen
@@ -927,10 +935,15 @@ def _verify(dr, cl, sheet_name, external):
 
 
 def _background(dr):
+    """A white sheet under everything, wide enough for the texts as a
+    browser's sans-serif font sets them (wider than schemdraw estimates)."""
     bb = dr.d.get_bbox()
+    x0, y0, x1, y1 = bb.xmin, bb.ymin, bb.xmax, bb.ymax
+    for t in dr.texts:
+        b = text_box(t.xy, t.text, t.fontsize * 1.2, t.halign, t.valign)
+        x0, y0, x1, y1 = min(x0, b[0]), min(y0, b[1]), max(x1, b[2]), max(y1, b[3])
     m = 0.4
-    box = [_pt(bb.xmin - m, bb.ymin - m), _pt(bb.xmax + m, bb.ymin - m),
-           _pt(bb.xmax + m, bb.ymax + m), _pt(bb.xmin - m, bb.ymax + m)]
+    box = [_pt(x0 - m, y0 - m), _pt(x1 + m, y0 - m), _pt(x1 + m, y1 + m), _pt(x0 - m, y1 + m)]
     dr._shape(SegmentPoly(box, closed=True, color="white", fill="white", lw=0), zorder=0)
 
 
@@ -963,10 +976,15 @@ def draw(circuit, stage=None, design=None, title=None):
     keys = [k for k, _ in STAGES]
     if stage is not None and stage not in keys:
         raise ValueError(f"unknown stage {stage!r}; stages: {', '.join(keys)}")
-    old_text = schemdraw.svgconfig.text
+    old = schemdraw.svgconfig.text, schemdraw.svgconfig.useBatik
+    # <text> elements (searchable, no font outlines needed) placed on the
+    # alphabetic baseline: dominant-baseline is not honoured by every
+    # renderer (librsvg ignores "hanging").
     schemdraw.svgconfig.text = "text"
+    schemdraw.svgconfig.useBatik = True
     try:
         dr = _Drawer(circuit, design)
+        dr.full = stage is None
         name = "schematic" if stage is None else f"schematic_{stage}"
         if stage is None:
             _full(dr)
@@ -996,19 +1014,19 @@ def draw(circuit, stage=None, design=None, title=None):
         _background(dr)
         svg = dr.d.get_imagedata("svg").decode("utf-8")
     finally:
-        schemdraw.svgconfig.text = old_text
+        schemdraw.svgconfig.text, schemdraw.svgconfig.useBatik = old
     if not svg.startswith("<?xml"):
         svg = '<?xml version="1.0" encoding="UTF-8"?>\n' + svg
     if not svg.endswith("\n"):
         svg += "\n"
     return Sheet(name, svg, tuple(dr.drawn), tuple(dr.terminals), tuple(dr.wires),
                  tuple(dr.texts), tuple(dr.grounds), tuple(dr.ports), dots,
-                 tuple(dr.bodies))
+                 tuple(dr.bodies), tuple(dr.outlines))
 
 
 def _legend(dr):
     bb = dr.d.get_bbox()
-    x, y = bb.xmax - 16.0, bb.ymin + 2.2
+    x, y = bb.xmax - 17.0, bb.ymax - 1.2
     dr.text("Legend", (x, y + 0.6), "left", "bottom", _FS_NOTE + 1, "note", _TITLE)
     dr.d.add(elm.Dot(open=True, radius=0.12).at(_pt(x + 0.2, y)))
     dr.text("port of the channel subcircuit (netlist name beside it)", (x + 0.6, y), "left",
