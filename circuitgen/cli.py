@@ -73,14 +73,29 @@ def parser():
     b.add_argument("--out", metavar="DIR", default="build",
                    help="output folder (default build/)")
     b.add_argument("--no-verify", action="store_true",
-                   help="skip circuitgen verify after the build")
+                   help="skip circuitgen verify (and the report) after the build")
+    b.add_argument("--no-report", action="store_true",
+                   help="skip circuitgen report after verify")
     v = sub.add_parser("verify", help="prove a built board in ngspice",
                        description="Simulate the board of DIR in ngspice (AC, transient, "
                                    "noise) against python-control and the paper; print a "
                                    "table, write DIR/verify.json; exit 1 if a check fails.")
     v.add_argument("dir", nargs="?", default="build", metavar="DIR",
                    help="build folder (default build/)")
+    r = sub.add_parser("report", help="write DIR/report.html: the design against the paper",
+                       description="Write DIR/report.html (self-contained, plots embedded) "
+                                   "and DIR/report/*.png; runs verify first if DIR has no "
+                                   "verify.json.")
+    r.add_argument("dir", nargs="?", default="build", metavar="DIR",
+                   help="build folder (default build/)")
     return p
+
+
+def _report(out, stdout, stderr):
+    from .report import report
+    path = report(out, progress=lambda m: print(m, file=stderr, flush=True))
+    print(f"report: {path}", file=stdout)
+    return ExitStatus.OK
 
 
 def _verify(out, stdout, stderr):
@@ -164,9 +179,14 @@ def main(argv=None, stdout=None, stderr=None):
             syn, files = build(design, args.out)
             _report_build(syn, files, args.out.rstrip("/"), stdout)
             if not args.no_verify:
-                return _verify(args.out.rstrip("/"), stdout, stderr)
+                status = _verify(args.out.rstrip("/"), stdout, stderr)
+                if not args.no_report:
+                    _report(args.out.rstrip("/"), stdout, stderr)
+                return status
         elif args.command == "verify":
             return _verify(args.dir.rstrip("/"), stdout, stderr)
+        elif args.command == "report":
+            return _report(args.dir.rstrip("/"), stdout, stderr)
         return ExitStatus.OK
     except (ParameterError, DesignFileError) as exc:
         if args.traceback:

@@ -14,7 +14,9 @@ GOLDEN = Path(__file__).resolve().parent.parent / "netlists"
 
 def test_golden_netlists_byte_for_byte():
     _, files = render(Design(alpha=7700.0, fc_hz=10.0))
-    on_disk = {p.name for p in GOLDEN.iterdir() if p.is_file()}
+    # verify.json and report.html are simulation results (with timings), checked
+    # by tolerance in their own tests, and not kept in netlists/
+    on_disk = {p.name for p in GOLDEN.iterdir() if p.is_file()} - {"verify.json", "report.html"}
     assert on_disk == set(files), "netlists/ and the build differ in their files"
     for name, text in files.items():
         data = text.encode("utf-8") if isinstance(text, str) else text

@@ -1,0 +1,650 @@
+"""circuitgen report: one self-contained HTML design report of a build folder.
+
+``report(DIR)`` writes ``DIR/report.html`` (every plot embedded as a base64
+PNG data URI, the schematic as inline SVG, no network needed) and the plots
+as ``DIR/report/*.png``. It shows, for the board of DIR:
+
+* each stage's Bode plot, ngspice against the ideal transfer function
+  (integrator α/s, bridge amplifier gain, strain path g_L·F_L, force path
+  g_H·F_H);
+* the open- and closed-loop frequency responses to displacement and to the
+  force-sensor voltage (paper Fig. 12);
+* the root locus over α with the design's α and the optimum marked (Fig. 13);
+* the noise densities of the strain path, the force path and the closed-loop
+  position with its cumulative RMS (Fig. 5, Eqs. 28–29) and the per-component
+  contributions;
+* the 130 Hz, 600 nm p-p triangle, open against closed loop (Fig. 15);
+* the schematic, the BOM and the verification table;
+* the paper's results beside this design's, each with its source.
+
+The design's figures in the tables are read from ``DIR/verify.json`` (run
+first if it is missing), so the report and the verification agree; the plots
+are simulated afresh with the same testbenches (:mod:`circuitgen.bench`).
+matplotlib is imported only when a report is made.
+"""
+
+import base64
+import csv
+import html
+import io
+import json
+import math
+import re
+import time
+from pathlib import Path
+
+import control
+import numpy as np
+
+from . import __version__, ideal
+from .bench import channel_bench, loop_bench
+from .build import BOM_FILE, DESIGN_FILE
+from .output import write_atomic
+
+__all__ = ["report", "REPORT_FILE", "REPORT_DIR", "FIGURES", "comparison_rows", "fmt"]
+
+REPORT_FILE = "report.html"
+REPORT_DIR = "report"
+
+#: Every figure of the report: id of its <img> (also the PNG's file name) and caption.
+FIGURES = {
+    "stage-integrator": "Integrator C(s) = α/s: DRIVE/(REF − POS)",
+    "stage-bridge": "Bridge amplifier: V(SG)/(V(SGP) − V(SGN))",
+    "stage-strain": "Strain path: POS/(V(SGP) − V(SGN)) = A_v g_L F_L",
+    "stage-force": "Force path: POS/V(FSENSE) = g_H F_H",
+    "loop-response": "Open- and closed-loop responses to displacement and force-sensor voltage (cf. Fig. 12)",
+    "root-locus": "Root locus of the closed-loop poles over α (cf. Fig. 13)",
+    "noise": "Noise densities and cumulative RMS of the closed-loop position (cf. Fig. 5, Eqs. 28–29)",
+    "triangle": "130 Hz, 600 nm p-p triangle: open against closed loop (cf. Fig. 15)",
+}
+
+_AC = ".ac dec 40 0.01 100k"
+_FMT_DIGITS = 4
+
+
+def fmt(x, digits=_FMT_DIGITS):
+    """A number as the report prints it: ``digits`` significant digits."""
+    if x is None or not math.isfinite(float(x)):
+        return "–"
+    return f"{float(x):.{digits}g}"
+
+
+# --------------------------------------------------------------------------
+# the paper-vs-design table
+
+def _check_value(vj, prefix):
+    for c in vj["checks"]:
+        if c["name"].startswith(prefix):
+            return c["value"]
+    raise KeyError(prefix)
+
+
+def comparison_rows(vj):
+    """Rows of the paper-vs-design table from a verify.json record.
+
+    Each row: dict with key, quantity, unit, scale (SI → printed unit),
+    paper (printed unit), paper_source, design (SI, straight from
+    verify.json), design_source and path (where in verify.json).
+    """
+    from .verify import PAPER
+    fig = vj["figures"]
+    cl = fig["closed_loop"]["ngspice"]
+    tri = fig["triangle_130hz_600nm"]
+    nz = fig["closed_loop_noise"]
+    sim_ac = "ngspice .ac, loop bench (verify.json figures.closed_loop.ngspice)"
+    sim_tri = "ngspice .tran, loop bench (verify.json figures.triangle_130hz_600nm)"
+    sim_nz = "ngspice .noise at the displacement (verify.json figures.closed_loop_noise)"
+    rows = [
+        ("resonance_hz", "open-loop resonance", "Hz", 1.0, PAPER["resonance_hz"],
+         cl["resonance_hz"], sim_ac, "figures.closed_loop.ngspice.resonance_hz"),
+        ("damping_db", "damping of the resonance", "dB", 1.0, PAPER["damping_db"],
+         cl["damping_db"], sim_ac + "; open-loop peak over closed-loop peak",
+         "figures.closed_loop.ngspice.damping_db"),
+        ("bandwidth_hz", "closed-loop −3 dB bandwidth", "Hz", 1.0, PAPER["bandwidth_hz"],
+         cl["bandwidth_hz"], sim_ac, "figures.closed_loop.ngspice.bandwidth_hz"),
+        ("alpha", "integrator gain α", "1/s", 1.0, (7700.0, "Fig. 13, §6"),
+         _check_value(vj, "integrator α ("),
+         "ngspice .ac, |DRIVE/(REF−POS)|·ω over 1 Hz–1 kHz (verify.json check "
+         "'integrator α')", "checks['integrator α (1 Hz–1 kHz)'].value"),
+        ("damping_ratio", "smallest closed-loop damping ratio", "", 1.0,
+         PAPER["damping_ratio"], fig["damping_ratio"]["ngspice_fit"],
+         "least-damped pole pair fitted to the ngspice closed loop "
+         "(verify.json figures.damping_ratio.ngspice_fit)", "figures.damping_ratio.ngspice_fit"),
+        ("sigma_m", "closed-loop position noise σ", "nm RMS", 1e9, PAPER["sigma_m"],
+         nz["sigma_m"], sim_nz + f", {nz['band_hz'][0]:g} Hz–{nz['band_hz'][1]:g} Hz",
+         "figures.closed_loop_noise.sigma_m"),
+        ("noise_pp_m", "closed-loop position noise 6σ", "nm p-p", 1e9, PAPER["noise_pp_m"],
+         nz["six_sigma_pp_m"], sim_nz, "figures.closed_loop_noise.six_sigma_pp_m"),
+        ("tri_ol_pp_m", "triangle deviation, open loop", "nm p-p", 1e9, PAPER["tri_ol_pp_m"],
+         tri["open"]["pp_m"], sim_tri, "figures.triangle_130hz_600nm.open.pp_m"),
+        ("tri_ol_rms_m", "triangle deviation, open loop", "nm RMS", 1e9, PAPER["tri_ol_rms_m"],
+         tri["open"]["rms_m"], sim_tri, "figures.triangle_130hz_600nm.open.rms_m"),
+        ("tri_cl_pp_m", "triangle deviation, closed loop", "nm p-p", 1e9, PAPER["tri_cl_pp_m"],
+         tri["closed"]["pp_m"], sim_tri, "figures.triangle_130hz_600nm.closed.pp_m"),
+        ("tri_cl_rms_m", "triangle deviation, closed loop", "nm RMS", 1e9, PAPER["tri_cl_rms_m"],
+         tri["closed"]["rms_m"], sim_tri, "figures.triangle_130hz_600nm.closed.rms_m"),
+    ]
+    out = []
+    for key, q, unit, scale, (pv, psrc), dv, dsrc, path in rows:
+        out.append({"key": key, "quantity": q, "unit": unit, "scale": scale,
+                    "paper": pv * scale, "paper_source": psrc, "design": float(dv),
+                    "design_source": dsrc, "path": path})
+    return out
+
+
+# --------------------------------------------------------------------------
+# plotting helpers (matplotlib imported here only)
+
+def _figure(nrows=1, ncols=1, size=(8.0, 4.5), **kw):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=size, dpi=100, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
+    return fig, axes
+
+
+def _png(fig):
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", metadata={"Software": None})
+    return buf.getvalue()
+
+
+def _fr(tf, f):
+    return control.frequency_response(tf, 2 * np.pi * np.asarray(f)).complex
+
+
+def _db(x):
+    return 20 * np.log10(np.maximum(np.abs(x), 1e-300))
+
+
+def _ph(x):
+    return np.degrees(np.unwrap(np.angle(x)))
+
+
+def _bode(title, f, pairs, mag_label, note=None):
+    """Magnitude (dB) and phase (°) of (label, response, style) pairs."""
+    fig, ax = _figure(2, 1, size=(7.5, 5.2), sharex=True)
+    am, ap = ax[0, 0], ax[1, 0]
+    for label, h, style in pairs:
+        am.semilogx(f, _db(h), style, label=label, lw=1.6 if style == "-" else 1.3)
+        ap.semilogx(f, _ph(h), style, label=label, lw=1.6 if style == "-" else 1.3)
+    am.set_ylabel(mag_label)
+    ap.set_ylabel("phase (°)")
+    ap.set_xlabel("frequency (Hz)")
+    am.set_title(title, fontsize=11)
+    for a in (am, ap):
+        a.grid(True, which="both", alpha=0.3)
+    am.legend(fontsize=8)
+    if note:
+        ap.text(0.01, 0.03, note, transform=ap.transAxes, fontsize=8, va="bottom")
+    return fig
+
+
+# --------------------------------------------------------------------------
+# the figures
+
+def _stages(sim, out, syn):
+    d = syn.design
+    f, v = sim.ac(channel_bench(out, d, ref_ac=1.0, force="direct", analyses=[_AC]))
+    h_int = v["drive"] / (v["ref"] - v["pos"])
+    fs, vs = sim.ac(channel_bench(out, d, strain_ac=1e-3, force="direct", analyses=[_AC]))
+    diff = vs["sgp"] - vs["sgn"]
+    h_br = vs["x1.sg"] / diff
+    h_st = vs["pos"] / diff
+    ff, vf = sim.ac(channel_bench(out, d, force="direct", force_ac=1.0, analyses=[_AC]))
+    h_fo = vf["pos"] / vf["fsense"]
+    fl, fh = ideal.filters(d.fc_hz)
+    s = control.tf("s")
+    figs = {}
+    figs["stage-integrator"] = _bode(
+        FIGURES["stage-integrator"], f,
+        [("ngspice", h_int, "-"), (f"ideal α/s, α = {d.alpha:g} 1/s", _fr(d.alpha / s, f), "--")],
+        "|H| (dB, V/V)")
+    figs["stage-bridge"] = _bode(
+        FIGURES["stage-bridge"], fs,
+        [("ngspice", h_br, "-"),
+         (f"ideal A_v = {d.strain.amp_gain:g}", np.full(len(fs), d.strain.amp_gain, complex), "--")],
+        "|H| (dB, V/V)",
+        note=f"realized gain {syn.realized['bridge_gain']['realized']:.5g}")
+    figs["stage-strain"] = _bode(
+        FIGURES["stage-strain"], fs,
+        [("ngspice", h_st, "-"),
+         (f"ideal A_v g_L F_L, f_c = {d.fc_hz:g} Hz", _fr(d.strain.amp_gain * d.g_l * fl, fs), "--")],
+        "|H| (dB, V/V)")
+    figs["stage-force"] = _bode(
+        FIGURES["stage-force"], ff,
+        [("ngspice", h_fo, "-"),
+         (f"ideal g_H F_H, f_c = {d.fc_hz:g} Hz", _fr(d.g_h * fh, ff), "--")],
+        "|H| (dB, V/V)")
+    return figs
+
+
+def _loop_response(sim, out, syn):
+    d = syn.design
+    ac = ".ac dec 100 1 100k"
+    f, vc = sim.ac(loop_bench(out, d, analyses=[ac]))
+    _, vo = sim.ac(loop_bench(out, d, analyses=[ac], closed=False))
+    c = d.alpha / control.tf("s")
+    p = ideal.position_estimate(d)
+    gd = ideal.plant_displacement(d)
+    gf = ideal.plant_force(d, high_pass=False)
+    i_cl_d = _fr(ideal.closed_loop(d, d.alpha)[0], f) * 1e6
+    i_cl_f = _fr(control.minreal(c * gf / (1 + c * p), verbose=False), f)
+    resp = {
+        "d": (vo["pd"] / vo["drive"], vc["pd"] / vc["ref"], _fr(gd, f) * 1e6, i_cl_d),
+        "f": (vo["pvf"] / vo["drive"], vc["pvf"] / vc["ref"], _fr(gf, f), i_cl_f),
+    }
+    fig, ax = _figure(2, 2, size=(11.0, 6.5), sharex=True)
+    for j, (key, ylab, ttl) in enumerate((
+            ("d", "|d/V| (dB re 1 µm/V)", "to displacement"),
+            ("f", "|V_f/V| (dB, V/V)", "to force-sensor voltage"))):
+        ol, cl, iol, icl = resp[key]
+        am, ap = ax[0, j], ax[1, j]
+        for h, lab, st in ((ol, "open loop, ngspice (DRIVE →)", "--"),
+                           (cl, "closed loop, ngspice (REF →)", "-"),
+                           (icl, "closed loop, python-control", ":")):
+            am.semilogx(f, _db(h), st, label=lab, lw=1.5)
+            ap.semilogx(f, _ph(h), st, label=lab, lw=1.5)
+        am.set_title(f"{'ab'[j]}) {ttl}", fontsize=11)
+        am.set_ylabel(ylab)
+        ap.set_ylabel("phase (°)")
+        ap.set_xlabel("frequency (Hz)")
+        for a in (am, ap):
+            a.grid(True, which="both", alpha=0.3)
+        am.legend(fontsize=8, loc="lower left")
+    return {"loop-response": fig}
+
+
+def _root_locus(syn, alpha_opt):
+    d = syn.design
+    a_design = d.alpha
+    a_opt, z_opt = alpha_opt
+    lo = min(a_design, a_opt) / 30
+    hi = max(a_design, a_opt) * 30
+    grid = np.logspace(math.log10(lo), math.log10(hi), 300)
+    L1 = ideal.loop(d, 1.0)
+    num, den = L1.num[0][0], L1.den[0][0]
+
+    def poles(a):
+        n = np.zeros(max(len(num), len(den)))
+        n[-len(num):] = num
+        dd = np.zeros_like(n)
+        dd[-len(den):] = den
+        return np.roots(dd + a * n)
+
+    branch = np.array([np.sort_complex(poles(a)) for a in grid])
+    wp = 2 * math.pi * d.plant.resonance_hz
+    fig, ax = _figure(1, 1, size=(7.5, 6.0))
+    a = ax[0, 0]
+    pts = branch.ravel()
+    a.plot(pts.real, pts.imag, ".", ms=2, color="0.45", label=f"poles, α = {lo:.3g}…{hi:.3g} 1/s")
+    ol = poles(0.0)
+    zs = np.roots(num)
+    a.plot(ol.real, ol.imag, "x", ms=9, mew=2, color="k", label="open-loop poles (α = 0)")
+    a.plot(zs.real, zs.imag, "o", ms=8, mfc="none", mew=1.5, color="k", label="loop zeros")
+    pd_ = poles(a_design)
+    po = poles(a_opt)
+    z_d = ideal.min_damping(d, a_design)
+    a.plot(pd_.real, pd_.imag, "s", ms=8, color="tab:red",
+           label=f"design α = {a_design:g} 1/s (ζ_min = {z_d:.3f})")
+    a.plot(po.real, po.imag, "*", ms=13, color="tab:green",
+           label=f"optimum α = {a_opt:.4g} 1/s (ζ_min = {z_opt:.3f})")
+    r = 1.25 * float(np.max(np.abs(po[po.imag > 0]))) if np.any(po.imag > 0) else wp
+    th = math.acos(min(max(z_opt, 0.0), 1.0))
+    for sgn in (1, -1):
+        a.plot([0, -r * math.cos(th)], [0, sgn * r * math.sin(th)], ":", color="tab:green", lw=1)
+    a.axvline(0, color="k", lw=0.6)
+    a.axhline(0, color="k", lw=0.6)
+    a.set_xlim(-1.6 * wp, 0.15 * wp)
+    a.set_ylim(-0.1 * wp, 1.6 * wp)
+    a.set_xlabel("real (rad/s)")
+    a.set_ylabel("imaginary (rad/s)")
+    a.set_title(FIGURES["root-locus"], fontsize=10)
+    a.grid(True, alpha=0.3)
+    a.legend(fontsize=8, loc="upper left")
+    a.text(0.99, 0.01, "upper half plane; the HV amplifier pole (22 kHz) is off the chart",
+           transform=a.transAxes, ha="right", va="bottom", fontsize=7)
+    return {"root-locus": fig}
+
+
+def _noise_spectrum(plots):
+    sp = next(v for v in plots.values() if "onoise_spectrum" in v)
+    return np.real(sp["frequency"]), np.real(sp["onoise_spectrum"])
+
+
+def _noise(sim, out, syn, vj, fmin=0.1, fmax=100e3):
+    d = syn.design
+    an = f"dec 20 {fmin:g} {fmax:g} 1"
+    real_gain = syn.realized["bridge_gain"]["realized"]
+    s_real = d.strain.sensitivity_v_per_m * real_gain / d.strain.amp_gain
+    f, n_sg = _noise_spectrum(sim.run(channel_bench(
+        out, d, ref_ac=1.0, analyses=[f".noise v(x1.sg) VREF {an}"])))
+    strain = n_sg / s_real
+    _, n_vf = _noise_spectrum(sim.run(channel_bench(
+        out, d, ref_ac=1.0, analyses=[f".noise v(x1.vf) VREF {an}"])))
+    force = n_vf / d.force.sensitivity_v_per_m
+    fn, n_pd = _noise_spectrum(sim.run(loop_bench(
+        out, d, analyses=[f".noise v(PD) VREF {an}"])))
+    pos = n_pd * 1e-6
+    fl, fh = ideal.filters(d.fc_hz)
+    gfl, gfh = np.abs(_fr(fl, f)), np.abs(_fr(fh, f))
+    cum = np.sqrt(np.concatenate([[0.0], np.cumsum(np.diff(fn) * (pos[1:] ** 2 + pos[:-1] ** 2) / 2)]))
+    nz = vj["figures"]["closed_loop_noise"]
+    fig, ax = _figure(2, 1, size=(8.0, 7.0), sharex=True)
+    a, b = ax[0, 0], ax[1, 0]
+    a.loglog(f, strain * 1e12, label="strain path (bridge + in-amp), referred to displacement")
+    a.loglog(f, force * 1e12, label="force path (sensor + buffer), referred to displacement")
+    a.loglog(f, strain * gfl * 1e12, "--", lw=1, label="strain path × |F_L|")
+    a.loglog(f, force * gfh * 1e12, "--", lw=1, label="force path × |F_H|")
+    a.loglog(fn, pos * 1e12, "k", lw=2, label="closed-loop position (ngspice .noise at d)")
+    a.set_ylabel("density (pm/√Hz)")
+    a.set_title(FIGURES["noise"], fontsize=10)
+    a.grid(True, which="both", alpha=0.3)
+    a.legend(fontsize=7.5, loc="lower left")
+    b.semilogx(fn, cum * 1e9, "k", lw=2, label="cumulative RMS of the closed-loop position")
+    b.axhline(nz["sigma_m"] * 1e9, color="tab:red", ls="--", lw=1,
+              label=f"σ = {nz['sigma_m'] * 1e9:.3g} nm (ngspice total; 6σ = "
+                    f"{nz['six_sigma_pp_m'] * 1e9:.3g} nm p-p)")
+    b.axhline(nz["formula_sigma_m"] * 1e9, color="tab:blue", ls=":", lw=1.2,
+              label=f"Eq. 29 N_d·√(3.14 f_c) with this N_d: {nz['formula_sigma_m'] * 1e9:.3g} nm")
+    b.axhline(0.11, color="tab:green", ls="-.", lw=1, label="paper Eq. 29: 0.11 nm")
+    b.set_xlabel("frequency (Hz)")
+    b.set_ylabel("RMS from 0.1 Hz (nm)")
+    b.grid(True, which="both", alpha=0.3)
+    b.legend(fontsize=7.5, loc="upper left")
+    return {"noise": fig}
+
+
+def _residuals(t, x, period, lag):
+    """The segments of verify._deviation: best-fit line removed over the
+    central 90 % of each half period of the last full period."""
+    t0 = t[-1] - period - period / 4 + lag
+    segs = []
+    for k in range(2):
+        a = t0 + k * period / 2
+        sel = (t >= a + 0.05 * period / 2) & (t <= a + 0.95 * period / 2)
+        c = np.polyfit(t[sel], x[sel], 1)
+        segs.append((t[sel], x[sel] - np.polyval(c, t[sel])))
+    return segs
+
+
+def _triangle(sim, out, syn, vj):
+    from .verify import _tri_source
+    d = syn.design
+    f0, per = 130.0, 1 / 130.0
+    amp = 0.3e-6 / d.plant.dc_gain_m_per_v
+    n_per = 4
+    tran = f".tran 2u {n_per * per:g} 0 2u"
+    traces = {}
+    for closed in (False, True):
+        plots = sim.run(loop_bench(out, d, ref=_tri_source(amp, f0), closed=closed,
+                                   analyses=[tran]))
+        v = next(v for n, v in plots.items() if n.startswith("tran"))
+        t, x = np.real(v["time"]), np.real(v["pd"]) * 1e-6
+        sysd = ideal.closed_loop(d, d.alpha)[0] if closed else ideal.plant_displacement(d)
+        lag = -float(np.angle(_fr(sysd, [f0])[0])) / (2 * np.pi * f0)
+        traces["closed" if closed else "open"] = (t, x, _residuals(t, x, per, lag))
+    tri = vj["figures"]["triangle_130hz_600nm"]
+    fig, ax = _figure(1, 3, size=(12.0, 4.2))
+    a = ax[0, 0]
+    for tag, st in (("open", "--"), ("closed", "-")):
+        t, x, _ = traces[tag]
+        sel = t >= t[-1] - 2 * per
+        a.plot((t[sel] - t[-1] + 2 * per) * 1e3, x[sel] * 1e9, st, label=f"{tag} loop")
+    a.set_xlabel("time (ms, last two periods)")
+    a.set_ylabel("displacement (nm)")
+    a.set_title("a) response", fontsize=10)
+    a.legend(fontsize=8)
+    a.grid(True, alpha=0.3)
+    for j, tag in ((1, "open"), (2, "closed")):
+        b = ax[0, j]
+        t, x, segs = traces[tag]
+        for k, (ts, r) in enumerate(segs):
+            b.plot((ts - ts[0]) / (per / 2) * 100 + 5, r * 1e9, label=("rising", "falling")[k])
+        b.set_xlabel("% of the half period")
+        b.set_ylabel("deviation from linear (nm)")
+        b.set_title(f"{'bc'[j - 1]}) {tag} loop: {tri[tag]['pp_m'] * 1e9:.3g} nm p-p, "
+                    f"{tri[tag]['rms_m'] * 1e9:.3g} nm RMS", fontsize=10)
+        b.grid(True, alpha=0.3)
+        b.legend(fontsize=8)
+    fig.suptitle(FIGURES["triangle"], fontsize=11)
+    return {"triangle": fig}
+
+
+# --------------------------------------------------------------------------
+# HTML
+
+_CSS = """
+body{font-family:system-ui,-apple-system,'Segoe UI',Helvetica,Arial,sans-serif;margin:0 auto;
+max-width:1200px;padding:1em 2em;color:#222;line-height:1.4}
+h1{font-size:1.6em;border-bottom:2px solid #444}h2{font-size:1.25em;margin-top:2em;
+border-bottom:1px solid #bbb}table{border-collapse:collapse;margin:0.5em 0 1em;font-size:0.85em}
+th,td{border:1px solid #ccc;padding:3px 7px;text-align:left;vertical-align:top}
+th{background:#eee}td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
+.PASS{color:#060;font-weight:bold}.FAIL{color:#b00;font-weight:bold}.INFO{color:#555}
+figure{margin:1em 0}figure img{max-width:100%;border:1px solid #ddd}
+figcaption{font-size:0.85em;color:#444}.grid{display:grid;grid-template-columns:1fr 1fr;gap:1em}
+.schematic{border:1px solid #ddd;overflow:auto;background:#fff}.schematic svg{width:100%;height:auto}
+.note{font-size:0.85em;color:#444}code{background:#f4f4f4;padding:0 3px}
+"""
+
+
+def _e(x):
+    return html.escape(str(x), quote=True)
+
+
+def _img(fid, png):
+    b64 = base64.b64encode(png).decode("ascii")
+    cap = FIGURES[fid]
+    return (f'<figure><img id="fig-{fid}" alt="{_e(cap)}" src="data:image/png;base64,{b64}">'
+            f'<figcaption>{_e(cap)} (<code>{REPORT_DIR}/{fid}.png</code>)</figcaption></figure>')
+
+
+def _table(headers, rows, attrs=""):
+    h = "".join(f"<th>{_e(c)}</th>" for c in headers)
+    body = []
+    for r in rows:
+        body.append("<tr>" + "".join(c if c.startswith("<td") else f"<td>{_e(c)}</td>" for c in r)
+                    + "</tr>")
+    return f"<table{attrs}><thead><tr>{h}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+
+
+def _num(x, cls="num", extra=""):
+    return f'<td class="{cls}"{extra}>{_e(fmt(x))}</td>'
+
+
+def _comparison_html(vj):
+    rows = []
+    for r in comparison_rows(vj):
+        ratio = r["design"] * r["scale"] / r["paper"] if r["paper"] else float("nan")
+        rows.append([
+            r["quantity"], r["unit"],
+            _num(r["paper"], "num paper", f' data-key="{_e(r["key"])}"'),
+            r["paper_source"],
+            _num(r["design"] * r["scale"], "num design",
+                 f' data-key="{_e(r["key"])}" data-path="{_e(r["path"])}"'
+                 f' data-scale="{r["scale"]:g}"'),
+            r["design_source"],
+            _num(ratio),
+        ])
+    return _table(["quantity", "unit", "paper", "paper source", "this design", "source",
+                   "design / paper"], rows, ' id="paper-vs-design"')
+
+
+def _verify_html(vj):
+    rows = []
+    for c in vj["checks"]:
+        op = {"max": "≤", "min": "≥", "info": "~"}.get(c["kind"], "")
+        lim = c["limit"]
+        if c["kind"] == "info" and c.get("reference") is not None:
+            lim = c["reference"]          # an information row: the figure it is compared with
+        rows.append([c["group"], c["name"], _num(c["value"]),
+                     f'<td class="num">{_e(op)} {_e(fmt(lim))}</td>', c["unit"],
+                     f'<td class="{_e(c["status"])}">{_e(c["status"])}</td>', c.get("why", "")])
+    return _table(["group", "check", "value", "limit (info: reference)", "unit", "status", "why"], rows,
+                  ' id="verification"')
+
+
+def _contrib_html(vj, syn):
+    nz = vj["figures"]["closed_loop_noise"]
+    sigma = nz["sigma_m"]
+    comps = {c.ref: c for c in syn.circuit.components}
+    rows = []
+    for ref, v in nz["contributions_rms_m"].items():
+        c = comps.get(ref)
+        if c is not None:
+            what = c.label + f" ({c.stage}: {c.role})"
+        elif ref.startswith("RGAUGE"):
+            what = f"strain gauge {ref[-1]} (350 Ω, off board, sensor noise)"
+        else:
+            what = "testbench"
+        rows.append([ref, what, _num(v * 1e12), _num(100 * (v / sigma) ** 2)])
+    return _table(["device", "what", "RMS at d (pm)", "share of σ² (%)"], rows,
+                  ' id="noise-contributions"')
+
+
+def _bom_html(build_dir):
+    p = Path(build_dir) / BOM_FILE
+    if not p.exists():
+        return "<p>bom.csv not found.</p>"
+    with open(p, encoding="utf-8", newline="") as fh:
+        rows = list(csv.reader(fh))
+    return _table(rows[0], rows[1:], ' id="bom"')
+
+
+def _schematic_html(syn):
+    try:
+        from . import schematic
+        svg = schematic.render_svgs(syn)["schematic.svg"]
+    except Exception as exc:   # another module's work: the report goes on without it
+        return f'<p id="schematic">schematic not available ({_e(type(exc).__name__)}).</p>'
+    svg = re.sub(r"<\?xml[^>]*\?>\s*", "", svg)
+    svg = re.sub(r'\s+xmlns(:\w+)?="[^"]*"', "", svg)  # inline SVG needs no namespace URIs
+    svg = re.sub(r'(<svg[^>]*?)\s+height="[^"]*"', r"\1", svg, count=1)
+    svg = re.sub(r'(<svg[^>]*?)\s+width="[^"]*"', r"\1", svg, count=1)
+    return f'<div class="schematic" id="schematic">{svg}</div>'
+
+
+def _design_html(syn, rec):
+    d = syn.design
+    rows = []
+    for key, label in (("alpha", "α"), ("fc", "f_c"), ("g_h", "g_H"), ("g_l", "g_L"),
+                       ("bridge_gain", "bridge gain"), ("f_hp", "f_hp of the force sensor")):
+        v = syn.realized[key]
+        rows.append([label, _num(v["requested"]), _num(v["realized"]), v["unit"],
+                     _num(v["error_pct"])])
+    p = d.plant
+    plant = (f"plant: resonance {p.resonance_hz:g} Hz, zero {p.zero_hz:g} Hz, damping ratio "
+             f"{p.damping_ratio:g}, {p.dc_gain_m_per_v * 1e6:g} µm/V at DRIVE, HV amplifier "
+             f"gain {p.hv_gain:g} and {p.hv_bandwidth_hz:g} Hz")
+    return (_table(["quantity", "requested", "realized", "unit", "error (%)"], rows,
+                   ' id="realized"') + f'<p class="note">{_e(plant)}; α from '
+            f'{_e(rec.get("alpha_source", ""))}</p>')
+
+
+def _html(build_dir, syn, vj, rec, pngs, opt):
+    d = syn.design
+    n_fail = sum(c["status"] == "FAIL" for c in vj["checks"])
+    verdict = ("all checks pass" if vj["passed"] else f"{n_fail} check(s) FAIL")
+    parts = [
+        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">",
+        f"<title>circuitgen design report: α = {d.alpha:g} 1/s, f_c = {d.fc_hz:g} Hz</title>",
+        f"<style>{_CSS}</style></head><body>",
+        "<h1>Strain + force feedback controller: design report</h1>",
+        f"<p>Build folder <code>{_e(Path(build_dir).resolve())}</code>, circuitgen "
+        f"{_e(__version__)}, made {_e(time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()))}. "
+        f"Design after A. J. Fleming and K. K. Leang, <i>Integrated strain and force feedback "
+        f"for high-performance control of piezoelectric actuators</i>, Sens. Actuators A 161 "
+        f"(2010). Verification: <b class=\"{'PASS' if vj['passed'] else 'FAIL'}\">"
+        f"{_e(verdict)}</b> ({len(vj['checks'])} checks, verify.json).</p>",
+        "<h2 id=\"sec-summary\">Paper against this design</h2>",
+        _comparison_html(vj),
+        "<p class=\"note\">This design's figures are those of <code>verify.json</code> "
+        f"(printed to {_FMT_DIGITS} significant digits). The plant is a single-mode model fitted "
+        "to the paper (docs/plant-fit.md): no single mode matches all four reported loop figures "
+        "at once, and the linear model has no hysteresis, so the open-loop triangle shows only "
+        "the resonance's ringing. The optimum α of this plant's root locus is "
+        f"{opt[0]:.4g} 1/s (ζ_min = {opt[1]:.3f}).</p>",
+        "<h2 id=\"sec-design\">Realized values</h2>", _design_html(syn, rec),
+        "<h2 id=\"sec-stages\">Stages: ngspice against the ideal transfer functions</h2>",
+        "<div class=\"grid\">",
+        *[_img(k, pngs[k]) for k in ("stage-integrator", "stage-bridge", "stage-strain",
+                                     "stage-force")],
+        "</div>",
+        "<h2 id=\"sec-loop\">Open and closed loop (Fig. 12)</h2>",
+        "<p class=\"note\">Open loop: from the HV amplifier's input DRIVE; closed loop: from "
+        "REF. Displacement in µm (1 V = 1 µm), force-sensor voltage before its capacitance.</p>",
+        _img("loop-response", pngs["loop-response"]),
+        "<h2 id=\"sec-rootlocus\">Root locus (Fig. 13)</h2>",
+        _img("root-locus", pngs["root-locus"]),
+        "<h2 id=\"sec-noise\">Noise (Fig. 5, Eqs. 28–29)</h2>",
+        _img("noise", pngs["noise"]),
+        "<p>Largest contributions to the closed-loop position noise (ngspice .noise, "
+        f"{vj['figures']['closed_loop_noise']['band_hz'][0]:g} Hz–"
+        f"{vj['figures']['closed_loop_noise']['band_hz'][1]:g} Hz, verify.json "
+        "figures.closed_loop_noise.contributions_rms_m):</p>",
+        _contrib_html(vj, syn),
+        "<h2 id=\"sec-triangle\">130 Hz triangle, 600 nm p-p (Fig. 15)</h2>",
+        _img("triangle", pngs["triangle"]),
+        "<h2 id=\"sec-schematic\">Schematic (one channel)</h2>", _schematic_html(syn),
+        "<h2 id=\"sec-bom\">Bill of materials</h2>", _bom_html(build_dir),
+        "<h2 id=\"sec-verification\">Verification (verify.json)</h2>", _verify_html(vj),
+        "</body></html>\n",
+    ]
+    return "\n".join(parts)
+
+
+# --------------------------------------------------------------------------
+def report(build_dir, progress=None):
+    """Write ``DIR/report.html`` and ``DIR/report/*.png`` for a build folder.
+
+    Runs :func:`circuitgen.verify.verify` first if ``DIR/verify.json`` is
+    missing. ``progress`` is called with "[k/n] ..." lines. Returns the path
+    of report.html.
+    """
+    from .verify import VERIFY_FILE, _load, _Sim, verify
+    say = progress or (lambda msg: None)
+    out = Path(build_dir)
+    syn = _load(out)
+    vpath = out / VERIFY_FILE
+    steps = ["stage Bode plots", "open and closed loop", "root locus", "noise",
+             "130 Hz triangle", "writing report.html"]
+    if not vpath.exists():
+        steps.insert(0, "verify (no verify.json)")
+    n = len(steps)
+    k = 0
+
+    def step():
+        nonlocal k
+        k += 1
+        say(f"[{k}/{n}] report: {steps[k - 1]} ...")
+
+    t0 = time.perf_counter()
+    if not vpath.exists():
+        step()
+        verify(out, progress=lambda m: say("      " + m.strip()))
+    vj = json.loads(vpath.read_text(encoding="utf-8"))
+    rec = json.loads((out / DESIGN_FILE).read_text(encoding="utf-8"))
+    sim = _Sim()
+    figs = {}
+    step()
+    figs.update(_stages(sim, out, syn))
+    step()
+    figs.update(_loop_response(sim, out, syn))
+    step()
+    opt = ideal.optimal_alpha(syn.design)
+    figs.update(_root_locus(syn, opt))
+    step()
+    figs.update(_noise(sim, out, syn, vj))
+    step()
+    figs.update(_triangle(sim, out, syn, vj))
+    step()
+    pngs = {k_: _png(figs[k_]) for k_ in FIGURES}
+    text = _html(out, syn, vj, rec, pngs, opt)
+    files = {REPORT_FILE: text}
+    files.update({f"{REPORT_DIR}/{k_}.png": v for k_, v in pngs.items()})
+    write_atomic(out, files)
+    say(f"      report written in {time.perf_counter() - t0:.1f} s "
+        f"({sim.seconds:.1f} s in ngspice): {out / REPORT_FILE}")
+    return out / REPORT_FILE

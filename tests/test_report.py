@@ -1,0 +1,220 @@
+"""circuitgen report: the self-contained HTML design report of a build."""
+
+import base64
+import json
+import math
+import re
+import time
+from html.parser import HTMLParser
+
+import numpy as np
+import pytest
+
+from circuitgen import report as rp
+from circuitgen.build import build
+from circuitgen.design import Design
+from circuitgen.verify import _deviation
+
+
+class _Page(HTMLParser):
+    """Images, the attributes that point somewhere, and the cells of tables."""
+
+    def __init__(self):
+        super().__init__(convert_charrefs=True)
+        self.imgs = {}
+        self.links = []          # (tag, attr, value) of every src/href
+        self.tables = {}         # id -> list of rows of (attrs, text)
+        self._table = None
+        self._row = None
+        self._cell = None
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        for k in ("src", "href", "xlink:href", "data"):
+            if k in a:
+                self.links.append((tag, k, a[k]))
+        if tag == "img":
+            self.imgs[a.get("id")] = a
+        elif tag == "table":
+            self._table = a.get("id")
+            self.tables[self._table] = []
+        elif tag == "tr" and self._table is not None:
+            self._row = []
+        elif tag in ("td", "th") and self._row is not None:
+            self._cell = [a, ""]
+
+    def handle_endtag(self, tag):
+        if tag in ("td", "th") and self._cell is not None:
+            self._row.append((self._cell[0], self._cell[1].strip()))
+            self._cell = None
+        elif tag == "tr" and self._row is not None:
+            self.tables[self._table].append(self._row)
+            self._row = None
+        elif tag == "table":
+            self._table = None
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell[1] += data
+
+
+@pytest.fixture(scope="module")
+def made(ngspice, tmp_path_factory):
+    """A reference build with no verify.json: the report runs verify first."""
+    out = tmp_path_factory.mktemp("report") / "build"
+    build(Design(alpha=7700.0, fc_hz=10.0), out)
+    assert not (out / "verify.json").exists()
+    lines = []
+    path = rp.report(out, progress=lines.append)
+    text = path.read_text(encoding="utf-8")
+    page = _Page()
+    page.feed(text)
+    vj = json.loads((out / "verify.json").read_text(encoding="utf-8"))
+    return out, path, text, page, vj, lines
+
+
+def test_report_written_with_pngs(made):
+    out, path, text, page, vj, lines = made
+    assert path == out / "report.html"
+    assert text.startswith("<!DOCTYPE html>") and text.rstrip().endswith("</html>")
+    for key in rp.FIGURES:
+        png = out / "report" / f"{key}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", key
+
+
+def test_progress_runs_verify_first(made):
+    lines = made[5]
+    steps = [m for m in lines if re.match(r"\[\d+/\d+\] ", m)]
+    n = int(re.match(r"\[\d+/(\d+)\]", steps[0]).group(1))
+    assert [int(re.match(r"\[(\d+)/", m).group(1)) for m in steps] == list(range(1, n + 1))
+    assert "verify" in steps[0]
+
+
+def test_self_contained(made):
+    text, page = made[2], made[3]
+    assert "http://" not in text and "https://" not in text
+    assert not re.search(r"url\(\s*['\"]?(?!data:)", text)
+    assert "<script" not in text and "<link" not in text
+    for tag, attr, value in page.links:
+        assert value.startswith("data:") or value.startswith("#"), (tag, attr, value[:80])
+    # every src= in the raw text, whatever tag it is on, is a data URI
+    for m in re.finditer(r"""\bsrc\s*=\s*["']?([^"' >]*)""", text):
+        assert m.group(1).startswith("data:"), m.group(0)[:80]
+
+
+def test_every_figure_embedded(made):
+    out, page = made[0], made[3]
+    for key, caption in rp.FIGURES.items():
+        img = page.imgs.get(f"fig-{key}")
+        assert img is not None, key
+        assert img["alt"] == caption
+        prefix = "data:image/png;base64,"
+        assert img["src"].startswith(prefix)
+        png = base64.b64decode(img["src"][len(prefix):])
+        assert png == (out / "report" / f"{key}.png").read_bytes()
+
+
+def test_sections_present(made):
+    text, page, vj = made[2], made[3], made[4]
+    assert 'id="schematic"' in text
+    assert "<svg" in text or "schematic not available" in text
+    # verification table: one row per check, same status
+    rows = page.tables["verification"][1:]
+    assert len(rows) == len(vj["checks"])
+    for row, c in zip(rows, vj["checks"]):
+        assert row[1][1] == c["name"]
+        assert row[5][1] == c["status"]
+        assert float(row[2][1]) == float(rp.fmt(c["value"]))
+    # BOM: the csv's rows
+    bom = (made[0] / "bom.csv").read_text(encoding="utf-8").strip().splitlines()
+    assert len(page.tables["bom"]) >= 2 and len(page.tables["bom"]) <= len(bom)
+    # noise contributions: the verify.json figures
+    contrib = vj["figures"]["closed_loop_noise"]["contributions_rms_m"]
+    got = {r[0][1]: float(r[2][1]) for r in page.tables["noise-contributions"][1:]}
+    assert got == {k: float(rp.fmt(v * 1e12)) for k, v in contrib.items()}
+
+
+def _check(vj, prefix):
+    return next(c["value"] for c in vj["checks"] if c["name"].startswith(prefix))
+
+
+# this design's number for each row of the paper-vs-design table, straight
+# from verify.json, in the unit the report prints
+EXPECTED = {
+    "resonance_hz": lambda v: v["figures"]["closed_loop"]["ngspice"]["resonance_hz"],
+    "damping_db": lambda v: v["figures"]["closed_loop"]["ngspice"]["damping_db"],
+    "bandwidth_hz": lambda v: v["figures"]["closed_loop"]["ngspice"]["bandwidth_hz"],
+    "alpha": lambda v: _check(v, "integrator α ("),
+    "damping_ratio": lambda v: v["figures"]["damping_ratio"]["ngspice_fit"],
+    "sigma_m": lambda v: v["figures"]["closed_loop_noise"]["sigma_m"] * 1e9,
+    "noise_pp_m": lambda v: v["figures"]["closed_loop_noise"]["six_sigma_pp_m"] * 1e9,
+    "tri_ol_pp_m": lambda v: v["figures"]["triangle_130hz_600nm"]["open"]["pp_m"] * 1e9,
+    "tri_ol_rms_m": lambda v: v["figures"]["triangle_130hz_600nm"]["open"]["rms_m"] * 1e9,
+    "tri_cl_pp_m": lambda v: v["figures"]["triangle_130hz_600nm"]["closed"]["pp_m"] * 1e9,
+    "tri_cl_rms_m": lambda v: v["figures"]["triangle_130hz_600nm"]["closed"]["rms_m"] * 1e9,
+}
+
+PAPER = {"resonance_hz": 2400, "damping_db": 33, "bandwidth_hz": 1800, "alpha": 7700,
+         "damping_ratio": 0.557, "sigma_m": 0.11, "noise_pp_m": 0.67, "tri_ol_pp_m": 45,
+         "tri_ol_rms_m": 10, "tri_cl_pp_m": 6.7, "tri_cl_rms_m": 1.9}
+
+
+def test_paper_vs_design_table_equals_verify_json(made):
+    page, vj = made[3], made[4]
+    rows = page.tables["paper-vs-design"][1:]
+    design, paper = {}, {}
+    for row in rows:
+        for attrs, txt in row:
+            cls = attrs.get("class", "").split()
+            if "design" in cls:
+                design[attrs["data-key"]] = float(txt)
+            elif "paper" in cls:
+                paper[attrs["data-key"]] = float(txt)
+    assert set(design) == set(EXPECTED) == set(paper)
+    for key, get in EXPECTED.items():
+        want = float(f"{get(vj):.4g}")
+        assert design[key] == want, (key, design[key], want)
+        assert math.isclose(paper[key], PAPER[key], rel_tol=1e-9), key
+    # every row names its sources
+    for row in rows:
+        assert row[3][1] and row[5][1]
+
+
+def test_second_report_is_fast_and_keeps_verify_json(made):
+    out = made[0]
+    before = (out / "verify.json").read_bytes()
+    lines = []
+    t = time.perf_counter()
+    rp.report(out, progress=lines.append)
+    assert time.perf_counter() - t < 20.0
+    assert (out / "verify.json").read_bytes() == before
+    assert not any("verify" in m for m in lines if m.startswith("["))
+
+
+def test_residuals_match_verify_deviation():
+    per = 1 / 130.0
+    t = np.linspace(0, 4 * per, 20001)
+    x = 3e-7 * (1 - 4 * np.abs((t * 130 + 0.25) % 1.0 - 0.5)) + 1e-8 * np.sin(2 * np.pi * 2400 * t)
+    segs = rp._residuals(t, x, per, 1e-4)
+    pp, rms = _deviation(t, x, per, 1e-4)
+    assert max(r.max() - r.min() for _, r in segs) == pytest.approx(pp, rel=1e-12)
+    assert max(math.sqrt(np.mean(r ** 2)) for _, r in segs) == pytest.approx(rms, rel=1e-12)
+
+
+def test_fmt():
+    assert rp.fmt(2424.659925) == "2425"
+    assert rp.fmt(0.401956) == "0.402"
+    assert rp.fmt(float("nan")) == "–"
+
+
+def test_schematic_missing_is_said(monkeypatch):
+    from circuitgen import schematic
+    from circuitgen.synth import synthesize
+    from circuitgen.design import validate
+
+    def broken(syn):
+        raise RuntimeError("not ready")
+
+    monkeypatch.setattr(schematic, "render_svgs", broken)
+    syn = synthesize(validate(Design(alpha=7700.0, fc_hz=10.0)))
+    assert "schematic not available" in rp._schematic_html(syn)
