@@ -10,6 +10,7 @@ from .design import SOURCES, validate
 from .netlist import (BENCH_FILE, BOARD_FILE, CHANNEL_FILE, MODELS_FILE, bench_text,
                       board_text, channel_text, models_text, part_objects)
 from .output import write_atomic
+from .schematic import render_svgs
 from .synth import synthesize
 
 __all__ = ["DESIGN_FILE", "BOM_FILE", "render", "build"]
@@ -54,6 +55,7 @@ def render(design):
         DESIGN_FILE: json.dumps(design_record(syn), indent=2, ensure_ascii=False) + "\n",
         BOM_FILE: bom_csv(syn.circuit),
     }
+    files.update(render_svgs(syn))
     return syn, files
 
 

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import schemdraw
 import schemdraw.elements as elm
-from schemdraw.segments import Segment, SegmentCircle, SegmentPoly, SegmentText
+from schemdraw.segments import Segment, SegmentPoly, SegmentText
 
 from .circuit import PORTS, STAGES
 from .parts import PARTS, InAmp, OpAmp, Reference
@@ -47,6 +47,8 @@ GROUND = "0"
 _FS_PART, _FS_NET, _FS_RAIL, _FS_PIN, _FS_TITLE, _FS_NOTE = 11, 10, 9, 7.5, 13, 10
 _BLACK, _OFF, _NET, _RAIL, _TITLE = "black", "#808080", "#1a4f9c", "#9c1a1a", "#404040"
 _TITLES = dict(STAGES)
+#: CSS font list: a generic family last, so every browser picks a sans font
+_FONT = "DejaVu Sans, Arial, Helvetica, sans-serif"
 
 
 # ---------------------------------------------------------------- records
@@ -140,7 +142,25 @@ class Sheet:
 
 
 def text_box(xy, s, fontsize, halign, valign):
-    """Estimated (xmin, ymin, xmax, ymax) of text ``s`` placed at ``xy``."""
+    """Estimated extent of a text.
+
+    Parameters
+    ----------
+    xy : tuple of float
+        Where the text is placed (drawing units).
+    s : str
+        The text.
+    fontsize : float
+        In points.
+    halign, valign : str
+        ``left``/``center``/``right`` and ``bottom``/``center``/``top``.
+
+    Returns
+    -------
+    tuple of float
+        (xmin, ymin, xmax, ymax) in drawing units, each character taken
+        :data:`CHAR_EM` wide.
+    """
     w = len(s) * CHAR_EM * fontsize / PT_PER_UNIT
     h = fontsize / PT_PER_UNIT
     x0 = xy[0] - {"left": 0.0, "center": w / 2, "right": w}[halign]
@@ -205,6 +225,9 @@ class _Drawer:
         self.ckt = circuit
         self.design = design
         self.d = schemdraw.Drawing(canvas="svg", show=False)
+        # fixed here, not taken from schemdraw's global style
+        self.d.config(unit=3.0, inches_per_unit=PT_PER_UNIT / 72.0, fontsize=_FS_PART,
+                      font=_FONT, color=_BLACK, lw=2, ls="-", margin=0.1)
         self.terminals, self.wires, self.texts = [], [], []
         self.grounds, self.ports, self.bodies = [], [], []
         self.drawn = []          # refs of circuit components placed
@@ -224,10 +247,11 @@ class _Drawer:
 
     def text(self, s, xy, halign="left", valign="center", fontsize=_FS_NET,
              kind="note", color=_BLACK, net=None, ref=None, anchor=None):
-        s = s.replace("&", "and").replace("$", "S")
         xy = _pt(*xy)
-        self._shape(SegmentText(xy, s, align=(halign, valign), fontsize=fontsize,
-                                color=color, rotation=0))
+        # schemdraw parses the text as XML markup: escape the one character
+        # it does not escape itself
+        self._shape(SegmentText(xy, s.replace("&", "&amp;"), align=(halign, valign),
+                                fontsize=fontsize, font=_FONT, color=color, rotation=0))
         t = Text(s, kind, xy, halign, valign, fontsize, net, ref,
                  None if anchor is None else _pt(*anchor))
         self.texts.append(t)
@@ -339,7 +363,7 @@ class _Drawer:
         pos = {}
         for i, name in enumerate(info.pins):
             pos[name] = self.terminal(comp, i, pins[name], dirs[name])
-        for name, side in (("V+", 1), ("V-", -1)):
+        for name in ("V+", "V-"):
             if name in pos:
                 net = comp.nodes[info.pins.index(name)]
                 p = pos[name]
@@ -849,10 +873,9 @@ def _offboard_box(dr):
             _OFF)
 
 
-def _name_nets(dr, external):
-    """Give every cluster of every net a name: the first hint on it, else
-    a label beside its first terminal. ``external`` are nets that also
-    continue off this sheet."""
+def _name_nets(dr):
+    """Give every cluster of every net but ground a name: at the first hint
+    on it, else beside its first terminal. Returns the clusters."""
     points = [t.xy for t in dr.terminals] + dr.grounds + [p for _, p in dr.ports]
     points += [t.anchor for t in dr.texts if t.anchor is not None]
     cl = _Clusters(points, dr.wires)
@@ -1002,7 +1025,7 @@ def draw(circuit, stage=None, design=None, title=None):
         if stage is None:
             external = set(nets_here & set(PORTS)) - {GROUND}
         _offboard_box(dr)
-        cl = _name_nets(dr, external)
+        cl = _name_nets(dr)
         _verify(dr, cl, name, external)
         dots = _dots(dr)
         head = title or ("circuitgen_channel: one channel, every stage" if stage is None

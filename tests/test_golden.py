@@ -87,3 +87,12 @@ def test_board_operating_point_in_plain_ngspice(ngspice, tmp_path):
         assert abs(vals[f"sgexc_{ch}"] - 5.0) < 0.01, vals
         assert abs(vals[f"sgp_{ch}"] - 2.5) < 0.01 and abs(vals[f"sgn_{ch}"] - 2.5) < 0.01
         assert abs(vals[f"pos_{ch}"]) < 1e-3
+
+
+def test_docs_schematic_is_the_reference_design():
+    """docs/schematic.svg (shown by the README and docs) is the reference
+    design's schematic as the build draws it today."""
+    _, files = render(Design(alpha=7700.0, fc_hz=10.0))
+    docs = GOLDEN.parent / "docs" / "schematic.svg"
+    assert docs.read_text(encoding="utf-8") == files["schematic.svg"], (
+        "docs/schematic.svg is stale: copy netlists/schematic.svg over it")

@@ -1,0 +1,580 @@
+"""The schematic drawer: the SVGs are well formed, show every component and
+net by its netlist name, are readable (no overlapping or rotated text, no
+crossing wires) and draw exactly the netlist's connectivity."""
+
+import dataclasses
+import itertools
+import math
+import re
+import subprocess
+import sys
+import time
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+from circuitgen.circuit import PORTS, STAGES
+from circuitgen.design import Design, ForceSensor, StrainBridge, validate
+from circuitgen.schematic import PT_PER_UNIT, draw, render_svgs
+from circuitgen.synth import synthesize
+
+NS = "{http://www.w3.org/2000/svg}"
+ROOT = Path(__file__).resolve().parents[1]
+TOL = 0.01          # drawing units (0.36 pt)
+EM = 0.6            # assumed character width, em
+STAGE_KEYS = [k for k, _ in STAGES]
+
+
+# ---------------------------------------------------------------- fixtures
+
+def _variant(strain_sens=None, force_sens=None):
+    """A synthesis with other gain-stage topologies. Negative sensitivities
+    are refused by validate(), so synthesise directly."""
+    d = validate(Design(alpha=7700, fc_hz=10))
+    if strain_sens is not None:
+        d = dataclasses.replace(d, strain=dataclasses.replace(
+            StrainBridge(), sensitivity_v_per_m=strain_sens))
+    if force_sens is not None:
+        d = dataclasses.replace(d, force=dataclasses.replace(
+            ForceSensor(), sensitivity_v_per_m=force_sens))
+    return synthesize(d)
+
+
+def _topology(ckt, prefix):
+    roles = {c.role.split(".")[1] for c in ckt.components if c.role.startswith(prefix + ".")}
+    if {"rin", "rf"} <= roles:
+        return "inverting"
+    if {"rf", "rg"} <= roles:
+        return "non-inverting"
+    if {"ra", "rb"} <= roles:
+        return "divider"
+    return "follower"
+
+
+VARIANTS = {
+    "reference": dict(),
+    "divider+follower": dict(strain_sens=4e6, force_sens=1e6),
+    "inverting": dict(strain_sens=-0.3633e6, force_sens=-2e6),
+}
+
+
+@pytest.fixture(scope="module")
+def syn():
+    return synthesize(validate(Design(alpha=7700, fc_hz=10)))
+
+
+@pytest.fixture(scope="module")
+def svgs(syn):
+    return render_svgs(syn)
+
+
+def _sheets(syn):
+    out = {"schematic": draw(syn.circuit, design=syn.design)}
+    for key in STAGE_KEYS:
+        if syn.circuit.stage(key):
+            out[key] = draw(syn.circuit, stage=key, design=syn.design)
+    return out
+
+
+@pytest.fixture(scope="module")
+def sheets(syn):
+    return _sheets(syn)
+
+
+@pytest.fixture(scope="module", params=list(VARIANTS))
+def any_sheets(request):
+    """Sheets of the reference design and of the other gain topologies."""
+    s = _variant(**VARIANTS[request.param])
+    return s, _sheets(s)
+
+
+# ---------------------------------------------------------------- SVG reading
+
+def svg_texts(svg):
+    """Every <text>: (string, box in drawing units (xmin, ymin, xmax, ymax),
+    element). The box is estimated from x, y, font-size, text-anchor and the
+    text length × 0.6 em; the baseline is the alphabetic one unless
+    dominant-baseline says otherwise."""
+    out = []
+    for t in ET.fromstring(svg).iter(NS + "text"):
+        s = "".join(t.itertext())
+        fs = float(t.get("font-size"))
+        x = float(t.get("x"))
+        y = float(t.get("y")) + sum(float(sp.get("dy", "0")) for sp in t.findall(NS + "tspan")[:1])
+        w = len(s) * EM * fs
+        x0 = x - {"start": 0.0, "middle": w / 2, "end": w}[t.get("text-anchor", "start")]
+        base = t.get("dominant-baseline", "alphabetic")
+        top = {"alphabetic": y - 0.8 * fs, "central": y - 0.5 * fs, "hanging": y,
+               "ideographic": y - fs}[base]
+        # SVG y grows downwards; drawing y = -svg y / PT_PER_UNIT
+        out.append((s, (x0 / PT_PER_UNIT, -(top + fs) / PT_PER_UNIT,
+                        (x0 + w) / PT_PER_UNIT, -top / PT_PER_UNIT), t))
+    return out
+
+
+def svg_paths(svg):
+    """Vertex lists of every <path> (drawing units), split at each M."""
+    out = []
+    for p in ET.fromstring(svg).iter(NS + "path"):
+        for part in re.split(r"M", p.get("d")):
+            nums = [float(v) for v in re.findall(r"-?\d+(?:\.\d+)?(?:e-?\d+)?", part)]
+            if len(nums) >= 2:
+                pts = [(nums[i] / PT_PER_UNIT, -nums[i + 1] / PT_PER_UNIT)
+                       for i in range(0, len(nums) - 1, 2)]
+                out.append((pts, p.get("style", "")))
+    return out
+
+
+def svg_circles(svg):
+    return [((float(c.get("cx")) / PT_PER_UNIT, -float(c.get("cy")) / PT_PER_UNIT),
+             float(c.get("r")) / PT_PER_UNIT, c.get("style", ""))
+            for c in ET.fromstring(svg).iter(NS + "circle")]
+
+
+# ---------------------------------------------------------------- geometry
+
+def close(p, q, tol=TOL):
+    return abs(p[0] - q[0]) <= tol and abs(p[1] - q[1]) <= tol
+
+
+def on_segment(p, a, b, tol=TOL):
+    ax, ay = a
+    bx, by = b
+    L = math.hypot(bx - ax, by - ay)
+    cross = (bx - ax) * (p[1] - ay) - (by - ay) * (p[0] - ax)
+    if abs(cross) > tol * max(L, 1.0):
+        return False
+    return (min(ax, bx) - tol <= p[0] <= max(ax, bx) + tol
+            and min(ay, by) - tol <= p[1] <= max(ay, by) + tol)
+
+
+def boxes_overlap(a, b):
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def segment_hits_box(a, b, box):
+    """Liang–Barsky: does segment ab meet the open box?"""
+    x0, y0, x1, y1 = box
+    t0, t1 = 0.0, 1.0
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    for p, q in ((-dx, a[0] - x0), (dx, x1 - a[0]), (-dy, a[1] - y0), (dy, y1 - a[1])):
+        if abs(p) < 1e-12:
+            if q <= 0:
+                return False
+        else:
+            t = q / p
+            if p < 0:
+                t0 = max(t0, t)
+            else:
+                t1 = min(t1, t)
+    return t0 < t1
+
+
+def point_in_polygon(p, poly):
+    inside = False
+    for (x1, y1), (x2, y2) in zip(poly, poly[1:] + poly[:1]):
+        if (y1 > p[1]) != (y2 > p[1]):
+            x = x1 + (p[1] - y1) * (x2 - x1) / (y2 - y1)
+            if x > p[0]:
+                inside = not inside
+    return inside
+
+
+def box_hits_polygon(box, poly):
+    poly = list(poly)
+    x0, y0, x1, y1 = box
+    if any(x0 < x < x1 and y0 < y < y1 for x, y in poly):
+        return True
+    if point_in_polygon(((x0 + x1) / 2, (y0 + y1) / 2), poly):
+        return True
+    return any(segment_hits_box(a, b, box) for a, b in zip(poly, poly[1:] + poly[:1]))
+
+
+def segments_cross(a, b, c, d):
+    """Interiors of ab and cd meet at one point that is an end of neither."""
+    def orient(p, q, r):
+        v = (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+        return 0 if abs(v) < 1e-9 else (1 if v > 0 else -1)
+    o1, o2, o3, o4 = orient(a, b, c), orient(a, b, d), orient(c, d, a), orient(c, d, b)
+    return o1 * o2 < 0 and o3 * o4 < 0
+
+
+class UnionFind:
+    def __init__(self):
+        self.p = {}
+
+    def find(self, x):
+        self.p.setdefault(x, x)
+        while self.p[x] != x:
+            self.p[x] = self.p[self.p[x]]
+            x = self.p[x]
+        return x
+
+    def union(self, a, b):
+        ra, rb = self.find(a), self.find(b)
+        if ra != rb:
+            self.p[ra] = rb
+
+
+def drawn_groups(sheet):
+    """Connectivity as drawn: terminals, label anchors, ground symbols and
+    port circles joined by wires (at their ends and at T-junctions, never
+    where two wires merely cross), then same-named labels joined, as a
+    reader of the schematic would join them. Returns (uf, node of point)."""
+    uf = UnionFind()
+    pts = {}
+
+    def node(p):
+        key = (round(p[0] / TOL), round(p[1] / TOL))
+        for dx, dy in itertools.product((-1, 0, 1), repeat=2):
+            k = (key[0] + dx, key[1] + dy)
+            if k in pts and close(pts[k], p):
+                return ("pt", k)
+        pts[key] = p
+        return ("pt", key)
+
+    items = [t.xy for t in sheet.terminals] + list(sheet.grounds) + [p for _, p in sheet.ports]
+    items += [t.anchor for t in sheet.labels]
+    for w in sheet.wires:
+        items += [w.a, w.b]
+    for p in items:
+        node(p)
+    for w in sheet.wires:
+        uf.union(node(w.a), node(w.b))
+        for k, p in list(pts.items()):
+            if on_segment(p, w.a, w.b):
+                uf.union(("pt", k), node(w.a))
+    for t in sheet.labels:
+        uf.union(node(t.anchor), ("name", t.net))
+    for g in sheet.grounds:
+        uf.union(node(g), ("name", "0"))
+    for net, p in sheet.ports:
+        uf.union(node(p), ("name", net))
+    return uf, node
+
+
+def scope(ckt, key):
+    return [c for c in ckt.components if key == "schematic" or c.stage == key]
+
+
+# ---------------------------------------------------------------- files
+
+def test_render_svgs_gives_the_channel_and_every_stage(syn, svgs):
+    want = {"schematic.svg"} | {f"schematic_{k}.svg" for k in STAGE_KEYS if syn.circuit.stage(k)}
+    assert set(svgs) == want
+    assert len(want) == 1 + len(STAGE_KEYS)
+    for name, svg in svgs.items():
+        root = ET.fromstring(svg.encode("utf-8"))
+        assert root.tag == NS + "svg", name
+        assert root.get("viewBox") and root.get("width").endswith("pt"), name
+        assert float(root.get("width")[:-2]) > 50 and float(root.get("height")[:-2]) > 50
+        assert svg.startswith("<?xml") and svg.endswith("\n")
+        for t in root.iter(NS + "text"):      # a browser must find a sans font
+            assert t.get("font-family").endswith("sans-serif"), name
+
+
+def test_svgs_are_the_sheets_drawn(syn, svgs, sheets):
+    assert svgs["schematic.svg"] == sheets["schematic"].svg
+    for key in STAGE_KEYS:
+        assert svgs[f"schematic_{key}.svg"] == sheets[key].svg
+
+
+def test_deterministic_across_processes(svgs):
+    """Same input, byte-identical SVGs, also in another process with another
+    hash seed (the build output is compared byte for byte)."""
+    import json
+    import os
+    code = ("import sys, json\n"
+            "from circuitgen.design import Design, validate\n"
+            "from circuitgen.synth import synthesize\n"
+            "from circuitgen.schematic import render_svgs\n"
+            "syn = synthesize(validate(Design(alpha=7700, fc_hz=10)))\n"
+            "sys.stdout.write(json.dumps(render_svgs(syn)))\n")
+    env = dict(os.environ, PYTHONHASHSEED="12345")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                         text=True, check=True, env=env)
+    again = json.loads(out.stdout)
+    assert {k: v.encode("utf-8") for k, v in again.items()} == \
+        {k: v.encode("utf-8") for k, v in svgs.items()}
+
+
+def test_needs_no_matplotlib(syn, svgs, tmp_path):
+    """Drawing works with matplotlib unimportable (synth needs python-control,
+    which imports it, so the circuit is handed over pickled)."""
+    import pickle
+    (tmp_path / "syn.pkl").write_bytes(pickle.dumps((syn.circuit, syn.design)))
+    code = ("import sys, pickle; sys.modules['matplotlib'] = None; "
+            "from circuitgen.schematic import draw; "
+            f"ckt, d = pickle.loads(open({str(tmp_path / 'syn.pkl')!r}, 'rb').read()); "
+            "sys.stdout.write(draw(ckt, design=d).svg); "
+            "assert 'matplotlib' not in sys.modules or sys.modules['matplotlib'] is None; "
+            "assert 'circuitgen.synth' not in sys.modules")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                         text=True, check=True)
+    assert out.stdout == svgs["schematic.svg"]
+    src = (ROOT / "circuitgen" / "schematic.py").read_text()
+    assert not re.search(r"^\s*(import|from)\s+matplotlib", src, re.M)
+
+
+def test_fast(syn):
+    t = time.perf_counter()
+    render_svgs(syn)
+    assert time.perf_counter() - t < 3.0
+
+
+def test_svgs_render_to_png(svgs, tmp_path):
+    rsvg = subprocess.run(["which", "rsvg-convert"], capture_output=True, text=True).stdout.strip()
+    if not rsvg:
+        pytest.skip("rsvg-convert not installed")
+    src = tmp_path / "schematic.svg"
+    src.write_text(svgs["schematic.svg"], encoding="utf-8")
+    subprocess.run([rsvg, str(src), "-o", str(tmp_path / "schematic.png")], check=True)
+    assert (tmp_path / "schematic.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# ---------------------------------------------------------------- content
+
+def test_every_component_shows_its_bom_label(any_sheets):
+    syn, sheets = any_sheets
+    for key, sheet in sheets.items():
+        texts = [s for s, _, _ in svg_texts(sheet.svg)]
+        for c in scope(syn.circuit, key):
+            assert texts.count(c.label) == 1, (key, c.label)
+        assert sorted(sheet.components) == sorted(c.ref for c in scope(syn.circuit, key))
+
+
+def test_labels_are_the_bom_labels(syn):
+    from circuitgen.bom import component_records
+    labels = {r["ref"]: r["label"] for r in component_records(syn.circuit)}
+    texts = [s for s, _, _ in svg_texts(draw(syn.circuit).svg)]
+    assert "U4 AD8429" in texts
+    for ref, label in labels.items():
+        assert label in texts
+
+
+def test_ports_and_nets_carry_netlist_names(syn, sheets):
+    sheet = sheets["schematic"]
+    texts = [s for s, _, _ in svg_texts(sheet.svg)]
+    ports = [net for net, _ in sheet.ports]
+    assert sorted(ports) == sorted(PORTS)            # each port drawn once
+    for net, p in sheet.ports:
+        assert [t for t in sheet.texts if t.kind == "port" and t.net == net]
+        assert any(close(c, p) and "fill:none" not in st for c, r, st in svg_circles(sheet.svg))
+    for net in syn.circuit.nets():
+        if net != "0":
+            assert net in texts, net
+
+
+def test_net_labels_sit_at_terminals_of_their_net(any_sheets):
+    syn, sheets = any_sheets
+    for key, sheet in sheets.items():
+        svg_index = {}
+        for s, box, _ in svg_texts(sheet.svg):
+            svg_index.setdefault(s, []).append(box)
+        uf, node = drawn_groups(sheet)
+        nets = syn.circuit.nets()
+        for lab in sheet.labels:
+            # the text is in the SVG where the sheet says, next to its anchor
+            boxes = svg_index.get(lab.text, [])
+            mine = [b for b in boxes if close(((b[0] + b[2]) / 2, (b[1] + b[3]) / 2),
+                                              ((lab.box[0] + lab.box[2]) / 2,
+                                               (lab.box[1] + lab.box[3]) / 2), 0.1)]
+            assert mine, (key, lab.text)
+            b = mine[0]
+            gap = math.hypot(max(b[0] - lab.anchor[0], 0, lab.anchor[0] - b[2]),
+                             max(b[1] - lab.anchor[1], 0, lab.anchor[1] - b[3]))
+            assert gap < 0.35, (key, lab.text, gap)
+            if lab.kind in ("net", "rail"):
+                at = [t for t in sheet.terminals if not t.offboard and close(t.xy, lab.anchor)]
+                assert at, (key, lab.text, "label not at a terminal")
+                assert all(t.net == lab.net == lab.text for t in at), (key, lab.text)
+                for t in at:
+                    assert (t.ref, t.index) in nets[lab.net]
+            else:  # port: its circle is wired to terminals of that net
+                terms = [t for t in sheet.terminals
+                         if uf.find(node(t.xy)) == uf.find(node(lab.anchor))]
+                assert terms and {t.net for t in terms} == {lab.net}, (key, lab.text)
+
+
+def test_ground_symbols_at_ground_terminals(any_sheets):
+    syn, sheets = any_sheets
+    for key, sheet in sheets.items():
+        paths = svg_paths(sheet.svg)
+        for g in sheet.grounds:
+            at = [t for t in sheet.terminals if close(t.xy, g)]
+            assert at and all(t.net == "0" for t in at), (key, g)
+            assert any(close(pts[0], g) for pts, _ in paths), (key, g)
+
+
+def test_drawn_connectivity_equals_the_netlist(any_sheets):
+    syn, sheets = any_sheets
+    ckt = syn.circuit
+    for key, sheet in sheets.items():
+        comps = scope(ckt, key)
+        drawn = [(t.ref, t.index) for t in sheet.terminals if not t.offboard]
+        want = [(c.ref, i) for c in comps for i in range(len(c.nodes))]
+        assert sorted(drawn) == sorted(want), key                 # every terminal once
+        for t in sheet.terminals:
+            if not t.offboard:
+                assert t.net == ckt[t.ref].nodes[t.index]
+        uf, node = drawn_groups(sheet)
+        group_nets = {}
+        for t in sheet.terminals:
+            group_nets.setdefault(uf.find(node(t.xy)), set()).add(t.net)
+        for g, n in group_nets.items():
+            assert len(n) == 1, (key, "short", n)
+        net_groups = {}
+        for t in sheet.terminals:
+            net_groups.setdefault(t.net, set()).add(uf.find(node(t.xy)))
+        for net, g in net_groups.items():
+            assert len(g) == 1, (key, "open", net)
+        # a net that continues on another sheet (or leaves the board) is named here
+        if key != "schematic":
+            here = {c.ref for c in comps}
+            for net, members in ckt.nets().items():
+                inside = [m for m in members if m[0] in here]
+                if inside and net != "0" and (len(inside) < len(members) or net in PORTS):
+                    assert any(t.net == net for t in sheet.labels), (key, net)
+
+
+def test_wire_geometry_is_what_the_svg_draws(any_sheets):
+    _, sheets = any_sheets
+    for key, sheet in sheets.items():
+        paths = svg_paths(sheet.svg)
+        pairs = [(a, b) for pts, _ in paths for a, b in zip(pts, pts[1:])]
+        for w in sheet.wires:
+            assert any(close(a, w.a) and close(b, w.b) for a, b in pairs), (key, w)
+        vertices = [p for pts, _ in paths for p in pts]
+        for t in sheet.terminals:
+            assert any(close(p, t.xy) for p in vertices), (key, t)
+
+
+def test_junction_dots(any_sheets):
+    _, sheets = any_sheets
+    for key, sheet in sheets.items():
+        filled = [c for c, r, st in svg_circles(sheet.svg) if "fill:black" in st]
+        count = {}
+        for w in sheet.wires:
+            for p in (w.a, w.b):
+                count[p] = count.get(p, 0) + 1
+        for t in sheet.terminals:
+            count[t.xy] = count.get(t.xy, 0) + 1
+        for p, n in count.items():
+            n += 2 * sum(1 for w in sheet.wires if not close(p, w.a) and not close(p, w.b)
+                         and on_segment(p, w.a, w.b))
+            has = any(close(c, p) for c in filled)
+            assert has == (n >= 3), (key, p, n)
+
+
+def test_wires_do_not_cross_or_run_through_parts(any_sheets):
+    _, sheets = any_sheets
+    for key, sheet in sheets.items():
+        for w1, w2 in itertools.combinations(sheet.wires, 2):
+            assert not segments_cross(w1.a, w1.b, w2.a, w2.b), (key, w1, w2)
+        for w in sheet.wires:
+            for body in sheet.bodies:
+                xs = [p[0] for p in body.polygon]
+                ys = [p[1] for p in body.polygon]
+                inner = (min(xs) + 0.05, min(ys) + 0.05, max(xs) - 0.05, max(ys) - 0.05)
+                assert not segment_hits_box(w.a, w.b, inner), (key, w, body.ref)
+
+
+def test_texts_do_not_overlap(any_sheets):
+    _, sheets = any_sheets
+    for key, sheet in sheets.items():
+        texts = svg_texts(sheet.svg)
+        for t in texts:
+            assert t[2].get("transform") is None, (key, t[0])    # no rotated labels
+        for (s1, b1, _), (s2, b2, _) in itertools.combinations(texts, 2):
+            assert not boxes_overlap(b1, b2), (key, s1, s2)
+
+
+def test_texts_clear_of_wires_and_symbols(any_sheets):
+    _, sheets = any_sheets
+    for key, sheet in sheets.items():
+        pins = {t.text for t in sheet.texts if t.kind == "pin"}
+        grounds = [(g[0] - 0.27, g[1] - 0.68, g[0] + 0.27, g[1]) for g in sheet.grounds]
+        for s, box, _ in svg_texts(sheet.svg):
+            for w in sheet.wires:
+                assert not segment_hits_box(w.a, w.b, box), (key, s, w)
+            for a, b in sheet.outlines:
+                assert not segment_hits_box(a, b, box), (key, s, "off-board box")
+            for g in grounds:
+                assert not boxes_overlap(box, g), (key, s, "ground")
+            for body in sheet.bodies:
+                if s in pins:
+                    continue
+                assert not box_hits_polygon(box, body.polygon), (key, s, body.ref)
+
+
+def test_offboard_sensors_are_marked(syn, sheets):
+    for key in ("schematic", "bridge", "force_buffer"):
+        sheet = sheets[key]
+        off = [t for t in sheet.terminals if t.offboard]
+        texts = [s for s, _, _ in svg_texts(sheet.svg)]
+        assert any("OFF BOARD" in s for s in texts)
+        dashed = [pts for pts, st in svg_paths(sheet.svg) if "dasharray:7" in st]
+        assert dashed, key
+        uf, node = drawn_groups(sheet)
+        by_ref = {}
+        for t in off:
+            by_ref.setdefault(t.ref, {})[t.index] = t
+        expect = {"gauge 1": ("SGP", "0"), "gauge 2": ("SGEXC", "SGN"),
+                  "force sensor": ("FSENSE", "0")}
+        if key == "bridge":
+            expect.pop("force sensor")
+        if key == "force_buffer":
+            expect = {"force sensor": expect["force sensor"]}
+        assert set(by_ref) == set(expect)
+        for ref, nets in expect.items():
+            assert ref in texts
+            for i, net in enumerate(nets):
+                t = by_ref[ref][i]
+                assert t.net == net
+                # wired to that net's on-board terminals (or to ground)
+                on = [u for u in sheet.terminals if not u.offboard and u.net == net]
+                if net == "0":
+                    assert any(close(g, t.xy) for g in sheet.grounds)
+                else:
+                    assert any(uf.find(node(u.xy)) == uf.find(node(t.xy)) for u in on)
+                # drawn dashed
+                assert any(close(pts[0], t.xy) or close(pts[-1], t.xy) for pts in dashed), ref
+    assert not any("gauge" in c.role for c in syn.circuit.components)
+
+
+def test_signal_runs_left_to_right(syn, sheets):
+    sheet = sheets["schematic"]
+    x = {}
+    for t in sheet.terminals:
+        x.setdefault(t.net, []).append(t.xy[0])
+    port = dict(sheet.ports)
+    order = [port["SGP"][0], min(x["SG"]), min(x["A"]), min(x["X"]), min(x["POS"]),
+             min(x["ERR"]), port["DRIVE"][0]]
+    assert order == sorted(order)
+    assert port["FSENSE"][0] < min(x["VF"]) < min(x["B"]) < max(x["X"])
+    assert port["FSENSE"][0] <= port["SGP"][0] + TOL
+
+
+def test_gain_topologies_covered():
+    seen = set()
+    for kw in VARIANTS.values():
+        ckt = _variant(**kw).circuit
+        seen |= {_topology(ckt, "gain_l"), _topology(ckt, "gain_h")}
+    assert seen == {"inverting", "non-inverting", "divider", "follower"}
+
+
+def test_unknown_roles_are_still_drawn(syn):
+    from circuitgen.circuit import Circuit
+    ckt = Circuit(syn.circuit.name, components=list(syn.circuit.components))
+    ckt.add("R", ("X", "0"), "filter", "filter.extra", value=1e3, series="E96", tolerance=0.01)
+    for stage in (None, "filter"):
+        sheet = draw(ckt, stage=stage)
+        texts = [s for s, _, _ in svg_texts(sheet.svg)]
+        assert "R15 1k" in texts
+        assert "R15" in sheet.components
+
+
+def test_unknown_stage_rejected(syn):
+    with pytest.raises(ValueError):
+        draw(syn.circuit, stage="nope")
