@@ -11,11 +11,21 @@ import control
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-__all__ = ["plant_displacement", "plant_force", "plant_strain", "filters",
+__all__ = ["response", "db", "plant_displacement", "plant_force", "plant_strain", "filters",
            "position_estimate", "loop", "closed_loop", "min_damping",
            "alpha_iff_formula", "optimal_alpha"]
 
 _s = control.tf("s")
+
+
+def response(tf, f_hz):
+    """Complex frequency response of ``tf`` at the frequencies ``f_hz`` (Hz)."""
+    return control.frequency_response(tf, 2 * np.pi * np.asarray(f_hz, dtype=float)).complex
+
+
+def db(x):
+    """20·log10|x|, with a floor so that an exact zero gives a finite number."""
+    return 20 * np.log10(np.maximum(np.abs(x), 1e-300))
 
 
 def _w(f):

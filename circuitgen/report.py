@@ -150,14 +150,6 @@ def _png(fig):
     return buf.getvalue()
 
 
-def _fr(tf, f):
-    return control.frequency_response(tf, 2 * np.pi * np.asarray(f)).complex
-
-
-def _db(x):
-    return 20 * np.log10(np.maximum(np.abs(x), 1e-300))
-
-
 def _ph(x):
     return np.degrees(np.unwrap(np.angle(x)))
 
@@ -167,7 +159,7 @@ def _bode(title, f, pairs, mag_label, note=None):
     fig, ax = _figure(2, 1, size=(7.5, 5.2), sharex=True)
     am, ap = ax[0, 0], ax[1, 0]
     for label, h, style in pairs:
-        am.semilogx(f, _db(h), style, label=label, lw=1.6 if style == "-" else 1.3)
+        am.semilogx(f, ideal.db(h), style, label=label, lw=1.6 if style == "-" else 1.3)
         ap.semilogx(f, _ph(h), style, label=label, lw=1.6 if style == "-" else 1.3)
     am.set_ylabel(mag_label)
     ap.set_ylabel("phase (°)")
@@ -199,7 +191,7 @@ def _stages(sim, out, syn):
     figs = {}
     figs["stage-integrator"] = _bode(
         FIGURES["stage-integrator"], f,
-        [("ngspice", h_int, "-"), (f"ideal α/s, α = {d.alpha:g} 1/s", _fr(d.alpha / s, f), "--")],
+        [("ngspice", h_int, "-"), (f"ideal α/s, α = {d.alpha:g} 1/s", ideal.response(d.alpha / s, f), "--")],
         "|H| (dB, V/V)")
     figs["stage-bridge"] = _bode(
         FIGURES["stage-bridge"], fs,
@@ -210,12 +202,12 @@ def _stages(sim, out, syn):
     figs["stage-strain"] = _bode(
         FIGURES["stage-strain"], fs,
         [("ngspice", h_st, "-"),
-         (f"ideal A_v g_L F_L, f_c = {d.fc_hz:g} Hz", _fr(d.strain.amp_gain * d.g_l * fl, fs), "--")],
+         (f"ideal A_v g_L F_L, f_c = {d.fc_hz:g} Hz", ideal.response(d.strain.amp_gain * d.g_l * fl, fs), "--")],
         "|H| (dB, V/V)")
     figs["stage-force"] = _bode(
         FIGURES["stage-force"], ff,
         [("ngspice", h_fo, "-"),
-         (f"ideal g_H F_H, f_c = {d.fc_hz:g} Hz", _fr(d.g_h * fh, ff), "--")],
+         (f"ideal g_H F_H, f_c = {d.fc_hz:g} Hz", ideal.response(d.g_h * fh, ff), "--")],
         "|H| (dB, V/V)")
     return figs
 
@@ -229,11 +221,11 @@ def _loop_response(sim, out, syn):
     p = ideal.position_estimate(d)
     gd = ideal.plant_displacement(d)
     gf = ideal.plant_force(d, high_pass=False)
-    i_cl_d = _fr(ideal.closed_loop(d, d.alpha)[0], f) * 1e6
-    i_cl_f = _fr(control.minreal(c * gf / (1 + c * p), verbose=False), f)
+    i_cl_d = ideal.response(ideal.closed_loop(d, d.alpha)[0], f) * 1e6
+    i_cl_f = ideal.response(control.minreal(c * gf / (1 + c * p), verbose=False), f)
     resp = {
-        "d": (vo["pd"] / vo["drive"], vc["pd"] / vc["ref"], _fr(gd, f) * 1e6, i_cl_d),
-        "f": (vo["pvf"] / vo["drive"], vc["pvf"] / vc["ref"], _fr(gf, f), i_cl_f),
+        "d": (vo["pd"] / vo["drive"], vc["pd"] / vc["ref"], ideal.response(gd, f) * 1e6, i_cl_d),
+        "f": (vo["pvf"] / vo["drive"], vc["pvf"] / vc["ref"], ideal.response(gf, f), i_cl_f),
     }
     fig, ax = _figure(2, 2, size=(11.0, 6.5), sharex=True)
     for j, (key, ylab, ttl) in enumerate((
@@ -244,7 +236,7 @@ def _loop_response(sim, out, syn):
         for h, lab, st in ((ol, "open loop, ngspice (DRIVE →)", "--"),
                            (cl, "closed loop, ngspice (REF →)", "-"),
                            (icl, "closed loop, python-control", ":")):
-            am.semilogx(f, _db(h), st, label=lab, lw=1.5)
+            am.semilogx(f, ideal.db(h), st, label=lab, lw=1.5)
             ap.semilogx(f, _ph(h), st, label=lab, lw=1.5)
         am.set_title(f"{'ab'[j]}) {ttl}", fontsize=11)
         am.set_ylabel(ylab)
@@ -328,7 +320,7 @@ def _noise(sim, out, syn, vj, fmin=0.1, fmax=100e3):
         out, d, analyses=[f".noise v(PD) VREF {an}"])))
     pos = n_pd * 1e-6
     fl, fh = ideal.filters(d.fc_hz)
-    gfl, gfh = np.abs(_fr(fl, f)), np.abs(_fr(fh, f))
+    gfl, gfh = np.abs(ideal.response(fl, f)), np.abs(ideal.response(fh, f))
     cum = np.sqrt(np.concatenate([[0.0], np.cumsum(np.diff(fn) * (pos[1:] ** 2 + pos[:-1] ** 2) / 2)]))
     nz = vj["figures"]["closed_loop_noise"]
     fig, ax = _figure(2, 1, size=(8.0, 7.0), sharex=True)
@@ -356,21 +348,8 @@ def _noise(sim, out, syn, vj, fmin=0.1, fmax=100e3):
     return {"noise": fig}
 
 
-def _residuals(t, x, period, lag):
-    """The segments of verify._deviation: best-fit line removed over the
-    central 90 % of each half period of the last full period."""
-    t0 = t[-1] - period - period / 4 + lag
-    segs = []
-    for k in range(2):
-        a = t0 + k * period / 2
-        sel = (t >= a + 0.05 * period / 2) & (t <= a + 0.95 * period / 2)
-        c = np.polyfit(t[sel], x[sel], 1)
-        segs.append((t[sel], x[sel] - np.polyval(c, t[sel])))
-    return segs
-
-
 def _triangle(sim, out, syn, vj):
-    from .verify import _tri_source
+    from .verify import _tri_source, triangle_segments
     d = syn.design
     f0, per = 130.0, 1 / 130.0
     amp = 0.3e-6 / d.plant.dc_gain_m_per_v
@@ -383,8 +362,8 @@ def _triangle(sim, out, syn, vj):
         v = next(v for n, v in plots.items() if n.startswith("tran"))
         t, x = np.real(v["time"]), np.real(v["pd"]) * 1e-6
         sysd = ideal.closed_loop(d, d.alpha)[0] if closed else ideal.plant_displacement(d)
-        lag = -float(np.angle(_fr(sysd, [f0])[0])) / (2 * np.pi * f0)
-        traces["closed" if closed else "open"] = (t, x, _residuals(t, x, per, lag))
+        lag = -float(np.angle(ideal.response(sysd, [f0])[0])) / (2 * np.pi * f0)
+        traces["closed" if closed else "open"] = (t, x, triangle_segments(t, x, per, lag))
     tri = vj["figures"]["triangle_130hz_600nm"]
     fig, ax = _figure(1, 3, size=(12.0, 4.2))
     a = ax[0, 0]

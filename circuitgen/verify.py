@@ -20,7 +20,8 @@ from .models import KT4
 from .output import write_atomic
 from .spice import Ngspice
 
-__all__ = ["Check", "VerifyResult", "verify", "VERIFY_FILE", "PAPER"]
+__all__ = ["Check", "VerifyResult", "verify", "table", "triangle_segments", "VERIFY_FILE",
+           "PAPER"]
 
 VERIFY_FILE = "verify.json"
 
@@ -129,17 +130,9 @@ class _Sim:
         return np.real(v["frequency"]), v
 
 
-def _fr(tf, f):
-    return control.frequency_response(tf, 2 * np.pi * np.asarray(f)).complex
-
-
 def _at(f, y, f0):
     lf = np.log(f)
     return np.interp(np.log(f0), lf, np.real(y)) + 1j * np.interp(np.log(f0), lf, np.imag(y))
-
-
-def _db(x):
-    return 20 * np.log10(np.abs(x))
 
 
 def _path_errors(f, sim, ideal_resp, passband):
@@ -148,7 +141,7 @@ def _path_errors(f, sim, ideal_resp, passband):
     norm = np.max(np.abs(sim - ideal_resp)) / passband
     live = np.abs(ideal_resp) >= 0.1 * passband
     ratio = sim[live] / ideal_resp[live]
-    return float(norm), float(np.max(np.abs(_db(ratio)))), float(np.max(np.abs(np.angle(ratio, deg=True))))
+    return float(norm), float(np.max(np.abs(ideal.db(ratio)))), float(np.max(np.abs(np.angle(ratio, deg=True))))
 
 
 # --------------------------------------------------------------------------
@@ -166,7 +159,7 @@ def _stage_checks(sim, out, syn, res):
     h = v["drive"] / (v["ref"] - v["pos"])
     a = d.alpha
     hi = a / (1j * 2 * np.pi * f)
-    e_db = np.abs(_db(h / hi))
+    e_db = np.abs(ideal.db(h / hi))
     e_ph = np.abs(np.angle(h / hi, deg=True))
     alpha_meas = float(np.median(np.abs(h[(f >= 1) & (f <= 1e3)]) * 2 * np.pi * f[(f >= 1) & (f <= 1e3)]))
     add(Check("AC stages", "integrator α (1 Hz–1 kHz)", alpha_meas, 0.01, "1/s", "info", a,
@@ -193,7 +186,7 @@ def _stage_checks(sim, out, syn, res):
     for name, hsim, tf, pb in (("strain path POS/(SGP−SGN)", hs, d.strain.amp_gain * d.g_l * il,
                                 d.strain.amp_gain * d.g_l),
                                ("force path POS/FSENSE", hf, d.g_h * ih, d.g_h)):
-        n, edb, eph = _path_errors(f, hsim, _fr(tf, f), pb)
+        n, edb, eph = _path_errors(f, hsim, ideal.response(tf, f), pb)
         add(Check("AC stages", f"{name}: complex error / pass band, 0.01 Hz–100 kHz", n * 100,
                   6.0, "%", why="g and fc realization (≤ 0.4 %, ≤ 1 %) plus the op-amps' poles "
                                 "(GBW/noise gain), ≈ 2° = 3.5 % on the force path at 100 kHz"))
@@ -212,7 +205,7 @@ def _stage_checks(sim, out, syn, res):
               _realization_limit(d), "%", reference=d.fc_hz,
               why="R × C from the series: within 1 % with E96, 3 % with E24"))
     s = (fl + fh)[(f >= 0.01) & (f <= 1e4)]
-    flat = float(_db(s).max() - _db(s).min())
+    flat = float(ideal.db(s).max() - ideal.db(s).min())
     add(Check("AC stages", "|F_H + F_L| flatness 0.01 Hz–10 kHz", flat, 0.05, "dB",
               why="one-RC topology: F_H + F_L = 1 for any R, C"))
     fp, vp = sim.ac(channel_bench(out, d, force="sensor", force_ac=1.0, analyses=[ac]))
@@ -233,7 +226,7 @@ def _dominant_fit(f, h_sim, cl_tf):
     cplx = poles[np.abs(poles.imag) > 1e-6 * np.abs(poles)]
     p0 = cplx[np.argmin(-cplx.real / np.abs(cplx))]
     wn0, z0 = abs(p0), -p0.real / abs(p0)
-    base = _fr(cl_tf, f)
+    base = ideal.response(cl_tf, f)
     s = 1j * 2 * np.pi * f
     sel = (f > wn0 / (2 * np.pi) / 5) & (f < wn0 / (2 * np.pi) * 5)
 
@@ -254,19 +247,19 @@ def _response_metrics(f, h_ol, h_cl):
     i = min(max(int(np.argmax(ol)), 1), len(f) - 2)
     lf = np.log(f)
     # parabolic refinement of the peak on the log-frequency axis
-    cpk = np.polyfit(lf[i - 1:i + 2], _db(ol[i - 1:i + 2]), 2)
+    cpk = np.polyfit(lf[i - 1:i + 2], ideal.db(ol[i - 1:i + 2]), 2)
     fpk = math.exp(-cpk[1] / (2 * cpk[0])) if cpk[0] < 0 else float(f[i])
-    ol_pk = float(np.polyval(cpk, math.log(fpk))) if cpk[0] < 0 else float(_db(ol[i]))
-    cl_at = float(_db(np.interp(math.log(fpk), lf, cl)))
+    ol_pk = float(np.polyval(cpk, math.log(fpk))) if cpk[0] < 0 else float(ideal.db(ol[i]))
+    cl_at = float(ideal.db(np.interp(math.log(fpk), lf, cl)))
     below = np.where(cl < 1 / math.sqrt(2))[0]
     k = int(below[0])
-    bw = math.exp(np.interp(-3.0103, [_db(cl[k]), _db(cl[k - 1])], [lf[k], lf[k - 1]]))
+    bw = math.exp(np.interp(-3.0103, [ideal.db(cl[k]), ideal.db(cl[k - 1])], [lf[k], lf[k - 1]]))
     # "damped by 33 dB" (§6) is read as the open-loop peak over the closed-
     # loop peak, both relative to DC (docs/plant-fit.md); the level at the
     # resonance frequency is kept too.
     return {"resonance_hz": fpk, "open_loop_peak_db": ol_pk, "closed_loop_at_resonance_db": cl_at,
-            "closed_loop_peak_db": float(_db(cl).max()),
-            "damping_db": ol_pk - float(_db(cl).max()),
+            "closed_loop_peak_db": float(ideal.db(cl).max()),
+            "damping_db": ol_pk - float(ideal.db(cl).max()),
             "damping_at_resonance_db": ol_pk - cl_at, "bandwidth_hz": bw}
 
 
@@ -280,12 +273,12 @@ def _loop_checks(sim, out, syn, res):
     h_ol = vo["pd"] / vo["drive"] * 1e-6          # m per DRIVE volt
     gcl, _ = ideal.closed_loop(d, d.alpha)
     gol = ideal.plant_displacement(d)
-    i_cl, i_ol = _fr(gcl, f), _fr(gol, f)
+    i_cl, i_ol = ideal.response(gcl, f), ideal.response(gol, f)
     m_sim = _response_metrics(f, h_ol, h_cl)
     m_id = _response_metrics(f, i_ol, i_cl)
     res.figures["closed_loop"] = {"ngspice": m_sim, "python_control": m_id}
     band = f <= 2e4
-    dev_db = float(np.max(np.abs(_db(h_cl[band] / i_cl[band]))))
+    dev_db = float(np.max(np.abs(ideal.db(h_cl[band] / i_cl[band]))))
     dev_ph = float(np.max(np.abs(np.angle(h_cl[band] / i_cl[band], deg=True))))
     add(Check("closed loop", "REF→d: ngspice vs python-control |H|, 1 Hz–20 kHz", dev_db, 0.3, "dB",
               why="realized vs requested α, fc, g (≤ 0.4 %) and op-amp poles"))
@@ -331,20 +324,26 @@ def _loop_checks(sim, out, syn, res):
 
 
 # --------------------------------------------------------------------------
-def _deviation(t, x, period, lag=0.0):
-    """Deviation from linear over the central 90 % of each half period (the
-    linear segments of the last full period, shifted by the response's lag,
-    as the paper leaves the tracking lag out): best-fit line removed."""
+def triangle_segments(t, x, period, lag=0.0):
+    """The two linear segments of the last full period of a triangle
+    response, shifted by the response's lag (the paper leaves the tracking
+    lag out), each over the central 90 % of its half period, as (time,
+    deviation from the best-fit line)."""
     t0 = t[-1] - period - period / 4 + lag
-    pp, rms = [], []
+    segs = []
     for k in range(2):
         a = t0 + k * period / 2
         sel = (t >= a + 0.05 * period / 2) & (t <= a + 0.95 * period / 2)
         c = np.polyfit(t[sel], x[sel], 1)
-        r = x[sel] - np.polyval(c, t[sel])
-        pp.append(r.max() - r.min())
-        rms.append(math.sqrt(np.mean(r ** 2)))
-    return max(pp), max(rms)
+        segs.append((t[sel], x[sel] - np.polyval(c, t[sel])))
+    return segs
+
+
+def _deviation(t, x, period, lag=0.0):
+    """Deviation from linear (p-p, RMS), the worse of the two half periods."""
+    segs = triangle_segments(t, x, period, lag)
+    return (max(r.max() - r.min() for _, r in segs),
+            max(math.sqrt(np.mean(r ** 2)) for _, r in segs))
 
 
 def _tri_source(amp_v, f0):
@@ -373,7 +372,7 @@ def _transient_checks(sim, out, syn, res):
         v = next(v for n, v in plots.items() if n.startswith("tran"))
         t, x = np.real(v["time"]), np.real(v["pd"]) * 1e-6
         sysd = ideal.closed_loop(d, d.alpha)[0] if closed else ideal.plant_displacement(d)
-        lag = -float(np.angle(_fr(sysd, [f0])[0])) / (2 * np.pi * f0)
+        lag = -float(np.angle(ideal.response(sysd, [f0])[0])) / (2 * np.pi * f0)
         pp, rms = _deviation(t, x, per, lag)
         # python-control on the same stimulus
         tt = np.linspace(0, n_per * per, 40001)
@@ -527,7 +526,7 @@ def _noise_checks(sim, out, syn, res, fmin=0.1, fmax=100e3):
     p = ideal.position_estimate(d)
     gd = ideal.plant_displacement(d)
     h_pc_tf = 0.5 * d.strain.amp_gain * d.g_l * c * loop_c * gd / (1 + loop_c * p)
-    h_pc = np.abs(_fr(h_pc_tf, fa))
+    h_pc = np.abs(ideal.response(h_pc_tf, fa))
     band = (fa >= 0.1) & (fa <= 1e4)
     e1 = float(np.max(np.abs(h_noise[band] / h_ac[band] - 1)) * 100)
     e2 = float(np.max(np.abs(h_ac[band] / h_pc[band] - 1)) * 100)

@@ -13,7 +13,6 @@ import pytest
 from circuitgen import report as rp
 from circuitgen.build import build
 from circuitgen.design import Design
-from circuitgen.verify import _deviation
 
 
 class _Page(HTMLParser):
@@ -189,16 +188,6 @@ def test_second_report_is_fast_and_keeps_verify_json(made):
     assert time.perf_counter() - t < 20.0
     assert (out / "verify.json").read_bytes() == before
     assert not any("verify" in m for m in lines if m.startswith("["))
-
-
-def test_residuals_match_verify_deviation():
-    per = 1 / 130.0
-    t = np.linspace(0, 4 * per, 20001)
-    x = 3e-7 * (1 - 4 * np.abs((t * 130 + 0.25) % 1.0 - 0.5)) + 1e-8 * np.sin(2 * np.pi * 2400 * t)
-    segs = rp._residuals(t, x, per, 1e-4)
-    pp, rms = _deviation(t, x, per, 1e-4)
-    assert max(r.max() - r.min() for _, r in segs) == pytest.approx(pp, rel=1e-12)
-    assert max(math.sqrt(np.mean(r ** 2)) for _, r in segs) == pytest.approx(rms, rel=1e-12)
 
 
 def test_fmt():

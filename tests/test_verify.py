@@ -113,3 +113,21 @@ def test_failing_simulation_is_one_line_and_writes_nothing(tmp_path, ngspice, mo
     lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith(("[", " "))]
     assert len(lines) == 1 and "ngspice" in lines[0], err
     assert not (out / "verify.json").exists()
+
+
+def test_triangle_deviation_hand_values():
+    """A perfect triangle deviates by nothing; a 2.4 kHz ripple of amplitude
+    A on it deviates by ≈ 2A p-p and A/√2 RMS (the best-fit line removes
+    little of a ripple with nine cycles in the window)."""
+    import math
+    import numpy as np
+    from circuitgen.verify import _deviation, _tri
+    per = 1 / 130.0
+    t = np.linspace(0, 4 * per, 40001)
+    tri = _tri(t, 3e-7, 130.0)
+    pp, rms = _deviation(t, tri, per)
+    assert pp < 1e-15 and rms < 1e-15
+    a = 1e-8
+    pp, rms = _deviation(t, tri + a * np.sin(2 * np.pi * 2400 * t), per)
+    assert 1.9 * a < pp < 2.2 * a       # the fitted line tilts a little with the ripple
+    assert abs(rms / (a / math.sqrt(2)) - 1) < 0.05
