@@ -349,20 +349,12 @@ def _noise(sim, out, syn, vj, fmin=0.1, fmax=100e3):
 
 
 def _triangle(sim, out, syn, vj):
-    from .verify import _tri_source, triangle_segments
+    from .verify import simulate_triangle, triangle_segments
     d = syn.design
-    f0, per = 130.0, 1 / 130.0
-    amp = 0.3e-6 / d.plant.dc_gain_m_per_v
-    n_per = 4
-    tran = f".tran 2u {n_per * per:g} 0 2u"
+    per = 1 / 130.0
     traces = {}
     for closed in (False, True):
-        plots = sim.run(loop_bench(out, d, ref=_tri_source(amp, f0), closed=closed,
-                                   analyses=[tran]))
-        v = next(v for n, v in plots.items() if n.startswith("tran"))
-        t, x = np.real(v["time"]), np.real(v["pd"]) * 1e-6
-        sysd = ideal.closed_loop(d, d.alpha)[0] if closed else ideal.plant_displacement(d)
-        lag = -float(np.angle(ideal.response(sysd, [f0])[0])) / (2 * np.pi * f0)
+        t, x, _, lag = simulate_triangle(sim, out, d, closed)
         traces["closed" if closed else "open"] = (t, x, triangle_segments(t, x, per, lag))
     tri = vj["figures"]["triangle_130hz_600nm"]
     fig, ax = _figure(1, 3, size=(12.0, 4.2))

@@ -20,7 +20,8 @@ from .models import KT4
 from .output import write_atomic
 from .spice import Ngspice
 
-__all__ = ["Check", "VerifyResult", "verify", "table", "triangle_segments", "VERIFY_FILE",
+__all__ = ["Check", "VerifyResult", "verify", "table", "triangle_segments",
+           "simulate_triangle", "VERIFY_FILE",
            "PAPER"]
 
 VERIFY_FILE = "verify.json"
@@ -358,21 +359,33 @@ def _tri(t, amp_v, f0):
     return amp_v * (1 - 4 * np.abs(ph - 0.5))
 
 
+TRI_HZ, TRI_PERIODS = 130.0, 4
+
+
+def simulate_triangle(sim, out, d, closed, p_p_m=600e-9):
+    """The paper's Fig. 15 stimulus (130 Hz triangle, ``p_p_m`` peak to peak
+    of displacement) in ngspice, open or closed loop: (t, displacement in m,
+    the ideal system, its lag at 130 Hz in s)."""
+    per = 1 / TRI_HZ
+    amp = p_p_m / 2 / d.plant.dc_gain_m_per_v
+    plots = sim.run(loop_bench(out, d, ref=_tri_source(amp, TRI_HZ), closed=closed,
+                               analyses=[f".tran 2u {TRI_PERIODS * per:g} 0 2u"]))
+    v = next(v for n, v in plots.items() if n.startswith("tran"))
+    sysd = ideal.closed_loop(d, d.alpha)[0] if closed else ideal.plant_displacement(d)
+    lag = -float(np.angle(ideal.response(sysd, [TRI_HZ])[0])) / (2 * np.pi * TRI_HZ)
+    return np.real(v["time"]), np.real(v["pd"]) * 1e-6, sysd, lag
+
+
 def _transient_checks(sim, out, syn, res):
     d = syn.design
     add = res.checks.append
-    f0, per = 130.0, 1 / 130.0
+    f0, per = TRI_HZ, 1 / TRI_HZ
     amp = 0.3e-6 / d.plant.dc_gain_m_per_v        # 600 nm p-p
-    n_per = 4
+    n_per = TRI_PERIODS
     tran = f".tran 2u {n_per * per:g} 0 2u"
     out_fig = {}
     for closed in (False, True):
-        plots = sim.run(loop_bench(out, d, ref=_tri_source(amp, f0), closed=closed,
-                                   analyses=[tran]))
-        v = next(v for n, v in plots.items() if n.startswith("tran"))
-        t, x = np.real(v["time"]), np.real(v["pd"]) * 1e-6
-        sysd = ideal.closed_loop(d, d.alpha)[0] if closed else ideal.plant_displacement(d)
-        lag = -float(np.angle(ideal.response(sysd, [f0])[0])) / (2 * np.pi * f0)
+        t, x, sysd, lag = simulate_triangle(sim, out, d, closed)
         pp, rms = _deviation(t, x, per, lag)
         # python-control on the same stimulus
         tt = np.linspace(0, n_per * per, 40001)
@@ -447,7 +460,7 @@ def _noise_checks(sim, out, syn, res, fmin=0.1, fmax=100e3):
     corner_idx = np.where(nd > math.sqrt(2) * white)[0]
     corner = float(f[corner_idx[-1]]) if len(corner_idx) else float("nan")
     res.figures["strain_noise"] = {"white_m_per_rthz": white, "corner_hz": corner}
-    add(Check("noise", f"strain path white density (paper §3.2: 20 pm/√Hz)", white * 1e12, 20.0,
+    add(Check("noise", "strain path white density (paper §3.2: 20 pm/√Hz)", white * 1e12, 20.0,
               "pm/√Hz", why="bridge 2.41 nV/√Hz and in-amp 1 nV/√Hz at 0.18 nV/pm: must not "
                             "exceed the paper's measured 20 pm/√Hz"))
     add(Check("noise", "strain path 1/f corner (paper: ≈10 Hz)", corner, 10.0, "Hz", "info"))
@@ -514,10 +527,9 @@ def _noise_checks(sim, out, syn, res, fmin=0.1, fmax=100e3):
               "×", "info", why="POS is the estimate the loop holds still; the stage moves by "
                                "the same noise within the loop's bandwidth"))
     # cross-check: .noise of gauge 1 / its density == .ac transfer == python-control
-    g1 = tot.get("onoise_total_rgauge1")
-    spec_g1 = np.real(sp["onoise_rgauge1"]) * um if "onoise_rgauge1" in sp else None
+    spec_g1 = np.real(sp["onoise_rgauge1"]) * um
     deck = loop_bench(out, d, ref="DC 0", analyses=[f".ac dec 20 {fmin:g} {fmax:g}"])
-    deck = deck.replace(f"RGAUGE1 SGP Pg1", "VXG1 Pg1x Pg1 DC 0 AC 1\nRGAUGE1 SGP Pg1x")
+    deck = deck.replace("RGAUGE1 SGP Pg1", "VXG1 Pg1x Pg1 DC 0 AC 1\nRGAUGE1 SGP Pg1x")
     fa, va = sim.ac(deck)
     h_ac = np.abs(va["pd"]) * um                    # m per volt in series with gauge 1
     h_noise = spec_g1 / math.sqrt(KT4 * d.strain.gauge_ohm)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from circuitgen.bench import channel_bench
-from circuitgen.budget import GROUP_OF, budget, pos_noise_densities
+from circuitgen.budget import budget, pos_noise_densities
 from circuitgen.models import KT4
 
 

@@ -7,7 +7,6 @@ import re
 import time
 from html.parser import HTMLParser
 
-import numpy as np
 import pytest
 
 from circuitgen import report as rp
