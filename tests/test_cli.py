@@ -182,3 +182,16 @@ def test_missing_simulator_message(monkeypatch):
     with pytest.raises(SimulatorMissing) as e:
         spice.find_executable()
     assert "apt-get install" in str(e.value)
+
+
+def test_build_without_ngspice_says_how_to_install_and_writes_nothing(tmp_path, monkeypatch):
+    from circuitgen import spice
+    monkeypatch.setenv("NGSPICE_LIBRARY_PATH", "/nonexistent/libngspice.so")
+    monkeypatch.setattr(spice, "_CANDIDATES", ())
+    monkeypatch.setattr(spice.ctypes.util, "find_library", lambda name: None)
+    out = tmp_path / "b"
+    code, _, err = run(["build", "--alpha", "7700", "--fc", "10", "--out", str(out), "--verify"])
+    assert code == 3
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "apt-get install ngspice libngspice0" in lines[0]
+    assert not out.exists()

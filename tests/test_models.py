@@ -1,0 +1,104 @@
+"""The macro-models of models.lib against the datasheet figures they are
+written from (parts.py): A_ol, GBW, slew rate and swing in .ac/.tran, voltage
+noise with its 1/f corner and current noise in .noise."""
+
+import math
+
+import numpy as np
+import pytest
+
+from circuitgen.models import KT4, library
+from circuitgen.parts import PARTS
+
+OPAMPS = ["OPA140", "OPA192"]
+
+
+def _deck(name, body, analyses):
+    return "\n".join([f"* {name} model test", library([PARTS[name]]),
+                      "VCC vcc 0 DC 15", "VEE vee 0 DC -15", *body, *analyses, ".end", ""])
+
+
+@pytest.mark.parametrize("name", OPAMPS)
+def test_open_loop_gain_and_gbw(ngspice, name):
+    p = PARTS[name]
+    # open loop, DC held at zero by a huge feedback resistor and capacitor
+    deck = _deck(name, ["VIN in 0 DC 0 AC 1", "RF out m 1e9 noisy=0", "CF m 0 1", "RM m 0 1e12 noisy=0",
+                        f"XU in m out vcc vee {name}"], [".ac dec 20 0.01 100Meg"])
+    v = next(v for n, v in ngspice.run(deck) if n.startswith("ac"))
+    f, h = np.real(v["frequency"]), v["out"] / v["in"]
+    aol = abs(h[f <= 0.02][0])
+    assert abs(20 * math.log10(aol) - p.aol_db) < 0.5
+    # unity-gain frequency of a single-pole model is GBW
+    fu = math.exp(np.interp(0.0, -np.log(np.abs(h)), np.log(f)))
+    assert abs(fu / p.gbw_hz - 1) < 0.05
+
+
+@pytest.mark.parametrize("name", OPAMPS)
+def test_slew_rate_and_swing_in_tran(ngspice, name):
+    p = PARTS[name]
+    deck = _deck(name, ["VIN in 0 PULSE(-20 20 1u 1n 1n 10u 20u)", "RL out 0 10k",
+                        f"XU in out out vcc vee {name}"], [".tran 10n 12u"])
+    v = next(v for n, v in ngspice.run(deck) if n.startswith("tran"))
+    t, y = np.real(v["time"]), np.real(v["out"])
+    hi = 15 - p.swing_v
+    assert abs(y.max() - hi) < 0.05            # clamps at the swing limit (hand: 15 V − swing)
+    rise = (t > 1e-6) & (y > -hi + 2) & (y < hi - 2)
+    sr = np.median(np.diff(y[rise]) / np.diff(t[rise]))
+    assert abs(sr / p.slew_v_per_s - 1) < 0.1
+
+
+@pytest.mark.parametrize("name", OPAMPS)
+def test_voltage_noise_and_flicker_corner(ngspice, name):
+    p = PARTS[name]
+    deck = _deck(name, ["VIN in 0 DC 0 AC 1", f"XU in out out vcc vee {name}"],
+                 [".noise v(out) VIN dec 10 0.1 100k 1"])
+    sp = next(v for n, v in ngspice.run(deck) if "onoise_spectrum" in v)
+    f, n = np.real(sp["frequency"]), np.real(sp["onoise_spectrum"])
+    for f0 in (0.1, p.fnc_hz, 10 * p.fnc_hz, 10e3):
+        expect = p.en_v * math.sqrt(1 + p.fnc_hz / f0)   # hand: white with a 1/f corner
+        got = float(np.interp(math.log(f0), np.log(f), n))
+        assert abs(got / expect - 1) < 0.03, (f0, got, expect)
+
+
+@pytest.mark.parametrize("name", OPAMPS)
+def test_current_noise_into_a_resistor(ngspice, name):
+    """A follower fed through 1 GΩ: at 1 kHz its output noise is
+    √(e_n² + 4kT·R + (i_n·R)²), with the source capacitance shorting nothing."""
+    p = PARTS[name]
+    r = 1e9
+    deck = _deck(name, ["VIN src 0 DC 0 AC 1", f"RS src in {r:g} noisy=0",
+                        f"XU in out out vcc vee {name}"], [".noise v(out) VIN lin 3 1k 3k 1"])
+    sp = next(v for n, v in ngspice.run(deck) if "onoise_spectrum" in v)
+    got = float(np.real(sp["onoise_spectrum"])[0])
+    expect = math.sqrt(p.en_v ** 2 * (1 + p.fnc_hz / 1e3) + (p.in_a * r) ** 2)
+    assert abs(got / expect - 1) < 0.03
+
+
+def test_inamp_gain_noise_and_bandwidth(ngspice):
+    p = PARTS["AD8429"]
+    rg = 60.4                                   # the datasheet's example for G = 100
+    g = 1 + p.gain_k_ohm / rg
+    deck = _deck("AD8429", ["VP inp 0 DC 0 AC 0.5", "VN inn 0 DC 0 AC -0.5",
+                            f"RG rg1 rg2 {rg} noisy=0",
+                            "XU inp inn rg1 rg2 0 out vcc vee AD8429"],
+                 [".ac dec 20 1 10Meg"])
+    v = next(v for n, v in ngspice.run(deck) if n.startswith("ac"))
+    f, h = np.real(v["frequency"]), v["out"] / (v["inp"] - v["inn"])
+    assert abs(abs(h[0]) / g - 1) < 0.005
+    loss = -20 * np.log10(np.abs(h) / abs(h[0]))        # rises with f
+    f3 = math.exp(np.interp(3.0103, loss, np.log(f)))
+    assert abs(f3 / p.bw_hz_g100 - 1) < 0.15
+    deck = _deck("AD8429", ["VP inp 0 DC 0 AC 1", "RIN inn 0 1e-3 noisy=0",
+                            f"RG rg1 rg2 {rg} noisy=0",
+                            "XU inp inn rg1 rg2 0 out vcc vee AD8429"],
+                 [".noise v(out) VP lin 3 10k 12k 1"])
+    sp = next(v for n, v in ngspice.run(deck) if "onoise_spectrum" in v)
+    out = float(np.real(sp["onoise_spectrum"])[0])
+    # hand: RTI √(e_ni² + (e_no/G)²) with the 1/f tail at 10 kHz
+    rti = math.sqrt(p.en_in_v ** 2 * (1 + p.fnc_hz / 1e4) + (p.en_out_v / g) ** 2)
+    assert abs(out / g / rti - 1) < 0.03
+
+
+def test_noise_resistor_value_is_en_squared_over_4kt():
+    """5.1 nV/√Hz ↔ 1569 Ω at 27 °C (hand value)."""
+    assert abs((5.1e-9) ** 2 / KT4 - 1569) < 2
