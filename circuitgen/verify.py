@@ -180,6 +180,12 @@ def _stage_checks(sim, out, syn, res):
     g_err = float(np.max(np.abs(np.abs(gain[band]) / d.strain.amp_gain - 1)) * 100)
     add(Check("AC stages", "bridge amplifier gain error 0.01 Hz–1 kHz", g_err, 1.0, "%",
               reference=d.strain.amp_gain, why="RG from E96 (0.28 %) and finite loop gain"))
+    loss = -ideal.db(gain / gain[0])
+    bw = math.exp(np.interp(3.0103, loss, np.log(fs))) if loss.max() > 3.0103 else float("nan")
+    res.figures["bridge_amp_bandwidth_hz"] = bw
+    add(Check("AC stages", "bridge amplifier −3 dB bandwidth", bw, 1e4, "Hz", "info",
+              why="the in-amp's gain-bandwidth at G ≈ 2000; F_L has cut the strain path by "
+                  "60 dB there"))
     hs = vs["pos"] / diff
     ff, vf = sim.ac(channel_bench(out, d, force="direct", force_ac=1.0, analyses=[ac]))
     hf = vf["pos"] / vf["fsense"]
@@ -483,6 +489,12 @@ def _noise_checks(sim, out, syn, res, fmin=0.1, fmax=100e3):
         "at_1hz_m_per_rthz": float(_at(ff, sim_f, 1.0).real) / d.force.sensitivity_v_per_m,
         "at_100hz_m_per_rthz": float(_at(ff, sim_f, 100.0).real) / d.force.sensitivity_v_per_m,
         "current_noise_a_per_rthz": i_tot}
+    paper_1hz = 2e-15 / (d.force.capacitance_f * 2 * math.pi) / d.force.sensitivity_v_per_m
+    add(Check("noise", "force path at 1 Hz / Eq. 10 with the paper's 2 fA/√Hz (OPA606)",
+              res.figures["force_noise"]["at_1hz_m_per_rthz"] / paper_1hz, 1.0, "×", "info",
+              reference=paper_1hz,
+              why="here the 100 MΩ bias resistor's own 12.9 fA/√Hz dominates the buffer's "
+                  "0.8 fA/√Hz (FACTS.md); still 3 orders below the strain path"))
     add(Check("noise", "force path vs Eq. 10 (i_n of buffer and bias resistor into C, plus e_n), 1 Hz–1 kHz",
               dev, 5.0, "%", why="the buffer's i_n 0.8 fA/√Hz and R1's 12.9 fA/√Hz into 30 nF"))
     # closed loop: displacement noise
