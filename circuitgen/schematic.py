@@ -589,6 +589,26 @@ def _stage_bridge_amp(dr, o):
             {sg: _add(pos["OUT"], 0, 0)})
 
 
+def _inverting(dr, rin, fb, amp, o, hint_dx):
+    """An inverting stage drawn left to right: ``rin`` into the −input at
+    ``o``, the feedback element ``fb`` above from the −input to the output.
+    Returns (the amplifier's pin positions, the output corner)."""
+    x, y = o
+    n = rin.nodes[1]
+    dst = fb.nodes[1]
+    dr.passive(rin, (x, y), (x + 3, y), "above")
+    pos = dr.part(amp, (x + 3.5, y - 0.5), top="-")
+    dr.wire(n, (x + 3, y), pos["-IN"])
+    if dr.net_of(amp, "+IN") == GROUND:
+        dr.ground(pos["+IN"])
+    out = _add(pos["OUT"], 0.5, 0)
+    dr.passive(fb, (x + 3, y + 2), (out[0], y + 2), "above")
+    dr.wire(n, (x + 3, y), (x + 3, y + 2))
+    dr.wire(dst, pos["OUT"], out, (out[0], y + 2))
+    dr.hint(n, fb, 0, hint_dx, 0.0, "right", "center")
+    return pos, out
+
+
 def _gain(dr, prefix, o, title=None):
     """A gain stage in any of the four topologies of synth._scaler: the
     input enters at ``o``; returns (inputs, outputs)."""
@@ -602,16 +622,7 @@ def _gain(dr, prefix, o, title=None):
         rin, rf = r["rin"], r["rf"]
         src, n = rin.nodes
         dst = rf.nodes[1]
-        dr.passive(rin, (x, y), (x + 3, y), "above")
-        pos = dr.part(amp, (x + 3.5, y - 0.5), top="-")
-        dr.wire(n, (x + 3, y), pos["-IN"])
-        if dr.net_of(amp, "+IN") == GROUND:
-            dr.ground(pos["+IN"])
-        out = _add(pos["OUT"], 0.5, 0)
-        dr.passive(rf, (x + 3, y + 2), (out[0], y + 2), "above")
-        dr.wire(n, (x + 3, y), (x + 3, y + 2))
-        dr.wire(dst, pos["OUT"], out, (out[0], y + 2))
-        dr.hint(n, rf, 0, -0.12, 0.0, "right", "center")
+        pos, out = _inverting(dr, rin, rf, amp, (x, y), -0.12)
         inp = (x, y)
     elif r["rf"] is not None and r["rg"] is not None:         # non-inverting
         rf, rg = r["rf"], r["rg"]
@@ -724,16 +735,7 @@ def _stage_integrator(dr, o):
     x, y = o
     err, n = r.nodes
     drive = c.nodes[1]
-    dr.passive(r, (x, y), (x + 3, y), "above")
-    pos = dr.part(amp, (x + 3.5, y - 0.5), top="-")
-    dr.wire(n, (x + 3, y), pos["-IN"])
-    if dr.net_of(amp, "+IN") == GROUND:
-        dr.ground(pos["+IN"])
-    dn = _add(pos["OUT"], 0.5, 0)
-    dr.passive(c, (x + 3, y + 2), (dn[0], y + 2), "above")
-    dr.wire(n, (x + 3, y), (x + 3, y + 2))
-    dr.wire(drive, pos["OUT"], dn, (dn[0], y + 2))
-    dr.hint(n, c, 0, -0.15, 0.0, "right", "center")
+    pos, dn = _inverting(dr, r, c, amp, (x, y), -0.15)
     dr.hint(err, r, 0, 0.12, 0.12, "left", "bottom")
     if drive in PORTS:
         dr.wire(drive, dn, _add(dn, 1.0, 0))
