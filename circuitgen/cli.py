@@ -12,7 +12,8 @@ from dataclasses import replace
 from enum import IntEnum
 
 from . import __version__
-from .errors import CircuitgenError, DesignFileError, ParameterError, SimulatorMissing
+from .errors import (BuildFolderError, CircuitgenError, DesignFileError, ParameterError,
+                     SimulatorMissing)
 from .series import CAPACITOR_SERIES, RESISTOR_SERIES
 
 __all__ = ["main", "ExitStatus", "parser"]
@@ -76,18 +77,17 @@ def parser():
                    help="skip circuitgen verify (and the report) after the build")
     b.add_argument("--no-report", action="store_true",
                    help="skip circuitgen report after verify")
-    v = sub.add_parser("verify", help="prove a built board in ngspice",
-                       description="Simulate the board of DIR in ngspice (AC, transient, "
-                                   "noise) against python-control and the paper; print a "
-                                   "table, write DIR/verify.json; exit 1 if a check fails.")
-    v.add_argument("dir", nargs="?", default="build", metavar="DIR",
-                   help="build folder (default build/)")
-    r = sub.add_parser("report", help="write DIR/report.html: the design against the paper",
-                       description="Write DIR/report.html (self-contained, plots embedded) "
-                                   "and DIR/report/*.png; runs verify first if DIR has no "
-                                   "verify.json.")
-    r.add_argument("dir", nargs="?", default="build", metavar="DIR",
-                   help="build folder (default build/)")
+    for name, short_help, desc in (
+            ("verify", "prove a built board in ngspice",
+             "Simulate the board of DIR in ngspice (AC, transient, noise) against "
+             "python-control and the paper; print a table, write DIR/verify.json; exit 1 if "
+             "a check fails."),
+            ("report", "write DIR/report.html: the design against the paper",
+             "Write DIR/report.html (self-contained, plots embedded) and DIR/report/*.png; "
+             "runs verify first if DIR has no verify.json.")):
+        sp = sub.add_parser(name, help=short_help, description=desc)
+        sp.add_argument("dir", nargs="?", default="build", metavar="DIR",
+                        help="build folder (default build/)")
     return p
 
 
@@ -188,7 +188,7 @@ def main(argv=None, stdout=None, stderr=None):
         elif args.command == "report":
             return _report(args.dir.rstrip("/"), stdout, stderr)
         return ExitStatus.OK
-    except (ParameterError, DesignFileError) as exc:
+    except (ParameterError, DesignFileError, BuildFolderError) as exc:
         if args.traceback:
             raise
         print(f"circuitgen: error: {exc}", file=stderr)

@@ -1,7 +1,7 @@
 """One family of errors. Each subclass also derives from the builtin that a
 caller would expect, so ``except ValueError`` catches a bad parameter."""
 
-__all__ = ["CircuitgenError", "ParameterError", "DesignFileError",
+__all__ = ["CircuitgenError", "ParameterError", "DesignFileError", "BuildFolderError",
            "SimulatorMissing", "SimulationError"]
 
 
@@ -22,6 +22,10 @@ class ParameterError(CircuitgenError, ValueError):
 
 class DesignFileError(CircuitgenError, ValueError):
     """The TOML design file cannot be read or is malformed or incomplete."""
+
+
+class BuildFolderError(CircuitgenError, ValueError):
+    """A build folder has no design, or its netlists do not match it."""
 
 
 class SimulatorMissing(CircuitgenError, RuntimeError):

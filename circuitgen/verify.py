@@ -15,7 +15,7 @@ from . import ideal
 from .bench import channel_bench, loop_bench
 from .build import DESIGN_FILE, render
 from .design import design_from_dict
-from .errors import CircuitgenError, SimulationError
+from .errors import BuildFolderError, SimulationError
 from .models import KT4
 from .output import write_atomic
 from .spice import Ngspice
@@ -89,22 +89,22 @@ def _load(build_dir):
     d = Path(build_dir)
     path = d / DESIGN_FILE
     if not d.is_dir():
-        raise CircuitgenError(f"DIR = {d}: no such folder (run circuitgen build first)")
+        raise BuildFolderError(f"DIR = {d}: no such folder (run circuitgen build first)")
     if not path.exists():
-        raise CircuitgenError(f"DIR = {d}: no design.json there (run circuitgen build --out {d})")
+        raise BuildFolderError(f"DIR = {d}: no design.json there (run circuitgen build --out {d})")
     try:
         rec = json.loads(path.read_text(encoding="utf-8"))
         design = design_from_dict(rec["inputs"], origin=str(path))
         design = replace(design, alpha=rec["realized"]["alpha"]["requested"])
     except (ValueError, KeyError, TypeError) as exc:
-        raise CircuitgenError(f"{path}: not a circuitgen design.json ({exc})") from None
+        raise BuildFolderError(f"{path}: not a circuitgen design.json ({exc})") from None
     syn, files = render(design)
     for name in ("channel.cir", "models.lib"):
         p = d / name
         if not p.exists():
-            raise CircuitgenError(f"DIR = {d}: {name} missing")
+            raise BuildFolderError(f"DIR = {d}: {name} missing")
         if p.read_text(encoding="utf-8") != files[name]:
-            raise CircuitgenError(f"{p}: does not match design.json (edited by hand, or built "
+            raise BuildFolderError(f"{p}: does not match design.json (edited by hand, or built "
                                   f"by another circuitgen); rebuild with circuitgen build")
     return syn
 

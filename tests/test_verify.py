@@ -80,7 +80,7 @@ def test_paper_design_reproduces_paper_scale(paper_verified):
 
 def test_verify_needs_a_design(tmp_path):
     code, _, err = _run(["verify", str(tmp_path)])
-    assert code != 0
+    assert code == 2
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1 and "design.json" in lines[0]
     assert not (tmp_path / "verify.json").exists()
@@ -93,7 +93,7 @@ def test_verify_refuses_netlists_that_do_not_match(tmp_path):
     ch = out / "channel.cir"
     ch.write_text(ch.read_text().replace("59k", "60k"))
     code, _, err = _run(["verify", str(out)])
-    assert code != 0
+    assert code == 2
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1 and "channel.cir" in lines[0] and "does not match" in lines[0]
     assert (out / "verify.json").read_text() == "{}"
