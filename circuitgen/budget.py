@@ -31,7 +31,7 @@ GROUPS = ("bridge", "strain circuit", "force circuit", "filter and POS")
 
 
 def _en(p, f):
-    return p.en_v * np.sqrt(1 + p.fnc_hz / f)
+    return p.en_white_v * np.sqrt(1 + p.fnc_hz / f)
 
 
 def _stage_noise(ckt, prefix, f, op):
@@ -79,7 +79,7 @@ def pos_noise_densities(syn, f):
     out = {
         "bridge gauges (off board)": np.sqrt(KT4 * r / 2) * h_l,
         "bridge completion resistors": np.sqrt(KT4 * r / 2) * h_l,
-        "in-amp input voltage noise": ina.en_in_v * np.sqrt(1 + ina.fnc_hz / f) * h_l,
+        "in-amp input voltage noise": ina.en_in_white_v * np.sqrt(1 + ina.fnc_hz / f) * h_l,
         "in-amp current noise": ina.in_a * (r / 2) * math.sqrt(2) * h_l,
         "in-amp output noise": ina.en_out_v * np.sqrt(1 + ina.fnc_hz / f) * g_l_stage * fl,
         "g_L stage": _stage_noise(ckt, "gain_l", f, op) * fl,

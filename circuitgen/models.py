@@ -45,7 +45,7 @@ def _core(name, *, aol, gbw, sr, swing, en, fnc, i_n, rout, comment):
     kf = KT4 * fnc / (ren * _I_NOISE ** 2)
     lines = [f"* {comment}",
              f".subckt {name} inp inn out vcc vee",
-             f"* input voltage noise {en * 1e9:.3g} nV/rtHz, 1/f corner {fnc:g} Hz",
+             f"* input voltage noise {en * 1e9:.3g} nV/rtHz white, 1/f corner {fnc:g} Hz",
              f"Inz_en 0 nv DC {_g(_I_NOISE)}",
              f"Rnoise_en nv 0 rnz_{name} r={_g(ren)}",
              f".model rnz_{name} R (kf={_g(kf)} af=2)",
@@ -75,7 +75,7 @@ def _core(name, *, aol, gbw, sr, swing, en, fnc, i_n, rout, comment):
 
 def opamp_model(p: OpAmp):
     return _core(p.name, aol=10 ** (p.aol_db / 20), gbw=p.gbw_hz, sr=p.slew_v_per_s,
-                 swing=p.swing_v, en=p.en_v, fnc=p.fnc_hz, i_n=p.in_a,
+                 swing=p.swing_v, en=p.en_white_v, fnc=p.fnc_hz, i_n=p.in_a,
                  rout=p.rout_ohm, comment=f"{p.name} ({p.maker}): {p.kind}. {p.datasheet}")
 
 
@@ -89,7 +89,7 @@ def inamp_model(p: InAmp):
     rf = p.gain_k_ohm / 2
     lines = []
     lines += _core(f"{p.name}_in", aol=1e6, gbw=100 * p.bw_hz_g100, sr=p.slew_v_per_s,
-                   swing=p.swing_v, en=p.en_in_v / math.sqrt(2), fnc=p.fnc_hz,
+                   swing=p.swing_v, en=p.en_in_white_v / math.sqrt(2), fnc=p.fnc_hz,
                    i_n=p.in_a, rout=1.0, comment=f"{p.name} input amplifier")
     lines += _core(f"{p.name}_out", aol=1e6, gbw=2 * p.bw_hz_g1, sr=p.slew_v_per_s,
                    swing=p.swing_v, en=p.en_out_v / 2, fnc=p.fnc_hz, i_n=0.0,

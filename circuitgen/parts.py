@@ -25,7 +25,7 @@ class OpAmp:
     gbw_hz: float          # gain-bandwidth product, Hz
     slew_v_per_s: float    # slew rate, V/s
     swing_v: float         # output headroom to each rail at a 10 kΩ load, V
-    en_v: float            # input voltage noise density (white), V/√Hz
+    en_v: float            # input voltage noise density at en_at_hz, V/√Hz
     fnc_hz: float          # 1/f corner of the voltage noise, Hz
     in_a: float            # input current noise density, A/√Hz
     rout_ohm: float        # open-loop output resistance, Ω
@@ -33,6 +33,13 @@ class OpAmp:
     datasheet: str
     sources: dict = field(default_factory=dict)
     pins: tuple = ("+IN", "-IN", "OUT", "V+", "V-")
+    en_at_hz: float = 1e3  # frequency at which the datasheet gives en_v, Hz
+
+    @property
+    def en_white_v(self):
+        """White voltage noise: the datasheet's density at en_at_hz with the
+        1/f part taken out, e_n/√(1 + f_nc/f)."""
+        return self.en_v / (1 + self.fnc_hz / self.en_at_hz) ** 0.5
 
 
 @dataclass(frozen=True)
@@ -43,7 +50,7 @@ class InAmp:
     maker: str
     kind: str
     gain_k_ohm: float      # gain equation constant, Ω
-    en_in_v: float         # input-stage noise, V/√Hz (referred to input)
+    en_in_v: float         # input-stage noise at 1 kHz, V/√Hz (referred to input)
     en_out_v: float        # output-stage noise, V/√Hz (referred to output)
     fnc_hz: float          # 1/f corner of the input noise, Hz
     in_a: float            # input current noise density, A/√Hz
@@ -54,6 +61,11 @@ class InAmp:
     datasheet: str
     sources: dict = field(default_factory=dict)
     pins: tuple = ("+IN", "-IN", "RG1", "RG2", "REF", "OUT", "V+", "V-")
+
+    @property
+    def en_in_white_v(self):
+        """White input noise: the 1 kHz figure with the 1/f part taken out."""
+        return self.en_in_v / (1 + self.fnc_hz / 1e3) ** 0.5
 
 
 @dataclass(frozen=True)
@@ -86,7 +98,7 @@ PARTS = {
             "swing_v": "rail-to-rail output, within ≈0.2 V of the rails at 10 kΩ",
             "en_v": "input voltage noise density, 5.1 nV/√Hz at 1 kHz",
             "fnc_hz": "derived: 0.1–10 Hz noise 250 nV p-p (÷6.6 → 38 nV RMS) "
-                      "with 5.1 nV/√Hz white gives a 1/f corner ≈ 10 Hz",
+                      "with 5.1 nV/√Hz at 1 kHz gives a 1/f corner ≈ 10 Hz",
             "in_a": "input current noise density, 0.8 fA/√Hz at 1 kHz",
             "iout_a": "short-circuit current, ±36 mA",
         }),
@@ -94,16 +106,17 @@ PARTS = {
         name="OPA192", maker="Texas Instruments",
         kind="precision e-trim CMOS op-amp, rail-to-rail in and out, 36 V",
         aol_db=132.0, gbw_hz=10e6, slew_v_per_s=20e6, swing_v=0.1,
-        en_v=5.5e-9, fnc_hz=280.0, in_a=1.5e-15, rout_ohm=10.0, iout_a=0.065,
+        en_v=5.5e-9, fnc_hz=380.0, in_a=1.5e-15, rout_ohm=10.0, iout_a=0.065,
         datasheet="TI SBOS620, OPAx192, Electrical Characteristics (±15 V)",
         sources={
             "aol_db": "open-loop voltage gain, typ. 132 dB",
             "gbw_hz": "gain-bandwidth product, 10 MHz",
             "slew_v_per_s": "slew rate, 20 V/µs",
             "swing_v": "rail-to-rail output, within ≈0.1 V of the rails at 10 kΩ",
-            "en_v": "input voltage noise density, 5.5 nV/√Hz at 10 kHz",
+            "en_v": "input voltage noise density, 5.5 nV/√Hz at 1 kHz",
             "fnc_hz": "derived: 0.1–10 Hz noise 1.3 µV p-p (÷6.6 → 0.2 µV RMS) "
-                      "with 5.5 nV/√Hz white gives a 1/f corner ≈ 280 Hz",
+                      "with 5.5 nV/√Hz at 1 kHz gives a 1/f corner ≈ 380 Hz "
+                      "(check the 0.1–10 Hz figure against the current datasheet)",
             "in_a": "input current noise density, 1.5 fA/√Hz",
             "iout_a": "short-circuit current, ±65 mA",
         }),
@@ -116,7 +129,7 @@ PARTS = {
         datasheet="ADI AD8429 Rev. 0 data sheet, Features and Specifications",
         sources={
             "gain_k_ohm": "gain equation G = 1 + 6 kΩ/RG",
-            "en_in_v": "input voltage noise, 1 nV/√Hz",
+            "en_in_v": "input voltage noise, 1 nV/√Hz at 1 kHz",
             "en_out_v": "output voltage noise, 45 nV/√Hz",
             "fnc_hz": "read from the voltage-noise spectral density plot "
                       "(approximate, ≈10 Hz)",

@@ -481,7 +481,7 @@ def _noise_checks(sim, out, syn, res, fmin=0.1, fmax=100e3):
     i_tot = math.sqrt(buf.in_a ** 2 + KT4 / rb)
     w = 2 * np.pi * ff
     z = rb / np.abs(1 + 1j * w * rb * d.force.capacitance_f)
-    eq10 = np.sqrt((i_tot * z) ** 2 + (buf.en_v ** 2) * (1 + buf.fnc_hz / ff))
+    eq10 = np.sqrt((i_tot * z) ** 2 + (buf.en_white_v ** 2) * (1 + buf.fnc_hz / ff))
     sim_f = np.real(sp["onoise_spectrum"])
     band = (ff >= 1) & (ff <= 1e3)
     dev = float(np.max(np.abs(sim_f[band] / eq10[band] - 1)) * 100)
@@ -536,8 +536,8 @@ def _noise_checks(sim, out, syn, res, fmin=0.1, fmax=100e3):
     sigma_pos = float(np.real(tot_pos["onoise_total"][0])) * d.plant.dc_gain_m_per_v
     res.figures["closed_loop_noise"]["pos_sigma_m"] = sigma_pos
     add(Check("noise", "closed-loop σ at POS / σ at the displacement", sigma_pos / sigma, 1.0,
-              "×", "info", why="POS is the estimate the loop holds still; the stage moves by "
-                               "the same noise within the loop's bandwidth"))
+              "×", "info", why="the loop holds the estimate POS at REF, so within its "
+                               "bandwidth the sensor noise moves the stage, not POS"))
     # cross-check: .noise of gauge 1 / its density == .ac transfer == python-control
     spec_g1 = np.real(sp["onoise_rgauge1"]) * um
     deck = loop_bench(out, d, ref="DC 0", analyses=[f".ac dec 20 {fmin:g} {fmax:g}"])

@@ -55,7 +55,7 @@ def test_voltage_noise_and_flicker_corner(ngspice, name):
     sp = next(v for n, v in ngspice.run(deck) if "onoise_spectrum" in v)
     f, n = np.real(sp["frequency"]), np.real(sp["onoise_spectrum"])
     for f0 in (0.1, p.fnc_hz, 10 * p.fnc_hz, 10e3):
-        expect = p.en_v * math.sqrt(1 + p.fnc_hz / f0)   # hand: white with a 1/f corner
+        expect = p.en_white_v * math.sqrt(1 + p.fnc_hz / f0)   # hand: white with a 1/f corner
         got = float(np.interp(math.log(f0), np.log(f), n))
         assert abs(got / expect - 1) < 0.03, (f0, got, expect)
 
@@ -70,7 +70,7 @@ def test_current_noise_into_a_resistor(ngspice, name):
                         f"XU in out out vcc vee {name}"], [".noise v(out) VIN lin 3 1k 3k 1"])
     sp = next(v for n, v in ngspice.run(deck) if "onoise_spectrum" in v)
     got = float(np.real(sp["onoise_spectrum"])[0])
-    expect = math.sqrt(p.en_v ** 2 * (1 + p.fnc_hz / 1e3) + (p.in_a * r) ** 2)
+    expect = math.sqrt(p.en_v ** 2 + (p.in_a * r) ** 2)      # e_n is the 1 kHz figure
     assert abs(got / expect - 1) < 0.03
 
 
@@ -95,8 +95,18 @@ def test_inamp_gain_noise_and_bandwidth(ngspice):
     sp = next(v for n, v in ngspice.run(deck) if "onoise_spectrum" in v)
     out = float(np.real(sp["onoise_spectrum"])[0])
     # hand: RTI √(e_ni² + (e_no/G)²) with the 1/f tail at 10 kHz
-    rti = math.sqrt(p.en_in_v ** 2 * (1 + p.fnc_hz / 1e4) + (p.en_out_v / g) ** 2)
+    rti = math.sqrt(p.en_in_white_v ** 2 * (1 + p.fnc_hz / 1e4) + (p.en_out_v / g) ** 2)
     assert abs(out / g / rti - 1) < 0.03
+
+
+@pytest.mark.parametrize("name", OPAMPS)
+def test_model_meets_the_datasheet_density_at_its_frequency(ngspice, name):
+    """The datasheet's e_n is a density at 1 kHz, 1/f part included."""
+    p = PARTS[name]
+    deck = _deck(name, ["VIN in 0 DC 0 AC 1", f"XU in out out vcc vee {name}"],
+                 [f".noise v(out) VIN lin 3 {p.en_at_hz:g} {1.01 * p.en_at_hz:g} 1"])
+    sp = next(v for n, v in ngspice.run(deck) if "onoise_spectrum" in v)
+    assert abs(float(np.real(sp["onoise_spectrum"])[0]) / p.en_v - 1) < 0.01
 
 
 def test_noise_resistor_value_is_en_squared_over_4kt():
