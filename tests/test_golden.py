@@ -96,3 +96,13 @@ def test_docs_schematic_is_the_reference_design():
     docs = GOLDEN.parent / "docs" / "schematic.svg"
     assert docs.read_text(encoding="utf-8") == files["schematic.svg"], (
         "docs/schematic.svg is stale: copy netlists/schematic.svg over it")
+
+
+def test_design_file_doc_lists_the_code_defaults():
+    """docs/design-file.md is what scripts/design_file_doc.py writes from design.py."""
+    import importlib.util
+    path = GOLDEN.parent / "scripts" / "design_file_doc.py"
+    spec = importlib.util.spec_from_file_location("design_file_doc", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert (GOLDEN.parent / "docs" / "design-file.md").read_text(encoding="utf-8") == mod.text()

@@ -1,0 +1,70 @@
+"""Write docs/design-file.md from the defaults and sources of design.py.
+
+    .venv/bin/python scripts/design_file_doc.py        # rewrites the file
+A test checks that the file is what this script writes.
+"""
+
+import sys
+from dataclasses import fields
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from circuitgen.design import SOURCES, Design  # noqa: E402
+
+SECTIONS = ("plant", "force", "strain", "board", "tolerances", "limits", "parts")
+EXTRA = {
+    "board.supply_v": "± rails; 6 V to 18 V accepted (36 V op-amp maximum)",
+    "board.resistor_series": "E96 1 % (E24 accepted)",
+    "board.capacitor_series": "E12 (E6 accepted)",
+    "tolerances.resistor": "E96 thin film, ±1 %",
+    "tolerances.matched_resistor": "difference amplifier, ±0.1 %",
+    "tolerances.capacitor": "C0G / film, ±5 %",
+    "tolerances.bridge_completion": "350 Ω precision bridge-completion resistors, ±0.1 %",
+    "limits.max_fc_fraction": "f_c at most 0.1 × the resonance, so the force sensor governs "
+                              "the loop around the resonance",
+    "parts.force_buffer": "OPA140: see docs/stages.md",
+    "parts.bridge_amp": "AD8429: see docs/stages.md",
+    "parts.opamp": "OPA192: see docs/stages.md",
+    "parts.reference": "REF5050: the 5 V excitation (§3.1)",
+}
+
+
+def _toml(v):
+    return f'"{v}"' if isinstance(v, str) else repr(v)
+
+
+def text():
+    d = Design()
+    lines = ["# The design file", "",
+             "`circuitgen build --config FILE` reads a TOML file whose tables override the",
+             "built-in design, which is the paper's system. Every key is optional; an",
+             "unknown key, a value of the wrong type or an out-of-range value is refused",
+             "with a one-line error that names it. Quantities are SI; the unit is in the",
+             "key's name. `--alpha`, `--fc`, `--series`, `--cap-series` and `--supply`",
+             "override the file. This page is written by `scripts/design_file_doc.py`.", "",
+             "```toml",
+             "alpha = 7700.0          # integrator gain, 1/s; omit for the root-locus optimum",
+             f"fc_hz = {d.fc_hz!r}", ""]
+    flat = {"fc_hz": d.fc_hz}
+    for sec in SECTIONS:
+        lines.append(f"[{sec}]")
+        for f in fields(getattr(d, sec)):
+            v = getattr(getattr(d, sec), f.name)
+            flat[f"{sec}.{f.name}"] = v
+            lines.append(f"{f.name} = {_toml(v)}")
+        lines.append("")
+    lines += ["```", "", "## Where each default comes from", "",
+              "| key | default | source |", "|---|---|---|"]
+    for k, v in flat.items():
+        shown = f"{v:g}" if isinstance(v, float) else v
+        lines.append(f"| `{k}` | {shown} | {SOURCES.get(k) or EXTRA.get(k, '')} |")
+    lines += ["", "The part library (`circuitgen/parts.py`) lists each part's datasheet figures "
+              "and their sources;", "a `[parts]` entry must name a library part of the right kind."]
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    out = Path(__file__).resolve().parent.parent / "docs" / "design-file.md"
+    out.write_text(text(), encoding="utf-8")
+    print(f"wrote {out}")
