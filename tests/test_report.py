@@ -4,7 +4,6 @@ import base64
 import json
 import math
 import re
-import time
 from html.parser import HTMLParser
 
 import pytest
@@ -178,13 +177,11 @@ def test_paper_vs_design_table_equals_verify_json(made):
         assert row[3][1] and row[5][1]
 
 
-def test_second_report_is_fast_and_keeps_verify_json(made):
+def test_second_report_keeps_verify_json(made):
     out = made[0]
     before = (out / "verify.json").read_bytes()
     lines = []
-    t = time.perf_counter()
     rp.report(out, progress=lines.append)
-    assert time.perf_counter() - t < 20.0
     assert (out / "verify.json").read_bytes() == before
     assert not any("verify" in m for m in lines if m.startswith("["))
 

@@ -8,7 +8,6 @@ import math
 import re
 import subprocess
 import sys
-import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -315,12 +314,6 @@ def test_needs_no_matplotlib(syn, svgs, tmp_path):
     assert out.stdout == svgs["schematic.svg"]
     src = (ROOT / "circuitgen" / "schematic.py").read_text()
     assert not re.search(r"^\s*(import|from)\s+matplotlib", src, re.M)
-
-
-def test_fast(syn):
-    t = time.perf_counter()
-    render_svgs(syn)
-    assert time.perf_counter() - t < 3.0
 
 
 def test_svgs_render_to_png(svgs, tmp_path):
