@@ -11,7 +11,7 @@ import control
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-__all__ = ["response", "db", "plant_displacement", "plant_force", "plant_strain", "filters",
+__all__ = ["response", "db", "as_built", "plant_displacement", "plant_force", "plant_strain", "filters",
            "position_estimate", "loop", "closed_loop", "min_damping",
            "alpha_iff_formula", "optimal_alpha"]
 
@@ -75,23 +75,32 @@ def position_estimate(d, g_l=None, g_h=None, fc_hz=None):
                            verbose=False)
 
 
-def loop(d, alpha):
-    """Loop gain (α/s)·P of the dual-sensor IFF loop (Fig. 11)."""
-    return alpha / _s * position_estimate(d)
+def loop(d, alpha, **est):
+    """Loop gain (α/s)·P of the dual-sensor IFF loop (Fig. 11); ``est`` may
+    give the estimate's g_l, g_h, fc_hz (e.g. the realized ones)."""
+    return alpha / _s * position_estimate(d, **est)
 
 
-def closed_loop(d, alpha):
+def closed_loop(d, alpha, **est):
     """REF → displacement (Eq. 27) and REF → POS."""
     c = alpha / _s
-    p = position_estimate(d)
+    p = position_estimate(d, **est)
     gd = plant_displacement(d)
     return (control.minreal(c * gd / (1 + c * p), verbose=False),
             control.minreal(c * p / (1 + c * p), verbose=False))
 
 
-def min_damping(d, alpha):
+def as_built(realized):
+    """(α, estimate keywords) of the board as built, from Synthesis.realized:
+    the ideal model with the realized α, g_L, g_H and f_c."""
+    r = realized
+    return r["alpha"]["realized"], {"g_l": r["g_l"]["realized"], "g_h": r["g_h"]["realized"],
+                                     "fc_hz": r["fc"]["realized"]}
+
+
+def min_damping(d, alpha, **est):
     """Smallest damping ratio of the closed-loop poles; −inf if unstable."""
-    cl = control.feedback(loop(d, alpha), 1)
+    cl = control.feedback(loop(d, alpha, **est), 1)
     poles = control.poles(cl)
     if np.any(poles.real >= 0):
         return -math.inf

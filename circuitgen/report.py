@@ -350,11 +350,10 @@ def _noise(sim, out, syn, vj, fmin=0.1, fmax=100e3):
 
 def _triangle(sim, out, syn, vj):
     from .verify import simulate_triangle, triangle_segments
-    d = syn.design
     per = 1 / 130.0
     traces = {}
     for closed in (False, True):
-        t, x, _, lag = simulate_triangle(sim, out, d, closed)
+        t, x, _, lag = simulate_triangle(sim, out, syn, closed)
         traces["closed" if closed else "open"] = (t, x, triangle_segments(t, x, per, lag))
     tri = vj["figures"]["triangle_130hz_600nm"]
     fig, ax = _figure(1, 3, size=(12.0, 4.2))

@@ -278,7 +278,8 @@ def _loop_checks(sim, out, syn, res):
     _, vo = sim.ac(loop_bench(out, d, analyses=[ac], closed=False))
     h_cl = vc["pd"] / vc["ref"] * 1e-6            # m per REF volt
     h_ol = vo["pd"] / vo["drive"] * 1e-6          # m per DRIVE volt
-    gcl, _ = ideal.closed_loop(d, d.alpha)
+    a_b, est = ideal.as_built(syn.realized)
+    gcl, _ = ideal.closed_loop(d, a_b, **est)
     gol = ideal.plant_displacement(d)
     i_cl, i_ol = ideal.response(gcl, f), ideal.response(gol, f)
     m_sim = _response_metrics(f, h_ol, h_cl)
@@ -288,7 +289,8 @@ def _loop_checks(sim, out, syn, res):
     dev_db = float(np.max(np.abs(ideal.db(h_cl[band] / i_cl[band]))))
     dev_ph = float(np.max(np.abs(np.angle(h_cl[band] / i_cl[band], deg=True))))
     add(Check("closed loop", "REF→d: ngspice vs python-control |H|, 1 Hz–20 kHz", dev_db, 0.3, "dB",
-              why="realized vs requested α, fc, g (≤ 0.4 %) and op-amp poles"))
+              why="python-control with the realized α, f_c, g; what differs is the op-amps' "
+                  "finite gain and bandwidth"))
     add(Check("closed loop", "REF→d: ngspice vs python-control phase, 1 Hz–20 kHz", dev_ph, 3.0,
               "°", why="as above; the integrator's and buffers' GBW add ≈1° at 20 kHz"))
     for key, name, unit, tol, fmt in (
@@ -307,7 +309,7 @@ def _loop_checks(sim, out, syn, res):
     add(Check("closed loop", "smallest damping ratio: ngspice fit vs python-control",
               abs(z_sim - z_id), 0.02, "", reference=z_id,
               why=f"ζ {z_sim:.4f} (ngspice, least-damped pair fitted) vs {z_id:.4f} (poles)"))
-    poles = control.poles(control.feedback(ideal.loop(d, d.alpha), 1))
+    poles = control.poles(control.feedback(ideal.loop(d, a_b, **est), 1))
     add(Check("closed loop", "largest real part of the closed-loop poles (python-control)",
               float(poles.real.max()), 0.0, "1/s", why="stable: every pole in the left half plane"))
     # stability in ngspice: a 100 nm step settles and stays
@@ -368,16 +370,18 @@ def _tri(t, amp_v, f0):
 TRI_HZ, TRI_PERIODS = 130.0, 4
 
 
-def simulate_triangle(sim, out, d, closed, p_p_m=600e-9):
+def simulate_triangle(sim, out, syn, closed, p_p_m=600e-9):
     """The paper's Fig. 15 stimulus (130 Hz triangle, ``p_p_m`` peak to peak
     of displacement) in ngspice, open or closed loop: (t, displacement in m,
-    the ideal system, its lag at 130 Hz in s)."""
+    the ideal system as built, its lag at 130 Hz in s)."""
+    d = syn.design
     per = 1 / TRI_HZ
     amp = p_p_m / 2 / d.plant.dc_gain_m_per_v
     plots = sim.run(loop_bench(out, d, ref=_tri_source(amp, TRI_HZ), closed=closed,
                                analyses=[f".tran 2u {TRI_PERIODS * per:g} 0 2u"]))
     v = next(v for n, v in plots.items() if n.startswith("tran"))
-    sysd = ideal.closed_loop(d, d.alpha)[0] if closed else ideal.plant_displacement(d)
+    a_b, est = ideal.as_built(syn.realized)
+    sysd = ideal.closed_loop(d, a_b, **est)[0] if closed else ideal.plant_displacement(d)
     lag = -float(np.angle(ideal.response(sysd, [TRI_HZ])[0])) / (2 * np.pi * TRI_HZ)
     return np.real(v["time"]), np.real(v["pd"]) * 1e-6, sysd, lag
 
@@ -391,7 +395,7 @@ def _transient_checks(sim, out, syn, res):
     tran = f".tran 2u {n_per * per:g} 0 2u"
     out_fig = {}
     for closed in (False, True):
-        t, x, sysd, lag = simulate_triangle(sim, out, d, closed)
+        t, x, sysd, lag = simulate_triangle(sim, out, syn, closed)
         pp, rms = _deviation(t, x, per, lag)
         # python-control on the same stimulus
         tt = np.linspace(0, n_per * per, 40001)
@@ -545,11 +549,12 @@ def _noise_checks(sim, out, syn, res, fmin=0.1, fmax=100e3):
     fa, va = sim.ac(deck)
     h_ac = np.abs(va["pd"]) * um                    # m per volt in series with gauge 1
     h_noise = spec_g1 / math.sqrt(KT4 * d.strain.gauge_ohm)
-    c = ideal.filters(d.fc_hz)[0]
-    loop_c = d.alpha / control.tf("s")
-    p = ideal.position_estimate(d)
+    a_b, est = ideal.as_built(syn.realized)
+    c = ideal.filters(est["fc_hz"])[0]
+    loop_c = a_b / control.tf("s")
+    p = ideal.position_estimate(d, **est)
     gd = ideal.plant_displacement(d)
-    h_pc_tf = 0.5 * d.strain.amp_gain * d.g_l * c * loop_c * gd / (1 + loop_c * p)
+    h_pc_tf = 0.5 * d.strain.amp_gain * est["g_l"] * c * loop_c * gd / (1 + loop_c * p)
     h_pc = np.abs(ideal.response(h_pc_tf, fa))
     band = (fa >= 0.1) & (fa <= 1e4)
     e1 = float(np.max(np.abs(h_noise[band] / h_ac[band] - 1)) * 100)
@@ -557,7 +562,8 @@ def _noise_checks(sim, out, syn, res, fmin=0.1, fmax=100e3):
     add(Check("noise", "gauge-1 transfer to displacement: .noise vs .ac, 0.1 Hz–10 kHz", e1, 1.0,
               "%", why="the same linear circuit two ways: only numerics may differ"))
     add(Check("noise", "gauge-1 transfer to displacement: .ac vs python-control", e2, 3.0, "%",
-              why="realized vs requested values (≤ 1 %) and op-amp poles"))
+              why="python-control with the realized values; the op-amps' finite gain and "
+                  "bandwidth remain"))
 
 
 # --------------------------------------------------------------------------

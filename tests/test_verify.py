@@ -78,6 +78,23 @@ def test_paper_design_reproduces_paper_scale(paper_verified):
     assert 0.1e-9 < n["six_sigma_pp_m"] < 1.0e-9
 
 
+def test_design_file_stage_with_e24_passes(tmp_path, ngspice):
+    """Another stage from a design file (3 kHz resonance, f_c 5 Hz, E24/E6):
+    verify compares ngspice with the ideal model of the board as built, so
+    the coarse series moves α and f_c but no check."""
+    cfg = tmp_path / "stage.toml"
+    cfg.write_text("fc_hz = 5.0\n[plant]\nresonance_hz = 3000.0\nzero_hz = 1500.0\n"
+                   "[board]\nresistor_series = 'E24'\ncapacitor_series = 'E6'\n")
+    out = tmp_path / "b"
+    code, stdout, err = _run(["build", "--alpha", "6000", "--config", str(cfg), "--no-report",
+                              "--out", str(out)])
+    rec = json.loads((out / "verify.json").read_text())
+    failed = [c["name"] for c in rec["checks"] if c["status"] == "FAIL"]
+    assert code == 0 and not failed, failed
+    cl = rec["figures"]["closed_loop"]["ngspice"]
+    assert abs(cl["resonance_hz"] / 3000 - 1) < 0.02       # the stage's own resonance
+
+
 def test_verify_needs_a_design(tmp_path):
     code, _, err = _run(["verify", str(tmp_path)])
     assert code == 2
