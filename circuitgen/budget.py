@@ -25,7 +25,7 @@ import numpy as np
 from .models import KT4
 from .parts import PARTS
 
-__all__ = ["pos_noise_densities", "budget", "GROUPS", "GROUP_OF"]
+__all__ = ["pos_noise_densities", "budget", "rms_of_psd", "GROUPS", "GROUP_OF"]
 
 GROUPS = ("bridge", "strain circuit", "force circuit", "filter and POS")
 
@@ -103,7 +103,7 @@ GROUP_OF = {
 }
 
 
-def _rms(f, psd):
+def rms_of_psd(f, psd):
     """√∫ psd df on a log grid (trapezoids in ln f)."""
     y, lf = psd * f, np.log(f)
     return float(np.sqrt(np.sum((y[1:] + y[:-1]) * np.diff(lf)) / 2))
@@ -125,7 +125,7 @@ def budget(syn, fmin=0.1, fmax=10e3, points=2000):
     the circuit adds to the bridge's own noise."""
     f = np.logspace(math.log10(fmin), math.log10(fmax), points)
     dens = pos_noise_densities(syn, f)
-    src = {k: _rms(f, v ** 2) for k, v in dens.items()}
+    src = {k: rms_of_psd(f, v ** 2) for k, v in dens.items()}
     groups = {g: math.sqrt(sum(src[k] ** 2 for k in src if GROUP_OF[k] == g)) for g in GROUPS}
     sensor = groups["bridge"]
     circuit = math.sqrt(sum(v ** 2 for g, v in groups.items() if g != "bridge"))

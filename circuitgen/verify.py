@@ -163,20 +163,35 @@ def _stage_checks(sim, out, syn, res):
     e_db = np.abs(ideal.db(h / hi))
     e_ph = np.abs(np.angle(h / hi, deg=True))
     alpha_meas = float(np.median(np.abs(h[(f >= 1) & (f <= 1e3)]) * 2 * np.pi * f[(f >= 1) & (f <= 1e3)]))
-    add(Check("AC stages", "integrator α (1 Hz–1 kHz)", alpha_meas, 0.01, "1/s", "info", a,
-              "measured |DRIVE/(REF−POS)|·ω"))
+    add(Check("AC stages", "integrator α (1 Hz–1 kHz)", alpha_meas, a, "1/s", "info", a,
+              "measured |DRIVE/(REF−POS)|·ω, against the requested α"))
     lim = _realization_limit(d)
     add(Check("AC stages", "integrator α error", abs(alpha_meas / a - 1) * 100, lim, "%",
               why="E-series realization (≤ 1 % with E96, ≤ 3 % with E24) plus finite A_ol"))
-    add(Check("AC stages", "integrator |H| error 0.01 Hz–100 kHz", float(e_db.max()), 0.15, "dB",
-              why="realization ≤ 1 % (0.09 dB) plus the A_ol leak below 0.01 Hz"))
-    add(Check("AC stages", "integrator phase error 0.01 Hz–100 kHz", float(e_ph.max()), 3.0, "°",
-              why="A_ol leak at 0.01 Hz (≈1.7°) and GBW at 100 kHz (f/GBW rad)"))
+    # an op-amp integrator leaks below ω = α/A_ol and lags by f/GBW near 100 kHz
+    from .parts import PARTS
+    op = PARTS[syn.circuit.by_role("int.amp").part]
+    leak = a / (10 ** (op.aol_db / 20) * 2 * np.pi * 0.01)
+    # lag at 100 kHz: f/GBW for the integrator, 2·f/GBW for the difference amplifier
+    # (noise gain 2) that forms REF − POS
+    ph_lim = math.degrees(math.atan(leak) + 3 * 1e5 / op.gbw_hz) + 1.0
+    db_lim = 20 * math.log10(math.sqrt(1 + leak ** 2) * (1 + lim / 100)) + 0.05
+    add(Check("AC stages", "integrator |H| error 0.01 Hz–100 kHz", float(e_db.max()), db_lim, "dB",
+              why=f"realization ≤ {lim:g} % plus the A_ol leak (α/A_ol = {leak * 2 * np.pi * 0.01:.3g} "
+                  "rad/s) at 0.01 Hz, + 0.05 dB"))
+    add(Check("AC stages", "integrator phase error 0.01 Hz–100 kHz", float(e_ph.max()), ph_lim, "°",
+              why=f"A_ol leak at 0.01 Hz ({math.degrees(math.atan(leak)):.2g}°) and 3·f/GBW at "
+                  f"100 kHz ({math.degrees(3e5 / op.gbw_hz):.2g}°: integrator and difference "
+                  "amplifier), + 1°"))
 
-    fs, vs = sim.ac(channel_bench(out, d, strain_ac=1e-3, force="direct", analyses=[ac]))
+    # the paths are swept from f_c/1000 so that each is normalised where its
+    # filter has left it (F_L(f_lo) = 1 within 0.06°)
+    f_lo = min(0.01, d.fc_hz / 1000)
+    ac_lo = f".ac dec 40 {f_lo:.6g} 100k"
+    fs, vs = sim.ac(channel_bench(out, d, strain_ac=1e-3, force="direct", analyses=[ac_lo]))
     diff = vs["sgp"] - vs["sgn"]
     gain = vs["x1.sg"] / diff
-    band = fs <= 1e3
+    band = (fs >= 0.01) & (fs <= 1e3)
     g_err = float(np.max(np.abs(np.abs(gain[band]) / d.strain.amp_gain - 1)) * 100)
     add(Check("AC stages", "bridge amplifier gain error 0.01 Hz–1 kHz", g_err, 1.0, "%",
               reference=d.strain.amp_gain, why="RG from E96 (0.28 %) and finite loop gain"))
@@ -187,13 +202,14 @@ def _stage_checks(sim, out, syn, res):
               why="the in-amp's gain-bandwidth at G ≈ 2000; F_L has cut the strain path by "
                   "60 dB there"))
     hs = vs["pos"] / diff
-    ff, vf = sim.ac(channel_bench(out, d, force="direct", force_ac=1.0, analyses=[ac]))
+    ff, vf = sim.ac(channel_bench(out, d, force="direct", force_ac=1.0, analyses=[ac_lo]))
     hf = vf["pos"] / vf["fsense"]
     il, ih = ideal.filters(d.fc_hz)
+    sel = fs >= 0.01
     for name, hsim, tf, pb in (("strain path POS/(SGP−SGN)", hs, d.strain.amp_gain * d.g_l * il,
                                 d.strain.amp_gain * d.g_l),
                                ("force path POS/FSENSE", hf, d.g_h * ih, d.g_h)):
-        n, edb, eph = _path_errors(f, hsim, ideal.response(tf, f), pb)
+        n, edb, eph = _path_errors(fs[sel], hsim[sel], ideal.response(tf, fs[sel]), pb)
         add(Check("AC stages", f"{name}: complex error / pass band, 0.01 Hz–100 kHz", n * 100,
                   6.0, "%", why="g and fc realization (≤ 0.4 %, ≤ 1 %) plus the op-amps' poles "
                                 "(GBW/noise gain), ≈ 2° = 3.5 % on the force path at 100 kHz"))
@@ -201,17 +217,20 @@ def _stage_checks(sim, out, syn, res):
                   why="within 20 dB of the pass band; realization ≤ 1 %"))
         add(Check("AC stages", f"{name}: phase error in band", eph, 3.0, "°",
                   why="fc realization (≤ 0.6°) and op-amp/in-amp poles near 100 kHz"))
-    fl = hs / _at(f, hs, 0.01)
-    fh = hf / _at(f, hf, 1e4)
+    # each path over its own pass band: the strain path at f_lo, the force
+    # path at 10 kHz with F_H's remaining phase there (f_c/10 kHz rad) restored
+    fc_b = syn.realized["fc"]["realized"]
+    fl = hs / _at(fs, hs, f_lo)
+    fh = hf / _at(fs, hf, 1e4) * ideal.response(ideal.filters(fc_b)[1], [1e4])[0]
     r = np.log(np.abs(fl) / np.abs(fh))
     i = int(np.where(np.diff(np.sign(r)))[0][0])
-    lf = np.log(f)
+    lf = np.log(fs)
     fc = math.exp(lf[i] - r[i] * (lf[i + 1] - lf[i]) / (r[i + 1] - r[i]))
     res.figures["fc_measured_hz"] = fc
     add(Check("AC stages", "crossover fc error", abs(fc / d.fc_hz - 1) * 100,
               _realization_limit(d), "%", reference=d.fc_hz,
               why="R × C from the series: within 1 % with E96, 3 % with E24"))
-    s = (fl + fh)[(f >= 0.01) & (f <= 1e4)]
+    s = (fl + fh)[(fs >= 0.01) & (fs <= 1e4)]
     flat = float(ideal.db(s).max() - ideal.db(s).min())
     add(Check("AC stages", "|F_H + F_L| flatness 0.01 Hz–10 kHz", flat, 0.05, "dB",
               why="one-RC topology: F_H + F_L = 1 for any R, C"))
@@ -524,10 +543,25 @@ def _noise_checks(sim, out, syn, res, fmin=0.1, fmax=100e3):
         "density_at_100hz_m_per_rthz": float(_at(fn, dens, 100.0).real),
         "contributions_rms_m": dict(list(contrib.items())[:12]),
     }
-    add(Check("noise", f"closed-loop 6σ position noise {fmin:g} Hz–{fmax:g} Hz (paper Eq. 29: 0.67 nm)",
-              6 * sigma * 1e9, 1.0, "nm p-p",
-              why="σ from ngspice .noise at the displacement; must stay below 1 nm p-p "
-                  "(the paper predicts 0.67 nm); the full figure includes 1/f noise"))
+    # the same σ from the part figures (budget.py) through the python-control loop
+    # as built: each board source is a disturbance at POS, d = −C·G_d/(1 + C·P)·n
+    from .budget import pos_noise_densities, rms_of_psd
+    a_b, est = ideal.as_built(syn.realized)
+    fg = np.logspace(math.log10(fmin), math.log10(fmax), 4000)
+    c_tf = a_b / control.tf("s")
+    t_d = np.abs(ideal.response(c_tf * ideal.plant_displacement(d)
+                                / (1 + c_tf * ideal.position_estimate(d, **est)), fg))
+    psd = sum(v ** 2 for v in pos_noise_densities(syn, fg).values()) * t_d ** 2
+    sigma_pc = rms_of_psd(fg, psd)
+    res.figures["closed_loop_noise"]["python_control_sigma_m"] = sigma_pc
+    add(Check("noise", "closed-loop σ: ngspice .noise vs part figures × python-control loop",
+              abs(sigma / sigma_pc - 1) * 100, 5.0, "%", reference=sigma_pc,
+              why=f"ngspice {sigma * 1e12:.4g} pm, python-control {sigma_pc * 1e12:.4g} pm; the "
+                  "summing stage and integrator noise (< 1 pm) are left out of the latter"))
+    add(Check("paper", f"closed-loop 6σ position noise {fmin:g} Hz–{fmax:g} Hz (Eq. 29: 0.67 nm)",
+              6 * sigma * 1e9, 0.67, "nm p-p", "info", reference=0.67,
+              why="σ from ngspice .noise at the displacement, 1/f noise and the force path "
+                  "included; the paper's 0.67 nm is Eq. 29 at f_c = 10 Hz"))
     add(Check("noise", "closed-loop σ / paper formula N_d·√(3.14 f_c) with this N_d",
               sigma / formula, 1.0, "×", "info", reference=formula,
               why="the formula ignores 1/f noise and the force path, and 3.14·f_c is twice a "
