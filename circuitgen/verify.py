@@ -431,8 +431,10 @@ def _transient_checks(sim, out, syn, res):
         key = "tri_cl" if closed else "tri_ol"
         add(Check("paper", f"triangle {tag} loop p-p ({PAPER[key + '_pp_m'][1]}: "
                   f"{PAPER[key + '_pp_m'][0] * 1e9:g} nm)", pp * 1e9, PAPER[key + "_pp_m"][0] * 1e9,
-                  "nm", "info", why="linear model: no hysteresis, so open loop shows only the "
-                                    "resonance's ringing"))
+                  "nm", "info", why=("linear model, no hysteresis: the open loop shows only "
+                                     "the resonance's ringing") if not closed else
+                  f"the corners' ringing at ζ = {res.figures['damping_ratio']['ngspice_fit']:.2f} "
+                  "(the paper's model: 0.557)"))
         add(Check("paper", f"triangle {tag} loop RMS ({PAPER[key + '_rms_m'][1]}: "
                   f"{PAPER[key + '_rms_m'][0] * 1e9:g} nm)", rms * 1e9, PAPER[key + "_rms_m"][0] * 1e9,
                   "nm", "info"))
