@@ -152,6 +152,39 @@ def _realization_limit(d):
     return 1.0 if d.board.resistor_series == "E96" else 3.0
 
 
+def _flatness_at_corner(sim, out, syn, ac, f_lo, r_sign, c_sign):
+    """|F_H + F_L| flatness (dB) of the channel with the filter's R and C
+    moved to a tolerance corner, from a copy of channel.cir (DIR untouched)."""
+    import tempfile
+    from .units import spice_value
+    d = syn.design
+    r = syn.circuit.by_role("filter.r")
+    c = syn.circuit.by_role("filter.c")
+    lines = []
+    for ln in (Path(out) / "channel.cir").read_text(encoding="utf-8").splitlines():
+        tok = ln.split()
+        for comp, sign in ((r, r_sign), (c, c_sign)):
+            if tok and tok[0] == comp.ref:
+                ln = f"{comp.ref} {tok[1]} {tok[2]} " \
+                     f"{spice_value(comp.value * (1 + sign * comp.tolerance), 6)}"
+        lines.append(ln)
+    with tempfile.TemporaryDirectory() as tmp:
+        ch = Path(tmp) / "channel.cir"
+        ch.write_text("\n".join(lines) + "\n", encoding="utf-8")
+        fs, vs = sim.ac(channel_bench(out, d, strain_ac=1e-3, force="direct", analyses=[ac],
+                                      channel_file=ch))
+        _, vf = sim.ac(channel_bench(out, d, force="direct", force_ac=1.0, analyses=[ac],
+                                     channel_file=ch))
+    hs = vs["pos"] / (vs["sgp"] - vs["sgn"])
+    hf = vf["pos"] / vf["fsense"]
+    fc_b = 1 / (2 * math.pi * r.value * (1 + r_sign * r.tolerance) * c.value
+                * (1 + c_sign * c.tolerance))
+    fl = hs / _at(fs, hs, f_lo)
+    fh = hf / _at(fs, hf, 1e4) * ideal.response(ideal.filters(fc_b)[1], [1e4])[0]
+    s = (fl + fh)[(fs >= 0.01) & (fs <= 1e4)]
+    return float(ideal.db(s).max() - ideal.db(s).min())
+
+
 def _stage_checks(sim, out, syn, res):
     d = syn.design
     add = res.checks.append
@@ -234,6 +267,13 @@ def _stage_checks(sim, out, syn, res):
     flat = float(ideal.db(s).max() - ideal.db(s).min())
     add(Check("AC stages", "|F_H + F_L| flatness 0.01 Hz–10 kHz", flat, 0.05, "dB",
               why="one-RC topology: F_H + F_L = 1 for any R, C"))
+    worst = max(_flatness_at_corner(sim, out, syn, ac_lo, f_lo, rf, cf)
+                for rf in (-1, 1) for cf in (-1, 1))
+    add(Check("AC stages", "|F_H + F_L| flatness with the filter's R and C at their tolerance "
+              "corners", worst, 0.05, "dB",
+              why=f"R ±{syn.circuit.by_role('filter.r').tolerance * 100:g} %, C "
+                  f"±{syn.circuit.by_role('filter.c').tolerance * 100:g} %: f_c moves, the sum "
+                  "must not (docs/stages.md)"))
     fp, vp = sim.ac(channel_bench(out, d, force="sensor", force_ac=1.0, analyses=[ac]))
     hp = vp["x1.vf"] / vp["fsrc"]
     lead = float(np.angle(_at(fp, hp, d.fc_hz), deg=True))
