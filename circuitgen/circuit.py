@@ -6,6 +6,8 @@ board is described twice.
 
 from dataclasses import dataclass, field
 
+from .units import short
+
 __all__ = ["Component", "Circuit", "PORTS", "STAGES"]
 
 #: Ports of the ``circuitgen_channel`` subcircuit, in order.
@@ -47,7 +49,6 @@ class Component:
     @property
     def label(self):
         """``R7 12.7k`` for passives, ``U2 AD8429`` for parts."""
-        from .units import short
         if self.kind == "U":
             return f"{self.ref} {self.part}"
         return f"{self.ref} {short(self.value)}"

@@ -1,7 +1,8 @@
 """SPICE emitters: the channel subcircuit, the two-channel board and the
 model library, as text that plain ``ngspice -b`` reads."""
 
-from .circuit import PORTS
+from .circuit import PORTS, STAGES
+from .models import library
 from .parts import part
 from .units import spice_value
 
@@ -34,7 +35,6 @@ def channel_text(syn):
            f"* ports: {' '.join(PORTS)}; node 0 is ground",
            f"* needs the models of {MODELS_FILE}",
            f".subckt {CHANNEL} {' '.join(PORTS)}"]
-    from .circuit import STAGES
     for key, title in STAGES:
         comps = ckt.stage(key)
         if comps:
@@ -55,7 +55,6 @@ def part_objects(d):
 
 
 def models_text(d):
-    from .models import library
     return library(part_objects(d))
 
 
