@@ -148,8 +148,10 @@ def _report_build(syn, files, out, stream):
         v = r[key]
         print(f"  {label:<12} {v['requested']:>10.5g} {v['unit']:<3} "
               f"{v['realized']:>10.5g} {v['unit']:<3} {v['error_pct']:>+8.3f}%", file=stream)
-    from .budget import GROUP_OF, budget
-    b = budget(syn)
+    import json
+    from .budget import GROUP_OF
+    from .build import DESIGN_FILE
+    b = json.loads(files[DESIGN_FILE])["noise_budget"]      # as written, not recomputed
     pm = 1e12 * syn.design.plant.dc_gain_m_per_v
     w = b["at_100hz"]
     top = next(k for k in b["sources_rms_v"] if GROUP_OF[k] != "bridge")

@@ -13,8 +13,10 @@ import numpy as np
 
 from . import ideal
 from .bench import channel_bench, loop_bench
-from .build import DESIGN_FILE, render
-from .design import design_from_dict
+from .build import DESIGN_FILE
+from .design import design_from_dict, validate
+from .netlist import CHANNEL_FILE, MODELS_FILE, channel_text, models_text
+from .synth import synthesize
 from .errors import BuildFolderError, SimulationError
 from .models import KT4
 from .output import write_atomic
@@ -98,12 +100,12 @@ def _load(build_dir):
         design = replace(design, alpha=rec["realized"]["alpha"]["requested"])
     except (ValueError, KeyError, TypeError) as exc:
         raise BuildFolderError(f"{path}: not a circuitgen design.json ({exc})") from None
-    syn, files = render(design)
-    for name in ("channel.cir", "models.lib"):
+    syn = synthesize(validate(design))
+    for name, text in ((CHANNEL_FILE, channel_text(syn)), (MODELS_FILE, models_text(design))):
         p = d / name
         if not p.exists():
             raise BuildFolderError(f"DIR = {d}: {name} missing")
-        if p.read_text(encoding="utf-8") != files[name]:
+        if p.read_text(encoding="utf-8") != text:
             raise BuildFolderError(f"{p}: does not match design.json (edited by hand, or built "
                                   f"by another circuitgen); rebuild with circuitgen build")
     return syn
