@@ -4,7 +4,7 @@ One Circuit feeds every emitter (netlist, BOM, schematic); nothing about the
 board is described twice.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from .units import short
 
@@ -85,6 +85,30 @@ class Circuit:
     def stage(self, key):
         return [c for c in self.components if c.stage == key]
 
+    def with_values(self, values):
+        """A copy with the values ``{ref: value}`` (SI) changed.
+
+        The one way a variant of a board is made (tolerance corners, Monte
+        Carlo runs, faults): its netlist is emitted from the copy, never
+        edited as text. An unknown reference is a KeyError.
+        """
+        missing = sorted(set(values) - {c.ref for c in self.components})
+        if missing:
+            raise KeyError(f"no component {', '.join(missing)} in {self.name}")
+        comps = [replace(c, value=float(values[c.ref])) if c.ref in values else c
+                 for c in self.components]
+        return Circuit(self.name, self.ports, comps)
+
+    def replaced(self, ref, **changes):
+        """A copy with component ``ref`` changed (e.g. its ``nodes``)."""
+        self[ref]
+        comps = [replace(c, **changes) if c.ref == ref else c for c in self.components]
+        return Circuit(self.name, self.ports, comps)
+
+    def added(self, comp):
+        """A copy with one more component."""
+        return Circuit(self.name, self.ports, list(self.components) + [comp])
+
     def nets(self):
         """Net name -> list of (ref, terminal index)."""
         out = {}
@@ -92,3 +116,4 @@ class Circuit:
             for i, n in enumerate(c.nodes):
                 out.setdefault(n, []).append((c.ref, i))
         return out
+

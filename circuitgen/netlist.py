@@ -4,9 +4,9 @@ model library, as text that plain ``ngspice -b`` reads."""
 from .circuit import PORTS, STAGES
 from .models import library
 from .parts import part
-from .units import spice_value
+from .units import parse_value, spice_value
 
-__all__ = ["channel_text", "board_text", "bench_text", "models_text", "CHANNEL",
+__all__ = ["subckt_text", "channel_text", "board_text", "bench_text", "models_text", "CHANNEL",
            "MODELS_FILE", "CHANNEL_FILE", "BOARD_FILE", "BENCH_FILE", "part_objects"]
 
 CHANNEL = "circuitgen_channel"
@@ -21,27 +21,44 @@ def _line(c):
     if c.kind == "U":
         return f"X{c.ref} {nodes} {c.part}"
     extra = "" if c.noisy else " noisy=0"
-    return f"{c.ref} {nodes} {spice_value(c.value)}{extra}"
+    return f"{c.ref} {nodes} {_exact(c.value)}{extra}"
+
+
+def _exact(x):
+    """The shortest SPICE text (4 digits at least) that gives back ``x``."""
+    for digits in range(4, 17):
+        text = spice_value(x, digits)
+        if abs(parse_value(text) - x) <= 1e-12 * abs(x):
+            return text
+    return text
+
+
+def subckt_text(circuit, name=CHANNEL, header=()):
+    """A Circuit as a ``.subckt`` (its ports in order), grouped by stage;
+    components of no known stage (added by hand) come last."""
+    out = list(header) + [f".subckt {name} {' '.join(circuit.ports)}"]
+    keys = [k for k, _ in STAGES]
+    for key, title in STAGES + (("extra", "Not in the design"),):
+        comps = [c for c in circuit.components
+                 if c.stage == key or (key == "extra" and c.stage not in keys)]
+        if comps:
+            out.append(f"* --- {title}")
+            out += [_line(c) for c in comps]
+    out += [f".ends {name}", ""]
+    return "\n".join(out)
 
 
 def channel_text(syn):
     """The ``circuitgen_channel`` subcircuit, grouped by stage. It includes
     nothing: the file that instantiates it includes the model library."""
-    ckt, r = syn.circuit, syn.realized
-    out = [f"* {CHANNEL}: one channel of the circuitgen strain + force feedback board",
-           f"* alpha = {r['alpha']['realized']:.5g} 1/s, fc = {r['fc']['realized']:.5g} Hz, "
-           f"g_H = {r['g_h']['realized']:.5g}, g_L = {r['g_l']['realized']:.5g}, "
-           f"bridge gain = {r['bridge_gain']['realized']:.5g}",
-           f"* ports: {' '.join(PORTS)}; node 0 is ground",
-           f"* needs the models of {MODELS_FILE}",
-           f".subckt {CHANNEL} {' '.join(PORTS)}"]
-    for key, title in STAGES:
-        comps = ckt.stage(key)
-        if comps:
-            out.append(f"* --- {title}")
-            out += [_line(c) for c in comps]
-    out += [f".ends {CHANNEL}", ""]
-    return "\n".join(out)
+    r = syn.realized
+    return subckt_text(syn.circuit, header=[
+        f"* {CHANNEL}: one channel of the circuitgen strain + force feedback board",
+        f"* alpha = {r['alpha']['realized']:.5g} 1/s, fc = {r['fc']['realized']:.5g} Hz, "
+        f"g_H = {r['g_h']['realized']:.5g}, g_L = {r['g_l']['realized']:.5g}, "
+        f"bridge gain = {r['bridge_gain']['realized']:.5g}",
+        f"* ports: {' '.join(PORTS)}; node 0 is ground",
+        f"* needs the models of {MODELS_FILE}"])
 
 
 def part_objects(d):

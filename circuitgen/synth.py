@@ -18,7 +18,7 @@ from .parts import part
 from .series import nearest, ratio_pair, values
 
 __all__ = ["R_SIGNAL", "R_GAIN", "C_SIGNAL", "R_BIAS", "R_RG", "synthesize",
-           "Synthesis"]
+           "Synthesis", "scaler_gain", "realized_figures", "KEY_ROLES"]
 
 R_SIGNAL = (1e3, 1e6)
 R_GAIN = (1e3, 100e3)
@@ -184,15 +184,72 @@ def synthesize(d):
             ckt.add("C", (rail, "0"), "supply", f"dec.{u.ref}.{rail.lower()}",
                     value=C_DECOUPLE, series=cs, tolerance=0.1)
 
-    realized = {
-        "alpha": {"requested": alpha, "realized": 1 / (ri * ci), "unit": "1/s"},
-        "fc": {"requested": d.fc_hz, "realized": 1 / (2 * math.pi * rc * cc), "unit": "Hz"},
-        "g_h": {"requested": g_h_req, "realized": g_h, "unit": "V/V"},
-        "g_l": {"requested": g_l_req, "realized": g_l, "unit": "V/V"},
+    realized = realized_figures(d, ckt, alpha)
+    return Synthesis(d, ckt, realized, alpha_source)
+
+
+#: Roles without which a circuit is not this board (read-back refuses it).
+KEY_ROLES = {
+    "force.rbias": "force-sensor bias resistor", "force.amp": "force-sensor buffer",
+    "exc.ref": "excitation reference", "exc.amp": "excitation buffer",
+    "bridge.dummy1": "bridge completion resistor SGEXC–SGP",
+    "bridge.dummy2": "bridge completion resistor SGN–0",
+    "ina.amp": "bridge amplifier", "ina.rg": "bridge amplifier gain resistor RG",
+    "gain_l.amp": "g_L stage op-amp", "gain_h.amp": "g_H stage op-amp",
+    "filter.r": "complementary-filter resistor", "filter.c": "complementary-filter capacitor",
+    "pos.amp": "POS buffer", "err.r1": "difference-amplifier resistor REF–sum_n",
+    "err.r2": "difference-amplifier resistor sum_n–ERR",
+    "err.r3": "difference-amplifier resistor POS–sum_p",
+    "err.r4": "difference-amplifier resistor sum_p–0", "err.amp": "difference amplifier",
+    "int.r": "integrator resistor", "int.c": "integrator capacitor", "int.amp": "integrator op-amp",
+}
+
+
+def scaler_gain(ckt, prefix):
+    """Gain of the path-gain stage ``prefix`` (``gain_l``/``gain_h``) from
+    the values in ``ckt``, by the topology its roles name (see _scaler)."""
+    roles = {c.role.split(".", 1)[1]: c.value for c in ckt.components
+             if c.role.startswith(prefix + ".") and c.kind == "R"}
+    if "rin" in roles:
+        return -roles["rf"] / roles["rin"]
+    if "rg" in roles:
+        return 1 + roles["rf"] / roles["rg"]
+    if "ra" in roles:
+        return roles["rb"] / (roles["ra"] + roles["rb"])
+    return 1.0
+
+
+def difference_gains(ckt):
+    """(k_ref, k_pos) of ERR = k_pos·POS − k_ref·REF, from the four resistors."""
+    r1, r2, r3, r4 = (ckt.by_role(f"err.r{i}").value for i in (1, 2, 3, 4))
+    return r2 / r1, r4 / (r3 + r4) * (1 + r2 / r1)
+
+
+def realized_figures(d, ckt, alpha):
+    """The figures the values of ``ckt`` realize, beside the request: α
+    (with the difference amplifier's POS gain), f_c, g_H, g_L (referred to
+    the designed bridge gain), bridge gain, f_hp and the difference
+    amplifier's balance k_ref/k_pos − 1 (0 when matched)."""
+    by = ckt.by_role
+    ina = part("bridge_amp", by("ina.amp").part)
+    amp_gain = 1 + ina.gain_k_ohm / by("ina.rg").value
+    g_l = scaler_gain(ckt, "gain_l") * amp_gain / d.strain.amp_gain
+    k_ref, k_pos = difference_gains(ckt)
+    out = {
+        "alpha": {"requested": alpha, "realized": k_pos / (by("int.r").value * by("int.c").value),
+                  "unit": "1/s"},
+        "fc": {"requested": d.fc_hz,
+               "realized": 1 / (2 * math.pi * by("filter.r").value * by("filter.c").value),
+               "unit": "Hz"},
+        "g_h": {"requested": d.g_h, "realized": scaler_gain(ckt, "gain_h"), "unit": "V/V"},
+        "g_l": {"requested": d.g_l, "realized": g_l, "unit": "V/V"},
         "bridge_gain": {"requested": d.strain.amp_gain, "realized": amp_gain, "unit": "V/V"},
         "f_hp": {"requested": d.f_hp_hz,
-                 "realized": 1 / (2 * math.pi * rb_val * d.force.capacitance_f), "unit": "Hz"},
+                 "realized": 1 / (2 * math.pi * by("force.rbias").value * d.force.capacitance_f),
+                 "unit": "Hz"},
     }
-    for v in realized.values():
+    for v in out.values():
         v["error_pct"] = 100 * (v["realized"] / v["requested"] - 1)
-    return Synthesis(d, ckt, realized, alpha_source)
+    out["diff_balance"] = {"requested": 0.0, "realized": k_ref / k_pos - 1, "unit": "",
+                           "error_pct": 100 * (k_ref / k_pos - 1)}
+    return out

@@ -1,0 +1,190 @@
+"""Read a build's ``channel.cir`` back into the :class:`~circuitgen.circuit.Circuit`
+the generator uses, so that verify proves the netlist it is handed.
+
+Each element line of the ``circuitgen_channel`` subcircuit becomes a
+Component with the reference, nodes and value found in the file; its stage,
+role, series and tolerance come from the component of the same reference in
+``design.json`` (the design the board was built for). Components that are in
+the file but not in the design are kept with role ``extra`` (a part a user
+added, e.g. a resistor across a capacitor); their type letter is kept as
+``kind``. :func:`differences` lists every component whose value, nodes or
+part differ from the design.
+
+A file that is not this board (no ``circuitgen_channel`` subcircuit, a port
+missing, a key part of a stage absent, an element line that cannot be read,
+a model that ``models.lib`` does not define) is a :class:`ReadbackError`.
+"""
+
+import re
+from dataclasses import dataclass
+
+from .circuit import PORTS, Circuit, Component
+from .errors import BuildFolderError
+from .netlist import CHANNEL
+from .synth import KEY_ROLES
+from .units import parse_value
+
+__all__ = ["ReadbackError", "parse_channel", "model_names", "differences", "Difference"]
+
+
+class ReadbackError(BuildFolderError):
+    """channel.cir or models.lib cannot be read as this board."""
+
+
+def _logical_lines(text):
+    """Lines with '+' continuations joined and comments removed."""
+    out = []
+    for raw in text.splitlines():
+        line = re.split(r"\s;|\s\$\s|^;", raw, maxsplit=1)[0].rstrip()
+        s = line.strip()
+        if not s or s.startswith("*"):
+            continue
+        if s.startswith("+") and out:
+            out[-1] += " " + s[1:].strip()
+        else:
+            out.append(s)
+    return out
+
+
+def model_names(models_text):
+    """Names of the subcircuits a model library defines (lower case)."""
+    return {ln.split()[1].lower() for ln in _logical_lines(models_text)
+            if ln.lower().startswith(".subckt") and len(ln.split()) > 1}
+
+
+def _subckt(lines, path):
+    start = next((i for i, ln in enumerate(lines) if ln.lower().startswith(".subckt")
+                  and len(ln.split()) > 1 and ln.split()[1].lower() == CHANNEL), None)
+    if start is None:
+        raise ReadbackError(f"{path}: no .subckt {CHANNEL} (not a circuitgen channel)")
+    end = next((i for i in range(start + 1, len(lines)) if lines[i].lower().startswith(".ends")),
+               None)
+    if end is None:
+        raise ReadbackError(f"{path}: .subckt {CHANNEL} has no .ends")
+    ports = tuple(lines[start].split()[2:])
+    upper = [p.upper() for p in ports]
+    missing = [p for p in PORTS if p not in upper]
+    if missing:
+        raise ReadbackError(f"{path}: subcircuit {CHANNEL} lacks the port(s) {', '.join(missing)}"
+                            f" (has {' '.join(ports)}; needs {' '.join(PORTS)})")
+    return tuple(PORTS[PORTS.index(p)] for p in upper if p in PORTS), lines[start + 1:end]
+
+
+def _value(tok, name, path):
+    text = tok.split("=", 1)[1] if "=" in tok else tok
+    try:
+        return parse_value(text)
+    except ValueError:
+        raise ReadbackError(f"{path}: {name}: value {tok!r} is not a number") from None
+
+
+def _canon(node, ports):
+    """Port names as the circuit spells them (SPICE is case-insensitive)."""
+    up = node.upper()
+    return up if up in ports else node
+
+
+def parse_channel(text, records, models=None, path="channel.cir"):
+    """The Circuit of the ``circuitgen_channel`` subcircuit in ``text``.
+
+    ``records`` are design.json's component records; ``models`` the set of
+    model names of models.lib (checked when given).
+    """
+    ports, body = _subckt(_logical_lines(text), path)
+    by_ref = {r["ref"].upper(): r for r in records}
+    comps, seen = [], set()
+    for ln in body:
+        tok = ln.split()
+        name = tok[0]
+        letter = name[0].upper()
+        if letter == ".":
+            continue
+        if letter in "RC":
+            if len(tok) < 4:
+                raise ReadbackError(f"{path}: {name}: expected '{name} node node value'")
+            ref, kind = name.upper(), letter
+            nodes = tuple(_canon(n, ports) for n in tok[1:3])
+            # 'Rname a b value [noisy=0]' or 'Rname a b model r=value'
+            key = f"{letter.lower()}="
+            value = _value(next((t for t in tok[3:] if t.lower().startswith(key)), tok[3]),
+                           name, path)
+            noisy = not any(t.lower() == "noisy=0" for t in tok[3:])
+            part = None
+        elif letter == "X":
+            if len(tok) < 3:
+                raise ReadbackError(f"{path}: {name}: expected 'X... nodes... model'")
+            ref, kind = name[1:].upper(), "U"
+            nodes = tuple(_canon(n, ports) for n in tok[1:-1])
+            part, value, noisy = tok[-1], None, True
+            if models is not None and part.lower() not in models:
+                raise ReadbackError(f"{path}: {name} uses the model {part}, which models.lib "
+                                    "does not define")
+        else:
+            ref, kind = name.upper(), letter
+            nodes, value, part, noisy = tuple(tok[1:3]), None, None, True
+        if ref in seen:
+            raise ReadbackError(f"{path}: {name} appears twice")
+        seen.add(ref)
+        rec = by_ref.get(ref)
+        if rec is not None and rec["kind"] == kind:
+            if kind == "U":
+                part = next((p for p in _part_names() if p.lower() == part.lower()), part)
+            comps.append(Component(ref=rec["ref"], kind=kind, nodes=nodes, stage=rec["stage"],
+                                   role=rec["role"], value=value, part=part,
+                                   series=rec.get("series"), tolerance=rec.get("tolerance"),
+                                   noisy=noisy))
+        else:
+            comps.append(Component(ref=ref, kind=kind, nodes=nodes, stage="extra", role="extra",
+                                   value=value, part=part, noisy=noisy,
+                                   tolerance=None, series=None))
+    roles = {c.role for c in comps}
+    for rec in records:
+        if rec["role"] in KEY_ROLES and rec["role"] not in roles:
+            raise ReadbackError(f"{path}: {rec['ref']} ({KEY_ROLES[rec['role']]}, role "
+                                f"{rec['role']}) is missing: not the board of design.json")
+    return Circuit(CHANNEL, ports, comps)
+
+
+def _part_names():
+    from .parts import PARTS
+    return PARTS
+
+
+@dataclass(frozen=True)
+class Difference:
+    """One component of the netlist that differs from the design."""
+
+    ref: str
+    what: str          # 'value', 'nodes', 'part', 'extra', 'missing'
+    generated: str
+    found: str
+
+    @property
+    def text(self):
+        return f"{self.ref} {self.what}: generated {self.generated}, found {self.found}"
+
+
+def differences(circuit, records):
+    """The components of ``circuit`` that differ from design.json's records."""
+    from .units import short
+    out = []
+    have = {c.ref: c for c in circuit.components}
+    for rec in records:
+        c = have.get(rec["ref"])
+        if c is None:
+            out.append(Difference(rec["ref"], "missing", rec["label"], "absent"))
+            continue
+        if rec["kind"] == "U":
+            if c.part.lower() != rec["part"].lower():
+                out.append(Difference(c.ref, "part", rec["part"], c.part))
+        elif abs(c.value / rec["value_si"] - 1) > 1e-9:
+            out.append(Difference(c.ref, "value", short(rec["value_si"]), short(c.value)))
+        if [n.lower() for n in c.nodes] != [n.lower() for n in rec["nodes"]]:
+            out.append(Difference(c.ref, "nodes", " ".join(rec["nodes"]), " ".join(c.nodes)))
+    known = {r["ref"] for r in records}
+    for c in circuit.components:
+        if c.ref not in known:
+            val = c.part or (short(c.value) if c.value is not None else "")
+            out.append(Difference(c.ref, "extra", "absent",
+                                  f"{c.kind} {' '.join(c.nodes)} {val}".strip()))
+    return out
