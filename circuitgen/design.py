@@ -84,6 +84,21 @@ class Parts:
 
 
 @dataclass(frozen=True)
+class Spec:
+    """The user's requirements (temporary: the full version comes with [spec])."""
+
+    noise_band_min_hz: float = 0.1
+    noise_band_max_hz: float = 100e3
+    strain_noise_m_per_rthz: float = 20e-12
+    noise_6sigma_m: float = 0.67e-9
+    bandwidth_hz: float = 1800.0
+    damping_db: float = 33.0
+    damping_ratio: float = 0.557
+    step_settling_s: float = 1e-3
+    tracking_pp_m: float = 6.7e-9
+
+
+@dataclass(frozen=True)
 class Design:
     alpha: float = None                     # integrator gain, 1/s; None = optimum
     fc_hz: float = 10.0                     # §5: crossover 10 Hz
@@ -94,6 +109,8 @@ class Design:
     tolerances: Tolerances = field(default_factory=Tolerances)
     limits: Limits = field(default_factory=Limits)
     parts: Parts = field(default_factory=Parts)
+    spec: Spec = field(default_factory=Spec)
+    spec_required: tuple = ()
 
     # derived quantities ------------------------------------------------
     @property
@@ -137,7 +154,7 @@ SOURCES = {
 
 _SECTIONS = {"plant": Plant, "force": ForceSensor, "strain": StrainBridge,
              "board": Board, "tolerances": Tolerances, "limits": Limits,
-             "parts": Parts}
+             "parts": Parts, "spec": Spec}
 _TOP = {"alpha", "fc_hz"}
 
 
@@ -172,7 +189,9 @@ def design_from_dict(data, origin="design"):
     d = Design()
     top = {}
     for key, val in data.items():
-        if key in _TOP:
+        if key == "spec_required":
+            top[key] = tuple(val)
+        elif key in _TOP:
             top[key] = None if val is None else _number(key, val)
         elif key in _SECTIONS:
             if not isinstance(val, dict):

@@ -16,6 +16,7 @@ a model that ``models.lib`` does not define) is a :class:`ReadbackError`.
 """
 
 import re
+from pathlib import Path
 from dataclasses import dataclass
 
 from .circuit import PORTS, Circuit, Component
@@ -24,7 +25,8 @@ from .netlist import CHANNEL
 from .synth import KEY_ROLES
 from .units import parse_value
 
-__all__ = ["ReadbackError", "parse_channel", "model_names", "differences", "Difference"]
+__all__ = ["ReadbackError", "parse_channel", "model_names", "differences", "Difference",
+           "Board", "read_build", "digest_of"]
 
 
 class ReadbackError(BuildFolderError):
@@ -188,3 +190,71 @@ def differences(circuit, records):
             out.append(Difference(c.ref, "extra", "absent",
                                   f"{c.kind} {' '.join(c.nodes)} {val}".strip()))
     return out
+
+
+@dataclass
+class Board:
+    """A build folder read back: the design it was built for, the circuit
+    its channel.cir holds, what that circuit realizes, how it differs from
+    what build would write, and the digest of the files."""
+
+    folder: object
+    record: dict
+    design: object
+    circuit: Circuit
+    realized: dict
+    differences: list
+    digest: str
+
+    @property
+    def alpha_requested(self):
+        return self.realized["alpha"]["requested"]
+
+
+def digest_of(folder):
+    """SHA-256 over design.json, channel.cir and models.lib of ``folder``."""
+    import hashlib
+    from .build import DESIGN_FILE
+    from .netlist import CHANNEL_FILE, MODELS_FILE
+    h = hashlib.sha256()
+    for name in (DESIGN_FILE, CHANNEL_FILE, MODELS_FILE):
+        h.update(name.encode())
+        h.update((Path(folder) / name).read_bytes())
+    return h.hexdigest()
+
+
+def read_build(folder):
+    """The Board of a build folder; BuildFolderError (exit 2) when the folder
+    or its files are missing or are not this board."""
+    import json
+    from dataclasses import replace
+    from .build import DESIGN_FILE
+    from .design import design_from_dict, validate
+    from .netlist import CHANNEL_FILE, MODELS_FILE
+    from .synth import realized_figures
+    d = Path(folder)
+    path = d / DESIGN_FILE
+    if not d.is_dir():
+        raise BuildFolderError(f"DIR = {d}: no such folder (run circuitgen build first)")
+    if not path.exists():
+        raise BuildFolderError(f"DIR = {d}: no design.json there (run circuitgen build --out {d})")
+    try:
+        rec = json.loads(path.read_text(encoding="utf-8"))
+        design = design_from_dict(rec["inputs"], origin=str(path))
+        alpha = rec["realized"]["alpha"]["requested"]
+        design = validate(replace(design, alpha=alpha))
+        records = rec["components"]
+    except (ValueError, KeyError, TypeError) as exc:
+        raise BuildFolderError(f"{path}: not a circuitgen design.json ({exc})") from None
+    for name in (CHANNEL_FILE, MODELS_FILE):
+        if not (d / name).exists():
+            raise BuildFolderError(f"DIR = {d}: {name} missing")
+    models = model_names((d / MODELS_FILE).read_text(encoding="utf-8"))
+    ckt = parse_channel((d / CHANNEL_FILE).read_text(encoding="utf-8"), records, models,
+                        path=str(d / CHANNEL_FILE))
+    try:
+        realized = realized_figures(design, ckt, alpha)
+    except (KeyError, ValueError, ZeroDivisionError) as exc:
+        raise ReadbackError(f"{d / CHANNEL_FILE}: cannot compute the realized figures "
+                            f"({exc})") from None
+    return Board(d, rec, design, ckt, realized, differences(ckt, records), digest_of(d))

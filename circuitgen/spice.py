@@ -18,14 +18,14 @@ import numpy as np
 
 from .errors import SimulationError, SimulatorMissing
 
-__all__ = ["INSTALL_HINT", "find_library", "find_executable", "Ngspice", "run_batch",
+__all__ = ["FATAL", "INSTALL_HINT", "find_library", "find_executable", "Ngspice", "run_batch",
            "have_ngspice"]
 
 INSTALL_HINT = ("install ngspice 39 and its shared library: "
                 "sudo apt-get install ngspice libngspice0 (Debian/Ubuntu), "
                 "or set NGSPICE_LIBRARY_PATH to libngspice.so")
 
-_FATAL = re.compile(r"^\s*(error\b|fatal)|timestep too small|singular matrix|"
+FATAL = re.compile(r"^\s*(error\b|fatal)|timestep too small|singular matrix|"
                     r"aborted|no convergence|simulation interrupted", re.IGNORECASE)
 
 _CANDIDATES = ("/usr/lib/x86_64-linux-gnu/libngspice.so.0",
@@ -118,7 +118,7 @@ class Ngspice:
                 ng.remove_circuit()
             except Exception:
                 pass
-        bad = [ln.strip() for ln in log if _FATAL.search(ln)]
+        bad = [ln.strip() for ln in log if FATAL.search(ln)]
         if bad or (failed is not None and not plots):
             why = bad[0] if bad else f"{type(failed).__name__}: {failed}"
             raise SimulationError(f"ngspice failed: {why}")

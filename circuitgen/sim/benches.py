@@ -1,0 +1,169 @@
+"""Testbenches: a channel of a build folder inside its sensors, its plant
+and its stimuli, as :class:`~circuitgen.sim.deck.Deck` objects.
+
+A bench includes the build's own ``models.lib`` and ``channel.cir`` (or
+carries a variant of the channel emitted from ``Circuit.with_values`` as an
+inline subcircuit), so what is simulated is what the folder holds. The
+sensors are modelled as the paper describes them:
+
+* force sensor (Fig. 7, Eqs. 19–20): an open-circuit voltage behind its
+  capacitance C;
+* strain gauges (Eq. 6, Fig. 4): two resistances R_g(1 + δ) whose change δ
+  follows the displacement, each as the noisy R_g in series with a
+  noiseless source δ·V(R_g); their output is proportional to the
+  excitation V(SGEXC) that the board applies, so a fault in the
+  excitation is a fault in the strain path;
+* displacement: a node whose voltage is the displacement in µm, driven by
+  a source (the board alone) or by the plant (the loop).
+"""
+
+import math
+
+from ..netlist import CHANNEL
+from ..units import spice_value as sv
+from .deck import Deck
+
+__all__ = ["gauge_lines", "plant_lines", "channel_deck", "corners_deck", "loop_deck",
+           "instance_line", "UM"]
+
+#: Displacement nodes are in µm: 1 V = 1 µm.
+UM = 1e-6
+
+
+def _files(folder, channel=True):
+    from ..netlist import CHANNEL_FILE, MODELS_FILE
+    return [folder / MODELS_FILE] + ([folder / CHANNEL_FILE] if channel else [])
+
+
+def instance_line(name, ports, subckt=CHANNEL, suffix=""):
+    """``X<name>`` of the channel with its ports; ``suffix`` renames every
+    port net but the supplies (several channels in one deck)."""
+    nodes = [p if p in ("VCC", "VEE") or not suffix else f"{p}{suffix}" for p in ports]
+    return f"X{name} {' '.join(nodes)} {subckt}"
+
+
+def gauge_lines(design, d_node, sgp="SGP", sgn="SGN", sgexc="SGEXC", tag=""):
+    """The two active gauges of the half bridge (gauge 1 SGP–0, gauge 2
+    SGEXC–SGN) with δ = k·d: k = 2 S_b / V_b, S_b = S_s/A_v the bridge
+    sensitivity at the design's excitation V_b, so V(SGP) − V(SGN) = S_b·d
+    at V(SGEXC) = V_b and in proportion to V(SGEXC) otherwise."""
+    st = design.strain
+    k = 2 * st.sensitivity_v_per_m / st.amp_gain / st.excitation_v * UM   # per µm
+    r = sv(st.gauge_ohm)
+    return [f"* strain gauges: {st.gauge_ohm:g} Ohm, relative change {k:.6g} per um of displacement",
+            f"RGAUGE1{tag} {sgp} g1{tag} {r}",
+            f"BGAUGE1{tag} g1{tag} 0 V={k:.8g}*V({d_node})*V({sgp},g1{tag})",
+            f"RGAUGE2{tag} {sgexc} g2{tag} {r}",
+            f"BGAUGE2{tag} g2{tag} {sgn} V={k:.8g}*V({d_node})*V({sgexc},g2{tag})"]
+
+
+def _supplies(design):
+    v = design.board.supply_v
+    return [f"VCC VCC 0 DC {sv(v)}", f"VEE VEE 0 DC {sv(-v)}"]
+
+
+def _board_alone(design, suffix, ref_ac, strain_d, force_d):
+    """Sources and sensors around one channel whose DRIVE is left open."""
+    s = suffix
+    sf = design.force.sensitivity_v_per_m * UM
+    lines = [f"VREF{s} REF{s} 0 DC 0 AC {ref_ac:g}"]
+    lines += [f"EFS{s} fsrc{s} 0 {force_d} 0 {sf:.8g}" if force_d != "0"
+              else f"VFS{s} fsrc{s} 0 DC 0",
+              f"CSENSE{s} fsrc{s} FSENSE{s} {sv(design.force.capacitance_f)}"]
+    lines += gauge_lines(design, strain_d, f"SGP{s}", f"SGN{s}", f"SGEXC{s}", tag=s)
+    return lines
+
+
+def channel_deck(name, title, folder, design, ports, analyses, *, ref_ac=0.0,
+                 displacement=None, saves=()):
+    """One channel, DRIVE open: REF with AC ``ref_ac``; ``displacement``
+    None, 'strain' or 'force': a source VD (node ``dsrc``, AC 1 µm) moves
+    the gauges or the force sensor."""
+    lines = _supplies(design)
+    lines.append(f"VD dsrc 0 DC 0 AC {1 if displacement else 0}")
+    lines += _board_alone(design, "", ref_ac,
+                          "dsrc" if displacement == "strain" else "0",
+                          "dsrc" if displacement == "force" else "0")
+    lines.append(instance_line("1", ports))
+    return Deck(name, title, _files(folder), lines, list(analyses), list(saves))
+
+
+def corners_deck(name, title, folder, design, variants, analyses, saves=()):
+    """Several variants of the channel in one deck, each as two instances:
+    ``X<k>s`` whose gauges follow VD and ``X<k>f`` whose force sensor does.
+    ``variants``: list of (key, subckt text, subckt name, ports)."""
+    lines = _supplies(design) + ["VD dsrc 0 DC 0 AC 1"]
+    for key, text, sub, ports in variants:
+        lines += text.rstrip("\n").splitlines()
+        for path, sd, fd in (("s", "dsrc", "0"), ("f", "0", "dsrc")):
+            sfx = f"_{key}{path}"
+            lines += _board_alone(design, sfx, 0.0, sd, fd)
+            lines.append(instance_line(f"{key}{path}", ports, sub, sfx))
+    return Deck(name, title, _files(folder, channel=False), lines, list(analyses), list(saves))
+
+
+def plant_lines(design, drive="DRIVE", prefix="P"):
+    """The stage, its sensors and the HV amplifier as native elements.
+
+    * HV amplifier: gain ``hv_gain`` and an output resistance that, with the
+      actuator capacitance, gives its bandwidth (§2: ≈22 kHz into 330 nF);
+    * mechanics (Eqs. 12–15): a series R-L-C whose capacitor voltage is the
+      displacement in µm (1 V = 1 µm): ω_p = 1/√(LC), 2ζ/ω_p = RC;
+    * force sensor (Eqs. 19–20): V_f = S_f·[(ω_p/ω_z)²·K·V_a − ((ω_p/ω_z)² − 1)·d],
+      i.e. F_s = F_a − k_a·d, as a source behind the sensor capacitance.
+
+    Nodes: ``{prefix}ACT`` actuator voltage, ``{prefix}D`` displacement (µm),
+    ``{prefix}VF`` force-sensor open-circuit voltage.
+    """
+    p, fs = design.plant, design.force
+    wp = 2 * math.pi * p.resonance_hz
+    wz = 2 * math.pi * p.zero_hz
+    k_um = p.dc_gain_m_per_v / p.hv_gain / UM      # µm per actuator volt
+    r_hv = 1 / (2 * math.pi * p.hv_bandwidth_hz * p.actuator_capacitance_f)
+    cm = 1e-6
+    lm = 1 / (wp ** 2 * cm)
+    rm = 2 * p.damping_ratio / (wp * cm)
+    ratio = (wp / wz) ** 2
+    sf = fs.sensitivity_v_per_m * UM               # V per µm
+    a, dn, vf = f"{prefix}ACT", f"{prefix}D", f"{prefix}VF"
+    return [
+        f"* plant: HV amplifier gain {p.hv_gain:g}, {p.hv_bandwidth_hz:g} Hz into "
+        f"{p.actuator_capacitance_f * 1e9:g} nF",
+        f"E{prefix}HV {prefix}hvo 0 {drive} 0 {p.hv_gain:.6g}",
+        f"R{prefix}HV {prefix}hvo {a} {r_hv:.6g} noisy=0",
+        f"C{prefix}ACT {a} 0 {p.actuator_capacitance_f:.6g}",
+        f"* mechanics: {p.resonance_hz:g} Hz, damping ratio {p.damping_ratio:g}, "
+        f"{k_um:.6g} um per actuator volt; V({dn}) is the displacement in um",
+        f"E{prefix}F {prefix}f 0 {a} 0 {k_um:.6g}",
+        f"R{prefix}M {prefix}f {prefix}m1 {rm:.6g} noisy=0",
+        f"L{prefix}M {prefix}m1 {dn} {lm:.6g}",
+        f"C{prefix}M {dn} 0 {cm:.6g}",
+        f"* force sensor: zero at {p.zero_hz:g} Hz, {sf:.6g} V/um at DC",
+        f"B{prefix}VF {vf} 0 V={sf * ratio * k_um:.8g}*V({a})-{sf * (ratio - 1):.8g}*V({dn})",
+    ]
+
+
+def loop_deck(name, title, folder, design, ports, analyses, *, ref="DC 0 AC 1", closed=True,
+              gauge_probe=False, saves=()):
+    """The channel closing the loop through the plant (``closed``), or the
+    plant alone driven at DRIVE by the REF source with the bridge excited
+    at its nominal voltage (open loop, the paper's 'amplifier input'
+    measurements). ``gauge_probe`` puts a 1 V AC source VXG1 in series
+    with gauge 1 (its transfer to the displacement)."""
+    lines = _supplies(design)
+    cs = sv(design.force.capacitance_f)
+    if closed:
+        lines += [f"VREF REF 0 {ref}", instance_line("1", ports)]
+    else:
+        lines += [f"VREF DRIVE 0 {ref}", "RFS FSENSE 0 100Meg",
+                  f"VEXC SGEXC 0 DC {sv(design.strain.excitation_v)}",
+                  f"RDUM1 SGEXC SGP {sv(design.strain.gauge_ohm)}",
+                  f"RDUM2 SGN 0 {sv(design.strain.gauge_ohm)}"]
+    lines += plant_lines(design)
+    lines.append(f"CSENSE PVF FSENSE {cs}")
+    g = gauge_lines(design, "PD")
+    if gauge_probe:
+        g[1] = g[1].replace("RGAUGE1 SGP g1", "RGAUGE1 SGP g1x")
+        g.insert(2, "VXG1 g1x g1 DC 0 AC 1")
+    lines += g
+    return Deck(name, title, _files(folder), lines, list(analyses), list(saves))

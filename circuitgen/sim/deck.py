@@ -1,0 +1,71 @@
+"""A testbench deck: the circuit lines, the analyses, the vectors it keeps.
+
+A deck is plain ngspice: ``ngspice -b NAME.cir`` in its folder runs its
+analyses and writes each plot as a raw file ``NAME.<plot>.raw`` (binary,
+every saved vector; ``.noise`` gives two plots, the spectrum and the
+integrated totals). Files are included by a path relative to the deck's
+folder. ``text()`` without a folder gives the circuit and its analyses
+alone, with absolute includes, for the shared ngspice.
+"""
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+__all__ = ["Deck"]
+
+
+def _plot_kind(analysis):
+    """ngspice's plot-name stem of an analysis line ('.ac ...' → 'ac')."""
+    return analysis.split()[0].lstrip(".").lower()
+
+
+@dataclass
+class Deck:
+    """``name``: file stem (``loop_closed``); ``includes``: files by path;
+    ``lines``: the circuit; ``analyses``: dot lines; ``saves``: the
+    vectors kept (``.save``; empty: all)."""
+
+    name: str
+    title: str
+    includes: list
+    lines: list
+    analyses: list
+    saves: list = field(default_factory=list)
+
+    def text(self, base=None):
+        """The deck for the shared ngspice (``base`` None: absolute includes)
+        or, with ``base`` the folder it is written to, for ``ngspice -b``."""
+        inc = [Path(p).resolve() for p in self.includes]
+        if base is not None:
+            inc = [Path(os.path.relpath(p, Path(base).resolve())) for p in inc]
+        out = [f"* circuitgen deck {self.name}: {self.title}"]
+        out += [f".include {p.as_posix()}" for p in inc]
+        out += list(self.lines)
+        if self.saves:
+            out.append(".save " + " ".join(self.saves))
+        out += list(self.analyses)
+        if base is not None:
+            out += self._control()
+        out += [".end", ""]
+        return "\n".join(out)
+
+    def plots(self):
+        """ngspice's names of the plots the analyses make, in order."""
+        out, count = [], {}
+        for an in self.analyses:
+            kind = _plot_kind(an)
+            for _ in range(2 if kind == "noise" else 1):
+                count[kind] = count.get(kind, 0) + 1
+                out.append(f"{kind}{count[kind]}")
+        return out
+
+    def raw_files(self):
+        return [f"{self.name}.{p}.raw" for p in self.plots()]
+
+    def _control(self):
+        out = [".control", "set filetype=binary", "run"]
+        for plot, raw in zip(self.plots(), self.raw_files()):
+            out += [f"setplot {plot}", f"write {raw}"]
+        out += ["quit", ".endc"]
+        return out

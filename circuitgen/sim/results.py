@@ -1,0 +1,128 @@
+"""Simulation results as objects, saved beside the netlists they came from.
+
+* frequency responses: python-control ``FrequencyResponseData`` (SISO), SI
+  units (a response to displacement is per metre);
+* time traces: :class:`Trace`, time in s and named signals (V, or m for
+  displacements);
+* noise: :class:`Spectrum`, density per √Hz (V or m), the integrated total
+  and the per-component RMS contributions;
+* the DC operating point: node voltages in V.
+
+``Results.save`` writes one ``results.npz`` (arrays) with a JSON header
+(names, units, the digest of the netlists); ``Results.load`` reads it back.
+"""
+
+import json
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+
+__all__ = ["Trace", "Spectrum", "Results", "RESULTS_FILE", "response_hz", "response_complex"]
+
+RESULTS_FILE = "results.npz"
+
+
+def response_hz(frd):
+    """Frequencies of a FrequencyResponseData in Hz."""
+    return np.asarray(frd.omega) / (2 * np.pi)
+
+
+def response_complex(frd):
+    """The complex response of a SISO FrequencyResponseData."""
+    return np.asarray(frd.complex).reshape(-1)
+
+
+@dataclass
+class Trace:
+    """A transient result: ``t`` in s and signals by name."""
+
+    t: np.ndarray
+    signals: dict
+    units: dict = field(default_factory=dict)
+
+    def __getitem__(self, name):
+        return self.signals[name]
+
+
+@dataclass
+class Spectrum:
+    """A noise result: ``f`` in Hz, ``density`` per √Hz at the output,
+    ``total`` RMS over the band, ``contributions`` {reference: RMS}."""
+
+    f: np.ndarray
+    density: np.ndarray
+    unit: str
+    total: float = float("nan")
+    contributions: dict = field(default_factory=dict)
+
+
+@dataclass
+class Results:
+    """Everything one ``simulate`` produced, by name."""
+
+    responses: dict = field(default_factory=dict)
+    traces: dict = field(default_factory=dict)
+    spectra: dict = field(default_factory=dict)
+    op: dict = field(default_factory=dict)
+    units: dict = field(default_factory=dict)
+    digest: str = ""
+    decks: list = field(default_factory=list)
+    timing: dict = field(default_factory=dict)
+
+    def add_response(self, name, f_hz, h, unit):
+        self.responses[name] = control.frd(np.asarray(h, dtype=complex),
+                                           2 * np.pi * np.asarray(f_hz, dtype=float))
+        self.units[name] = unit
+
+    def save(self, path):
+        """Write ``path`` (.npz); the header is JSON inside it."""
+        arrays, head = {}, {"digest": self.digest, "decks": self.decks, "timing": self.timing,
+                            "units": self.units, "op": self.op, "responses": [],
+                            "traces": {}, "spectra": {}}
+        for k, frd in self.responses.items():
+            arrays[f"r.{k}.f"] = response_hz(frd)
+            arrays[f"r.{k}.h"] = response_complex(frd)
+            head["responses"].append(k)
+        for k, tr in self.traces.items():
+            arrays[f"t.{k}.t"] = tr.t
+            for s, v in tr.signals.items():
+                arrays[f"t.{k}.s.{s}"] = v
+            head["traces"][k] = {"signals": list(tr.signals), "units": tr.units}
+        for k, sp in self.spectra.items():
+            arrays[f"n.{k}.f"] = sp.f
+            arrays[f"n.{k}.d"] = sp.density
+            head["spectra"][k] = {"unit": sp.unit, "total": sp.total,
+                                  "contributions": sp.contributions}
+        arrays["header"] = np.frombuffer(json.dumps(head).encode("utf-8"), dtype=np.uint8)
+        import io
+        buf = io.BytesIO()
+        np.savez_compressed(buf, **arrays)
+        return buf.getvalue() if path is None else _write(path, buf.getvalue())
+
+    @classmethod
+    def load(cls, path):
+        with np.load(path, allow_pickle=False) as z:
+            head = json.loads(bytes(z["header"]).decode("utf-8"))
+            res = cls(op=head["op"], digest=head["digest"], decks=head["decks"],
+                      timing=head["timing"])
+            for k in head["responses"]:
+                res.add_response(k, z[f"r.{k}.f"], z[f"r.{k}.h"], head["units"][k])
+            for k, meta in head["traces"].items():
+                res.traces[k] = Trace(z[f"t.{k}.t"], {s: z[f"t.{k}.s.{s}"] for s in meta["signals"]},
+                                      meta["units"])
+            for k, meta in head["spectra"].items():
+                res.spectra[k] = Spectrum(z[f"n.{k}.f"], z[f"n.{k}.d"], meta["unit"],
+                                          meta["total"], meta["contributions"])
+        return res
+
+    def response(self, name):
+        """(f in Hz, complex response) of a stored response."""
+        frd = self.responses[name]
+        return response_hz(frd), response_complex(frd)
+
+
+def _write(path, data):
+    with open(path, "wb") as fh:
+        fh.write(data)
+    return path

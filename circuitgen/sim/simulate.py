@@ -1,0 +1,309 @@
+"""simulate(folder): every testbench of a build folder run once, as Results.
+
+The decks are built from the circuit read back from the folder's own
+``channel.cir`` (:mod:`circuitgen.readback`); the tolerance corners of the
+complementary filter are variants of that circuit made with
+``Circuit.with_values``. Each deck runs once in the shared ngspice; with
+``decks_dir`` every deck is also written as a file that plain ``ngspice -b``
+runs alone.
+"""
+
+import os
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..netlist import CHANNEL, subckt_text
+from ..errors import SimulationError
+from ..output import write_atomic
+from .rawfile import read_raw
+from .benches import UM, channel_deck, corners_deck, loop_deck
+from .results import Results, Spectrum, Trace
+
+__all__ = ["simulate", "build_decks", "TRI_HZ", "TRI_PERIODS", "TRI_PP_M", "FULL_PP_M",
+           "STEP_M", "tri_source", "ac_start_hz", "Runner", "device_ref"]
+
+TRI_HZ, TRI_PERIODS = 130.0, 4          # Fig. 15: 130 Hz triangle
+TRI_PP_M = 600e-9                       # Fig. 15: 600 nm p-p
+FULL_PP_M = 10e-6                       # §2: the 10 µm range
+STEP_M = 100e-9                         # small-signal step
+STEP_T0, STEP_END = 1e-3, 20e-3         # step at 1 ms, run to 20 ms
+
+
+def ac_start_hz(fc_hz):
+    """Board-alone sweeps start at f_c/1000 (at most 0.01 Hz), so that each
+    path is seen where its filter has left it (F_L = 1 within 0.06°)."""
+    return min(0.01, fc_hz / 1000)
+
+
+def tri_source(amp_v, f0):
+    """A triangle of amplitude ``amp_v`` starting at 0 and rising, repeated."""
+    per = 1 / f0
+    return (f"PWL(0 0 {per / 4:.9g} {amp_v:.9g} {3 * per / 4:.9g} {-amp_v:.9g} "
+            f"{per:.9g} 0) r=0")
+
+
+def _opamp_outputs(circuit):
+    """{reference: output node} of every amplifier with an OUT pin."""
+    from ..parts import PARTS
+    out = {}
+    for c in circuit.components:
+        if c.kind == "U" and c.part in PARTS and "OUT" in PARTS[c.part].pins:
+            out[c.ref] = c.nodes[PARTS[c.part].pins.index("OUT")]
+    return out
+
+
+def vector_name(node, ports, inst="1"):
+    """ngspice's vector of a channel node seen from the deck."""
+    return node.lower() if node.upper() in ports else f"x{inst}.{node.lower()}"
+
+
+def corner_variants(circuit):
+    """The filter's R and C at the four ends of their tolerances."""
+    r = circuit.by_role("filter.r")
+    c = circuit.by_role("filter.c")
+    out = []
+    for rs in (-1, 1):
+        for cs in (-1, 1):
+            key = f"r{'mp'[rs > 0]}c{'mp'[cs > 0]}"
+            var = circuit.with_values({r.ref: r.value * (1 + rs * r.tolerance),
+                                       c.ref: c.value * (1 + cs * c.tolerance)})
+            name = f"{CHANNEL}_{key}"
+            out.append((key, subckt_text(var, name, [f"* filter corner {key}"]), name,
+                        circuit.ports, (rs, cs)))
+    return out
+
+
+def build_decks(board):
+    """Every deck of the verification, in run order: list of (Deck, extract)."""
+    d, ckt, folder = board.design, board.circuit, board.folder
+    ports = ckt.ports
+    f_lo = ac_start_hz(d.fc_hz)
+    spec = d.spec
+    nz = f"dec 20 {spec.noise_band_min_hz:g} {spec.noise_band_max_hz:g} 1"
+    ac_ch = f".ac dec 40 {f_lo:.6g} 100k"
+    ac_loop = ".ac dec 200 1 100k"
+    outs = _opamp_outputs(ckt)
+    vout = {ref: vector_name(n, ports) for ref, n in outs.items()}
+    pscale = d.plant.dc_gain_m_per_v
+    decks = []
+    amp_v = [f"v({v})" for v in vout.values()]
+    op_v = sorted(set(amp_v) | {"v(sgexc)", "v(sgp)", "v(sgn)", "v(x1.vref)"})
+    decks.append(channel_deck(
+        "channel_ref", "REF to DRIVE with DRIVE open: the integrator", folder, d, ports,
+        [".op", ac_ch], ref_ac=1.0, saves=sorted(set(op_v) | {"v(ref)", "v(pos)", "v(drive)"})))
+    decks.append(channel_deck(
+        "channel_strain", "displacement to the gauges to POS, board alone", folder, d, ports,
+        [ac_ch, f".noise v(x1.sg) VD {nz}"], displacement="strain"))
+    decks.append(channel_deck(
+        "channel_force", "displacement to the force sensor to POS, board alone", folder, d, ports,
+        [ac_ch, f".noise v(x1.vf) VD {nz}"], displacement="force"))
+    variants = corner_variants(ckt)
+    decks.append(corners_deck(
+        "filter_corners", "the filter's R and C at their tolerance corners", folder, d,
+        [v[:4] for v in variants], [ac_ch],
+        saves=[f"v(pos_{k}{p})" for k, *_ in variants for p in "sf"]))
+    decks.append(loop_deck(
+        "loop_closed", "closed loop through the plant: operating point, REF to d, noise",
+        folder, d, ports,
+        [".op", ac_loop, f".noise v(PD) VREF {nz}"]))
+    # one .noise per deck: ngspice 39 runs two .noise cards of a deck last first
+    decks.append(loop_deck(
+        "loop_noise_pos", "closed loop: noise at POS", folder, d, ports,
+        [f".noise v(POS) VREF {nz}"]))
+    decks.append(loop_deck(
+        "loop_open", "the plant alone, DRIVE to d and force-sensor voltage", folder, d, ports,
+        [ac_loop], closed=False, saves=["v(pd)", "v(drive)", "v(pvf)"]))
+    decks.append(loop_deck(
+        "gauge_probe", "closed loop: a 1 V source in series with gauge 1, to d", folder, d, ports,
+        [f".ac dec 20 {spec.noise_band_min_hz:g} {spec.noise_band_max_hz:g}"], ref="DC 0",
+        gauge_probe=True, saves=["v(pd)"]))
+    step_v = STEP_M / pscale
+    decks.append(loop_deck(
+        "step", f"closed loop: {STEP_M * 1e9:g} nm step at {STEP_T0 * 1e3:g} ms", folder, d,
+        ports, [f".tran 2u {STEP_END:g} 0 2u"],
+        ref=f"PULSE(0 {step_v:.9g} {STEP_T0:g} 1u 1u 1 2)",
+        saves=["v(pd)", "v(ref)"] + amp_v))
+    per = 1 / TRI_HZ
+    tran = f".tran 2u {TRI_PERIODS * per:g} 0 2u"
+    for name, pp, closed in (("triangle_open", TRI_PP_M, False),
+                             ("triangle_closed", TRI_PP_M, True),
+                             ("triangle_full", FULL_PP_M, True)):
+        decks.append(loop_deck(
+            name, f"{TRI_HZ:g} Hz triangle, {pp * 1e9:g} nm p-p, "
+                  f"{'closed' if closed else 'open'} loop", folder, d, ports, [tran],
+            ref=tri_source(pp / 2 / pscale, TRI_HZ), closed=closed,
+            saves=["v(pd)"] + (amp_v if closed else [])))
+    return decks, {"vout": vout, "variants": variants}
+
+
+def _plots(plots):
+    """{kind: [vectors of each plot of that kind, in order]}."""
+    out = {}
+    for name, vec in plots:
+        kind = name.rstrip("0123456789")
+        out.setdefault(kind, []).append(vec)
+    return out
+
+
+class Runner:
+    """Runs decks as ``ngspice -b`` processes in a folder, ``jobs`` at a
+    time, and reads the raw files they write: the simulated decks are the
+    files a user reruns. Keeps the wall time and the number of runs."""
+
+    def __init__(self, workdir, jobs=None):
+        self.workdir = Path(workdir)
+        self.jobs = jobs or max(1, min(2, os.cpu_count() or 1))
+        self.seconds = 0.0
+        self.runs = 0
+
+    def _one(self, deck):
+        from ..spice import FATAL, find_executable
+        path = self.workdir / f"{deck.name}.cir"
+        try:
+            proc = subprocess.run([find_executable(), "-b", path.name], cwd=self.workdir,
+                                  capture_output=True, text=True, timeout=600)
+        except subprocess.TimeoutExpired:
+            raise SimulationError(f"ngspice: deck {deck.name} ran over 600 s") from None
+        log = (proc.stdout + proc.stderr).splitlines()
+        bad = [ln.strip() for ln in log if FATAL.search(ln)]
+        missing = [r for r in deck.raw_files() if not (self.workdir / r).exists()]
+        if bad or missing or proc.returncode != 0:
+            why = bad[0] if bad else (f"no {missing[0]} written" if missing
+                                      else f"exit status {proc.returncode}")
+            raise SimulationError(f"ngspice failed on deck {deck.name} ({path}): {why}")
+        plots = {}
+        for plot, raw in zip(deck.plots(), deck.raw_files()):
+            _, vec = read_raw(self.workdir / raw)
+            plots.setdefault(plot.rstrip("0123456789"), []).append(vec)
+        return plots
+
+    def run_all(self, decks):
+        """{deck name: {plot kind: [vectors of each plot]}}, every deck run once."""
+        from concurrent.futures import ThreadPoolExecutor
+        t = time.perf_counter()
+        write_atomic(self.workdir, {f"{dk.name}.cir": dk.text(self.workdir) for dk in decks})
+        # longest first, so that two processes finish together
+        order = sorted(decks, key=lambda dk: -_cost(dk))
+        with ThreadPoolExecutor(self.jobs) as pool:
+            out = dict(zip([dk.name for dk in order], pool.map(self._one, order)))
+        self.seconds += time.perf_counter() - t
+        self.runs += len(decks)
+        return out
+
+
+def _cost(deck):
+    """A rough run time: transient decks first."""
+    return sum(10 if an.startswith(".tran") else 1 for an in deck.analyses)
+
+
+def _noise(plots, index, unit, scale=1.0, ref_of=None):
+    """The index-th .noise of a deck: spectrum plot then totals plot."""
+    sp, tot = plots["noise"][2 * index], plots["noise"][2 * index + 1]
+    contrib = {}
+    if ref_of is not None:
+        for k, val in tot.items():
+            if k.startswith("onoise_total_") and not k.endswith(("_thermal", "_1overf")):
+                ref = ref_of(k[len("onoise_total_"):])
+                contrib[ref] = contrib.get(ref, 0.0) + (float(np.real(val[0])) * scale) ** 2
+        contrib = {k: float(np.sqrt(v)) for k, v in sorted(contrib.items(), key=lambda kv: -kv[1])}
+    return Spectrum(np.real(sp["frequency"]), np.real(sp["onoise_spectrum"]) * scale, unit,
+                    float(np.real(tot["onoise_total"][0])) * scale, contrib)
+
+
+def device_ref(dev):
+    """'r.x1.xu4.xa1.rnoise_en' -> 'U4'; 'r.x1.r2' -> 'R2'; 'rgauge1' -> 'RGAUGE1'."""
+    p = dev.split(".")
+    if len(p) >= 3 and p[1] == "x1":
+        return "U" + p[2][2:] if p[2].startswith("xu") else p[2].upper()
+    return p[-1].upper()
+
+
+def simulate(board, decks_dir=None, progress=None, jobs=None):
+    """Run every deck of ``board`` (a :class:`~circuitgen.readback.Board`)
+    once; return the Results. ``decks_dir``: keep the decks (and the raw
+    files they write) there; otherwise they run in a temporary folder."""
+    say = progress or (lambda msg: None)
+    t0 = time.perf_counter()
+    decks, info = build_decks(board)
+    say(f"simulate: {len(decks)} ngspice decks ({', '.join(dk.name for dk in decks)})")
+    with tempfile.TemporaryDirectory(prefix="circuitgen-decks-") as tmp:
+        runner = Runner(decks_dir if decks_dir is not None else tmp, jobs)
+        plots = runner.run_all(decks)
+    res = Results(digest=board.digest, decks=[dk.name for dk in decks])
+    pscale = board.design.plant.dc_gain_m_per_v
+    for dk in decks:
+        _extract(dk.name, plots[dk.name], res, board, info, pscale)
+    res.timing = {"simulate_s": time.perf_counter() - t0, "ngspice_s": runner.seconds,
+                  "runs": runner.runs, "jobs": runner.jobs}
+    return res
+
+
+def _extract(name, p, res, board, info, pscale):
+    d = board.design
+    vout = info["vout"]
+    if name == "channel_ref":
+        res.op.update({f"channel.{k}": float(np.real(v[0])) for k, v in p["op"][0].items()})
+        v = p["ac"][0]
+        f = np.real(v["frequency"])
+        res.add_response("integrator", f, v["drive"] / (v["ref"] - v["pos"]), "V/V")
+    elif name == "channel_strain":
+        v = p["ac"][0]
+        f = np.real(v["frequency"])
+        diff = v["sgp"] - v["sgn"]
+        res.add_response("bridge", f, diff / UM, "V/m")
+        res.add_response("bridge_amp", f, v["x1.sg"] / diff, "V/V")
+        res.add_response("strain_path", f, v["pos"] / UM, "V/m")
+        res.add_response("strain_path_bridge", f, v["pos"] / diff, "V/V")
+        sg_per_m = np.abs(v["x1.sg"]) / UM
+        sp = _noise(p, 0, "V/√Hz")
+        res.spectra["strain_sg"] = sp
+        res.spectra["strain"] = Spectrum(sp.f, sp.density / np.interp(np.log(sp.f), np.log(f),
+                                                                      sg_per_m), "m/√Hz")
+    elif name == "channel_force":
+        v = p["ac"][0]
+        f = np.real(v["frequency"])
+        res.add_response("force_path", f, v["pos"] / UM, "V/m")
+        res.add_response("force_path_fsense", f, v["pos"] / v["fsense"], "V/V")
+        res.add_response("force_sensor", f, v["x1.vf"] / v["fsrc"], "V/V")
+        sp = _noise(p, 0, "V/√Hz")
+        res.spectra["force_vf"] = sp
+        res.spectra["force"] = Spectrum(sp.f, sp.density / d.force.sensitivity_v_per_m, "m/√Hz")
+    elif name == "filter_corners":
+        v = p["ac"][0]
+        f = np.real(v["frequency"])
+        for key, *_ in info["variants"]:
+            res.add_response(f"corner_{key}_strain", f, v[f"pos_{key}s"] / UM, "V/m")
+            res.add_response(f"corner_{key}_force", f, v[f"pos_{key}f"] / UM, "V/m")
+    elif name == "loop_closed":
+        res.op.update({f"loop.{k}": float(np.real(x[0])) for k, x in p["op"][0].items()})
+        v = p["ac"][0]
+        f = np.real(v["frequency"])
+        res.add_response("loop_closed", f, v["pd"] * UM / v["ref"], "m/V")
+        res.add_response("loop_closed_force", f, v["pvf"] / v["ref"], "V/V")
+        res.spectra["position"] = _noise(p, 0, "m/√Hz", UM, device_ref)
+    elif name == "loop_noise_pos":
+        res.spectra["pos"] = _noise(p, 0, "m/√Hz", pscale)
+    elif name == "loop_open":
+        v = p["ac"][0]
+        f = np.real(v["frequency"])
+        res.add_response("loop_open", f, v["pd"] * UM / v["drive"], "m/V")
+        res.add_response("loop_open_force", f, v["pvf"] / v["drive"], "V/V")
+    elif name == "gauge_probe":
+        v = p["ac"][0]
+        res.add_response("gauge1_to_d", np.real(v["frequency"]), v["pd"] * UM, "m/V")
+    else:                                   # transients
+        v = p["tran"][0]
+        sig = {"d": np.real(v["pd"]) * UM}
+        units = {"d": "m"}
+        if name == "step":
+            sig["ref"] = np.real(v["ref"])
+            units["ref"] = "V"
+        if name in ("step", "triangle_full", "triangle_closed"):
+            for ref, vec in vout.items():
+                sig[ref] = np.real(v[vec])
+                units[ref] = "V"
+        res.traces[name] = Trace(np.real(v["time"]), sig, units)
