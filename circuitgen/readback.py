@@ -26,7 +26,7 @@ from .synth import KEY_ROLES
 from .units import parse_value
 
 __all__ = ["ReadbackError", "parse_channel", "model_names", "differences", "Difference",
-           "Board", "read_build", "digest_of"]
+           "Board", "read_build", "digest_of", "design_circuit"]
 
 
 class ReadbackError(BuildFolderError):
@@ -258,3 +258,12 @@ def read_build(folder):
         raise ReadbackError(f"{d / CHANNEL_FILE}: cannot compute the realized figures "
                             f"({exc})") from None
     return Board(d, rec, design, ckt, realized, differences(ckt, records), digest_of(d))
+
+
+def design_circuit(records):
+    """The circuit as build wrote it, from design.json's component records."""
+    comps = [Component(ref=r["ref"], kind=r["kind"], nodes=tuple(r["nodes"]), stage=r["stage"],
+                       role=r["role"], value=r.get("value_si"), part=r.get("part"),
+                       series=r.get("series"), tolerance=r.get("tolerance"))
+             for r in records]
+    return Circuit(CHANNEL, PORTS, comps)

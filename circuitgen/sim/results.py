@@ -55,6 +55,7 @@ class Spectrum:
     unit: str
     total: float = float("nan")
     contributions: dict = field(default_factory=dict)
+    devices: dict = field(default_factory=dict)     # {bench device: density}
 
 
 @dataclass
@@ -92,8 +93,10 @@ class Results:
         for k, sp in self.spectra.items():
             arrays[f"n.{k}.f"] = sp.f
             arrays[f"n.{k}.d"] = sp.density
+            for dev, v in sp.devices.items():
+                arrays[f"n.{k}.dev.{dev}"] = v
             head["spectra"][k] = {"unit": sp.unit, "total": sp.total,
-                                  "contributions": sp.contributions}
+                                  "contributions": sp.contributions, "devices": list(sp.devices)}
         arrays["header"] = np.frombuffer(json.dumps(head).encode("utf-8"), dtype=np.uint8)
         import io
         buf = io.BytesIO()
@@ -113,7 +116,8 @@ class Results:
                                       meta["units"])
             for k, meta in head["spectra"].items():
                 res.spectra[k] = Spectrum(z[f"n.{k}.f"], z[f"n.{k}.d"], meta["unit"],
-                                          meta["total"], meta["contributions"])
+                                          meta["total"], meta["contributions"],
+                                          {dv: z[f"n.{k}.dev.{dv}"] for dv in meta["devices"]})
         return res
 
     def response(self, name):

@@ -51,7 +51,7 @@ def _opamp_outputs(circuit):
     from ..parts import PARTS
     out = {}
     for c in circuit.components:
-        if c.kind == "U" and c.part in PARTS and "OUT" in PARTS[c.part].pins:
+        if c.kind == "U" and c.part in PARTS and hasattr(PARTS[c.part], "swing_v"):
             out[c.ref] = c.nodes[PARTS[c.part].pins.index("OUT")]
     return out
 
@@ -105,7 +105,8 @@ def build_decks(board):
     decks.append(corners_deck(
         "filter_corners", "the filter's R and C at their tolerance corners", folder, d,
         [v[:4] for v in variants], [ac_ch],
-        saves=[f"v(pos_{k}{p})" for k, *_ in variants for p in "sf"]))
+        saves=[f"v(pos_{k}{p})" for k, *_ in variants for p in "sf"]
+        + [f"v(fsense_{k}f)" for k, *_ in variants]))
     decks.append(loop_deck(
         "loop_closed", "closed loop through the plant: operating point, REF to d, noise",
         folder, d, ports,
@@ -124,11 +125,13 @@ def build_decks(board):
     step_v = STEP_M / pscale
     decks.append(loop_deck(
         "step", f"closed loop: {STEP_M * 1e9:g} nm step at {STEP_T0 * 1e3:g} ms", folder, d,
-        ports, [f".tran 2u {STEP_END:g} 0 2u"],
+        ports, [f".tran 2u {STEP_END:g} 0 2u uic"],
         ref=f"PULSE(0 {step_v:.9g} {STEP_T0:g} 1u 1u 1 2)",
         saves=["v(pd)", "v(ref)"] + amp_v))
     per = 1 / TRI_HZ
-    tran = f".tran 2u {TRI_PERIODS * per:g} 0 2u"
+    # every transient starts from rest (uic: all nodes at 0 V, the supplies
+    # on): a start-up, which a stage with positive feedback does not survive
+    tran = f".tran 2u {TRI_PERIODS * per:g} 0 2u uic"
     for name, pp, closed in (("triangle_open", TRI_PP_M, False),
                              ("triangle_closed", TRI_PP_M, True),
                              ("triangle_full", FULL_PP_M, True)):
@@ -210,8 +213,10 @@ def _noise(plots, index, unit, scale=1.0, ref_of=None):
                 ref = ref_of(k[len("onoise_total_"):])
                 contrib[ref] = contrib.get(ref, 0.0) + (float(np.real(val[0])) * scale) ** 2
         contrib = {k: float(np.sqrt(v)) for k, v in sorted(contrib.items(), key=lambda kv: -kv[1])}
+    devices = {k[len("onoise_"):].upper(): np.real(v) * scale for k, v in sp.items()
+               if k.startswith("onoise_") and "." not in k and k != "onoise_spectrum"}
     return Spectrum(np.real(sp["frequency"]), np.real(sp["onoise_spectrum"]) * scale, unit,
-                    float(np.real(tot["onoise_total"][0])) * scale, contrib)
+                    float(np.real(tot["onoise_total"][0])) * scale, contrib, devices)
 
 
 def device_ref(dev):
@@ -277,7 +282,8 @@ def _extract(name, p, res, board, info, pscale):
         f = np.real(v["frequency"])
         for key, *_ in info["variants"]:
             res.add_response(f"corner_{key}_strain", f, v[f"pos_{key}s"] / UM, "V/m")
-            res.add_response(f"corner_{key}_force", f, v[f"pos_{key}f"] / UM, "V/m")
+            res.add_response(f"corner_{key}_force", f, v[f"pos_{key}f"] / v[f"fsense_{key}f"],
+                             "V/V")
     elif name == "loop_closed":
         res.op.update({f"loop.{k}": float(np.real(x[0])) for k, x in p["op"][0].items()})
         v = p["ac"][0]

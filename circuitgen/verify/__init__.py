@@ -1,0 +1,86 @@
+"""circuitgen verify: prove the netlist of a build folder in ngspice.
+
+The folder's ``channel.cir`` is read back into a Circuit
+(:mod:`circuitgen.readback`); its realized figures are checked against the
+request, every deck runs once (:func:`circuitgen.sim.simulate`), and the
+checks of each group compare the results with python-control, the part
+figures, the user's [spec] and the paper. ``verify.json`` and
+``results.npz`` carry the digest of the files they came from.
+"""
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..output import write_atomic
+from ..readback import read_build
+from ..sim import RESULTS_FILE, simulate
+from .checks import Check, VerifyResult
+from .loop import loop_checks, transient_checks
+from .netlist import netlist_checks
+from .noise import noise_checks
+from .paper import PAPER, paper_checks, spec_checks
+from .stages import stage_checks
+
+__all__ = ["Check", "VerifyResult", "verify", "table", "VERIFY_FILE", "PAPER", "GROUPS"]
+
+VERIFY_FILE = "verify.json"
+
+#: The check groups in order: (name, function(board, sim, res)).
+GROUPS = (("netlist", lambda b, s, r: netlist_checks(b, r)),
+          ("AC stages", stage_checks), ("closed loop", loop_checks),
+          ("transient", transient_checks), ("noise", noise_checks),
+          ("spec", lambda b, s, r: spec_checks(b, r)),
+          ("paper", lambda b, s, r: paper_checks(b, r)))
+
+
+def check_results(board, sim):
+    """Every check on simulation results ``sim`` of ``board``."""
+    res = VerifyResult(digest=board.digest)
+    for _, fn in GROUPS:
+        fn(board, sim, res)
+    return res
+
+
+def verify(build_dir, progress=None, decks=None):
+    """Verify a build folder; write verify.json and results.npz; return the
+    result. ``decks``: also keep every deck run there (``ngspice -b``)."""
+    say = progress or (lambda msg: None)
+    t0 = time.perf_counter()
+    board = read_build(build_dir)
+    say(f"verify: {Path(build_dir) / 'channel.cir'} read back ({len(board.circuit.components)} "
+        f"components, {len(board.differences)} differ from the design)")
+    sim = simulate(board, decks_dir=decks, progress=say)
+    say(f"      simulated in {sim.timing['simulate_s']:.1f} s ({sim.timing['runs']} decks, "
+        f"{sim.timing['jobs']} at a time)")
+    res = check_results(board, sim)
+    res.timing = {"total_s": time.perf_counter() - t0, **sim.timing}
+    record = {"design": str(Path(build_dir) / "design.json"), "digest": board.digest,
+              "passed": res.passed, "checks": [c.as_dict() for c in res.checks],
+              "figures": res.figures, "timing": res.timing}
+    write_atomic(build_dir, {
+        VERIFY_FILE: json.dumps(record, indent=2, ensure_ascii=False, default=_jsonable) + "\n",
+        RESULTS_FILE: sim.save(None)})
+    return res
+
+
+def _jsonable(o):
+    a = np.asarray(o)
+    return float(np.real(a)) if a.ndim == 0 else np.real(a).tolist()
+
+
+def table(res):
+    """The verification table as text: every check, its value and limit."""
+    w = max(len(c.name) for c in res.checks)
+    rows = [f"{'group':<12} {'check':<{w}} {'value':>12} {'limit':>12}  status"]
+    for c in res.checks:
+        op = {"max": "≤", "min": "≥", "info": "~"}[c.kind]
+        unit = f" {c.unit}" if c.unit else ""
+        if c.id.startswith("netlist.diff."):
+            rows.append(f"{c.group:<12} {c.name:<{w}} {c.why}  INFO")
+            continue
+        rows.append(f"{c.group:<12} {c.name:<{w}} {c.value:>12.4g} {op}{c.limit:>10.4g}"
+                    f"{unit:<8} {c.status}")
+    return "\n".join(rows)

@@ -1,0 +1,248 @@
+"""Checks on the closed loop through the plant: ngspice against the
+python-control model of the board as built, stability (a step and every
+amplifier's output inside its swing), the operating point, the triangle
+tracking and the full-range headroom."""
+
+import math
+
+import control
+import numpy as np
+from scipy.optimize import least_squares
+
+from .. import ideal
+from ..parts import PARTS
+from ..sim.simulate import (FULL_PP_M, STEP_END, STEP_M, STEP_T0, TRI_HZ, TRI_PERIODS,
+                            TRI_PP_M, vector_name)
+
+__all__ = ["loop_checks", "transient_checks", "response_metrics", "triangle_segments",
+           "deviation", "tri_wave", "as_built"]
+
+
+def as_built(board):
+    """(α, estimate keywords) of the ideal model of the board read back."""
+    r = board.realized
+    return r["alpha"]["realized"], {"g_l": r["g_l"]["realized"], "g_h": r["g_h"]["realized"],
+                                     "fc_hz": r["fc"]["realized"]}
+
+
+def dominant_fit(f, h_sim, cl_tf):
+    """ζ and ω_n of the closed loop's least-damped pole pair as seen by
+    ngspice: the python-control closed loop with that pair's (ω_n, ζ) freed,
+    fitted to the ngspice response by least squares near the resonance."""
+    poles = control.poles(cl_tf)
+    cplx = poles[np.abs(poles.imag) > 1e-6 * np.abs(poles)]
+    p0 = cplx[np.argmin(-cplx.real / np.abs(cplx))]
+    wn0, z0 = abs(p0), -p0.real / abs(p0)
+    base = ideal.response(cl_tf, f)
+    s = 1j * 2 * np.pi * f
+    sel = (f > wn0 / (2 * np.pi) / 5) & (f < wn0 / (2 * np.pi) * 5)
+
+    def resid(x):
+        wn, z = x
+        model = base * (s ** 2 + 2 * z0 * wn0 * s + wn0 ** 2) / (s ** 2 + 2 * z * wn * s + wn ** 2)
+        e = np.log(h_sim[sel] / model[sel])
+        return np.concatenate([e.real, e.imag])
+
+    sol = least_squares(resid, [wn0, z0], x_scale=[wn0, 0.1])
+    return float(sol.x[1]), float(sol.x[0]), float(z0), float(wn0)
+
+
+def response_metrics(f, h_ol, h_cl):
+    """Open-loop resonance (peak of DRIVE→d), damping (dB), −3 dB bandwidth.
+
+    "Damped by 33 dB" (§6) is read as the open-loop peak over the closed-
+    loop peak, both relative to DC (docs/plant-fit.md); the level at the
+    resonance frequency is kept too."""
+    ol = np.abs(h_ol) / np.abs(h_ol[0])
+    cl = np.abs(h_cl) / np.abs(h_cl[0])
+    i = min(max(int(np.argmax(ol)), 1), len(f) - 2)
+    lf = np.log(f)
+    cpk = np.polyfit(lf[i - 1:i + 2], ideal.db(ol[i - 1:i + 2]), 2)
+    fpk = math.exp(-cpk[1] / (2 * cpk[0])) if cpk[0] < 0 else float(f[i])
+    ol_pk = float(np.polyval(cpk, math.log(fpk))) if cpk[0] < 0 else float(ideal.db(ol[i]))
+    cl_at = float(ideal.db(np.interp(math.log(fpk), lf, cl)))
+    below = np.where(cl < 1 / math.sqrt(2))[0]
+    if len(below) == 0 or below[0] == 0:
+        bw = float("nan")
+    else:
+        k = int(below[0])
+        bw = math.exp(np.interp(-3.0103, [ideal.db(cl[k]), ideal.db(cl[k - 1])],
+                                [lf[k], lf[k - 1]]))
+    return {"resonance_hz": fpk, "open_loop_peak_db": ol_pk, "closed_loop_at_resonance_db": cl_at,
+            "closed_loop_peak_db": float(ideal.db(cl).max()),
+            "damping_db": ol_pk - float(ideal.db(cl).max()),
+            "damping_at_resonance_db": ol_pk - cl_at, "bandwidth_hz": bw}
+
+
+def _headroom(board, trace):
+    """Smallest distance (V) of any amplifier output to its swing limit over
+    a trace, and which amplifier."""
+    d = board.design
+    worst, who = math.inf, ""
+    for c in board.circuit.components:
+        if c.ref not in trace.signals or c.part not in PARTS:
+            continue
+        x = trace.signals[c.ref]
+        margin = d.board.supply_v - PARTS[c.part].swing_v - float(np.max(np.abs(x)))
+        if margin < worst:
+            worst, who = margin, f"{c.ref} {c.part} ({c.role})"
+    return worst, who
+
+
+def loop_checks(board, sim, res):
+    d = board.design
+    add = res.add
+    f, h_cl = sim.response("loop_closed")
+    _, h_ol = sim.response("loop_open")
+    a_b, est = as_built(board)
+    gcl, _ = ideal.closed_loop(d, a_b, **est)
+    gol = ideal.plant_displacement(d)
+    i_cl, i_ol = ideal.response(gcl, f), ideal.response(gol, f)
+    m_sim = response_metrics(f, h_ol, h_cl)
+    m_id = response_metrics(f, i_ol, i_cl)
+    res.figures["closed_loop"] = {"ngspice": m_sim, "python_control": m_id}
+    band = f <= 2e4
+    add("loop.ref_to_d_mag_db", "closed loop", "REF→d: ngspice vs python-control |H|, 1 Hz–20 kHz",
+        float(np.max(np.abs(ideal.db(h_cl[band] / i_cl[band])))), 0.3, "dB",
+        why="python-control with the α, f_c, g read back; what differs is the op-amps' "
+            "finite gain and bandwidth")
+    add("loop.ref_to_d_phase_deg", "closed loop",
+        "REF→d: ngspice vs python-control phase, 1 Hz–20 kHz",
+        float(np.max(np.abs(np.angle(h_cl[band] / i_cl[band], deg=True)))), 3.0, "°",
+        why="as above; the integrator's and buffers' GBW add ≈1° at 20 kHz")
+    for key, name, unit, tol, rel in (
+            ("resonance_hz", "open-loop resonance", "Hz", 1.0, True),
+            ("damping_db", "damping of the resonance", "dB", 1.0, False),
+            ("bandwidth_hz", "closed-loop −3 dB bandwidth", "Hz", 2.0, True)):
+        sv_, iv = m_sim[key], m_id[key]
+        err = abs(sv_ / iv - 1) * 100 if rel else abs(sv_ - iv)
+        add(f"loop.{key.rsplit('_', 1)[0]}_error_{'pct' if rel else 'db'}", "closed loop",
+            f"{name}: ngspice vs python-control", err, tol, "%" if rel else "dB", reference=iv,
+            why=f"ngspice {sv_:.5g} {unit}, python-control {iv:.5g} {unit}")
+    add("loop.bandwidth_hz", "closed loop", "closed-loop −3 dB bandwidth (ngspice)",
+        m_sim["bandwidth_hz"], m_id["bandwidth_hz"], "Hz", "info")
+    z_sim, wn_sim, z_id, wn_id = dominant_fit(f, h_cl, gcl)
+    res.figures["damping_ratio"] = {"ngspice_fit": z_sim, "python_control": z_id,
+                                    "wn_ngspice_hz": wn_sim / 2 / math.pi,
+                                    "wn_python_control_hz": wn_id / 2 / math.pi}
+    add("loop.damping_ratio_error", "closed loop", "smallest damping ratio: ngspice fit vs python-control",
+        abs(z_sim - z_id), 0.02, "", reference=z_id,
+        why=f"ζ {z_sim:.4f} (ngspice, least-damped pair fitted) vs {z_id:.4f} (poles)")
+    poles = control.poles(control.feedback(ideal.loop(d, a_b, **est), 1))
+    add("loop.max_pole_real", "closed loop", "largest real part of the closed-loop poles (python-control)",
+        float(poles.real.max()), 0.0, "1/s", why="stable: every pole in the left half plane")
+    # operating point after the start-up from rest (the step deck before its
+    # step): no amplifier latched, the stage where REF = 0 puts it
+    st = sim.traces["step"]
+    i_op = int(np.searchsorted(st.t, STEP_T0)) - 1
+    op = {ref: float(v[i_op]) for ref, v in st.signals.items() if ref not in ("d", "ref")}
+    worst, who = math.inf, ""
+    for ref, v in op.items():
+        m = d.board.supply_v - PARTS[board.circuit[ref].part].swing_v - abs(v)
+        if m < worst:
+            worst, who = m, f"{ref} ({board.circuit[ref].role}) at {v:.4g} V"
+    add("loop.op_headroom_v", "closed loop",
+        f"operating point {STEP_T0 * 1e3:g} ms after start-up, REF = 0: smallest amplifier "
+        "headroom to its swing limit", worst, 1.0, "V", "min",
+        why=f"tightest: {who}; an amplifier at its rail is latched (inputs swapped, a stage "
+            "without feedback)")
+    d_op = float(st["d"][i_op])
+    res.figures["dc"] = {"displacement_m": d_op, "amplifier_outputs_v": op,
+                         "at_s": float(st.t[i_op])}
+    add("loop.op_displacement_m", "closed loop",
+        f"operating point {STEP_T0 * 1e3:g} ms after start-up, REF = 0: displacement",
+        abs(d_op), 0.1 * FULL_PP_M, "m",
+        why="the macro-models carry no offsets, so this is the netlist's own imbalance (bridge "
+            "arms, stage values); limit 10 % of the range")
+    # step: settles, stays, every output inside its swing
+    t, x = st.t, st["d"]
+    late = t > STEP_END - 5e-3
+    settle = float(np.max(np.abs(x[late] - STEP_M)) / STEP_M * 100)
+    add("loop.step_error_pct", "closed loop",
+        f"step {STEP_M * 1e9:g} nm: error over the last 5 ms (ngspice .tran)", settle, 2.0, "%",
+        why="a stable loop settles at the step; an unstable one grows (AC cannot show it)")
+    err = np.abs(x - STEP_M) > 0.02 * STEP_M
+    after = t >= STEP_T0
+    idx = np.where(err & after)[0]
+    t_settle = float(t[idx[-1]] - STEP_T0) if len(idx) else 0.0
+    res.figures["step"] = {"overshoot_pct": float((x.max() / STEP_M - 1) * 100),
+                           "settling_s": t_settle}
+    hw, who = _headroom(board, st)
+    add("loop.step_headroom_v", "closed loop",
+        "step: smallest amplifier headroom to its swing limit", hw, 0.5, "V", "min",
+        why=f"tightest: {who}; a stage with positive feedback runs to a rail when disturbed")
+    return m_sim, z_sim
+
+
+def _outputs(board):
+    out = {}
+    for c in board.circuit.components:
+        if c.kind == "U" and c.part in PARTS and hasattr(PARTS[c.part], "swing_v"):
+            out[c.ref] = c.nodes[PARTS[c.part].pins.index("OUT")]
+    return out
+
+
+def triangle_segments(t, x, period, lag=0.0):
+    """The two linear segments of the last full period of a triangle
+    response, shifted by the response's lag (the paper leaves the tracking
+    lag out), each over the central 90 % of its half period, as (time,
+    deviation from the best-fit line)."""
+    t0 = t[-1] - period - period / 4 + lag
+    segs = []
+    for k in range(2):
+        a = t0 + k * period / 2
+        sel = (t >= a + 0.05 * period / 2) & (t <= a + 0.95 * period / 2)
+        c = np.polyfit(t[sel], x[sel], 1)
+        segs.append((t[sel], x[sel] - np.polyval(c, t[sel])))
+    return segs
+
+
+def deviation(t, x, period, lag=0.0):
+    """Deviation from linear (p-p, RMS), the worse of the two half periods."""
+    segs = triangle_segments(t, x, period, lag)
+    return (max(r.max() - r.min() for _, r in segs),
+            max(math.sqrt(np.mean(r ** 2)) for _, r in segs))
+
+
+def tri_wave(t, amp, f0):
+    ph = (np.asarray(t) * f0 + 0.25) % 1.0
+    return amp * (1 - 4 * np.abs(ph - 0.5))
+
+
+def triangle_system(board, closed):
+    """The ideal system of the triangle test and its lag at 130 Hz (s)."""
+    d = board.design
+    a_b, est = as_built(board)
+    sysd = ideal.closed_loop(d, a_b, **est)[0] if closed else ideal.plant_displacement(d)
+    lag = -float(np.angle(ideal.response(sysd, [TRI_HZ])[0])) / (2 * np.pi * TRI_HZ)
+    return sysd, lag
+
+
+def transient_checks(board, sim, res):
+    d = board.design
+    add = res.add
+    per = 1 / TRI_HZ
+    amp = TRI_PP_M / 2 / d.plant.dc_gain_m_per_v
+    out = {}
+    tt = np.linspace(0, TRI_PERIODS * per, 40001)
+    for closed in (False, True):
+        tag = "closed" if closed else "open"
+        tr = sim.traces[f"triangle_{tag}"]
+        sysd, lag = triangle_system(board, closed)
+        pp, rms = deviation(tr.t, tr["d"], per, lag)
+        y = control.forced_response(sysd, tt, tri_wave(tt, amp, TRI_HZ)).outputs
+        ppi, rmsi = deviation(tt, y, per, lag)
+        out[tag] = {"pp_m": pp, "rms_m": rms, "python_control_pp_m": ppi,
+                    "python_control_rms_m": rmsi, "lag_s": lag}
+        add(f"transient.triangle_{tag}_error_pct", "transient",
+            f"130 Hz triangle, {tag} loop: deviation p-p, ngspice vs python-control",
+            abs(pp / ppi - 1) * 100, 5.0, "%", reference=ppi,
+            why=f"ngspice {pp * 1e9:.3g} nm, python-control {ppi * 1e9:.3g} nm; the stimulus is "
+                "the same; time steps differ (2 µs vs 0.19 µs)")
+    res.figures["triangle_130hz_600nm"] = out
+    hw, who = _headroom(board, sim.traces["triangle_full"])
+    add("transient.full_range_headroom_v", "transient",
+        f"{FULL_PP_M * 1e6:g} µm p-p at 130 Hz: smallest output headroom to the swing limit",
+        hw, 0.0, "V", "min", why=f"tightest: {who}; no output (integrator included) may reach "
+                                 "its swing limit")
+    return out

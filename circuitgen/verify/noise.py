@@ -1,0 +1,134 @@
+"""Noise checks: the strain and force paths against the part figures, the
+closed-loop position noise from ngspice .noise against the part figures
+through the python-control loop, and .noise against .ac."""
+
+import math
+
+import control
+import numpy as np
+
+from .. import ideal
+from ..budget import pos_noise_densities, rms_of_psd
+from ..models import KT4
+from ..parts import PARTS
+from .loop import as_built
+from .stages import at
+
+__all__ = ["noise_checks"]
+
+
+def noise_checks(board, sim, res):
+    d = board.design
+    add = res.add
+    band = (d.spec.noise_band_min_hz, d.spec.noise_band_max_hz)
+    sp = sim.spectra["strain"]
+    f, nd = sp.f, sp.density
+    white = float(at(f, nd, 1e3).real)
+    corner_idx = np.where(nd > math.sqrt(2) * white)[0]
+    corner = float(f[corner_idx[-1]]) if len(corner_idx) else float("nan")
+    res.figures["strain_noise"] = {"white_m_per_rthz": white, "corner_hz": corner}
+    # the white density the part figures give: bridge arms and in-amp, referred to d
+    ina = PARTS[board.circuit.by_role("ina.amp").part]
+    r = d.strain.gauge_ohm
+    s_b = d.strain.sensitivity_v_per_m / d.strain.amp_gain
+    e_in = math.sqrt(KT4 * r + ina.en_in_white_v ** 2 + 2 * (ina.in_a * r / 2) ** 2
+                     + (ina.en_out_v / board.realized["bridge_gain"]["realized"]) ** 2)
+    expect = e_in / s_b
+    add("noise.strain_white_error_pct", "noise",
+        "strain path white density at 1 kHz: ngspice vs the part figures",
+        abs(white / expect - 1) * 100, 5.0, "%", reference=expect,
+        why=f"ngspice {white * 1e12:.4g} pm/√Hz; bridge √(4kT·R_g) with the in-amp's e_n, i_n "
+            f"and output noise: {expect * 1e12:.4g} pm/√Hz")
+    add("noise.strain_corner_hz", "noise", "strain path 1/f corner", corner, 10.0, "Hz", "info",
+        why="paper Fig. 5: ≈10 Hz")
+    # force path: noise at the buffer output against Eq. 10
+    spf = sim.spectra["force_vf"]
+    ff, sim_f = spf.f, spf.density
+    buf = PARTS[board.circuit.by_role("force.amp").part]
+    rb = board.circuit.by_role("force.rbias").value
+    i_tot = math.sqrt(buf.in_a ** 2 + KT4 / rb)
+    w = 2 * np.pi * ff
+    z = rb / np.abs(1 + 1j * w * rb * d.force.capacitance_f)
+    eq10 = np.sqrt((i_tot * z) ** 2 + (buf.en_white_v ** 2) * (1 + buf.fnc_hz / ff))
+    sel = (ff >= 1) & (ff <= 1e3)
+    dev = float(np.max(np.abs(sim_f[sel] / eq10[sel] - 1)) * 100)
+    res.figures["force_noise"] = {
+        "at_1hz_m_per_rthz": float(at(ff, sim_f, 1.0).real) / d.force.sensitivity_v_per_m,
+        "at_100hz_m_per_rthz": float(at(ff, sim_f, 100.0).real) / d.force.sensitivity_v_per_m,
+        "current_noise_a_per_rthz": i_tot}
+    paper_1hz = 2e-15 / (d.force.capacitance_f * 2 * math.pi) / d.force.sensitivity_v_per_m
+    add("noise.force_vs_paper_opa606", "noise",
+        "force path at 1 Hz / Eq. 10 with the paper's 2 fA/√Hz (OPA606)",
+        res.figures["force_noise"]["at_1hz_m_per_rthz"] / paper_1hz, 1.0, "×", "info",
+        reference=paper_1hz,
+        why="the bias resistor's own current noise dominates the buffer's; still orders below "
+            "the strain path")
+    add("noise.force_eq10_error_pct", "noise",
+        "force path vs Eq. 10 (i_n of buffer and bias resistor into C, plus e_n), 1 Hz–1 kHz",
+        dev, 5.0, "%", why=f"the buffer's i_n and the bias resistor's √(4kT/R) = "
+                           f"{math.sqrt(KT4 / rb) * 1e15:.3g} fA/√Hz into the sensor's C")
+    # closed loop at the displacement
+    spd = sim.spectra["position"]
+    fn, dens, sigma = spd.f, spd.density, spd.total
+    formula = white * math.sqrt(3.14 * d.fc_hz)
+    first_order = white * math.sqrt(math.pi / 2 * d.fc_hz)
+    res.figures["closed_loop_noise"] = {
+        "band_hz": list(band), "sigma_m": sigma, "six_sigma_pp_m": 6 * sigma,
+        "formula_sigma_m": formula, "formula_with_paper_20pm_m": 20e-12 * math.sqrt(3.14 * d.fc_hz),
+        "first_order_noise_bandwidth_sigma_m": first_order,
+        "density_at_1hz_m_per_rthz": float(at(fn, dens, 1.0).real),
+        "density_at_100hz_m_per_rthz": float(at(fn, dens, 100.0).real),
+        "contributions_rms_m": dict(list(spd.contributions.items())[:12]),
+    }
+    a_b, est = as_built(board)
+    fg = np.logspace(math.log10(band[0]), math.log10(band[1]), 4000)
+    c_tf = a_b / control.tf("s")
+    t_d = np.abs(ideal.response(c_tf * ideal.plant_displacement(d)
+                                / (1 + c_tf * ideal.position_estimate(d, **est)), fg))
+    psd = sum(v ** 2 for v in pos_noise_densities(board, fg).values()) * t_d ** 2
+    sigma_pc = rms_of_psd(fg, psd)
+    res.figures["closed_loop_noise"]["python_control_sigma_m"] = sigma_pc
+    add("noise.sigma_error_pct", "noise",
+        "closed-loop σ: ngspice .noise vs part figures × python-control loop",
+        abs(sigma / sigma_pc - 1) * 100, 5.0, "%", reference=sigma_pc,
+        why=f"ngspice {sigma * 1e12:.4g} pm, python-control {sigma_pc * 1e12:.4g} pm; the "
+            "summing stage and integrator noise (< 1 pm) are left out of the latter")
+    add("noise.sigma_over_formula", "noise", "closed-loop σ / paper formula N_d·√(3.14 f_c) with this N_d",
+        sigma / formula, 1.0, "×", "info", reference=formula,
+        why="the formula ignores 1/f noise and the force path, and 3.14·f_c is twice a "
+            "first-order low-pass's noise bandwidth (π/2)·f_c")
+    add("noise.sigma_over_first_order", "noise",
+        "closed-loop σ / N_d·√((π/2)·f_c) (white strain noise through F_L)",
+        sigma / first_order, 1.0, "×", "info", reference=first_order,
+        why="above 1: the 1/f noise of the strain path and the force path's share")
+    sigma_pos = sim.spectra["pos"].total
+    res.figures["closed_loop_noise"]["pos_sigma_m"] = sigma_pos
+    add("noise.pos_over_d", "noise", "closed-loop σ at POS / σ at the displacement",
+        sigma_pos / sigma, 1.0, "×", "info",
+        why="the loop holds the estimate POS at REF, so within its bandwidth the sensor noise "
+            "moves the stage, not POS")
+    # .noise of gauge 1 / its density == .ac transfer == python-control
+    spec_g1 = _contribution_density(sim, "RGAUGE1")
+    fa, h_ac_c = sim.response("gauge1_to_d")
+    h_ac = np.abs(h_ac_c)
+    h_noise = np.interp(np.log(fa), np.log(fn), spec_g1) / math.sqrt(KT4 * d.strain.gauge_ohm)
+    c = ideal.filters(est["fc_hz"])[0]
+    p = ideal.position_estimate(d, **est)
+    gd = ideal.plant_displacement(d)
+    s_b_um = d.strain.amp_gain * est["g_l"] * c * c_tf * gd / (1 + c_tf * p)
+    h_pc = np.abs(ideal.response(0.5 * s_b_um, fa))
+    sel = (fa >= 0.1) & (fa <= 1e4)
+    add("noise.gauge_noise_vs_ac_pct", "noise",
+        "gauge-1 transfer to displacement: .noise vs .ac, 0.1 Hz–10 kHz",
+        float(np.max(np.abs(h_noise[sel] / h_ac[sel] - 1)) * 100), 1.0, "%",
+        why="the same linear circuit two ways: only numerics may differ")
+    add("noise.gauge_ac_vs_python_control_pct", "noise",
+        "gauge-1 transfer to displacement: .ac vs python-control",
+        float(np.max(np.abs(h_ac[sel] / h_pc[sel] - 1)) * 100), 3.0, "%",
+        why="python-control with the values read back; the op-amps' finite gain and "
+            "bandwidth remain")
+    return white, sigma
+
+
+def _contribution_density(sim, ref):
+    return sim.spectra["position"].devices[ref]

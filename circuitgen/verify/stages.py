@@ -1,0 +1,170 @@
+"""Checks on the board alone (DRIVE open): each stage against its ideal
+transfer function with the values read back, the excitation, and the two
+paths' sensitivities to displacement."""
+
+import math
+
+import control
+import numpy as np
+
+from .. import ideal
+from ..parts import PARTS
+from ..sim.simulate import ac_start_hz, vector_name
+from .checks import realization_limit_pct
+
+__all__ = ["stage_checks", "at", "path_errors"]
+
+
+def at(f, y, f0):
+    """Complex ``y`` interpolated at ``f0`` on a log-frequency axis."""
+    lf = np.log(f)
+    return np.interp(np.log(f0), lf, np.real(y)) + 1j * np.interp(np.log(f0), lf, np.imag(y))
+
+
+def path_errors(f, sim, ideal_resp, passband):
+    """Max complex error normalised to the pass band, and the max magnitude
+    (dB) and phase (°) errors where the path is within 20 dB of it."""
+    norm = np.max(np.abs(sim - ideal_resp)) / passband
+    live = np.abs(ideal_resp) >= 0.1 * passband
+    ratio = sim[live] / ideal_resp[live]
+    return (float(norm), float(np.max(np.abs(ideal.db(ratio)))),
+            float(np.max(np.abs(np.angle(ratio, deg=True)))))
+
+
+def _normalised_paths(f, hs, hf, f_lo, fc):
+    """Each path over its own pass band: the strain path at f_lo, the force
+    path at 10 kHz with F_H's remaining phase there restored."""
+    fl = hs / at(f, hs, f_lo)
+    fh = hf / at(f, hf, 1e4) * ideal.response(ideal.filters(fc)[1], [1e4])[0]
+    return fl, fh
+
+
+def _flatness(f, fl, fh):
+    s = (fl + fh)[(f >= 0.01) & (f <= 1e4)]
+    return float(ideal.db(s).max() - ideal.db(s).min())
+
+
+def stage_checks(board, sim, res):
+    d, ckt, r = board.design, board.circuit, board.realized
+    add = res.add
+    lim = realization_limit_pct(d)
+    # integrator
+    f, h = sim.response("integrator")
+    a = r["alpha"]["realized"]
+    hi = a / (1j * 2 * np.pi * f)
+    e_db = np.abs(ideal.db(h / hi))
+    e_ph = np.abs(np.angle(h / hi, deg=True))
+    band = (f >= 1) & (f <= 1e3)
+    alpha_meas = float(np.median(np.abs(h[band]) * 2 * np.pi * f[band]))
+    res.figures["alpha_measured"] = alpha_meas
+    add("stages.alpha", "AC stages", "integrator α, |DRIVE/(REF−POS)|·ω over 1 Hz–1 kHz",
+        alpha_meas, r["alpha"]["requested"], "1/s", "info", r["alpha"]["requested"],
+        "measured in ngspice, against the requested α")
+    add("stages.alpha_error_pct", "AC stages", "integrator α: ngspice vs its R and C",
+        abs(alpha_meas / a - 1) * 100, 0.5, "%", reference=a,
+        why=f"α of the values read back = {a:.6g} 1/s; only the op-amps' finite gain may differ")
+    op = PARTS[ckt.by_role("int.amp").part]
+    f0 = float(f[0])
+    leak = a / (10 ** (op.aol_db / 20) * 2 * np.pi * f0)
+    ph_lim = math.degrees(math.atan(leak) + 3 * 1e5 / op.gbw_hz) + 1.0
+    db_lim = 20 * math.log10(math.sqrt(1 + leak ** 2)) + 0.1
+    add("stages.integrator_mag_db", "AC stages", "integrator |H| vs α/s over the sweep",
+        float(e_db.max()), db_lim, "dB",
+        why=f"the A_ol leak (α/A_ol) at {f0:g} Hz, + 0.1 dB")
+    add("stages.integrator_phase_deg", "AC stages", "integrator phase vs α/s over the sweep",
+        float(e_ph.max()), ph_lim, "°",
+        why=f"A_ol leak at {f0:g} Hz ({math.degrees(math.atan(leak)):.2g}°) and 3·f/GBW at "
+            f"100 kHz ({math.degrees(3e5 / op.gbw_hz):.2g}°: integrator and difference "
+            "amplifier), + 1°")
+    # excitation and bridge
+    ports = ckt.ports
+    exc_node = vector_name("SGEXC", ports)
+    v_exc = sim.op.get(f"loop.{exc_node}", float("nan"))
+    add("stages.excitation_error_pct", "AC stages", "bridge excitation V(SGEXC) at the operating point",
+        abs(v_exc / d.strain.excitation_v - 1) * 100, 0.1, "%", reference=d.strain.excitation_v,
+        why=f"{v_exc:.5g} V for {d.strain.excitation_v:g} V: the reference and its buffer")
+    f_lo = ac_start_hz(d.fc_hz)
+    fs, hb = sim.response("bridge")
+    s_b = d.strain.sensitivity_v_per_m / d.strain.amp_gain
+    add("stages.bridge_sensitivity_error_pct", "AC stages",
+        "bridge (SGP−SGN)/d at f_lo vs S_s/A_v", abs(abs(hb[0]) / s_b - 1) * 100, 0.5, "%",
+        reference=s_b, why="the gauges' output follows V(SGEXC); a wrong excitation shows here")
+    fs, gain = sim.response("bridge_amp")
+    band = (fs >= 0.01) & (fs <= 1e3)
+    g_r = r["bridge_gain"]["realized"]
+    add("stages.bridge_gain_error_pct", "AC stages",
+        "bridge amplifier gain 0.01 Hz–1 kHz vs 1 + K/RG", float(np.max(np.abs(np.abs(gain[band]) / g_r - 1)) * 100),
+        1.0, "%", reference=g_r, why="finite loop gain of the in-amp at G ≈ 2000 (≈ 0.2 %)")
+    loss = -ideal.db(gain / gain[0])
+    bw = math.exp(np.interp(3.0103, loss, np.log(fs))) if loss.max() > 3.0103 else float("nan")
+    res.figures["bridge_amp_bandwidth_hz"] = bw
+    add("stages.bridge_amp_bandwidth_hz", "AC stages", "bridge amplifier −3 dB bandwidth", bw,
+        1e4, "Hz", "info", why="the in-amp's gain-bandwidth at G ≈ 2000; F_L has cut the strain "
+                               "path by 60 dB there")
+    # the two paths, each against its ideal with the realized values
+    fc_r = r["fc"]["realized"]
+    il, ih = ideal.filters(fc_r)
+    fs, hsb = sim.response("strain_path_bridge")
+    ff, hff = sim.response("force_path_fsense")
+    sel = fs >= 0.01
+    for pid, name, hsim, tf, pb in (
+            ("strain", "strain path POS/(SGP−SGN)", hsb, r["g_l"]["realized"] * d.strain.amp_gain * il,
+             r["g_l"]["realized"] * d.strain.amp_gain),
+            ("force", "force path POS/FSENSE", hff, r["g_h"]["realized"] * ih, abs(r["g_h"]["realized"]))):
+        n, edb, eph = path_errors(fs[sel], hsim[sel], ideal.response(tf, fs[sel]), pb)
+        add(f"stages.{pid}_path_error_pct", "AC stages",
+            f"{name}: complex error / pass band, 0.01 Hz–100 kHz", n * 100, 6.0, "%",
+            why="against g·F with the values read back; the op-amps' poles (GBW/noise gain) "
+                "give ≈ 2° = 3.5 % on the force path at 100 kHz")
+        add(f"stages.{pid}_path_mag_db", "AC stages", f"{name}: |H| error in band", edb, 0.15,
+            "dB", why="within 20 dB of the pass band")
+        add(f"stages.{pid}_path_phase_deg", "AC stages", f"{name}: phase error in band", eph, 3.0,
+            "°", why="op-amp and in-amp poles near 100 kHz")
+    # sensitivities to displacement: both paths must estimate the same d
+    fs, hs = sim.response("strain_path")
+    _, hf = sim.response("force_path")
+    s_strain = abs(at(fs, hs, f_lo))
+    s_force = abs(at(fs, hf, 1e4)) / abs(ideal.response(ih, [1e4])[0])
+    mismatch = (s_strain / s_force - 1) * 100
+    res.figures["path_sensitivity_v_per_m"] = {"strain": s_strain, "force": s_force,
+                                               "mismatch_pct": mismatch}
+    mm_lim = res.figures["path_mismatch_limit_pct"] + 0.5
+    add("stages.path_mismatch_pct", "AC stages",
+        "strain vs force path: POS per metre of displacement, difference", abs(mismatch),
+        mm_lim, "%", reference=1 / d.plant.dc_gain_m_per_v,
+        why=f"strain {s_strain:.5g} V/m (at {f_lo:g} Hz), force {s_force:.5g} V/m (10 kHz); "
+            f"limit: RG and the g_L, g_H resistors at their tolerance corners "
+            f"({mm_lim - 0.5:.3g} %) + 0.5 % for the amplifiers' finite gain")
+    # the blend of the board alone: the force path from FSENSE (the sensor's
+    # own high-pass, Eq. 11, is the next check's)
+    fl, fh = _normalised_paths(fs, hs, hff, f_lo, fc_r)
+    ratio = np.log(np.abs(fl) / np.abs(fh))
+    i = int(np.where(np.diff(np.sign(ratio)))[0][0])
+    lf = np.log(fs)
+    fc = math.exp(lf[i] - ratio[i] * (lf[i + 1] - lf[i]) / (ratio[i + 1] - ratio[i]))
+    res.figures["fc_measured_hz"] = fc
+    add("stages.fc_error_pct", "AC stages", "crossover f_c measured vs requested",
+        abs(fc / d.fc_hz - 1) * 100, lim, "%", reference=d.fc_hz,
+        why=f"R × C from the series: within {lim:g} %")
+    add("stages.flatness_db", "AC stages", "|F_H + F_L| flatness 0.01 Hz–10 kHz",
+        _flatness(fs, fl, fh), 0.05, "dB", why="one-RC topology: F_H + F_L = 1 for any R, C")
+    worst = 0.0
+    rc = ckt.by_role("filter.r"), ckt.by_role("filter.c")
+    for key in ("rmcm", "rmcp", "rpcm", "rpcp"):
+        fcr, hcs = sim.response(f"corner_{key}_strain")
+        _, hcf = sim.response(f"corner_{key}_force")
+        rs = 1 if key[1] == "p" else -1
+        cs = 1 if key[3] == "p" else -1
+        fc_b = 1 / (2 * math.pi * rc[0].value * (1 + rs * rc[0].tolerance) * rc[1].value
+                    * (1 + cs * rc[1].tolerance))
+        worst = max(worst, _flatness(fcr, *_normalised_paths(fcr, hcs, hcf, f_lo, fc_b)))
+    add("stages.flatness_corners_db", "AC stages",
+        "|F_H + F_L| flatness with the filter's R and C at their tolerance corners", worst, 0.05,
+        "dB", why=f"R ±{rc[0].tolerance * 100:g} %, C ±{rc[1].tolerance * 100:g} %: f_c moves, "
+                  "the sum must not (docs/stages.md)")
+    fp, hp = sim.response("force_sensor")
+    lead = float(np.angle(at(fp, hp, d.fc_hz), deg=True))
+    add("stages.sensor_lead_deg", "AC stages", "force-sensor phase lead at f_c", lead,
+        d.limits.max_phase_error_deg, "°",
+        reference=math.degrees(math.atan(r["f_hp"]["realized"] / d.fc_hz)),
+        why="the sensor's high-pass (Eq. 11) must not disturb the blend at f_c")
