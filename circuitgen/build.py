@@ -13,10 +13,15 @@ from .output import write_atomic
 from .schematic import render_svgs
 from .synth import synthesize
 
-__all__ = ["DESIGN_FILE", "BOM_FILE", "render", "build"]
+__all__ = ["DESIGN_FILE", "BOM_FILE", "DERIVED", "render", "build"]
 
 DESIGN_FILE = "design.json"
 BOM_FILE = "bom.csv"
+
+#: What verify and report derive from a build folder's design (files, and
+#: the folder ``report/``). A build removes them together with writing the
+#: new design, so a folder never shows the results of another design.
+DERIVED = ("verify.json", "results.npz", "report.html", "report")
 
 
 def design_record(syn):
@@ -60,6 +65,8 @@ def render(design):
 
 
 def build(design, out_dir):
+    """Render ``design`` and write it into ``out_dir``, removing the old
+    design's DERIVED results in the same all-or-nothing step."""
     syn, files = render(design)
-    write_atomic(out_dir, files)
+    write_atomic(out_dir, files, remove=DERIVED)
     return syn, files

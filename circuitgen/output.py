@@ -1,40 +1,128 @@
 """Atomic writing of a build: every file is made in memory first, written
-into a temporary folder beside DIR, then moved in. After an error nothing
-partial is left in DIR."""
+into a temporary folder, then moved in. After an error nothing partial is
+left in DIR, and DIR is as it was."""
 
 import os
 import shutil
 import tempfile
 from pathlib import Path
 
+from .errors import BuildFolderError
+
 __all__ = ["write_atomic"]
 
+_ACCEPTED = "must be a folder that exists or can be created, and can be written"
 
-def write_atomic(out_dir, files):
-    """Write ``files`` (name -> str or bytes) into ``out_dir``.
 
-    A new DIR appears whole by one rename; into an existing DIR each file is
-    moved with os.replace, which never leaves a half-written file.
+def _fail(out, what, exc=None):
+    why = f" ({exc.strerror or exc})" if isinstance(exc, OSError) else ""
+    return BuildFolderError(f"--out = {out}: {what}{why}; {_ACCEPTED}")
+
+
+def _missing_ancestors(path):
+    """The folders of ``path`` and above that do not exist, deepest first."""
+    out = []
+    p = path
+    while not p.exists() and not p.is_symlink() and p != p.parent:
+        out.append(p)
+        p = p.parent
+    return out
+
+
+def _remove(path):
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink()
+
+
+def write_atomic(out_dir, files, remove=()):
+    """Write ``files`` (name -> str or bytes) into ``out_dir`` and delete the
+    entries named in ``remove`` (files or folders) from it, all or nothing.
+
+    A new DIR appears whole by one rename. In an existing DIR the old
+    entries that are replaced or removed are first moved aside into the
+    temporary folder, then the new files are moved in; if any step fails
+    every move is undone, so DIR is either the old one or the new one.
+    Folders and files get the usual permissions (0o777 / 0o666 less the
+    umask). Raises BuildFolderError if DIR names a file or cannot be
+    created or written; nothing is left on disk then.
     """
     out = Path(out_dir)
-    parent = out.resolve().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=parent))
+    if out.exists() and not out.is_dir():
+        raise _fail(out, "names a file")
+    exists = out.is_dir()
+    if exists and not os.access(out, os.W_OK | os.X_OK):
+        raise _fail(out, "the folder cannot be written")
+    created = [] if exists else _missing_ancestors(out.absolute().parent)
     try:
+        for p in reversed(created):
+            p.mkdir()
+        # beside a new DIR (so that it appears by one rename), inside an old one
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.",
+                                    dir=out if exists else out.absolute().parent))
+    except OSError as exc:
+        _rmdirs(created)
+        raise _fail(out, "cannot be written" if exists else "cannot be created", exc) from None
+    try:
+        new = tmp / "new"       # made by mkdir, so with the umask's mode (mkdtemp: 0o700)
+        new.mkdir()
         for name, data in files.items():
-            path = tmp / name
+            path = new / name
             path.parent.mkdir(parents=True, exist_ok=True)
-            mode = "wb" if isinstance(data, bytes) else "w"
-            with open(path, mode, **({} if mode == "wb" else {"encoding": "utf-8", "newline": "\n"})) as fh:
-                fh.write(data)
-        if not out.exists():
-            os.replace(tmp, out)
+            if isinstance(data, bytes):
+                path.write_bytes(data)
+            else:
+                with open(path, "w", encoding="utf-8", newline="\n") as fh:
+                    fh.write(data)
+        if not exists:
+            os.replace(new, out)
             return out
-        for name in files:
-            dst = out / name
-            dst.parent.mkdir(parents=True, exist_ok=True)
-            os.replace(tmp / name, dst)
+        _swap_in(out, new, tmp / "old", files, remove)
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        _rmdirs(created)
+        raise _fail(out, "cannot be written", exc) from None
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
     return out
+
+
+def _rmdirs(created):
+    for p in created:                          # deepest first
+        try:
+            p.rmdir()
+        except OSError:
+            pass
+
+
+def _swap_in(out, new, old, files, remove):
+    """Move the old entries of ``files`` and ``remove`` from ``out`` into
+    ``old``, then ``new``'s files into ``out``; undo every move on error."""
+    moved_out, moved_in = [], []
+    try:
+        for name in list(files) + [r for r in remove if r not in files]:
+            src = out / name
+            if src.exists() or src.is_symlink():
+                dst = old / name
+                dst.parent.mkdir(parents=True, exist_ok=True)
+                os.replace(src, dst)
+                moved_out.append(name)
+        for name in files:
+            dst = out / name
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(new / name, dst)
+            moved_in.append(name)
+    except OSError:
+        for name in reversed(moved_in):
+            try:
+                os.replace(out / name, new / name)
+            except OSError:
+                pass
+        for name in reversed(moved_out):
+            try:
+                os.replace(old / name, out / name)
+            except OSError:
+                pass
+        raise

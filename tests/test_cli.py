@@ -195,3 +195,121 @@ def test_build_without_ngspice_says_how_to_install_and_writes_nothing(tmp_path, 
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1 and "apt-get install ngspice libngspice0" in lines[0]
     assert not out.exists()
+
+
+# --- hardening (issue #8) ---------------------------------------------------
+
+def _one_error_line(err, *words):
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("circuitgen: error: "), err
+    for w in words:
+        assert w in lines[0], err
+    return lines[0]
+
+
+def _tree(path):
+    """Every path under ``path`` with its bytes (None for folders)."""
+    return {str(p.relative_to(path)): (None if p.is_dir() else p.read_bytes())
+            for p in sorted(path.rglob("*"))}
+
+
+def test_out_naming_a_file_is_refused(tmp_path):
+    f = tmp_path / "file.txt"
+    f.write_text("mine\n")
+    code, _, err = run(["build", "--alpha", "7700", "--out", str(f)])
+    assert code == 2
+    _one_error_line(err, "--out", str(f), "names a file")
+    assert f.read_text() == "mine\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file.txt"]
+
+
+def test_out_that_cannot_be_created_is_refused(tmp_path):
+    """A folder under an existing file cannot be created, as root too."""
+    (tmp_path / "file.txt").write_text("mine\n")
+    out = tmp_path / "file.txt" / "sub" / "b"
+    code, _, err = run(["build", "--alpha", "7700", "--out", str(out)])
+    assert code == 2
+    _one_error_line(err, "--out", "cannot be created")
+    assert _tree(tmp_path) == {"file.txt": b"mine\n"}
+
+
+def test_out_in_a_folder_that_cannot_be_written_is_refused(tmp_path):
+    """Root writes through any mode bits, so as root the unwritable places are
+    /proc (procfs takes no new files); otherwise a read-only parent folder."""
+    import os
+    if os.geteuid() == 0:
+        cases = [("/proc/circuitgen-test/b", "cannot be created"),
+                 ("/proc/self", "cannot be written")]
+    else:
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        (ro / "old").mkdir()
+        ro.chmod(0o555)
+        (ro / "old").chmod(0o555)
+        cases = [(str(ro / "new" / "b"), "cannot be created"),
+                 (str(ro / "old"), "cannot be written")]
+    try:
+        for out, words in cases:
+            before = _tree(tmp_path)
+            code, _, err = run(["build", "--alpha", "7700", "--out", out])
+            assert code == 2, (out, err)
+            _one_error_line(err, "--out", out, words)
+            assert _tree(tmp_path) == before
+    finally:
+        if os.geteuid() != 0:
+            (tmp_path / "ro").chmod(0o755)
+            (tmp_path / "ro" / "old").chmod(0o755)
+
+
+def test_out_folder_and_files_have_the_umask_permissions(tmp_path):
+    import os
+    import stat
+    old = os.umask(0o027)
+    try:
+        out = tmp_path / "new" / "b"
+        assert run(["build", "--alpha", "7700", "--out", str(out)])[0] == 0
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(out.stat().st_mode) == 0o777 & ~0o027
+    assert stat.S_IMODE(out.parent.stat().st_mode) == 0o777 & ~0o027
+    files = [p for p in out.iterdir()]
+    assert len(files) > 5 and all(p.is_file() for p in files)
+    for p in files:
+        assert stat.S_IMODE(p.stat().st_mode) == 0o666 & ~0o027, p
+
+
+def test_rebuild_removes_the_old_designs_results(tmp_path):
+    from circuitgen.build import DERIVED
+    out = tmp_path / "b"
+    assert run(["build", "--alpha", "7700", "--out", str(out)])[0] == 0
+    for name in DERIVED:
+        if "." in name:
+            (out / name).write_text("old\n")
+        else:
+            (out / name).mkdir()
+            (out / name / "plot.png").write_bytes(b"old")
+    (out / "notes.txt").write_text("mine\n")
+    code, _, err = run(["build", "--alpha", "9000", "--out", str(out)])
+    assert code == 0, err
+    names = {p.name for p in out.iterdir()}
+    assert not names & set(DERIVED), names
+    assert (out / "notes.txt").read_text() == "mine\n"      # not circuitgen's to remove
+    assert json.loads((out / "design.json").read_text())["inputs"]["alpha"] == 9000.0
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]
+    assert {"verify.json", "results.npz", "report.html", "report"} <= set(DERIVED)
+
+
+def test_failed_rebuild_keeps_the_old_folder_and_its_results(tmp_path):
+    from circuitgen.build import DERIVED
+    out = tmp_path / "b"
+    assert run(["build", "--alpha", "7700", "--out", str(out)])[0] == 0
+    for name in DERIVED:
+        if "." in name:
+            (out / name).write_text("old\n")
+        else:
+            (out / name).mkdir()
+    before = _tree(tmp_path)
+    code, _, err = run(["build", "--alpha", "7700", "--series", "E48", "--out", str(out)])
+    assert code == 2
+    _one_error_line(err, "series")
+    assert _tree(tmp_path) == before
