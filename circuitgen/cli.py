@@ -14,7 +14,7 @@ from enum import IntEnum
 from . import __version__
 from .errors import (BuildFolderError, CircuitgenError, DesignFileError, ParameterError,
                      SimulatorMissing)
-from .series import CAPACITOR_SERIES, RESISTOR_SERIES
+from .series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series
 
 __all__ = ["main", "ExitStatus", "parser"]
 
@@ -50,8 +50,15 @@ def parser():
                             "as ngspice netlists with orderable component values.")
     p.add_argument("--version", action="version", version=f"circuitgen {__version__}")
     p.add_argument("--traceback", action="store_true", help="show a traceback on error")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    # --traceback also after the subcommand; SUPPRESS keeps the subparser from
+    # resetting a --traceback given before it
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--traceback", action="store_true", default=argparse.SUPPRESS,
+                        help="show a traceback on error")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser,
+                           title="subcommands")
     b = sub.add_parser("build", help="synthesise the board and write its netlists",
+                       parents=[common],
                        description="Write board.cir, channel.cir, bench.cir, models.lib, "
                                    "design.json and bom.csv into DIR, then run circuitgen "
                                    "verify on it (verify.json). Exit status: 0 all checks "
@@ -66,9 +73,9 @@ def parser():
                    help="TOML design file: [plant], [force], [strain], [board], "
                         "[tolerances], [limits], [parts]; see docs/design-file.md")
     b.add_argument("--series", metavar="E24|E96", default=None,
-                   help="resistor series (default E96, 1 %%)")
+                   help="resistor series, any case (default E96, 1 %%)")
     b.add_argument("--cap-series", metavar="E6|E12", default=None,
-                   help="capacitor series (default E12)")
+                   help="capacitor series, any case (default E12)")
     b.add_argument("--supply", type=_float("supply"), metavar="V", default=None,
                    help="± supply rails in volts (default 15)")
     b.add_argument("--out", metavar="DIR", default="build",
@@ -85,7 +92,7 @@ def parser():
             ("report", "write DIR/report.html: the design against the paper",
              "Write DIR/report.html (self-contained, plots embedded) and DIR/report/*.png; "
              "runs verify first if DIR has no verify.json.")):
-        sp = sub.add_parser(name, help=short_help, description=desc)
+        sp = sub.add_parser(name, help=short_help, description=desc, parents=[common])
         sp.add_argument("dir", nargs="?", default="build", metavar="DIR",
                         help="build folder (default build/)")
     return p
@@ -124,14 +131,15 @@ def _design(args):
         d = replace(d, fc_hz=args.fc)
     board = d.board
     if args.series is not None:
-        if args.series not in RESISTOR_SERIES:
-            raise ParameterError("--series", args.series, f"must be one of {', '.join(RESISTOR_SERIES)}")
-        board = replace(board, resistor_series=args.series)
+        if canonical_series(args.series) not in RESISTOR_SERIES:
+            raise ParameterError("--series", args.series,
+                                 f"must be one of {', '.join(RESISTOR_SERIES)} (any case)")
+        board = replace(board, resistor_series=canonical_series(args.series))
     if args.cap_series is not None:
-        if args.cap_series not in CAPACITOR_SERIES:
+        if canonical_series(args.cap_series) not in CAPACITOR_SERIES:
             raise ParameterError("--cap-series", args.cap_series,
-                                 f"must be one of {', '.join(CAPACITOR_SERIES)}")
-        board = replace(board, capacitor_series=args.cap_series)
+                                 f"must be one of {', '.join(CAPACITOR_SERIES)} (any case)")
+        board = replace(board, capacitor_series=canonical_series(args.cap_series))
     if args.supply is not None:
         board = replace(board, supply_v=args.supply)
     return replace(d, board=board)
@@ -169,7 +177,13 @@ def _report_build(syn, files, out, stream):
 def main(argv=None, stdout=None, stderr=None):
     stdout = stdout or sys.stdout
     stderr = stderr or sys.stderr
-    args = parser().parse_args(argv)
+    p = parser()
+    args = p.parse_args(argv)
+    if args.command is None:                 # bare `circuitgen`: say what it can do
+        print(p.format_help().rstrip(), file=stderr)
+        print("circuitgen: error: a subcommand is required: build, verify or report",
+              file=stderr)
+        return ExitStatus.BAD_INPUT
     try:
         if args.command == "build":
             from .build import build

@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass, field, fields, replace
 
 from .errors import DesignFileError, ParameterError
 from .parts import ROLES, part
-from .series import CAPACITOR_SERIES, RESISTOR_SERIES
+from .series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -57,8 +57,13 @@ class StrainBridge:
 @dataclass(frozen=True)
 class Board:
     supply_v: float = 15.0                  # ± rails
-    resistor_series: str = "E96"
+    resistor_series: str = "E96"            # any case: "e96" is E96
     capacitor_series: str = "E12"
+
+    def __post_init__(self):
+        # series names are case-insensitive: store the canonical spelling
+        for name in ("resistor_series", "capacitor_series"):
+            object.__setattr__(self, name, canonical_series(getattr(self, name)))
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ that pick orderable resistor and capacitor values from them."""
 import math
 
 __all__ = ["SERIES", "RESISTOR_SERIES", "CAPACITOR_SERIES", "values",
-           "nearest", "ratio_pair"]
+           "nearest", "ratio_pair", "canonical_series"]
 
 _E6 = (1.0, 1.5, 2.2, 3.3, 4.7, 6.8)
 _E12 = (1.0, 1.2, 1.5, 1.8, 2.2, 2.7, 3.3, 3.9, 4.7, 5.6, 6.8, 8.2)
@@ -22,6 +22,12 @@ _E96 = (1.00, 1.02, 1.05, 1.07, 1.10, 1.13, 1.15, 1.18, 1.21, 1.24, 1.27, 1.30,
 SERIES = {"E6": _E6, "E12": _E12, "E24": _E24, "E96": _E96}
 RESISTOR_SERIES = ("E24", "E96")
 CAPACITOR_SERIES = ("E6", "E12")
+
+
+def canonical_series(name):
+    """The canonical (upper-case) spelling of a series name: ``e96`` → ``E96``.
+    Anything that is not a string is returned as it is, for the validator."""
+    return name.strip().upper() if isinstance(name, str) else name
 
 
 def values(series, lo, hi):

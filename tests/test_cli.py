@@ -313,3 +313,66 @@ def test_failed_rebuild_keeps_the_old_folder_and_its_results(tmp_path):
     assert code == 2
     _one_error_line(err, "series")
     assert _tree(tmp_path) == before
+
+
+def _series_used(out):
+    comps = json.loads((out / "design.json").read_text())["components"]
+    return ({c["series"] for c in comps if c["kind"] == "R" and c["series"] in SERIES},
+            {c["series"] for c in comps if c["kind"] == "C" and c["series"] in SERIES})
+
+
+@pytest.mark.parametrize("r,c", [("e24", "e6"), ("E24", "e6"), ("e96", "E12"), ("e96", "e12")])
+def test_series_names_on_the_command_line_are_case_insensitive(tmp_path, r, c):
+    out = tmp_path / "b"
+    code, _, err = run(["build", "--alpha", "7700", "--series", r, "--cap-series", c,
+                        "--out", str(out)])
+    assert code == 0, err
+    rec = json.loads((out / "design.json").read_text())
+    assert rec["inputs"]["board"]["resistor_series"] == r.upper()
+    assert rec["inputs"]["board"]["capacitor_series"] == c.upper()
+    rs, cs = _series_used(out)
+    assert r.upper() in rs and cs == {c.upper()}
+
+
+def test_series_names_in_the_design_file_are_case_insensitive(tmp_path):
+    cfg = tmp_path / "d.toml"
+    cfg.write_text('[board]\nresistor_series = "e24"\ncapacitor_series = "e6"\n')
+    out = tmp_path / "b"
+    code, _, err = run(["build", "--alpha", "7700", "--config", str(cfg), "--out", str(out)])
+    assert code == 0, err
+    rec = json.loads((out / "design.json").read_text())
+    assert rec["inputs"]["board"] == {**rec["inputs"]["board"], "resistor_series": "E24",
+                                      "capacitor_series": "E6"}
+    rs, cs = _series_used(out)
+    assert "E24" in rs and cs == {"E6"}
+    cfg.write_text('[board]\nresistor_series = "e48"\n')
+    code, _, err = run(["build", "--alpha", "7700", "--config", str(cfg),
+                        "--out", str(tmp_path / "c")])
+    assert code == 2
+    _one_error_line(err, "series", "E48")
+
+
+@pytest.mark.parametrize("before", [True, False])
+def test_traceback_before_or_after_the_subcommand(tmp_path, before):
+    from circuitgen.errors import BuildFolderError, ParameterError
+    out = tmp_path / "b"
+    build = ["build", "--alpha", "7700", "--fc", "0", "--out", str(out), "--no-verify"]
+    verify = ["verify", str(tmp_path)]
+    for argv, exc in ((build, ParameterError), (verify, BuildFolderError)):
+        assert run(argv)[0] == 2                          # without: one line, exit 2
+        argv = ["--traceback"] + argv if before else argv + ["--traceback"]
+        with pytest.raises(exc):
+            main(argv, stdout=io.StringIO(), stderr=io.StringIO())
+    assert not out.exists()
+
+
+def test_bare_circuitgen_prints_usage_and_the_subcommands():
+    out, err = io.StringIO(), io.StringIO()
+    code = main([], stdout=out, stderr=err)
+    assert code == 2
+    assert out.getvalue() == ""
+    text = err.getvalue()
+    assert text.startswith("usage: circuitgen")
+    for name in ("build", "verify", "report"):
+        assert f"\n    {name} " in text, text
+    assert text.rstrip().splitlines()[-1].startswith("circuitgen: error: ")
