@@ -23,7 +23,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 __all__ = ["Plant", "ForceSensor", "StrainBridge", "Board", "Tolerances",
-           "Limits", "Design", "load_design", "default_design", "SOURCES"]
+           "Limits", "MAX_TOLERANCE", "Design", "load_design", "default_design", "SOURCES"]
 
 
 @dataclass(frozen=True)
@@ -78,6 +78,10 @@ class Tolerances:
 class Limits:
     max_phase_error_deg: float = 6.0        # §4.2: 6° lead at 0.5 Hz = unusable
     max_fc_fraction: float = 0.1            # fc at most this × resonance
+
+
+#: Largest accepted tolerance, as a fraction (±20 %).
+MAX_TOLERANCE = 0.2
 
 
 @dataclass(frozen=True)
@@ -212,9 +216,15 @@ def validate(d):
     if d.alpha is not None:
         _positive("alpha", d.alpha, " (integrator gain, 1/s)")
     _positive("fc", d.fc_hz, " Hz")
-    for sec in ("plant", "force", "strain", "tolerances", "limits"):
+    for sec in ("plant", "force", "strain", "limits"):
         for f in fields(getattr(d, sec)):
             _positive(f"{sec}.{f.name}", getattr(getattr(d, sec), f.name))
+    for f in fields(d.tolerances):
+        v = getattr(d.tolerances, f.name)
+        if not 0 < v <= MAX_TOLERANCE:
+            raise ParameterError(f"tolerances.{f.name}", v,
+                                 f"must be in (0, {MAX_TOLERANCE:g}], a fraction "
+                                 f"(0.01 is ±1 %, at most ±{MAX_TOLERANCE:.0%})")
     p = d.plant
     if not p.zero_hz < p.resonance_hz:
         raise ParameterError("plant.zero_hz", p.zero_hz,

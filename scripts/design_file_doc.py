@@ -42,7 +42,9 @@ def text():
              "unknown key, a value of the wrong type or an out-of-range value is refused",
              "with a one-line error that names it. Quantities are SI; the unit is in the",
              "key's name. `--alpha`, `--fc`, `--series`, `--cap-series` and `--supply`",
-             "override the file. This page is written by `scripts/design_file_doc.py`.", "",
+             "override the file. Series names may be written in any case (`e24` is E24);",
+             "a `[tolerances]` value is a fraction in (0, 0.2], 0.01 being ±1 %.",
+             "This page is written by `scripts/design_file_doc.py`.", "",
              "```toml",
              "alpha = 7700.0          # integrator gain, 1/s; omit for the root-locus optimum",
              f"fc_hz = {d.fc_hz!r}", ""]

@@ -315,6 +315,30 @@ def test_failed_rebuild_keeps_the_old_folder_and_its_results(tmp_path):
     assert _tree(tmp_path) == before
 
 
+@pytest.mark.parametrize("key", ["resistor", "matched_resistor", "capacitor",
+                                 "bridge_completion"])
+@pytest.mark.parametrize("value", ["1", "0.25", "0", "-0.01"])
+def test_tolerance_outside_0_to_20_percent_is_refused(tmp_path, key, value):
+    cfg = tmp_path / "d.toml"
+    cfg.write_text(f"[tolerances]\n{key} = {value}\n")
+    out = tmp_path / "b"
+    code, _, err = run(["build", "--alpha", "7700", "--config", str(cfg), "--out", str(out)])
+    assert code == 2
+    _one_error_line(err, f"tolerances.{key} = ", "(0, 0.2]")
+    assert not out.exists()
+
+
+def test_tolerance_of_20_percent_is_accepted(tmp_path):
+    cfg = tmp_path / "d.toml"
+    cfg.write_text("[tolerances]\ncapacitor = 0.2\n")
+    out = tmp_path / "b"
+    code, _, err = run(["build", "--alpha", "7700", "--config", str(cfg), "--out", str(out)])
+    assert code == 0, err
+    caps = [c for c in json.loads((out / "design.json").read_text())["components"]
+            if c["kind"] == "C" and c["role"] == "filter.c"]
+    assert caps and caps[0]["tolerance"] == 0.2
+
+
 def _series_used(out):
     comps = json.loads((out / "design.json").read_text())["components"]
     return ({c["series"] for c in comps if c["kind"] == "R" and c["series"] in SERIES},
