@@ -59,16 +59,35 @@ def models_text(d):
 
 
 def board_text(syn):
-    """Both channels with the ± supplies and the models; no stimulus."""
-    v = syn.design.board.supply_v
+    """Both channels with the ± supplies, the models and, on each channel's
+    input ports, the sensors at rest; no stimulus."""
+    d = syn.design
+    v = d.board.supply_v
+    rg = spice_value(d.strain.gauge_ohm)
+    cf = spice_value(d.force.capacitance_f)
     out = ["* circuitgen board: two channels of strain + force feedback control",
+           "* Each channel's input ports are closed by what is attached to them at rest, so",
+           "* that every node has a defined DC path and ngspice -b finds the operating point",
+           "* directly (left open, the bridge sits at 5 V / 0 V, the bridge amplifier",
+           "* saturates and ngspice needs gmin and source stepping):",
+           f"*   RGAUGEx_n  the two active strain gauges at their nominal {rg} Ohm (SGP to 0,",
+           "*              SGEXC to SGN): the balanced bridge, 2.5 V on SGP and SGN",
+           f"*   CFORCE_n   the piezoelectric force sensor, {cf}F, on FSENSE; its DC path is",
+           "*              the channel's own bias resistor to ground",
+           "*   VREF_n     the reference (set-point) input REF at 0 V",
+           "* DRIVE and POS are outputs and stay open; the loop through the stage is open",
+           "* here, so DRIVE is the integrator's DC output for zero error.",
            f".include {MODELS_FILE}",
            f".include {CHANNEL_FILE}",
            f"VCC VCC 0 DC {spice_value(v)}",
            f"VEE VEE 0 DC {spice_value(-v)}"]
     for ch in (1, 2):
         nodes = " ".join(p if p in ("VCC", "VEE") else f"{p}_{ch}" for p in PORTS)
-        out.append(f"X{ch} {nodes} {CHANNEL}")
+        out += [f"X{ch} {nodes} {CHANNEL}",
+                f"RGAUGE1_{ch} SGP_{ch} 0 {rg}",
+                f"RGAUGE2_{ch} SGEXC_{ch} SGN_{ch} {rg}",
+                f"CFORCE_{ch} FSENSE_{ch} 0 {cf}",
+                f"VREF_{ch} REF_{ch} 0 DC 0"]
     out += ["* run alone, the deck computes the board's DC operating point",
             ".op", ".end", ""]
     return "\n".join(out)

@@ -61,20 +61,13 @@ def test_bench_deck_measures_the_design_in_plain_ngspice(ngspice):
     assert abs(vals["g_h"] / (1 / (26e-3 / 38e-9 * 1e-6)) - 1) < 0.01
 
 
-def test_board_operating_point_in_plain_ngspice(ngspice, tmp_path):
-    """The board with gauges and sensors attached converges and its DC levels
-    are the hand-computed ones: SGEXC = 5 V, bridge nodes at 2.5 V, outputs 0."""
-    deck = tmp_path / "op.cir"
-    text = (GOLDEN / "board.cir").read_text().replace(".include ", f".include {GOLDEN}/")
-    text = text.replace(".end\n", "")
-    lines = [text]
-    for ch in (1, 2):
-        lines += [f"RG1_{ch} SGP_{ch} 0 350", f"RG2_{ch} SGEXC_{ch} SGN_{ch} 350",
-                  f"CS_{ch} FSENSE_{ch} 0 30n", f"VR_{ch} REF_{ch} 0 0"]
-    lines += [".end", ""]
-    deck.write_text("\n".join(lines))
-    code, out = run_batch(deck)
+def test_board_operating_point_in_plain_ngspice(ngspice):
+    """board.cir, with the gauges, force sensors and REF it carries, converges
+    and its DC levels are the hand-computed ones: SGEXC = 5 V, bridge nodes at
+    2.5 V, outputs 0."""
+    code, out = run_batch(GOLDEN / "board.cir")
     assert code == 0, out
+    assert "gmin" not in out.lower() and "singular" not in out.lower(), out
     vals = {}
     for ln in out.splitlines():  # the operating-point listing: "node value"
         parts = ln.split()
@@ -87,6 +80,7 @@ def test_board_operating_point_in_plain_ngspice(ngspice, tmp_path):
         assert abs(vals[f"sgexc_{ch}"] - 5.0) < 0.01, vals
         assert abs(vals[f"sgp_{ch}"] - 2.5) < 0.01 and abs(vals[f"sgn_{ch}"] - 2.5) < 0.01
         assert abs(vals[f"pos_{ch}"]) < 1e-3
+        assert vals[f"ref_{ch}"] == 0.0
 
 
 def test_docs_schematic_is_the_reference_design():
