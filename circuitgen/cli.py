@@ -71,7 +71,7 @@ def parser():
                    help="complementary-filter crossover f_c in Hz (default 10, paper §5)")
     b.add_argument("--config", metavar="FILE",
                    help="TOML design file: [plant], [force], [strain], [board], "
-                        "[tolerances], [limits], [parts]; see docs/design-file.md")
+                        "[tolerances], [limits], [parts], [spec]; see docs/design-file.md")
     b.add_argument("--series", metavar="E24|E96", default=None,
                    help="resistor series, any case (default E96, 1 %%)")
     b.add_argument("--cap-series", metavar="E6|E12", default=None,

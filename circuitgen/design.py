@@ -23,7 +23,8 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 __all__ = ["Plant", "ForceSensor", "StrainBridge", "Board", "Tolerances",
-           "Limits", "MAX_TOLERANCE", "Design", "load_design", "default_design", "SOURCES"]
+           "Limits", "Spec", "SPEC_SETTINGS", "MAX_TOLERANCE", "Design", "load_design",
+           "design_from_dict", "default_design", "validate", "SOURCES"]
 
 
 @dataclass(frozen=True)
@@ -80,6 +81,31 @@ class Limits:
     max_fc_fraction: float = 0.1            # fc at most this × resonance
 
 
+@dataclass(frozen=True)
+class Spec:
+    """The user's requirements on the board with its stage, checked by verify.
+
+    The defaults are the paper's figures. A key the user sets in ``[spec]``
+    is a requirement (PASS/FAIL in verify, named in ``Design.spec_required``);
+    a key left out is the paper's figure, shown as INFO. The noise band is a
+    setting of the σ figures, not a requirement.
+    """
+
+    noise_band_min_hz: float = 0.1          # band of the noise σ figures
+    noise_band_max_hz: float = 100e3
+    strain_noise_m_per_rthz: float = 20e-12  # maximum; §3.2, Fig. 5: ≈ 20 pm/√Hz
+    noise_6sigma_m: float = 0.67e-9         # maximum; Eq. 29: 6σ ≈ 0.67 nm p-p
+    bandwidth_hz: float = 1800.0            # minimum; §6, Fig. 12: −3 dB at 1.8 kHz
+    damping_db: float = 33.0                # minimum; §6, Fig. 12: resonance −33 dB
+    damping_ratio: float = 0.557            # minimum; Fig. 13
+    step_settling_s: float = 1e-3           # maximum; 2 % settling, derived (SOURCES)
+    tracking_pp_m: float = 6.7e-9           # maximum; Fig. 15: 130 Hz triangle, p-p error
+
+
+#: [spec] keys that set how a figure is computed, not a requirement on it:
+#: never in Design.spec_required.
+SPEC_SETTINGS = ("noise_band_min_hz", "noise_band_max_hz")
+
 #: Largest accepted tolerance, as a fraction (±20 %).
 MAX_TOLERANCE = 0.2
 
@@ -103,6 +129,8 @@ class Design:
     tolerances: Tolerances = field(default_factory=Tolerances)
     limits: Limits = field(default_factory=Limits)
     parts: Parts = field(default_factory=Parts)
+    spec: Spec = field(default_factory=Spec)
+    spec_required: tuple = ()               # sorted [spec] keys the user set (not the band)
 
     # derived quantities ------------------------------------------------
     @property
@@ -142,12 +170,28 @@ SOURCES = {
     "strain.amp_gain": "§3.1, Eq. 4: differential gain A_v = 2000",
     "strain.sensitivity_v_per_m": "§3.1: measured 0.3633 V/µm at the amplifier output",
     "limits.max_phase_error_deg": "§4.2: below 0.5 Hz the sensor leads by more than 6°",
+    "spec.noise_band_min_hz": "band of the noise σ figures, from 0.1 Hz (a setting, never a "
+                              "requirement)",
+    "spec.noise_band_max_hz": "band of the noise σ figures, to 100 kHz (a setting, never a "
+                              "requirement)",
+    "spec.strain_noise_m_per_rthz": "maximum; §3.2, Fig. 5: measured strain-sensor noise "
+                                    "≈ 20 pm/√Hz",
+    "spec.noise_6sigma_m": "maximum; Eq. 29: closed-loop position noise 6σ ≈ 0.67 nm p-p",
+    "spec.bandwidth_hz": "minimum; §6, Fig. 12: closed-loop −3 dB bandwidth 1.8 kHz",
+    "spec.damping_db": "minimum; §6, Fig. 12: the resonance damped by 33 dB",
+    "spec.damping_ratio": "minimum; Fig. 13: closed-loop damping ratio 0.557",
+    "spec.step_settling_s": "maximum; 2 % settling time of a small step. No figure in the "
+                            "paper: derived, 4/(ζ ω_n) with ζ = 0.557 at 1.8 kHz is 0.6 ms; "
+                            "1 ms allowed",
+    "spec.tracking_pp_m": "maximum; Fig. 15: closed-loop tracking error 6.7 nm p-p on the "
+                          "130 Hz, 600 nm p-p triangle",
 }
 
 _SECTIONS = {"plant": Plant, "force": ForceSensor, "strain": StrainBridge,
              "board": Board, "tolerances": Tolerances, "limits": Limits,
-             "parts": Parts}
+             "parts": Parts, "spec": Spec}
 _TOP = {"alpha", "fc_hz"}
+_RECORD = "spec_required"       # in design.json's inputs, not in a design file
 
 
 def default_design():
@@ -173,15 +217,31 @@ def load_design(path):
         raise DesignFileError(f"--config {path}: no such file") from None
     except (OSError, tomllib.TOMLDecodeError) as exc:
         raise DesignFileError(f"--config {path}: not a valid TOML file ({exc})") from None
+    if _RECORD in data:
+        raise DesignFileError(f"{path}: unknown key {_RECORD!r}: a requirement is a key "
+                              "set in [spec]")
     return design_from_dict(data, origin=str(path))
 
 
 def design_from_dict(data, origin="design"):
-    """Apply a nested mapping (as read from TOML or design.json) to the defaults."""
+    """Apply a nested mapping (as read from TOML or design.json) to the defaults.
+
+    ``spec_required`` is the sorted keys given in ``[spec]`` (less the noise
+    band), unless the mapping has its own ``spec_required`` (design.json's
+    inputs, where ``spec`` holds every key): then that list is kept, so that
+    ``design_from_dict(Design.to_dict())`` is the same design.
+    """
     d = Design()
     top = {}
+    required = None
     for key, val in data.items():
-        if key in _TOP:
+        if key == _RECORD:
+            if not isinstance(val, (list, tuple)) or not all(
+                    isinstance(k, str) and k in _spec_keys() for k in val):
+                raise DesignFileError(f"{origin}: {_RECORD} must be a list of [spec] keys: "
+                                      f"{', '.join(_spec_keys())}")
+            required = tuple(sorted(set(val)))
+        elif key in _TOP:
             top[key] = None if val is None else _number(key, val)
         elif key in _SECTIONS:
             if not isinstance(val, dict):
@@ -200,10 +260,18 @@ def design_from_dict(data, origin="design"):
                 else:
                     kw[k] = _number(f"{key}.{k}", v)
             d = replace(d, **{key: replace(getattr(d, key), **kw)})
+            if key == "spec" and required is None:
+                top[_RECORD] = tuple(sorted(k for k in kw if k not in SPEC_SETTINGS))
         else:
             raise DesignFileError(
                 f"{origin}: unknown key {key!r}; accepted: {', '.join(sorted(_TOP | set(_SECTIONS)))}")
+    if required is not None:
+        top[_RECORD] = required
     return replace(d, **top)
+
+
+def _spec_keys():
+    return tuple(f.name for f in fields(Spec) if f.name not in SPEC_SETTINGS)
 
 
 def _positive(name, value, unit=""):
@@ -216,7 +284,7 @@ def validate(d):
     if d.alpha is not None:
         _positive("alpha", d.alpha, " (integrator gain, 1/s)")
     _positive("fc", d.fc_hz, " Hz")
-    for sec in ("plant", "force", "strain", "limits"):
+    for sec in ("plant", "force", "strain", "limits", "spec"):
         for f in fields(getattr(d, sec)):
             _positive(f"{sec}.{f.name}", getattr(getattr(d, sec), f.name))
     for f in fields(d.tolerances):
@@ -225,6 +293,14 @@ def validate(d):
             raise ParameterError(f"tolerances.{f.name}", v,
                                  f"must be in (0, {MAX_TOLERANCE:g}], a fraction "
                                  f"(0.01 is ±1 %, at most ±{MAX_TOLERANCE:.0%})")
+    sp = d.spec
+    if not sp.noise_band_min_hz < sp.noise_band_max_hz:
+        raise ParameterError("spec.noise_band_min_hz", sp.noise_band_min_hz,
+                             f"must be below spec.noise_band_max_hz = {sp.noise_band_max_hz:g} Hz")
+    for k in d.spec_required:
+        if k not in _spec_keys():
+            raise ParameterError("spec_required", repr(k),
+                                 f"must name [spec] keys: {', '.join(_spec_keys())}")
     p = d.plant
     if not p.zero_hz < p.resonance_hz:
         raise ParameterError("plant.zero_hz", p.zero_hz,

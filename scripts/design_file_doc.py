@@ -12,7 +12,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from circuitgen.design import SOURCES, Design  # noqa: E402
 
-SECTIONS = ("plant", "force", "strain", "board", "tolerances", "limits", "parts")
+SECTIONS = ("plant", "force", "strain", "board", "tolerances", "limits", "parts", "spec")
 EXTRA = {
     "board.supply_v": "± rails; 6 V to 18 V accepted (36 V op-amp maximum)",
     "board.resistor_series": "E96 1 % (E24 accepted)",
@@ -45,6 +45,14 @@ def text():
              "override the file. Series names may be written in any case (`e24` is E24);",
              "a `[tolerances]` value is a fraction in (0, 0.2], 0.01 being ±1 %.",
              "This page is written by `scripts/design_file_doc.py`.", "",
+             "The `[spec]` table holds your requirements on the board with its stage. A",
+             "`[spec]` key you set becomes a requirement: `circuitgen verify` checks it",
+             "and reports PASS or FAIL (design.json lists these keys in",
+             "`inputs.spec_required`). A key you leave out keeps the paper's figure, which",
+             "verify shows as an INFO row beside the result, neither passing nor failing.",
+             "So set only the keys you require: copying the whole table below would make",
+             "every paper figure a requirement. `noise_band_min_hz` and `noise_band_max_hz`",
+             "are not requirements but the band of the noise σ figures, always used.", "",
              "```toml",
              "alpha = 7700.0          # integrator gain, 1/s; omit for the root-locus optimum",
              f"fc_hz = {d.fc_hz!r}", ""]
