@@ -429,3 +429,50 @@ def test_board_cir_finds_its_operating_point_without_help(ngspice, tmp_path):
         assert abs(vals[f"sgexc_{ch}"] - 5.0) < 0.01, vals
         assert abs(vals[f"sgp_{ch}"] - 2.5) < 0.01 and abs(vals[f"sgn_{ch}"] - 2.5) < 0.01
         assert abs(vals[f"pos_{ch}"]) < 1e-3 and abs(vals[f"drive_{ch}"]) < 1.0
+
+
+def _chattr(flag, *paths):
+    """chattr +i / -i: an immutable entry cannot be renamed or written even by
+    root. False where chattr or the file system does not allow it."""
+    import shutil
+    import subprocess
+    exe = shutil.which("chattr")
+    if not exe:
+        return False
+    return subprocess.run([exe, flag, *map(str, paths)], capture_output=True).returncode == 0
+
+
+def test_rebuild_that_fails_midway_puts_the_old_folder_back(tmp_path):
+    """If moving the new build in fails after some old files were moved aside
+    (here bom.csv is immutable), every move is undone: the old design and its
+    results are there as they were, nothing of the new one and no temporary
+    folder."""
+    out = tmp_path / "b"
+    assert run(["build", "--alpha", "7700", "--out", str(out)])[0] == 0
+    (out / "verify.json").write_text("old\n")
+    before = _tree(tmp_path)
+    if not _chattr("+i", out / "bom.csv"):
+        pytest.skip("chattr +i not available here")
+    try:
+        code, _, err = run(["build", "--alpha", "9000", "--out", str(out)])
+    finally:
+        _chattr("-i", out / "bom.csv")
+    assert code == 2
+    _one_error_line(err, "--out", str(out), "cannot be written")
+    assert _tree(tmp_path) == before
+
+
+def test_out_folder_that_is_immutable_is_refused(tmp_path):
+    """An existing folder root cannot write into (chattr +i)."""
+    out = tmp_path / "b"
+    assert run(["build", "--alpha", "7700", "--out", str(out)])[0] == 0
+    before = _tree(tmp_path)
+    if not _chattr("+i", out):
+        pytest.skip("chattr +i not available here")
+    try:
+        code, _, err = run(["build", "--alpha", "9000", "--out", str(out)])
+    finally:
+        _chattr("-i", out)
+    assert code == 2
+    _one_error_line(err, "--out", str(out), "cannot be written")
+    assert _tree(tmp_path) == before
