@@ -195,3 +195,284 @@ def test_build_without_ngspice_says_how_to_install_and_writes_nothing(tmp_path, 
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1 and "apt-get install ngspice libngspice0" in lines[0]
     assert not out.exists()
+
+
+# --- hardening (issue #8) ---------------------------------------------------
+
+def _one_error_line(err, *words):
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("circuitgen: error: "), err
+    for w in words:
+        assert w in lines[0], err
+    return lines[0]
+
+
+def _tree(path):
+    """Every path under ``path`` with its bytes (None for folders)."""
+    return {str(p.relative_to(path)): (None if p.is_dir() else p.read_bytes())
+            for p in sorted(path.rglob("*"))}
+
+
+def test_out_naming_a_file_is_refused(tmp_path):
+    f = tmp_path / "file.txt"
+    f.write_text("mine\n")
+    code, _, err = run(["build", "--alpha", "7700", "--out", str(f)])
+    assert code == 2
+    _one_error_line(err, "--out", str(f), "names a file")
+    assert f.read_text() == "mine\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file.txt"]
+
+
+def test_out_that_cannot_be_created_is_refused(tmp_path):
+    """A folder under an existing file cannot be created, as root too."""
+    (tmp_path / "file.txt").write_text("mine\n")
+    out = tmp_path / "file.txt" / "sub" / "b"
+    code, _, err = run(["build", "--alpha", "7700", "--out", str(out)])
+    assert code == 2
+    _one_error_line(err, "--out", "cannot be created")
+    assert _tree(tmp_path) == {"file.txt": b"mine\n"}
+
+
+def test_out_in_a_folder_that_cannot_be_written_is_refused(tmp_path):
+    """Root writes through any mode bits, so as root the unwritable places are
+    /proc (procfs takes no new files); otherwise a read-only parent folder."""
+    import os
+    if os.geteuid() == 0:
+        cases = [("/proc/circuitgen-test/b", "cannot be created"),
+                 ("/proc/self", "cannot be written")]
+    else:
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        (ro / "old").mkdir()
+        ro.chmod(0o555)
+        (ro / "old").chmod(0o555)
+        cases = [(str(ro / "new" / "b"), "cannot be created"),
+                 (str(ro / "old"), "cannot be written")]
+    try:
+        for out, words in cases:
+            before = _tree(tmp_path)
+            code, _, err = run(["build", "--alpha", "7700", "--out", out])
+            assert code == 2, (out, err)
+            _one_error_line(err, "--out", out, words)
+            assert _tree(tmp_path) == before
+    finally:
+        if os.geteuid() != 0:
+            (tmp_path / "ro").chmod(0o755)
+            (tmp_path / "ro" / "old").chmod(0o755)
+
+
+def test_out_folder_and_files_have_the_umask_permissions(tmp_path):
+    import os
+    import stat
+    old = os.umask(0o027)
+    try:
+        out = tmp_path / "new" / "b"
+        assert run(["build", "--alpha", "7700", "--out", str(out)])[0] == 0
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(out.stat().st_mode) == 0o777 & ~0o027
+    assert stat.S_IMODE(out.parent.stat().st_mode) == 0o777 & ~0o027
+    files = [p for p in out.iterdir()]
+    assert len(files) > 5 and all(p.is_file() for p in files)
+    for p in files:
+        assert stat.S_IMODE(p.stat().st_mode) == 0o666 & ~0o027, p
+
+
+def test_rebuild_removes_the_old_designs_results(tmp_path):
+    from circuitgen.build import DERIVED
+    out = tmp_path / "b"
+    assert run(["build", "--alpha", "7700", "--out", str(out)])[0] == 0
+    for name in DERIVED:
+        if "." in name:
+            (out / name).write_text("old\n")
+        else:
+            (out / name).mkdir()
+            (out / name / "plot.png").write_bytes(b"old")
+    (out / "notes.txt").write_text("mine\n")
+    code, _, err = run(["build", "--alpha", "9000", "--out", str(out)])
+    assert code == 0, err
+    names = {p.name for p in out.iterdir()}
+    assert not names & set(DERIVED), names
+    assert (out / "notes.txt").read_text() == "mine\n"      # not circuitgen's to remove
+    assert json.loads((out / "design.json").read_text())["inputs"]["alpha"] == 9000.0
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]
+    assert {"verify.json", "results.npz", "report.html", "report"} <= set(DERIVED)
+
+
+def test_failed_rebuild_keeps_the_old_folder_and_its_results(tmp_path):
+    from circuitgen.build import DERIVED
+    out = tmp_path / "b"
+    assert run(["build", "--alpha", "7700", "--out", str(out)])[0] == 0
+    for name in DERIVED:
+        if "." in name:
+            (out / name).write_text("old\n")
+        else:
+            (out / name).mkdir()
+    before = _tree(tmp_path)
+    code, _, err = run(["build", "--alpha", "7700", "--series", "E48", "--out", str(out)])
+    assert code == 2
+    _one_error_line(err, "series")
+    assert _tree(tmp_path) == before
+
+
+@pytest.mark.parametrize("key", ["resistor", "matched_resistor", "capacitor",
+                                 "bridge_completion"])
+@pytest.mark.parametrize("value", ["1", "0.25", "0", "-0.01"])
+def test_tolerance_outside_0_to_20_percent_is_refused(tmp_path, key, value):
+    cfg = tmp_path / "d.toml"
+    cfg.write_text(f"[tolerances]\n{key} = {value}\n")
+    out = tmp_path / "b"
+    code, _, err = run(["build", "--alpha", "7700", "--config", str(cfg), "--out", str(out)])
+    assert code == 2
+    _one_error_line(err, f"tolerances.{key} = ", "(0, 0.2]")
+    assert not out.exists()
+
+
+def test_tolerance_of_20_percent_is_accepted(tmp_path):
+    cfg = tmp_path / "d.toml"
+    cfg.write_text("[tolerances]\ncapacitor = 0.2\n")
+    out = tmp_path / "b"
+    code, _, err = run(["build", "--alpha", "7700", "--config", str(cfg), "--out", str(out)])
+    assert code == 0, err
+    caps = [c for c in json.loads((out / "design.json").read_text())["components"]
+            if c["kind"] == "C" and c["role"] == "filter.c"]
+    assert caps and caps[0]["tolerance"] == 0.2
+
+
+def _series_used(out):
+    comps = json.loads((out / "design.json").read_text())["components"]
+    return ({c["series"] for c in comps if c["kind"] == "R" and c["series"] in SERIES},
+            {c["series"] for c in comps if c["kind"] == "C" and c["series"] in SERIES})
+
+
+@pytest.mark.parametrize("r,c", [("e24", "e6"), ("E24", "e6"), ("e96", "E12"), ("e96", "e12")])
+def test_series_names_on_the_command_line_are_case_insensitive(tmp_path, r, c):
+    out = tmp_path / "b"
+    code, _, err = run(["build", "--alpha", "7700", "--series", r, "--cap-series", c,
+                        "--out", str(out)])
+    assert code == 0, err
+    rec = json.loads((out / "design.json").read_text())
+    assert rec["inputs"]["board"]["resistor_series"] == r.upper()
+    assert rec["inputs"]["board"]["capacitor_series"] == c.upper()
+    rs, cs = _series_used(out)
+    assert r.upper() in rs and cs == {c.upper()}
+
+
+def test_series_names_in_the_design_file_are_case_insensitive(tmp_path):
+    cfg = tmp_path / "d.toml"
+    cfg.write_text('[board]\nresistor_series = "e24"\ncapacitor_series = "e6"\n')
+    out = tmp_path / "b"
+    code, _, err = run(["build", "--alpha", "7700", "--config", str(cfg), "--out", str(out)])
+    assert code == 0, err
+    rec = json.loads((out / "design.json").read_text())
+    assert rec["inputs"]["board"] == {**rec["inputs"]["board"], "resistor_series": "E24",
+                                      "capacitor_series": "E6"}
+    rs, cs = _series_used(out)
+    assert "E24" in rs and cs == {"E6"}
+    cfg.write_text('[board]\nresistor_series = "e48"\n')
+    code, _, err = run(["build", "--alpha", "7700", "--config", str(cfg),
+                        "--out", str(tmp_path / "c")])
+    assert code == 2
+    _one_error_line(err, "series", "E48")
+
+
+@pytest.mark.parametrize("before", [True, False])
+def test_traceback_before_or_after_the_subcommand(tmp_path, before):
+    from circuitgen.errors import BuildFolderError, ParameterError
+    out = tmp_path / "b"
+    build = ["build", "--alpha", "7700", "--fc", "0", "--out", str(out), "--no-verify"]
+    verify = ["verify", str(tmp_path)]
+    for argv, exc in ((build, ParameterError), (verify, BuildFolderError)):
+        assert run(argv)[0] == 2                          # without: one line, exit 2
+        argv = ["--traceback"] + argv if before else argv + ["--traceback"]
+        with pytest.raises(exc):
+            main(argv, stdout=io.StringIO(), stderr=io.StringIO())
+    assert not out.exists()
+
+
+def test_bare_circuitgen_prints_usage_and_the_subcommands():
+    out, err = io.StringIO(), io.StringIO()
+    code = main([], stdout=out, stderr=err)
+    assert code == 2
+    assert out.getvalue() == ""
+    text = err.getvalue()
+    assert text.startswith("usage: circuitgen")
+    for name in ("build", "verify", "report"):
+        assert f"\n    {name} " in text, text
+    assert text.rstrip().splitlines()[-1].startswith("circuitgen: error: ")
+
+
+def test_board_cir_finds_its_operating_point_without_help(ngspice, tmp_path):
+    """`ngspice -b board.cir` converges at once: no gmin or source stepping,
+    no singular matrix, no error, and it prints the operating point."""
+    from circuitgen.spice import run_batch
+    out = tmp_path / "b"
+    assert run(["build", "--alpha", "7700", "--fc", "10", "--out", str(out)])[0] == 0
+    code, text = run_batch(out / "board.cir")
+    assert code == 0, text
+    low = text.lower()
+    for word in ("gmin", "singular", "error", "source step", "warning"):
+        assert word not in low, text
+    # the one note ngspice 39 prints for every deck (no spinit compatibility mode)
+    notes = [ln for ln in text.splitlines() if "note" in ln.lower()
+             and "no compatibility mode selected" not in ln.lower()]
+    assert not notes, notes
+    vals = {}
+    for ln in text.splitlines():
+        parts = ln.split()
+        if len(parts) == 2:
+            try:
+                vals[parts[0].lower()] = float(parts[1])
+            except ValueError:
+                pass
+    for ch in (1, 2):
+        assert abs(vals[f"sgexc_{ch}"] - 5.0) < 0.01, vals
+        assert abs(vals[f"sgp_{ch}"] - 2.5) < 0.01 and abs(vals[f"sgn_{ch}"] - 2.5) < 0.01
+        assert abs(vals[f"pos_{ch}"]) < 1e-3 and abs(vals[f"drive_{ch}"]) < 1.0
+
+
+def _chattr(flag, *paths):
+    """chattr +i / -i: an immutable entry cannot be renamed or written even by
+    root. False where chattr or the file system does not allow it."""
+    import shutil
+    import subprocess
+    exe = shutil.which("chattr")
+    if not exe:
+        return False
+    return subprocess.run([exe, flag, *map(str, paths)], capture_output=True).returncode == 0
+
+
+def test_rebuild_that_fails_midway_puts_the_old_folder_back(tmp_path):
+    """If moving the new build in fails after some old files were moved aside
+    (here bom.csv is immutable), every move is undone: the old design and its
+    results are there as they were, nothing of the new one and no temporary
+    folder."""
+    out = tmp_path / "b"
+    assert run(["build", "--alpha", "7700", "--out", str(out)])[0] == 0
+    (out / "verify.json").write_text("old\n")
+    before = _tree(tmp_path)
+    if not _chattr("+i", out / "bom.csv"):
+        pytest.skip("chattr +i not available here")
+    try:
+        code, _, err = run(["build", "--alpha", "9000", "--out", str(out)])
+    finally:
+        _chattr("-i", out / "bom.csv")
+    assert code == 2
+    _one_error_line(err, "--out", str(out), "cannot be written")
+    assert _tree(tmp_path) == before
+
+
+def test_out_folder_that_is_immutable_is_refused(tmp_path):
+    """An existing folder root cannot write into (chattr +i)."""
+    out = tmp_path / "b"
+    assert run(["build", "--alpha", "7700", "--out", str(out)])[0] == 0
+    before = _tree(tmp_path)
+    if not _chattr("+i", out):
+        pytest.skip("chattr +i not available here")
+    try:
+        code, _, err = run(["build", "--alpha", "9000", "--out", str(out)])
+    finally:
+        _chattr("-i", out)
+    assert code == 2
+    _one_error_line(err, "--out", str(out), "cannot be written")
+    assert _tree(tmp_path) == before
