@@ -84,17 +84,29 @@ def parser():
                    help="skip circuitgen verify (and the report) after the build")
     b.add_argument("--no-report", action="store_true",
                    help="skip circuitgen report after verify")
-    for name, short_help, desc in (
-            ("verify", "prove a built board in ngspice",
-             "Simulate the board of DIR in ngspice (AC, transient, noise) against "
-             "python-control and the paper; print a table, write DIR/verify.json; exit 1 if "
-             "a check fails."),
-            ("report", "write DIR/report.html: the design against the paper",
-             "Write DIR/report.html (self-contained, plots embedded) and DIR/report/*.png; "
-             "runs verify first if DIR has no verify.json.")):
-        sp = sub.add_parser(name, help=short_help, description=desc, parents=[common])
-        sp.add_argument("dir", nargs="?", default="build", metavar="DIR",
-                        help="build folder (default build/)")
+    v = sub.add_parser("verify", help="prove the netlist of a build folder in ngspice",
+                       parents=[common],
+                       description="Read DIR/channel.cir back (a netlist edited by hand is "
+                                   "verified as it stands, each difference from the design an "
+                                   "INFO row), simulate it once in ngspice (AC, transient, "
+                                   "noise) and check it against its values, python-control, "
+                                   "the [spec] and the paper; print a table, write "
+                                   "DIR/verify.json and DIR/results.npz. Exit status: 0 every "
+                                   "check passes, 1 a check fails, 2 DIR is not a readable "
+                                   "build of this board, 3 ngspice missing or failing.")
+    v.add_argument("dir", nargs="?", default="build", metavar="DIR",
+                   help="build folder (default build/)")
+    v.add_argument("--decks", metavar="DECKDIR", default=None,
+                   help="also write every deck run into DECKDIR: plain ngspice files that "
+                        "'ngspice -b NAME.cir' runs alone there (raw files out)")
+    r = sub.add_parser("report", help="write DIR/report.html: the design against the paper",
+                       parents=[common],
+                       description="Write DIR/report.html (self-contained, plots embedded) and "
+                                   "DIR/report/*.png from DIR/verify.json and DIR/results.npz; "
+                                   "runs no simulation. Exit 2 if DIR has no results or they "
+                                   "are of other netlists (run circuitgen verify DIR).")
+    r.add_argument("dir", nargs="?", default="build", metavar="DIR",
+                   help="build folder (default build/)")
     return p
 
 
@@ -105,9 +117,9 @@ def _report(out, stdout, stderr):
     return ExitStatus.OK
 
 
-def _verify(out, stdout, stderr):
+def _verify(out, stdout, stderr, decks=None):
     from .verify import table, verify
-    res = verify(out, progress=lambda m: print(m, file=stderr, flush=True))
+    res = verify(out, progress=lambda m: print(m, file=stderr, flush=True), decks=decks)
     print(table(res), file=stdout)
     noise = res.figures.get("closed_loop_noise", {})
     top = list(noise.get("contributions_rms_m", {}).items())[:5]
@@ -117,8 +129,14 @@ def _verify(out, stdout, stderr):
     n_fail = sum(not c.passed for c in res.checks)
     t = res.timing
     print(f"verify: {len(res.checks)} checks, {n_fail} failed; {t['total_s']:.1f} s "
-          f"({t['ngspice_s']:.1f} s in ngspice, {t['runs']} runs); {out}/verify.json",
+          f"({t['simulate_s']:.1f} s simulating {t['runs']} decks); {out}/verify.json",
           file=stdout)
+    if decks:
+        print(f"verify: decks written to {decks}/ (ngspice -b NAME.cir there)", file=stdout)
+    failed = [c for c in res.checks if not c.passed]
+    if failed:
+        print("FAILED: " + "; ".join(f"{c.id} ({c.name}: {c.value:.4g} {c.unit}, limit "
+                                     f"{c.limit:.4g})" for c in failed), file=stdout)
     return ExitStatus.OK if res.passed else ExitStatus.CHECK_FAILED
 
 
@@ -200,7 +218,7 @@ def main(argv=None, stdout=None, stderr=None):
                     _report(args.out.rstrip("/"), stdout, stderr)
                 return status
         elif args.command == "verify":
-            return _verify(args.dir.rstrip("/"), stdout, stderr)
+            return _verify(args.dir.rstrip("/"), stdout, stderr, decks=args.decks)
         elif args.command == "report":
             return _report(args.dir.rstrip("/"), stdout, stderr)
         return ExitStatus.OK

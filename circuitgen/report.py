@@ -37,8 +37,8 @@ import control
 import numpy as np
 
 from . import __version__, ideal
-from .bench import channel_bench, loop_bench
 from .build import BOM_FILE, DESIGN_FILE
+from .errors import BuildFolderError
 from .output import write_atomic
 
 __all__ = ["report", "REPORT_FILE", "REPORT_DIR", "FIGURES", "comparison_rows", "fmt"]
@@ -72,63 +72,53 @@ def fmt(x, digits=_FMT_DIGITS):
 # --------------------------------------------------------------------------
 # the paper-vs-design table
 
-def _check_value(vj, prefix):
+_COMPARE = (
+    ("resonance_hz", "open-loop resonance", "Hz", 1.0, "ngspice .ac, loop bench"),
+    ("damping_db", "damping of the resonance", "dB", 1.0,
+     "ngspice .ac, loop bench; open-loop peak over closed-loop peak"),
+    ("bandwidth_hz", "closed-loop −3 dB bandwidth", "Hz", 1.0, "ngspice .ac, loop bench"),
+    ("damping_ratio", "smallest closed-loop damping ratio", "", 1.0,
+     "least-damped pole pair fitted to the ngspice closed loop"),
+    ("sigma_m", "closed-loop position noise σ", "nm RMS", 1e9,
+     "ngspice .noise at the displacement over the [spec] noise band"),
+    ("noise_pp_m", "closed-loop position noise 6σ", "nm p-p", 1e9,
+     "ngspice .noise at the displacement over the [spec] noise band"),
+    ("tri_ol_pp_m", "triangle deviation, open loop", "nm p-p", 1e9, "ngspice .tran, loop bench"),
+    ("tri_ol_rms_m", "triangle deviation, open loop", "nm RMS", 1e9, "ngspice .tran, loop bench"),
+    ("tri_cl_pp_m", "triangle deviation, closed loop", "nm p-p", 1e9, "ngspice .tran, loop bench"),
+    ("tri_cl_rms_m", "triangle deviation, closed loop", "nm RMS", 1e9, "ngspice .tran, loop bench"),
+)
+
+
+def check_by_id(vj, check_id):
+    """The check of verify.json with this id (KeyError if absent)."""
     for c in vj["checks"]:
-        if c["name"].startswith(prefix):
-            return c["value"]
-    raise KeyError(prefix)
+        if c["id"] == check_id:
+            return c
+    raise KeyError(check_id)
 
 
 def comparison_rows(vj):
-    """Rows of the paper-vs-design table from a verify.json record.
+    """Rows of the paper-vs-design table from a verify.json record: the
+    ``paper.<key>`` checks (SI) scaled to the printed unit.
 
     Each row: dict with key, quantity, unit, scale (SI → printed unit),
     paper (printed unit), paper_source, design (SI, straight from
-    verify.json), design_source and path (where in verify.json).
+    verify.json), design_source and path (the check id).
     """
     from .verify import PAPER
-    fig = vj["figures"]
-    cl = fig["closed_loop"]["ngspice"]
-    tri = fig["triangle_130hz_600nm"]
-    nz = fig["closed_loop_noise"]
-    sim_ac = "ngspice .ac, loop bench (verify.json figures.closed_loop.ngspice)"
-    sim_tri = "ngspice .tran, loop bench (verify.json figures.triangle_130hz_600nm)"
-    sim_nz = "ngspice .noise at the displacement (verify.json figures.closed_loop_noise)"
-    rows = [
-        ("resonance_hz", "open-loop resonance", "Hz", 1.0, PAPER["resonance_hz"],
-         cl["resonance_hz"], sim_ac, "figures.closed_loop.ngspice.resonance_hz"),
-        ("damping_db", "damping of the resonance", "dB", 1.0, PAPER["damping_db"],
-         cl["damping_db"], sim_ac + "; open-loop peak over closed-loop peak",
-         "figures.closed_loop.ngspice.damping_db"),
-        ("bandwidth_hz", "closed-loop −3 dB bandwidth", "Hz", 1.0, PAPER["bandwidth_hz"],
-         cl["bandwidth_hz"], sim_ac, "figures.closed_loop.ngspice.bandwidth_hz"),
-        ("alpha", "integrator gain α", "1/s", 1.0, (7700.0, "Fig. 13, §6"),
-         _check_value(vj, "integrator α ("),
-         "ngspice .ac, |DRIVE/(REF−POS)|·ω over 1 Hz–1 kHz (verify.json check "
-         "'integrator α')", "checks['integrator α (1 Hz–1 kHz)'].value"),
-        ("damping_ratio", "smallest closed-loop damping ratio", "", 1.0,
-         PAPER["damping_ratio"], fig["damping_ratio"]["ngspice_fit"],
-         "least-damped pole pair fitted to the ngspice closed loop "
-         "(verify.json figures.damping_ratio.ngspice_fit)", "figures.damping_ratio.ngspice_fit"),
-        ("sigma_m", "closed-loop position noise σ", "nm RMS", 1e9, PAPER["sigma_m"],
-         nz["sigma_m"], sim_nz + f", {nz['band_hz'][0]:g} Hz–{nz['band_hz'][1]:g} Hz",
-         "figures.closed_loop_noise.sigma_m"),
-        ("noise_pp_m", "closed-loop position noise 6σ", "nm p-p", 1e9, PAPER["noise_pp_m"],
-         nz["six_sigma_pp_m"], sim_nz, "figures.closed_loop_noise.six_sigma_pp_m"),
-        ("tri_ol_pp_m", "triangle deviation, open loop", "nm p-p", 1e9, PAPER["tri_ol_pp_m"],
-         tri["open"]["pp_m"], sim_tri, "figures.triangle_130hz_600nm.open.pp_m"),
-        ("tri_ol_rms_m", "triangle deviation, open loop", "nm RMS", 1e9, PAPER["tri_ol_rms_m"],
-         tri["open"]["rms_m"], sim_tri, "figures.triangle_130hz_600nm.open.rms_m"),
-        ("tri_cl_pp_m", "triangle deviation, closed loop", "nm p-p", 1e9, PAPER["tri_cl_pp_m"],
-         tri["closed"]["pp_m"], sim_tri, "figures.triangle_130hz_600nm.closed.pp_m"),
-        ("tri_cl_rms_m", "triangle deviation, closed loop", "nm RMS", 1e9, PAPER["tri_cl_rms_m"],
-         tri["closed"]["rms_m"], sim_tri, "figures.triangle_130hz_600nm.closed.rms_m"),
-    ]
     out = []
-    for key, q, unit, scale, (pv, psrc), dv, dsrc, path in rows:
+    for key, q, unit, scale, dsrc in _COMPARE:
+        c = check_by_id(vj, f"paper.{key}")
+        pv, psrc = PAPER[key]
         out.append({"key": key, "quantity": q, "unit": unit, "scale": scale,
-                    "paper": pv * scale, "paper_source": psrc, "design": float(dv),
-                    "design_source": dsrc, "path": path})
+                    "paper": pv * scale, "paper_source": psrc, "design": float(c["value"]),
+                    "design_source": dsrc + f" (verify.json check {c['id']})", "path": c["id"]})
+    c = check_by_id(vj, "stages.alpha")
+    out.insert(3, {"key": "alpha", "quantity": "integrator gain α", "unit": "1/s", "scale": 1.0,
+                   "paper": 7700.0, "paper_source": "Fig. 13, §6", "design": float(c["value"]),
+                   "design_source": "ngspice .ac, |DRIVE/(REF−POS)|·ω over 1 Hz–1 kHz "
+                                    f"(verify.json check {c['id']})", "path": c["id"]})
     return out
 
 
@@ -138,9 +128,13 @@ def comparison_rows(vj):
 def _figure(nrows=1, ncols=1, size=(8.0, 4.5), **kw):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
-    fig = Figure(figsize=size, dpi=100, layout="constrained")
+    # fixed margins: a layout engine would draw every figure twice
+    fig = Figure(figsize=size, dpi=100)
     FigureCanvasAgg(fig)
     axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
+    w, h = size
+    fig.subplots_adjust(left=0.75 / w, right=1 - 0.25 / w, bottom=0.55 / h, top=1 - 0.45 / h,
+                        wspace=0.8 / (w / ncols), hspace=0.6 / (h / nrows))
     return fig, axes
 
 
@@ -176,62 +170,62 @@ def _bode(title, f, pairs, mag_label, note=None):
 # --------------------------------------------------------------------------
 # the figures
 
-def _stages(sim, out, syn):
-    d = syn.design
-    f, v = sim.ac(channel_bench(out, d, ref_ac=1.0, force="direct", analyses=[_AC]))
-    h_int = v["drive"] / (v["ref"] - v["pos"])
-    fs, vs = sim.ac(channel_bench(out, d, strain_ac=1e-3, force="direct", analyses=[_AC]))
-    diff = vs["sgp"] - vs["sgn"]
-    h_br = vs["x1.sg"] / diff
-    h_st = vs["pos"] / diff
-    ff, vf = sim.ac(channel_bench(out, d, force="direct", force_ac=1.0, analyses=[_AC]))
-    h_fo = vf["pos"] / vf["fsense"]
-    fl, fh = ideal.filters(d.fc_hz)
+def _stages(res, board):
+    d, r = board.design, board.realized
+    f, h_int = res.response("integrator")
+    fs, h_br = res.response("bridge_amp")
+    _, h_st = res.response("strain_path_bridge")
+    ff, h_fo = res.response("force_path_fsense")
+    fl, fh = ideal.filters(r["fc"]["realized"])
     s = control.tf("s")
+    a = r["alpha"]["realized"]
+    g_l = r["g_l"]["realized"] * d.strain.amp_gain
     figs = {}
     figs["stage-integrator"] = _bode(
         FIGURES["stage-integrator"], f,
-        [("ngspice", h_int, "-"), (f"ideal α/s, α = {d.alpha:g} 1/s", ideal.response(d.alpha / s, f), "--")],
+        [("ngspice", h_int, "-"), (f"ideal α/s, α = {a:.5g} 1/s (its R and C)",
+                                   ideal.response(a / s, f), "--")],
         "|H| (dB, V/V)")
     figs["stage-bridge"] = _bode(
         FIGURES["stage-bridge"], fs,
         [("ngspice", h_br, "-"),
-         (f"ideal A_v = {d.strain.amp_gain:g}", np.full(len(fs), d.strain.amp_gain, complex), "--")],
-        "|H| (dB, V/V)",
-        note=f"realized gain {syn.realized['bridge_gain']['realized']:.5g}")
+         (f"ideal 1 + K/RG = {r['bridge_gain']['realized']:.5g}",
+          np.full(len(fs), r["bridge_gain"]["realized"], complex), "--")],
+        "|H| (dB, V/V)", note=f"designed A_v = {d.strain.amp_gain:g}")
     figs["stage-strain"] = _bode(
         FIGURES["stage-strain"], fs,
         [("ngspice", h_st, "-"),
-         (f"ideal A_v g_L F_L, f_c = {d.fc_hz:g} Hz", ideal.response(d.strain.amp_gain * d.g_l * fl, fs), "--")],
+         (f"ideal A_v g_L F_L, f_c = {r['fc']['realized']:.4g} Hz", ideal.response(g_l * fl, fs),
+          "--")],
         "|H| (dB, V/V)")
     figs["stage-force"] = _bode(
         FIGURES["stage-force"], ff,
         [("ngspice", h_fo, "-"),
-         (f"ideal g_H F_H, f_c = {d.fc_hz:g} Hz", ideal.response(d.g_h * fh, ff), "--")],
+         (f"ideal g_H F_H, f_c = {r['fc']['realized']:.4g} Hz",
+          ideal.response(r["g_h"]["realized"] * fh, ff), "--")],
         "|H| (dB, V/V)")
     return figs
 
 
-def _loop_response(sim, out, syn):
-    d = syn.design
-    ac = ".ac dec 100 1 100k"
-    f, vc = sim.ac(loop_bench(out, d, analyses=[ac]))
-    _, vo = sim.ac(loop_bench(out, d, analyses=[ac], closed=False))
-    c = d.alpha / control.tf("s")
-    p = ideal.position_estimate(d)
-    gd = ideal.plant_displacement(d)
+def _loop_response(res, board):
+    from .verify.loop import as_built
+    d = board.design
+    f, cl_d = res.response("loop_closed")
+    _, ol_d = res.response("loop_open")
+    _, cl_f = res.response("loop_closed_force")
+    _, ol_f = res.response("loop_open_force")
+    a_b, est = as_built(board)
+    c = a_b / control.tf("s")
+    p = ideal.position_estimate(d, **est)
     gf = ideal.plant_force(d, high_pass=False)
-    i_cl_d = ideal.response(ideal.closed_loop(d, d.alpha)[0], f) * 1e6
+    i_cl_d = ideal.response(ideal.closed_loop(d, a_b, **est)[0], f) * 1e6
     i_cl_f = ideal.response(control.minreal(c * gf / (1 + c * p), verbose=False), f)
-    resp = {
-        "d": (vo["pd"] / vo["drive"], vc["pd"] / vc["ref"], ideal.response(gd, f) * 1e6, i_cl_d),
-        "f": (vo["pvf"] / vo["drive"], vc["pvf"] / vc["ref"], ideal.response(gf, f), i_cl_f),
-    }
+    resp = {"d": (ol_d * 1e6, cl_d * 1e6, i_cl_d), "f": (ol_f, cl_f, i_cl_f)}
     fig, ax = _figure(2, 2, size=(11.0, 6.5), sharex=True)
     for j, (key, ylab, ttl) in enumerate((
             ("d", "|d/V| (dB re 1 µm/V)", "to displacement"),
             ("f", "|V_f/V| (dB, V/V)", "to force-sensor voltage"))):
-        ol, cl, iol, icl = resp[key]
+        ol, cl, icl = resp[key]
         am, ap = ax[0, j], ax[1, j]
         for h, lab, st in ((ol, "open loop, ngspice (DRIVE →)", "--"),
                            (cl, "closed loop, ngspice (REF →)", "-"),
@@ -300,26 +294,12 @@ def _root_locus(syn, alpha_opt):
     return {"root-locus": fig}
 
 
-def _noise_spectrum(plots):
-    sp = next(v for v in plots.values() if "onoise_spectrum" in v)
-    return np.real(sp["frequency"]), np.real(sp["onoise_spectrum"])
-
-
-def _noise(sim, out, syn, vj, fmin=0.1, fmax=100e3):
-    d = syn.design
-    an = f"dec 20 {fmin:g} {fmax:g} 1"
-    real_gain = syn.realized["bridge_gain"]["realized"]
-    s_real = d.strain.sensitivity_v_per_m * real_gain / d.strain.amp_gain
-    f, n_sg = _noise_spectrum(sim.run(channel_bench(
-        out, d, ref_ac=1.0, analyses=[f".noise v(x1.sg) VREF {an}"])))
-    strain = n_sg / s_real
-    _, n_vf = _noise_spectrum(sim.run(channel_bench(
-        out, d, ref_ac=1.0, analyses=[f".noise v(x1.vf) VREF {an}"])))
-    force = n_vf / d.force.sensitivity_v_per_m
-    fn, n_pd = _noise_spectrum(sim.run(loop_bench(
-        out, d, analyses=[f".noise v(PD) VREF {an}"])))
-    pos = n_pd * 1e-6
-    fl, fh = ideal.filters(d.fc_hz)
+def _noise(res, board, vj):
+    d = board.design
+    f, strain = res.spectra["strain"].f, res.spectra["strain"].density
+    force = np.interp(np.log(f), np.log(res.spectra["force"].f), res.spectra["force"].density)
+    fn, pos = res.spectra["position"].f, res.spectra["position"].density
+    fl, fh = ideal.filters(board.realized["fc"]["realized"])
     gfl, gfh = np.abs(ideal.response(fl, f)), np.abs(ideal.response(fh, f))
     cum = np.sqrt(np.concatenate([[0.0], np.cumsum(np.diff(fn) * (pos[1:] ** 2 + pos[:-1] ** 2) / 2)]))
     nz = vj["figures"]["closed_loop_noise"]
@@ -348,13 +328,15 @@ def _noise(sim, out, syn, vj, fmin=0.1, fmax=100e3):
     return {"noise": fig}
 
 
-def _triangle(sim, out, syn, vj):
-    from .verify import simulate_triangle, triangle_segments
-    per = 1 / 130.0
+def _triangle(res, board, vj):
+    from .sim.simulate import TRI_HZ
+    from .verify.loop import triangle_segments
+    per = 1 / TRI_HZ
     traces = {}
-    for closed in (False, True):
-        t, x, _, lag = simulate_triangle(sim, out, syn, closed)
-        traces["closed" if closed else "open"] = (t, x, triangle_segments(t, x, per, lag))
+    for tag in ("open", "closed"):
+        tr = res.traces[f"triangle_{tag}"]
+        lag = vj["figures"]["triangle_130hz_600nm"][tag]["lag_s"]
+        traces[tag] = (tr.t, tr["d"], triangle_segments(tr.t, tr["d"], per, lag))
     tri = vj["figures"]["triangle_130hz_600nm"]
     fig, ax = _figure(1, 3, size=(12.0, 4.2))
     a = ax[0, 0]
@@ -483,12 +465,13 @@ def _bom_html(build_dir):
     return _table(rows[0], rows[1:], ' id="bom"')
 
 
-def _schematic_html(syn):
-    try:
-        from . import schematic
-        svg = schematic.render_svgs(syn)["schematic.svg"]
-    except Exception as exc:   # another module's work: the report goes on without it
-        return f'<p id="schematic">schematic not available ({_e(type(exc).__name__)}).</p>'
+def _schematic_html(build_dir):
+    """The schematic build drew (DIR/schematic.svg), inline."""
+    p = Path(build_dir) / "schematic.svg"
+    if not p.exists():
+        return (f'<p id="schematic" class="FAIL failed">FAILED: {_e(p)} is missing; the '
+                "schematic cannot be shown (rebuild the folder).</p>")
+    svg = p.read_text(encoding="utf-8")
     svg = re.sub(r"<\?xml[^>]*\?>\s*", "", svg)
     svg = re.sub(r'\s+xmlns(:\w+)?="[^"]*"', "", svg)  # inline SVG needs no namespace URIs
     svg = re.sub(r'(<svg[^>]*?)\s+height="[^"]*"', r"\1", svg, count=1)
@@ -557,7 +540,7 @@ def _html(build_dir, syn, vj, rec, pngs, opt):
         _contrib_html(vj, syn),
         "<h2 id=\"sec-triangle\">130 Hz triangle, 600 nm p-p (Fig. 15)</h2>",
         _img("triangle", pngs["triangle"]),
-        "<h2 id=\"sec-schematic\">Schematic (one channel)</h2>", _schematic_html(syn),
+        "<h2 id=\"sec-schematic\">Schematic (one channel, as built)</h2>", _schematic_html(build_dir),
         "<h2 id=\"sec-bom\">Bill of materials</h2>", _bom_html(build_dir),
         "<h2 id=\"sec-verification\">Verification (verify.json)</h2>", _verify_html(vj),
         "</body></html>\n",
@@ -567,21 +550,34 @@ def _html(build_dir, syn, vj, rec, pngs, opt):
 
 # --------------------------------------------------------------------------
 def report(build_dir, progress=None):
-    """Write ``DIR/report.html`` and ``DIR/report/*.png`` for a build folder.
+    """Write ``DIR/report.html`` and ``DIR/report/*.png`` for a build folder
+    from its ``verify.json`` and ``results.npz``; no simulation runs.
 
-    Runs :func:`circuitgen.verify.verify` first if ``DIR/verify.json`` is
-    missing. ``progress`` is called with "[k/n] ..." lines. Returns the path
-    of report.html.
+    A BuildFolderError (exit 2) if the results are missing or were made from
+    other netlists than the folder's (their digest differs). ``progress`` is
+    called with "[k/n] ..." lines. Returns the path of report.html.
     """
-    from .verify import VERIFY_FILE, _load, _Sim, verify
+    from .readback import read_build
+    from .sim import RESULTS_FILE, Results
+    from .verify import VERIFY_FILE
     say = progress or (lambda msg: None)
     out = Path(build_dir)
-    syn = _load(out)
-    vpath = out / VERIFY_FILE
+    board = read_build(out)
+    vpath, rpath = out / VERIFY_FILE, out / RESULTS_FILE
+    for path in (vpath, rpath):
+        if not path.exists():
+            raise BuildFolderError(f"DIR = {out}: no {path.name} (run circuitgen verify {out} "
+                                   "first; the report draws its results)")
+    vj = json.loads(vpath.read_text(encoding="utf-8"))
+    res = Results.load(rpath)
+    for name, digest in ((VERIFY_FILE, vj.get("digest")), (RESULTS_FILE, res.digest)):
+        if digest != board.digest:
+            raise BuildFolderError(f"{out / name}: made from other netlists than the folder's "
+                                   f"(digest {str(digest)[:12]}…, netlists {board.digest[:12]}…); "
+                                   f"run circuitgen verify {out}")
+    rec = board.record
     steps = ["stage Bode plots", "open and closed loop", "root locus", "noise",
              "130 Hz triangle", "writing report.html"]
-    if not vpath.exists():
-        steps.insert(0, "verify (no verify.json)")
     n = len(steps)
     k = 0
 
@@ -591,30 +587,23 @@ def report(build_dir, progress=None):
         say(f"[{k}/{n}] report: {steps[k - 1]} ...")
 
     t0 = time.perf_counter()
-    if not vpath.exists():
-        step()
-        verify(out, progress=lambda m: say("      " + m.strip()))
-    vj = json.loads(vpath.read_text(encoding="utf-8"))
-    rec = json.loads((out / DESIGN_FILE).read_text(encoding="utf-8"))
-    sim = _Sim()
     figs = {}
     step()
-    figs.update(_stages(sim, out, syn))
+    figs.update(_stages(res, board))
     step()
-    figs.update(_loop_response(sim, out, syn))
+    figs.update(_loop_response(res, board))
     step()
-    opt = ideal.optimal_alpha(syn.design)
-    figs.update(_root_locus(syn, opt))
+    opt = ideal.optimal_alpha(board.design)
+    figs.update(_root_locus(board, opt))
     step()
-    figs.update(_noise(sim, out, syn, vj))
+    figs.update(_noise(res, board, vj))
     step()
-    figs.update(_triangle(sim, out, syn, vj))
+    figs.update(_triangle(res, board, vj))
     step()
     pngs = {k_: _png(figs[k_]) for k_ in FIGURES}
-    text = _html(out, syn, vj, rec, pngs, opt)
+    text = _html(out, board, vj, rec, pngs, opt)
     files = {REPORT_FILE: text}
     files.update({f"{REPORT_DIR}/{k_}.png": v for k_, v in pngs.items()})
     write_atomic(out, files)
-    say(f"      report written in {time.perf_counter() - t0:.1f} s "
-        f"({sim.seconds:.1f} s in ngspice): {out / REPORT_FILE}")
+    say(f"      report written in {time.perf_counter() - t0:.1f} s: {out / REPORT_FILE}")
     return out / REPORT_FILE

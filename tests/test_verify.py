@@ -1,15 +1,21 @@
-"""circuitgen verify on real builds: the paper's design and two others pass
-every check; verify.json carries every figure with its tolerance; bad
-folders and failing simulations give one-line errors."""
+"""circuitgen verify on real builds: the paper's design and others pass
+every check; verify.json carries every figure with its id and limit; a
+netlist edited by hand is verified as it stands; a folder that is not this
+board, and a failing simulation, give one-line errors."""
 
 import io
 import json
+import math
+import shutil
 
+import numpy as np
 import pytest
 
 from circuitgen.build import build
 from circuitgen.cli import main
 from circuitgen.design import Design
+
+pytestmark = pytest.mark.ngspice
 
 
 def _run(argv):
@@ -22,11 +28,11 @@ _DONE = {}
 
 
 def _verified(tmp_path_factory, alpha, fc):
-    """build (which ends with verify) once per design."""
+    """build (which ends with verify) once per design; no report."""
     if (alpha, fc) not in _DONE:
         out = tmp_path_factory.mktemp("v") / "build"
         code, stdout, err = _run(["build", "--alpha", str(alpha), "--fc", str(fc),
-                                  "--out", str(out)])
+                                  "--no-report", "--out", str(out)])
         _DONE[alpha, fc] = (code, stdout, err, out, alpha, fc)
     return _DONE[alpha, fc]
 
@@ -43,57 +49,122 @@ def paper_verified(tmp_path_factory, ngspice):
     return _verified(tmp_path_factory, 7700.0, 10.0)
 
 
+def _rec(out):
+    return json.loads((out / "verify.json").read_text())
+
+
+def _status(rec):
+    return {c["id"]: c["status"] for c in rec["checks"]}
+
+
 def test_every_check_passes(verified):
     code, stdout, err, out, *_ = verified
-    rec = json.loads((out / "verify.json").read_text())
-    failed = [c["name"] for c in rec["checks"] if c["status"] == "FAIL"]
+    rec = _rec(out)
+    failed = [c["id"] for c in rec["checks"] if c["status"] == "FAIL"]
     assert code == 0 and not failed, failed
-    assert "[1/4]" in err and "[4/4]" in err          # progress on the terminal
+    assert "read back" in err and "simulate:" in err        # progress on the terminal
     assert "PASS" in stdout
 
 
-def test_verify_json_states_every_tolerance(verified):
+def test_verify_json_has_ids_limits_and_reasons(verified):
     *_, out, alpha, fc = verified
-    rec = json.loads((out / "verify.json").read_text())
+    rec = _rec(out)
+    ids = [c["id"] for c in rec["checks"]]
+    assert len(ids) == len(set(ids))
     for c in rec["checks"]:
-        assert {"value", "limit", "unit", "status", "why", "kind"} <= set(c)
+        assert {"id", "value", "limit", "unit", "status", "why", "kind"} <= set(c)
         if c["kind"] != "info":
-            assert c["why"], c["name"]
+            assert c["why"], c["id"]
     groups = {c["group"] for c in rec["checks"]}
-    assert {"AC stages", "closed loop", "transient", "noise"} <= groups
-    f = rec["figures"]
+    assert {"netlist", "AC stages", "closed loop", "transient", "noise", "spec", "paper"} <= groups
+    paper = {f"paper.{k}" for k in ("resonance_hz", "damping_db", "bandwidth_hz", "damping_ratio",
+                                   "sigma_m", "noise_pp_m", "tri_ol_pp_m", "tri_ol_rms_m",
+                                   "tri_cl_pp_m", "tri_cl_rms_m")}
+    assert paper <= set(ids)
     # the measured crossover is the requested one (hand: within 1 %)
-    assert abs(f["fc_measured_hz"] / fc - 1) < 0.01
-    assert rec["timing"]["ngspice_s"] <= rec["timing"]["total_s"]
+    assert abs(rec["figures"]["fc_measured_hz"] / fc - 1) < 0.01
+    # α measured in ngspice against the request, by hand: within 1 %
+    alpha_meas = next(c["value"] for c in rec["checks"] if c["id"] == "stages.alpha")
+    assert abs(alpha_meas / alpha - 1) < 0.01
 
 
 def test_paper_design_reproduces_paper_scale(paper_verified):
     *_, out, alpha, fc = paper_verified
-    f = json.loads((out / "verify.json").read_text())["figures"]
-    cl = f["closed_loop"]["ngspice"]
-    assert abs(cl["resonance_hz"] / 2400 - 1) < 0.02
-    assert 1500 < cl["bandwidth_hz"] < 2100
-    n = f["closed_loop_noise"]
+    rec = _rec(out)
+    v = {c["id"]: c["value"] for c in rec["checks"]}
+    assert abs(v["paper.resonance_hz"] / 2400 - 1) < 0.02          # SI: Hz
+    assert 1500 < v["paper.bandwidth_hz"] < 2100
+    assert 0.1e-9 < v["paper.noise_pp_m"] < 1.0e-9                   # SI: m
+    n = rec["figures"]["closed_loop_noise"]
     # Eq. 29 with the paper's 20 pm/√Hz is 0.112 nm: hand value
     assert abs(n["formula_with_paper_20pm_m"] / 0.112e-9 - 1) < 0.01
-    assert 0.1e-9 < n["six_sigma_pp_m"] < 1.0e-9
+    # the paper's figures are information, never limits, unless in [spec]
+    assert all(c["kind"] == "info" for c in rec["checks"] if c["group"] in ("paper", "spec"))
 
 
-def test_design_file_stage_with_e24_passes(tmp_path, ngspice):
-    """Another stage from a design file (3 kHz resonance, f_c 5 Hz, E24/E6):
-    verify compares ngspice with the ideal model of the board as built, so
-    the coarse series moves α and f_c but no check."""
-    cfg = tmp_path / "stage.toml"
-    cfg.write_text("fc_hz = 5.0\n[plant]\nresonance_hz = 3000.0\nzero_hz = 1500.0\n"
-                   "[board]\nresistor_series = 'E24'\ncapacitor_series = 'E6'\n")
-    out = tmp_path / "b"
-    code, stdout, err = _run(["build", "--alpha", "6000", "--config", str(cfg), "--no-report",
-                              "--out", str(out)])
-    rec = json.loads((out / "verify.json").read_text())
-    failed = [c["name"] for c in rec["checks"] if c["status"] == "FAIL"]
-    assert code == 0 and not failed, failed
-    cl = rec["figures"]["closed_loop"]["ngspice"]
-    assert abs(cl["resonance_hz"] / 3000 - 1) < 0.02       # the stage's own resonance
+def test_results_and_verify_json_carry_the_digest_of_the_netlists(paper_verified):
+    *_, out, _, _ = paper_verified
+    from circuitgen.readback import digest_of
+    from circuitgen.sim import Results
+    d = digest_of(out)
+    assert _rec(out)["digest"] == d and Results.load(out / "results.npz").digest == d
+
+
+def _copy(src, tmp_path):
+    dst = tmp_path / "b"
+    shutil.copytree(src, dst)
+    return dst
+
+
+def test_an_edited_netlist_is_verified_as_it_stands(paper_verified, tmp_path):
+    """R9 (the filter resistor, 59k) replaced by 60k: f_c moves by 1.7 %,
+    over the 1 % of E96 realization: exit 1, the fc check fails, and the
+    substitution is an INFO row."""
+    *_, src, _, _ = paper_verified
+    out = _copy(src, tmp_path)
+    ch = out / "channel.cir"
+    assert "R9 A X 59k\n" in ch.read_text()
+    ch.write_text(ch.read_text().replace("R9 A X 59k\n", "R9 A X 60k\n"))
+    code, stdout, err = _run(["verify", str(out)])
+    st = _status(_rec(out))
+    assert code == 1 and st["netlist.fc_error_pct"] == "FAIL"
+    assert st["netlist.diff.R9.value"] == "INFO"
+    assert "netlist.fc_error_pct" in stdout
+    # hand: 1/(2π·60k·270n) = 9.824 Hz
+    fc = _rec(out)["figures"]["realized"]["fc"]
+    assert abs(fc / 9.8244 - 1) < 1e-3
+
+
+def test_a_harmless_substitution_passes_with_an_info_row(paper_verified, tmp_path):
+    """A decoupling capacitor ×10 changes no figure: exit 0, one INFO row."""
+    *_, src, _, _ = paper_verified
+    out = _copy(src, tmp_path)
+    ch = out / "channel.cir"
+    ch.write_text(ch.read_text().replace("C4 VCC 0 100n\n", "C4 VCC 0 1u\n"))
+    code, stdout, err = _run(["verify", str(out)])
+    rec = _rec(out)
+    assert code == 0, [c["id"] for c in rec["checks"] if c["status"] == "FAIL"]
+    diffs = [c["id"] for c in rec["checks"] if c["id"].startswith("netlist.diff.")]
+    assert diffs == ["netlist.diff.C4.value"]
+
+
+@pytest.mark.parametrize("edit, what", [
+    (lambda t: t.replace("R14 ERR int_n 19.1k\n", ""), "R14"),
+    (lambda t: t.replace(" POS VCC VEE\n", " VCC VEE\n", 1), "POS"),
+    (lambda t: t.replace(".subckt circuitgen_channel", ".subckt other"), "circuitgen_channel"),
+    (lambda t: t.replace("XU9 0 int_n DRIVE VCC VEE OPA192", "XU9 0 int_n DRIVE VCC VEE OPA999"),
+     "OPA999"),
+])
+def test_a_netlist_that_is_not_this_board_is_refused(paper_verified, tmp_path, edit, what):
+    *_, src, _, _ = paper_verified
+    out = _copy(src, tmp_path)
+    (out / "verify.json").write_text("{}")
+    ch = out / "channel.cir"
+    ch.write_text(edit(ch.read_text()))
+    code, _, err = _run(["verify", str(out)])
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2 and len(lines) == 1 and what in lines[0], err
+    assert (out / "verify.json").read_text() == "{}"
 
 
 def test_verify_needs_a_design(tmp_path):
@@ -104,48 +175,99 @@ def test_verify_needs_a_design(tmp_path):
     assert not (tmp_path / "verify.json").exists()
 
 
-def test_verify_refuses_netlists_that_do_not_match(tmp_path):
-    out = tmp_path / "b"
-    build(Design(alpha=7700.0, fc_hz=10.0), out)
-    (out / "verify.json").write_text("{}")
-    ch = out / "channel.cir"
-    ch.write_text(ch.read_text().replace("59k", "60k"))
-    code, _, err = _run(["verify", str(out)])
-    assert code == 2
-    lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert len(lines) == 1 and "channel.cir" in lines[0] and "does not match" in lines[0]
-    assert (out / "verify.json").read_text() == "{}"
-
-
 def test_failing_simulation_is_one_line_and_writes_nothing(tmp_path, ngspice, monkeypatch):
     """A deck ngspice rejects (a resistor without a value) stops verify with
-    one line naming ngspice, and verify.json is left as it was."""
+    one line naming ngspice, and neither verify.json nor results.npz is
+    written."""
     out = tmp_path / "b"
     build(Design(alpha=7700.0, fc_hz=10.0), out)
-    from circuitgen import verify as vmod
-    real = vmod.channel_bench
-    monkeypatch.setattr(vmod, "channel_bench",
-                        lambda *a, **k: real(*a, **k).replace(".end\n", "RBROKEN 1 2\n.end\n"))
+    from circuitgen.sim.deck import Deck
+    real = Deck.text
+    monkeypatch.setattr(Deck, "text", lambda self, base=None: real(self, base).replace(
+        ".end\n", "RBROKEN 1 2\n.end\n"))
     code, _, err = _run(["verify", str(out)])
     assert code == 3
-    lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith(("[", " "))]
+    lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith(("[", " ", "verify:",
+                                                                                 "simulate:"))]
     assert len(lines) == 1 and "ngspice" in lines[0], err
-    assert not (out / "verify.json").exists()
+    assert not (out / "verify.json").exists() and not (out / "results.npz").exists()
+
+
+def test_decks_run_alone_in_plain_ngspice(paper_verified, tmp_path):
+    """--decks writes every deck; moved with the build folder, each runs in
+    `ngspice -b` alone and writes its raw files; the integrator's response
+    read from them is the one in results.npz."""
+    *_, src, _, _ = paper_verified
+    out = tmp_path / "pair" / "b"
+    shutil.copytree(src, out)
+    code, stdout, _ = _run(["verify", str(out), "--decks", str(tmp_path / "pair" / "decks")])
+    assert code == 0
+    moved = tmp_path / "moved"
+    shutil.move(str(tmp_path / "pair"), str(moved))
+    decks = sorted((moved / "decks").glob("*.cir"))
+    from circuitgen.sim import Results
+    from circuitgen.sim.rawfile import read_raw
+    from circuitgen.spice import run_batch
+    res = Results.load(moved / "b" / "results.npz")
+    assert [p.stem for p in decks] == sorted(res.decks)
+    for raw in (moved / "decks").glob("*.raw"):
+        raw.unlink()
+    for p in decks:
+        if p.stem in ("channel_ref", "loop_open", "filter_corners"):
+            status, log = run_batch(p)
+            assert status == 0, log[-500:]
+    _, v = read_raw(moved / "decks" / "channel_ref.ac1.raw")
+    h = v["drive"] / (v["ref"] - v["pos"])
+    f, h_res = res.response("integrator")
+    assert np.allclose(h, h_res, rtol=1e-9)
+
+
+def test_report_refuses_results_of_other_netlists(paper_verified, tmp_path):
+    *_, src, _, _ = paper_verified
+    out = _copy(src, tmp_path)
+    ch = out / "channel.cir"
+    ch.write_text(ch.read_text().replace("C4 VCC 0 100n\n", "C4 VCC 0 1u\n"))
+    code, _, err = _run(["report", str(out)])
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2 and len(lines) == 1 and "digest" in lines[0]
+    assert not (out / "report.html").exists()
+
+
+def test_design_file_stage_with_e24_spec_and_other_scale(tmp_path, ngspice):
+    """Another stage from a design file (3 kHz resonance, f_c 5 Hz, E24/E6,
+    0.5 µm/V): checks scale with the design (the step check with the
+    position scale), and the [spec] keys set become PASS/FAIL rows: a
+    bandwidth of at least 1 kHz holds, a 0.3 nm tracking error does not (this
+    stage deviates by ≈0.8 nm p-p on the 130 Hz triangle)."""
+    cfg = tmp_path / "stage.toml"
+    cfg.write_text("fc_hz = 5.0\n[plant]\nresonance_hz = 3000.0\nzero_hz = 1500.0\n"
+                   "dc_gain_m_per_v = 5e-07\n"
+                   "[board]\nresistor_series = 'E24'\ncapacitor_series = 'E6'\n"
+                   "[spec]\nbandwidth_hz = 1000.0\ntracking_pp_m = 0.3e-9\n")
+    out = tmp_path / "b"
+    code, stdout, err = _run(["build", "--alpha", "6000", "--config", str(cfg), "--no-report",
+                              "--out", str(out)])
+    rec = _rec(out)
+    failed = [c["id"] for c in rec["checks"] if c["status"] == "FAIL"]
+    assert code == 1 and failed == ["spec.tracking_pp_m"], failed
+    st = _status(rec)
+    assert st["spec.bandwidth_hz"] == "PASS" and st["spec.damping_db"] == "INFO"
+    assert st["loop.step_error_pct"] == "PASS"
+    cl = rec["figures"]["closed_loop"]["ngspice"]
+    assert abs(cl["resonance_hz"] / 3000 - 1) < 0.02       # the stage's own resonance
 
 
 def test_triangle_deviation_hand_values():
     """A perfect triangle deviates by nothing; a 2.4 kHz ripple of amplitude
     A on it deviates by ≈ 2A p-p and A/√2 RMS (the best-fit line removes
     little of a ripple with nine cycles in the window)."""
-    import math
-    import numpy as np
-    from circuitgen.verify import _deviation, _tri
+    from circuitgen.verify.loop import deviation, tri_wave
     per = 1 / 130.0
     t = np.linspace(0, 4 * per, 40001)
-    tri = _tri(t, 3e-7, 130.0)
-    pp, rms = _deviation(t, tri, per)
+    tri = tri_wave(t, 3e-7, 130.0)
+    pp, rms = deviation(t, tri, per)
     assert pp < 1e-15 and rms < 1e-15
     a = 1e-8
-    pp, rms = _deviation(t, tri + a * np.sin(2 * np.pi * 2400 * t), per)
+    pp, rms = deviation(t, tri + a * np.sin(2 * np.pi * 2400 * t), per)
     assert 1.9 * a < pp < 2.2 * a       # the fitted line tilts a little with the ripple
     assert abs(rms / (a / math.sqrt(2)) - 1) < 0.05

@@ -21,7 +21,8 @@ def vector_key(name):
 def read_raw(path):
     """(plot name, {vector: array}) of a raw file; complex plots give
     complex arrays."""
-    data = open(path, "rb").read()
+    with open(path, "rb") as fh:
+        data = fh.read()
     head = {}
     names = []
     pos = 0
