@@ -19,7 +19,8 @@ as ``DIR/report/*.png``. It shows, for the board of DIR:
 
 The design's figures in the tables are read from ``DIR/verify.json`` (run
 first if it is missing), so the report and the verification agree; the plots
-are simulated afresh with the same testbenches (:mod:`circuitgen.bench`).
+come from ``DIR/results.npz`` (one simulation, :func:`circuitgen.sim.simulate`):
+the report runs no ngspice.
 matplotlib is imported only when a report is made.
 """
 

@@ -57,10 +57,11 @@ class _Page(HTMLParser):
 
 @pytest.fixture(scope="module")
 def made(ngspice, tmp_path_factory):
-    """A reference build with no verify.json: the report runs verify first."""
+    """A verified reference build and its report."""
+    from circuitgen.verify import verify
     out = tmp_path_factory.mktemp("report") / "build"
     build(Design(alpha=7700.0, fc_hz=10.0), out)
-    assert not (out / "verify.json").exists()
+    verify(out)
     lines = []
     path = rp.report(out, progress=lines.append)
     text = path.read_text(encoding="utf-8")
@@ -79,12 +80,12 @@ def test_report_written_with_pngs(made):
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", key
 
 
-def test_progress_runs_verify_first(made):
+def test_progress_counts_every_step(made):
     lines = made[5]
     steps = [m for m in lines if re.match(r"\[\d+/\d+\] ", m)]
     n = int(re.match(r"\[\d+/(\d+)\]", steps[0]).group(1))
     assert [int(re.match(r"\[(\d+)/", m).group(1)) for m in steps] == list(range(1, n + 1))
-    assert "verify" in steps[0]
+    assert not any("verify" in m for m in steps)        # the report runs no verify
 
 
 def test_self_contained(made):
@@ -131,8 +132,8 @@ def test_sections_present(made):
     assert got == {k: float(rp.fmt(v * 1e12)) for k, v in contrib.items()}
 
 
-def _check(vj, prefix):
-    return next(c["value"] for c in vj["checks"] if c["name"].startswith(prefix))
+def _check(vj, check_id):
+    return next(c["value"] for c in vj["checks"] if c["id"] == check_id)
 
 
 # this design's number for each row of the paper-vs-design table, straight
@@ -141,7 +142,7 @@ EXPECTED = {
     "resonance_hz": lambda v: v["figures"]["closed_loop"]["ngspice"]["resonance_hz"],
     "damping_db": lambda v: v["figures"]["closed_loop"]["ngspice"]["damping_db"],
     "bandwidth_hz": lambda v: v["figures"]["closed_loop"]["ngspice"]["bandwidth_hz"],
-    "alpha": lambda v: _check(v, "integrator α ("),
+    "alpha": lambda v: _check(v, "stages.alpha"),
     "damping_ratio": lambda v: v["figures"]["damping_ratio"]["ngspice_fit"],
     "sigma_m": lambda v: v["figures"]["closed_loop_noise"]["sigma_m"] * 1e9,
     "noise_pp_m": lambda v: v["figures"]["closed_loop_noise"]["six_sigma_pp_m"] * 1e9,
@@ -177,13 +178,25 @@ def test_paper_vs_design_table_equals_verify_json(made):
         assert row[3][1] and row[5][1]
 
 
-def test_second_report_keeps_verify_json(made):
+def test_report_runs_no_simulation_and_needs_results(made, tmp_path, monkeypatch):
+    """A second report reads the results again (ngspice is not called) and
+    a folder without results is refused in one line."""
+    import shutil
+    import subprocess
     out = made[0]
     before = (out / "verify.json").read_bytes()
-    lines = []
-    rp.report(out, progress=lines.append)
+
+    def no_ngspice(*a, **k):
+        raise AssertionError("report ran a process")
+
+    monkeypatch.setattr(subprocess, "run", no_ngspice)
+    rp.report(out)
     assert (out / "verify.json").read_bytes() == before
-    assert not any("verify" in m for m in lines if m.startswith("["))
+    bare = tmp_path / "bare"
+    shutil.copytree(out, bare)
+    (bare / "results.npz").unlink()
+    with pytest.raises(rp.BuildFolderError, match="results.npz"):
+        rp.report(bare)
 
 
 def test_fmt():
@@ -192,14 +205,10 @@ def test_fmt():
     assert rp.fmt(float("nan")) == "–"
 
 
-def test_schematic_missing_is_said(monkeypatch):
-    from circuitgen import schematic
-    from circuitgen.synth import synthesize
-    from circuitgen.design import validate
-
-    def broken(syn):
-        raise RuntimeError("not ready")
-
-    monkeypatch.setattr(schematic, "render_svgs", broken)
-    syn = synthesize(validate(Design(alpha=7700.0, fc_hz=10.0)))
-    assert "schematic not available" in rp._schematic_html(syn)
+def test_schematic_missing_is_a_failed_section(made, tmp_path):
+    import shutil
+    bare = tmp_path / "b"
+    shutil.copytree(made[0], bare)
+    (bare / "schematic.svg").unlink()
+    html = rp._schematic_html(bare)
+    assert "FAILED" in html and "<svg" not in html
