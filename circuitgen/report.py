@@ -17,8 +17,7 @@ as ``DIR/report/*.png``. It shows, for the board of DIR:
 * the schematic, the BOM and the verification table;
 * the paper's results beside this design's, each with its source.
 
-The design's figures in the tables are read from ``DIR/verify.json`` (run
-first if it is missing), so the report and the verification agree; the plots
+The design's figures in the tables are read from ``DIR/verify.json``, so the report and the verification agree; the plots
 come from ``DIR/results.npz`` (one simulation, :func:`circuitgen.sim.simulate`):
 the report runs no ngspice.
 matplotlib is imported only when a report is made.
