@@ -4,6 +4,8 @@ SPICE reads ``M`` as milli, so mega is written ``Meg`` in netlists.
 """
 
 import math
+import re
+from decimal import Decimal
 
 __all__ = ["spice_value", "eng", "short", "parse_value"]
 
@@ -57,21 +59,61 @@ def short(x, digits=4):
     return _num(m, digits) + _DISPLAY.get(p, p)
 
 
-_PARSE = {"t": 1e12, "g": 1e9, "meg": 1e6, "k": 1e3, "m": 1e-3, "u": 1e-6,
-          "µ": 1e-6, "n": 1e-9, "p": 1e-12, "f": 1e-15}
+#: SPICE scale factors as (suffix, factor, power of ten), longest first so
+#: ``meg`` and ``mil`` win over ``m`` (milli, as in every SPICE: ``1M`` is
+#: 1e-3). ngspice 39 also reads ``µ``.
+_SCALE = (("meg", "1", 6), ("mil", "25.4", -6), ("t", "1", 12), ("g", "1", 9),
+          ("k", "1", 3), ("m", "1", -3), ("u", "1", -6), ("µ", "1", -6), ("n", "1", -9),
+          ("p", "1", -12), ("f", "1", -15))
+_NUMBER = re.compile(r"([+-]?(?:\d+\.?\d*|\.\d+))(?:e([+-]?\d+))?", re.IGNORECASE)
 
 
 def parse_value(text):
-    """Read a SPICE-style value: ``'12.7k'`` -> 12700.0, ``'100Meg'`` -> 1e8.
+    """Read a SPICE number as ngspice does; return a float in SI.
+
+    A number (optional sign, decimal point, exponent ``e``), then an optional
+    scale factor (case-insensitive): ``f`` 1e-15, ``p`` 1e-12, ``n`` 1e-9,
+    ``u`` (or ``µ``) 1e-6, ``m`` 1e-3 (milli, also written ``M``), ``k``
+    1e3, ``meg`` 1e6, ``g`` 1e9, ``t`` 1e12, ``mil`` 25.4e-6. Letters after
+    it are ignored, as ngspice ignores a unit: ``12.7kOhm`` is 12.7 k.
 
     >>> parse_value("12.7k"), parse_value("100Meg"), parse_value("10n")
     (12700.0, 100000000.0, 1e-08)
+    >>> parse_value("12.7kOhm"), parse_value("10uF"), parse_value("5V"), parse_value("1ohm")
+    (12700.0, 1e-05, 5.0, 1.0)
+    >>> parse_value("2M"), parse_value("1mil"), parse_value("-1.5E-9"), parse_value("1e3k")
+    (0.002, 2.54e-05, -1.5e-09, 1000000.0)
+
+    Anything else is a ValueError that names the text: no number at the
+    start, a number that is not finite, or a character after the number
+    that is not a letter (ngspice would ignore it; a value circuitgen
+    writes never has one).
+
+    >>> parse_value("infk")
+    Traceback (most recent call last):
+        ...
+    ValueError: not a SPICE number: 'infk'
+    >>> parse_value("1e999")
+    Traceback (most recent call last):
+        ...
+    ValueError: not a finite SPICE number: '1e999'
     """
-    s = str(text).strip().lower()
-    for suffix in ("meg", "t", "g", "k", "m", "u", "µ", "n", "p", "f"):
-        if s.endswith(suffix):
-            return float(s[: -len(suffix)]) * _PARSE[suffix]
-    value = float(s)
+    s = str(text).strip()
+    m = _NUMBER.match(s)
+    rest = s[m.end():] if m else ""
+    if not m or (rest and not rest.isalpha()):
+        raise ValueError(f"not a SPICE number: {text!r}")
+    factor, power = "1", int(m.group(2) or 0)
+    low = rest.lower()
+    for suffix, f, p in _SCALE:
+        if low.startswith(suffix):
+            factor, power = f, power + p
+            break
+    # exact in decimal, rounded once: "10u" is the float nearest 10e-6
+    try:
+        value = float((Decimal(m.group(1)) * Decimal(factor)).scaleb(power))
+    except ArithmeticError:        # an exponent beyond decimal's range
+        value = math.inf if power > 0 else 0.0
     if not math.isfinite(value):
-        raise ValueError(text)
+        raise ValueError(f"not a finite SPICE number: {text!r}")
     return value
