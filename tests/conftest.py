@@ -3,30 +3,50 @@ import os
 import numpy as np
 import pytest
 
-from circuitgen.build import build
-from circuitgen.design import Design
 from circuitgen.spice import Ngspice, have_ngspice
 
 IN_CI = os.environ.get("CI", "").lower() == "true"
 
 
-@pytest.fixture(scope="session")
-def ngspice():
-    """The shared ngspice; a skip on a machine without it, a failure in CI."""
+def _require_ngspice():
+    """Skip without ngspice, except under CI=true: there the test fails."""
     if not have_ngspice():
         if IN_CI:
             pytest.fail("ngspice / libngspice0 missing in CI: .ci/run must install them")
         pytest.skip("ngspice not installed (apt-get install ngspice libngspice0)")
+
+
+def pytest_collection_modifyitems(config, items):
+    """A test that takes the ``ngspice`` fixture needs ngspice: mark it, so
+    that ``-m "not ngspice"`` leaves it out as it leaves out the marked ones."""
+    for item in items:
+        if "ngspice" in getattr(item, "fixturenames", ()) and not item.get_closest_marker("ngspice"):
+            item.add_marker(pytest.mark.ngspice)
+
+
+def pytest_runtest_setup(item):
+    """Every test marked ``ngspice`` (simulating through verify, report or
+    ``ngspice -b`` as well as through the fixture) skips or fails here."""
+    if item.get_closest_marker("ngspice"):
+        _require_ngspice()
+
+
+@pytest.fixture(scope="session")
+def ngspice():
+    """The shared ngspice; a skip on a machine without it, a failure in CI."""
+    _require_ngspice()
     return Ngspice.get()
 
 
 @pytest.fixture(scope="session")
 def ref_design():
+    from circuitgen.design import Design
     return Design(alpha=7700.0, fc_hz=10.0)
 
 
 @pytest.fixture(scope="session")
 def ref_build(tmp_path_factory, ref_design):
+    from circuitgen.build import build
     out = tmp_path_factory.mktemp("ref") / "build"
     syn, files = build(ref_design, out)
     return out, syn

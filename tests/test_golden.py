@@ -25,6 +25,7 @@ def test_golden_netlists_byte_for_byte():
             "`circuitgen build --alpha 7700 --fc 10 --out netlists` and review the diff")
 
 
+@pytest.mark.ngspice
 @pytest.mark.parametrize("name", ["board.cir", "bench.cir"])
 def test_netlists_run_in_plain_ngspice(ngspice, name):
     """Each deck runs with `ngspice -b` alone, no Python around it; channel.cir
@@ -47,6 +48,7 @@ def _printed(out):
     return vals
 
 
+@pytest.mark.ngspice
 def test_bench_deck_measures_the_design_in_plain_ngspice(ngspice):
     """bench.cir, run by ngspice alone, measures α, fc and the bridge gain
     within 1 % of the request (a check that needs no Python)."""
@@ -61,6 +63,7 @@ def test_bench_deck_measures_the_design_in_plain_ngspice(ngspice):
     assert abs(vals["g_h"] / (1 / (26e-3 / 38e-9 * 1e-6)) - 1) < 0.01
 
 
+@pytest.mark.ngspice
 def test_board_operating_point_in_plain_ngspice(ngspice, tmp_path):
     """The board with gauges and sensors attached converges and its DC levels
     are the hand-computed ones: SGEXC = 5 V, bridge nodes at 2.5 V, outputs 0."""

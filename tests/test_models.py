@@ -18,6 +18,7 @@ def _deck(name, body, analyses):
                       "VCC vcc 0 DC 15", "VEE vee 0 DC -15", *body, *analyses, ".end", ""])
 
 
+@pytest.mark.ngspice
 @pytest.mark.parametrize("name", OPAMPS)
 def test_open_loop_gain_and_gbw(ngspice, name):
     p = PARTS[name]
@@ -33,6 +34,7 @@ def test_open_loop_gain_and_gbw(ngspice, name):
     assert abs(fu / p.gbw_hz - 1) < 0.05
 
 
+@pytest.mark.ngspice
 @pytest.mark.parametrize("name", OPAMPS)
 def test_slew_rate_and_swing_in_tran(ngspice, name):
     p = PARTS[name]
@@ -47,6 +49,7 @@ def test_slew_rate_and_swing_in_tran(ngspice, name):
     assert abs(sr / p.slew_v_per_s - 1) < 0.1
 
 
+@pytest.mark.ngspice
 @pytest.mark.parametrize("name", OPAMPS)
 def test_voltage_noise_and_flicker_corner(ngspice, name):
     p = PARTS[name]
@@ -60,6 +63,7 @@ def test_voltage_noise_and_flicker_corner(ngspice, name):
         assert abs(got / expect - 1) < 0.03, (f0, got, expect)
 
 
+@pytest.mark.ngspice
 @pytest.mark.parametrize("name", OPAMPS)
 def test_current_noise_into_a_resistor(ngspice, name):
     """A follower fed through 1 GΩ: at 1 kHz its output noise is
@@ -74,6 +78,7 @@ def test_current_noise_into_a_resistor(ngspice, name):
     assert abs(got / expect - 1) < 0.03
 
 
+@pytest.mark.ngspice
 def test_inamp_gain_noise_and_bandwidth(ngspice):
     p = PARTS["AD8429"]
     rg = 60.4                                   # the datasheet's example for G = 100
@@ -99,6 +104,7 @@ def test_inamp_gain_noise_and_bandwidth(ngspice):
     assert abs(out / g / rti - 1) < 0.03
 
 
+@pytest.mark.ngspice
 @pytest.mark.parametrize("name", OPAMPS)
 def test_model_meets_the_datasheet_density_at_its_frequency(ngspice, name):
     """The datasheet's e_n is a density at 1 kHz, 1/f part included."""

@@ -52,6 +52,7 @@ def test_hand_value_of_bridge_noise():
     assert abs(math.sqrt(KT4 * 350) / 2.41e-9 - 1) < 0.005
 
 
+@pytest.mark.ngspice
 def test_integrated_groups_match_ngspice(noise_run):
     syn, spectra, totals = noise_run
     groups = _groups_of_refs(syn)
@@ -71,6 +72,7 @@ def test_integrated_groups_match_ngspice(noise_run):
     assert abs(total / ana_total - 1) < 0.03
 
 
+@pytest.mark.ngspice
 @pytest.mark.parametrize("f0", [1.0, 10.0, 100.0, 1000.0])
 def test_spot_density_matches_ngspice(noise_run, f0):
     syn, spectra, _ = noise_run

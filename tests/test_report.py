@@ -70,6 +70,7 @@ def made(ngspice, tmp_path_factory):
     return out, path, text, page, vj, lines
 
 
+@pytest.mark.ngspice
 def test_report_written_with_pngs(made):
     out, path, text, page, vj, lines = made
     assert path == out / "report.html"
@@ -79,6 +80,7 @@ def test_report_written_with_pngs(made):
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", key
 
 
+@pytest.mark.ngspice
 def test_progress_runs_verify_first(made):
     lines = made[5]
     steps = [m for m in lines if re.match(r"\[\d+/\d+\] ", m)]
@@ -87,6 +89,7 @@ def test_progress_runs_verify_first(made):
     assert "verify" in steps[0]
 
 
+@pytest.mark.ngspice
 def test_self_contained(made):
     text, page = made[2], made[3]
     assert "http://" not in text and "https://" not in text
@@ -99,6 +102,7 @@ def test_self_contained(made):
         assert m.group(1).startswith("data:"), m.group(0)[:80]
 
 
+@pytest.mark.ngspice
 def test_every_figure_embedded(made):
     out, page = made[0], made[3]
     for key, caption in rp.FIGURES.items():
@@ -111,6 +115,7 @@ def test_every_figure_embedded(made):
         assert png == (out / "report" / f"{key}.png").read_bytes()
 
 
+@pytest.mark.ngspice
 def test_sections_present(made):
     text, page, vj = made[2], made[3], made[4]
     assert 'id="schematic"' in text
@@ -156,6 +161,7 @@ PAPER = {"resonance_hz": 2400, "damping_db": 33, "bandwidth_hz": 1800, "alpha": 
          "tri_ol_rms_m": 10, "tri_cl_pp_m": 6.7, "tri_cl_rms_m": 1.9}
 
 
+@pytest.mark.ngspice
 def test_paper_vs_design_table_equals_verify_json(made):
     page, vj = made[3], made[4]
     rows = page.tables["paper-vs-design"][1:]
@@ -177,6 +183,7 @@ def test_paper_vs_design_table_equals_verify_json(made):
         assert row[3][1] and row[5][1]
 
 
+@pytest.mark.ngspice
 def test_second_report_keeps_verify_json(made):
     out = made[0]
     before = (out / "verify.json").read_bytes()

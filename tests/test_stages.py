@@ -13,6 +13,8 @@ from conftest import ac_plot, interp_log
 
 AC = ".ac dec 40 0.01 100k"
 
+pytestmark = pytest.mark.ngspice          # every test here simulates
+
 
 def _run(ngspice, out, design, **kw):
     return ac_plot(ngspice, channel_bench(out, design, analyses=[AC], **kw))
