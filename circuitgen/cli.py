@@ -1,8 +1,8 @@
 """Command line: ``circuitgen build``.
 
 Expected errors print one line ``circuitgen: error: ...`` on stderr and exit
-with status 2 (bad input) or 3 (simulator missing or failing); a traceback
-only with ``--traceback``.
+with status 2 (bad input), 3 (simulator missing or failing) or 4 (report.html
+written with a failed section); a traceback only with ``--traceback``.
 """
 
 import argparse
@@ -24,6 +24,7 @@ class ExitStatus(IntEnum):
     CHECK_FAILED = 1
     BAD_INPUT = 2
     SIMULATOR = 3
+    REPORT_INCOMPLETE = 4
 
 
 def _float(name):
@@ -54,9 +55,9 @@ def parser():
     b = sub.add_parser("build", help="synthesise the board and write its netlists",
                        description="Write board.cir, channel.cir, bench.cir, models.lib, "
                                    "design.json and bom.csv into DIR, then run circuitgen "
-                                   "verify on it (verify.json). Exit status: 0 all checks "
-                                   "pass, 1 a check fails, 2 bad input, 3 ngspice missing "
-                                   "or failing.")
+                                   "verify on it (verify.json) and circuitgen report. Exit "
+                                   "status: 0 all checks pass, 1 a check fails, 2 bad input, "
+                                   "3 ngspice missing or failing, 4 a report section failed.")
     b.add_argument("--alpha", type=_float("alpha"), metavar="1/s",
                    help="integrator gain α of C(s) = α/s, in 1/s (rad/s); omitted: the "
                         "optimal IFF gain from the plant's root locus")
@@ -84,7 +85,8 @@ def parser():
              "a check fails."),
             ("report", "write DIR/report.html: the design against the paper",
              "Write DIR/report.html (self-contained, plots embedded) and DIR/report/*.png; "
-             "runs verify first if DIR has no verify.json.")):
+             "runs verify first if DIR has no verify.json. Exit status 4 if a section of "
+             "the report failed (it is written, the failure shown in red).")):
         sp = sub.add_parser(name, help=short_help, description=desc)
         sp.add_argument("dir", nargs="?", default="build", metavar="DIR",
                         help="build folder (default build/)")
@@ -92,8 +94,14 @@ def parser():
 
 
 def _report(out, stdout, stderr):
+    from .errors import ReportIncomplete
     from .report import report
-    path = report(out, progress=lambda m: print(m, file=stderr, flush=True))
+    try:
+        path = report(out, progress=lambda m: print(m, file=stderr, flush=True))
+    except ReportIncomplete as exc:
+        print(f"report: {exc.path} (incomplete)", file=stdout)
+        print(f"circuitgen: error: {exc}", file=stderr)
+        return ExitStatus.REPORT_INCOMPLETE
     print(f"report: {path}", file=stdout)
     return ExitStatus.OK
 
@@ -183,7 +191,8 @@ def main(argv=None, stdout=None, stderr=None):
             if not args.no_verify:
                 status = _verify(args.out.rstrip("/"), stdout, stderr)
                 if not args.no_report:
-                    _report(args.out.rstrip("/"), stdout, stderr)
+                    r = _report(args.out.rstrip("/"), stdout, stderr)
+                    status = status or r          # a failed check outranks the report
                 return status
         elif args.command == "verify":
             return _verify(args.dir.rstrip("/"), stdout, stderr)

@@ -2,7 +2,7 @@
 caller would expect, so ``except ValueError`` catches a bad parameter."""
 
 __all__ = ["CircuitgenError", "ParameterError", "DesignFileError", "BuildFolderError",
-           "SimulatorMissing", "SimulationError"]
+           "SimulatorMissing", "SimulationError", "ReportIncomplete"]
 
 
 class CircuitgenError(Exception):
@@ -34,3 +34,15 @@ class SimulatorMissing(CircuitgenError, RuntimeError):
 
 class SimulationError(CircuitgenError, RuntimeError):
     """ngspice failed on a netlist or did not converge."""
+
+
+class ReportIncomplete(CircuitgenError, RuntimeError):
+    """report.html was written, but with sections that failed (shown in red).
+
+    ``path`` is the report, ``failed`` maps each failed section's id to why.
+    """
+
+    def __init__(self, path, failed):
+        self.path, self.failed = path, dict(failed)
+        super().__init__(f"{path} written with failed sections: " +
+                         "; ".join(f"{k} ({v})" for k, v in self.failed.items()))

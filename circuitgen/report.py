@@ -39,6 +39,7 @@ import numpy as np
 from . import __version__, ideal
 from .bench import channel_bench, loop_bench
 from .build import BOM_FILE, DESIGN_FILE
+from .errors import ReportIncomplete
 from .output import write_atomic
 
 __all__ = ["report", "REPORT_FILE", "REPORT_DIR", "FIGURES", "comparison_rows", "fmt"]
@@ -397,6 +398,7 @@ figure{margin:1em 0}figure img{max-width:100%;border:1px solid #ddd}
 figcaption{font-size:0.85em;color:#444}.grid{display:grid;grid-template-columns:1fr 1fr;gap:1em}
 .schematic{border:1px solid #ddd;overflow:auto;background:#fff}.schematic svg{width:100%;height:auto}
 .note{font-size:0.85em;color:#444}code{background:#f4f4f4;padding:0 3px}
+.failed{border:2px solid #b00;background:#fee;color:#b00;padding:0.5em 1em;font-weight:bold}
 """
 
 
@@ -474,21 +476,30 @@ def _contrib_html(vj, syn):
                   ' id="noise-contributions"')
 
 
-def _bom_html(build_dir):
+def _failed_html(section_id, what, exc, failed):
+    """A section that could not be made: said in red on the page, and
+    recorded in ``failed`` (section id -> reason) for :func:`report`."""
+    why = f"{type(exc).__name__}: {exc}"
+    failed[section_id] = why
+    return f'<div class="failed" id="{_e(section_id)}">FAILED: {_e(what)}: {_e(why)}</div>'
+
+
+def _bom_html(build_dir, failed):
     p = Path(build_dir) / BOM_FILE
     if not p.exists():
-        return "<p>bom.csv not found.</p>"
+        return _failed_html("bom", "no bill of materials",
+                            FileNotFoundError(f"{BOM_FILE} not in the build folder"), failed)
     with open(p, encoding="utf-8", newline="") as fh:
         rows = list(csv.reader(fh))
     return _table(rows[0], rows[1:], ' id="bom"')
 
 
-def _schematic_html(syn):
+def _schematic_html(syn, failed):
     try:
         from . import schematic
         svg = schematic.render_svgs(syn)["schematic.svg"]
-    except Exception as exc:   # another module's work: the report goes on without it
-        return f'<p id="schematic">schematic not available ({_e(type(exc).__name__)}).</p>'
+    except Exception as exc:   # the rest of the report is still worth writing, flagged
+        return _failed_html("schematic", "the schematic did not draw", exc, failed)
     svg = re.sub(r"<\?xml[^>]*\?>\s*", "", svg)
     svg = re.sub(r'\s+xmlns(:\w+)?="[^"]*"', "", svg)  # inline SVG needs no namespace URIs
     svg = re.sub(r'(<svg[^>]*?)\s+height="[^"]*"', r"\1", svg, count=1)
@@ -513,8 +524,12 @@ def _design_html(syn, rec):
             f'{_e(rec.get("alpha_source", ""))}</p>')
 
 
-def _html(build_dir, syn, vj, rec, pngs, opt):
+def _html(build_dir, syn, vj, rec, pngs, opt, failed):
     d = syn.design
+    schematic_html = _schematic_html(syn, failed)
+    bom_html = _bom_html(build_dir, failed)
+    banner = "".join(f'<p class="failed">This report is incomplete: section {_e(k)} FAILED '
+                     f'({_e(v)}).</p>' for k, v in failed.items())
     n_fail = sum(c["status"] == "FAIL" for c in vj["checks"])
     verdict = ("all checks pass" if vj["passed"] else f"{n_fail} check(s) FAIL")
     parts = [
@@ -528,6 +543,7 @@ def _html(build_dir, syn, vj, rec, pngs, opt):
         f"for high-performance control of piezoelectric actuators</i>, Sens. Actuators A 161 "
         f"(2010). Verification: <b class=\"{'PASS' if vj['passed'] else 'FAIL'}\">"
         f"{_e(verdict)}</b> ({len(vj['checks'])} checks, verify.json).</p>",
+        banner,
         "<h2 id=\"sec-summary\">Paper against this design</h2>",
         _comparison_html(vj),
         "<p class=\"note\">This design's figures are those of <code>verify.json</code> "
@@ -557,8 +573,8 @@ def _html(build_dir, syn, vj, rec, pngs, opt):
         _contrib_html(vj, syn),
         "<h2 id=\"sec-triangle\">130 Hz triangle, 600 nm p-p (Fig. 15)</h2>",
         _img("triangle", pngs["triangle"]),
-        "<h2 id=\"sec-schematic\">Schematic (one channel)</h2>", _schematic_html(syn),
-        "<h2 id=\"sec-bom\">Bill of materials</h2>", _bom_html(build_dir),
+        "<h2 id=\"sec-schematic\">Schematic (one channel)</h2>", schematic_html,
+        "<h2 id=\"sec-bom\">Bill of materials</h2>", bom_html,
         "<h2 id=\"sec-verification\">Verification (verify.json)</h2>", _verify_html(vj),
         "</body></html>\n",
     ]
@@ -572,6 +588,11 @@ def report(build_dir, progress=None):
     Runs :func:`circuitgen.verify.verify` first if ``DIR/verify.json`` is
     missing. ``progress`` is called with "[k/n] ..." lines. Returns the path
     of report.html.
+
+    A section that cannot be made (the schematic does not draw, bom.csv is
+    missing) is shown in red with the reason; the report is still written,
+    then :class:`~circuitgen.errors.ReportIncomplete` is raised naming the
+    failed sections.
     """
     from .verify import VERIFY_FILE, _load, _Sim, verify
     say = progress or (lambda msg: None)
@@ -611,10 +632,13 @@ def report(build_dir, progress=None):
     figs.update(_triangle(sim, out, syn, vj))
     step()
     pngs = {k_: _png(figs[k_]) for k_ in FIGURES}
-    text = _html(out, syn, vj, rec, pngs, opt)
+    failed = {}
+    text = _html(out, syn, vj, rec, pngs, opt, failed)
     files = {REPORT_FILE: text}
     files.update({f"{REPORT_DIR}/{k_}.png": v for k_, v in pngs.items()})
     write_atomic(out, files)
     say(f"      report written in {time.perf_counter() - t0:.1f} s "
         f"({sim.seconds:.1f} s in ngspice): {out / REPORT_FILE}")
+    if failed:
+        raise ReportIncomplete(out / REPORT_FILE, failed)
     return out / REPORT_FILE

@@ -195,3 +195,22 @@ def test_build_without_ngspice_says_how_to_install_and_writes_nothing(tmp_path, 
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1 and "apt-get install ngspice libngspice0" in lines[0]
     assert not out.exists()
+
+
+@pytest.mark.parametrize("verify_status,report_status,want", [(0, 0, 0), (0, 4, 4), (1, 4, 1),
+                                                              (1, 0, 1)])
+def test_build_exit_status_of_verify_and_report(tmp_path, monkeypatch, verify_status,
+                                                report_status, want):
+    """build = netlists, verify, report: a failed check (1) outranks a failed
+    report section (4), which outranks success. verify and report stand in
+    here by their exit statuses; their own tests run them."""
+    from circuitgen import cli, spice
+    monkeypatch.setattr(spice, "find_library", lambda: "libngspice.so")
+    monkeypatch.setattr(spice, "find_executable", lambda: "ngspice")
+    monkeypatch.setattr(cli, "_verify", lambda out, so, se: cli.ExitStatus(verify_status))
+    monkeypatch.setattr(cli, "_report", lambda out, so, se: cli.ExitStatus(report_status))
+    out = tmp_path / "b"
+    code = main(["build", "--alpha", "7700", "--fc", "10", "--out", str(out)],
+                stdout=io.StringIO(), stderr=io.StringIO())
+    assert code == want
+    assert (out / "channel.cir").exists()

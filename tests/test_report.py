@@ -1,9 +1,13 @@
 """circuitgen report: the self-contained HTML design report of a build."""
 
 import base64
+import csv
+import io
 import json
 import math
 import re
+import shutil
+import xml.etree.ElementTree as ET
 from html.parser import HTMLParser
 
 import pytest
@@ -21,12 +25,15 @@ class _Page(HTMLParser):
         self.imgs = {}
         self.links = []          # (tag, attr, value) of every src/href
         self.tables = {}         # id -> list of rows of (attrs, text)
+        self.failed = []         # (tag, attrs) of every element of class "failed"
         self._table = None
         self._row = None
         self._cell = None
 
     def handle_starttag(self, tag, attrs):
         a = dict(attrs)
+        if "failed" in (a.get("class") or "").split():
+            self.failed.append((tag, a))
         for k in ("src", "href", "xlink:href", "data"):
             if k in a:
                 self.links.append((tag, k, a[k]))
@@ -116,10 +123,21 @@ def test_every_figure_embedded(made):
 
 
 @pytest.mark.ngspice
+def _svg_texts(svg):
+    """The strings of an SVG's <text> elements, in order, namespaced or not."""
+    return ["".join(t.itertext()) for t in ET.fromstring(svg).iter()
+            if t.tag.rsplit("}", 1)[-1] == "text"]
+
+
 def test_sections_present(made):
-    text, page, vj = made[2], made[3], made[4]
-    assert 'id="schematic"' in text
-    assert "<svg" in text or "schematic not available" in text
+    out, text, page, vj = made[0], made[2], made[3], made[4]
+    assert page.failed == [] and "incomplete" not in text
+    # the schematic is inline and is the build's schematic.svg: the same texts
+    m = re.search(r'<div class="schematic" id="schematic">(<svg\b.*?</svg>)\s*</div>', text, re.S)
+    assert m, "no inline schematic"
+    drawn = _svg_texts(m.group(1))
+    assert drawn == _svg_texts((out / "schematic.svg").read_text(encoding="utf-8"))
+    assert "U4 AD8429" in drawn and "R9 59k" in drawn
     # verification table: one row per check, same status
     rows = page.tables["verification"][1:]
     assert len(rows) == len(vj["checks"])
@@ -127,9 +145,11 @@ def test_sections_present(made):
         assert row[1][1] == c["name"]
         assert row[5][1] == c["status"]
         assert float(row[2][1]) == float(rp.fmt(c["value"]))
-    # BOM: the csv's rows
-    bom = (made[0] / "bom.csv").read_text(encoding="utf-8").strip().splitlines()
-    assert len(page.tables["bom"]) >= 2 and len(page.tables["bom"]) <= len(bom)
+    # BOM: bom.csv row for row, header included, each cell as written
+    with open(out / "bom.csv", encoding="utf-8", newline="") as fh:
+        bom = list(csv.reader(fh))
+    assert len(bom) > 2
+    assert [[cell for _, cell in row] for row in page.tables["bom"]] == bom
     # noise contributions: the verify.json figures
     contrib = vj["figures"]["closed_loop_noise"]["contributions_rms_m"]
     got = {r[0][1]: float(r[2][1]) for r in page.tables["noise-contributions"][1:]}
@@ -184,13 +204,36 @@ def test_paper_vs_design_table_equals_verify_json(made):
 
 
 @pytest.mark.ngspice
-def test_second_report_keeps_verify_json(made):
-    out = made[0]
+@pytest.mark.ngspice
+def test_second_report_keeps_verify_json_and_flags_a_failed_schematic(made, tmp_path,
+                                                                     monkeypatch):
+    """`circuitgen report` again, on a copy of the build, with the schematic
+    drawer broken: verify is not run again, the report is written with the
+    schematic as a failed section, and the command says so and exits 4."""
+    from circuitgen import schematic
+    from circuitgen.cli import main
+
+    def broken(syn):
+        raise RuntimeError("drawer broken on purpose")
+
+    monkeypatch.setattr(schematic, "render_svgs", broken)
+    out = tmp_path / "build"
+    shutil.copytree(made[0], out)
+    (out / "report.html").unlink()
     before = (out / "verify.json").read_bytes()
-    lines = []
-    rp.report(out, progress=lines.append)
+    stdout, stderr = io.StringIO(), io.StringIO()
+    code = main(["report", str(out)], stdout=stdout, stderr=stderr)
     assert (out / "verify.json").read_bytes() == before
-    assert not any("verify" in m for m in lines if m.startswith("["))
+    assert not any("verify" in m for m in stderr.getvalue().splitlines() if m.startswith("["))
+    assert code == 4
+    errors = [ln for ln in stderr.getvalue().splitlines() if ln.startswith("circuitgen: error")]
+    assert len(errors) == 1 and "schematic" in errors[0] and "drawer broken on purpose" in errors[0]
+    text = (out / "report.html").read_text(encoding="utf-8")
+    page = _Page()
+    page.feed(text)
+    assert [(tag, a.get("id")) for tag, a in page.failed] == [("p", None), ("div", "schematic")]
+    assert "RuntimeError: drawer broken on purpose" in text and "<svg" not in text
+    assert page.tables["bom"] == made[3].tables["bom"]       # the rest is all there
 
 
 def test_fmt():
@@ -199,7 +242,7 @@ def test_fmt():
     assert rp.fmt(float("nan")) == "–"
 
 
-def test_schematic_missing_is_said(monkeypatch):
+def test_schematic_failure_is_a_failed_section(monkeypatch):
     from circuitgen import schematic
     from circuitgen.synth import synthesize
     from circuitgen.design import validate
@@ -209,4 +252,18 @@ def test_schematic_missing_is_said(monkeypatch):
 
     monkeypatch.setattr(schematic, "render_svgs", broken)
     syn = synthesize(validate(Design(alpha=7700.0, fc_hz=10.0)))
-    assert "schematic not available" in rp._schematic_html(syn)
+    failed = {}
+    page = _Page()
+    html_text = rp._schematic_html(syn, failed)
+    page.feed(html_text)
+    assert page.failed == [("div", {"class": "failed", "id": "schematic"})]
+    assert "RuntimeError: not ready" in html_text and "<svg" not in html_text
+    assert failed == {"schematic": "RuntimeError: not ready"}
+
+
+def test_missing_bom_is_a_failed_section(tmp_path):
+    failed = {}
+    page = _Page()
+    page.feed(rp._bom_html(tmp_path, failed))
+    assert page.failed == [("div", {"class": "failed", "id": "bom"})]
+    assert list(failed) == ["bom"] and "bom.csv" in failed["bom"]
