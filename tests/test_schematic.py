@@ -15,6 +15,7 @@ import pytest
 
 from circuitgen.circuit import PORTS, STAGES
 from circuitgen.design import Design, ForceSensor, StrainBridge, validate
+from circuitgen.netlist import channel_text
 from circuitgen.schematic import PT_PER_UNIT, draw, render_svgs
 from circuitgen.synth import synthesize
 
@@ -86,6 +87,41 @@ def any_sheets(request):
     """Sheets of the reference design and of the other gain topologies."""
     s = _variant(**VARIANTS[request.param])
     return s, _sheets(s)
+
+
+# ---------------------------------------------------------------- netlist reading
+
+# a schematic prints a SPICE value with the prefixes people read: Meg is M, u is µ
+_PRINTED_PREFIX = {"Meg": "M", "u": "µ"}
+_COMPONENT_LABEL = re.compile(r"[RCU]\d+ \S+")      # "R9 59k", "U4 AD8429"
+
+
+def netlist_labels(text):
+    """{section title: [label]} of a channel.cir text, read line by line:
+    ``R9 A X 59k`` under ``* --- Complementary filter F_L, F_H`` gives
+    "R9 59k", ``XU4 ... AD8429`` gives "U4 AD8429"."""
+    sections, title = {}, None
+    for ln in text.splitlines():
+        if ln.startswith("* --- "):
+            title = ln[len("* --- "):]
+            sections[title] = []
+            continue
+        tok = ln.split()
+        if title is None or not tok or tok[0].startswith((".", "*")):
+            continue
+        if tok[0].startswith("X"):                      # XU4 <pins> AD8429
+            sections[title].append(f"{tok[0][1:]} {tok[-1]}")
+        else:                                           # R9 A X 59k [noisy=0]
+            m = re.fullmatch(r"(\d+(?:\.\d+)?)(Meg|[TGkmunpf]?)", tok[3])
+            assert m, ln
+            sections[title].append(f"{tok[0]} {m.group(1)}"
+                                   f"{_PRINTED_PREFIX.get(m.group(2), m.group(2))}")
+    return sections
+
+
+def component_texts(svg):
+    """The texts of an SVG that are component labels."""
+    return [s for s, _, _ in svg_texts(svg) if _COMPONENT_LABEL.fullmatch(s)]
 
 
 # ---------------------------------------------------------------- SVG reading
@@ -273,10 +309,25 @@ def test_render_svgs_gives_the_channel_and_every_stage(syn, svgs):
             assert t.get("font-family").endswith("sans-serif"), name
 
 
-def test_svgs_are_the_sheets_drawn(syn, svgs, sheets):
-    assert svgs["schematic.svg"] == sheets["schematic"].svg
-    for key in STAGE_KEYS:
-        assert svgs[f"schematic_{key}.svg"] == sheets[key].svg
+def test_stage_svgs_show_their_netlist_section(ref_build):
+    """In a build folder, each schematic_<stage>.svg is headed with a section
+    title of channel.cir and labels exactly that section's components, each
+    once; schematic.svg labels every component of channel.cir once."""
+    out, _ = ref_build
+    sections = netlist_labels((out / "channel.cir").read_text(encoding="utf-8"))
+    assert sum(map(len, sections.values())) > 40
+    files = sorted(out.glob("schematic_*.svg"))
+    headed = {}
+    for f in files:
+        svg = f.read_text(encoding="utf-8")
+        heads = [s[len("circuitgen_channel: "):] for s, _, _ in svg_texts(svg)
+                 if s.startswith("circuitgen_channel: ")]
+        assert len(heads) == 1 and heads[0] in sections, (f.name, heads)
+        headed[heads[0]] = f.name
+        assert sorted(component_texts(svg)) == sorted(sections[heads[0]]), f.name
+    assert set(headed) == set(sections) and len(headed) == len(files)
+    whole = component_texts((out / "schematic.svg").read_text(encoding="utf-8"))
+    assert sorted(whole) == sorted(label for labels in sections.values() for label in labels)
 
 
 def test_deterministic_across_processes(svgs):
@@ -328,22 +379,45 @@ def test_svgs_render_to_png(svgs, tmp_path):
 
 # ---------------------------------------------------------------- content
 
-def test_every_component_shows_its_bom_label(any_sheets):
+def test_every_component_shows_its_netlist_value(any_sheets):
+    """Each sheet, of every gain topology, labels each of its components once
+    with the value of its netlist line, and labels nothing else."""
     syn, sheets = any_sheets
+    sections = netlist_labels(channel_text(syn))
+    titles = dict(STAGES)
     for key, sheet in sheets.items():
-        texts = [s for s, _, _ in svg_texts(sheet.svg)]
-        for c in scope(syn.circuit, key):
-            assert texts.count(c.label) == 1, (key, c.label)
+        want = (sum(sections.values(), []) if key == "schematic"
+                else sections[titles[key]])
+        assert sorted(component_texts(sheet.svg)) == sorted(want), key
         assert sorted(sheet.components) == sorted(c.ref for c in scope(syn.circuit, key))
 
 
-def test_labels_are_the_bom_labels(syn):
-    from circuitgen.bom import component_records
-    labels = {r["ref"]: r["label"] for r in component_records(syn.circuit)}
-    texts = [s for s, _, _ in svg_texts(draw(syn.circuit).svg)]
-    assert "U4 AD8429" in texts
-    for ref, label in labels.items():
-        assert label in texts
+def test_labels_are_the_netlist_values(ref_build):
+    """schematic.svg of a build against its channel.cir, value by value, read
+    with the SI prefixes each one prints (M in the drawing is mega, Meg in
+    SPICE; u is µ)."""
+    out, _ = ref_build
+    printed = {"T": 1e12, "G": 1e9, "M": 1e6, "k": 1e3, "": 1.0, "m": 1e-3, "µ": 1e-6,
+               "n": 1e-9, "p": 1e-12, "f": 1e-15}
+    spice = {"t": 1e12, "g": 1e9, "meg": 1e6, "k": 1e3, "": 1.0, "m": 1e-3, "u": 1e-6,
+             "n": 1e-9, "p": 1e-12, "f": 1e-15}
+    drawn = {}
+    for s in component_texts((out / "schematic.svg").read_text(encoding="utf-8")):
+        ref, value = s.split()
+        drawn[ref] = value
+    lines = [ln.split() for ln in (out / "channel.cir").read_text().splitlines()
+             if re.match(r"[RCX]", ln)]
+    assert len(lines) == len(drawn) > 40
+    for tok in lines:
+        if tok[0].startswith("X"):
+            assert drawn[tok[0][1:]] == tok[-1]
+            continue
+        n, p = re.fullmatch(r"([\d.]+)(meg|[a-z]?)", tok[3].lower()).groups()
+        m = re.fullmatch(r"([\d.]+)([TGMkmµnpf]?)", drawn[tok[0]])
+        assert m, (tok[0], drawn[tok[0]])
+        assert math.isclose(float(m.group(1)) * printed[m.group(2)], float(n) * spice[p],
+                            rel_tol=1e-12), (tok, drawn[tok[0]])
+    assert drawn["R1"] == "100M" and drawn["C1"] == "1µ" and drawn["U4"] == "AD8429"
 
 
 def test_ports_and_nets_carry_netlist_names(syn, sheets):

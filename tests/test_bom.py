@@ -1,0 +1,71 @@
+"""bom.csv of a build against its channel.cir, both read from the build
+folder: every component of the netlist is on exactly one line, with the
+netlist's value or part, and the quantities are the references counted."""
+
+import csv
+import math
+import re
+
+# the BOM prints values for people: "59 kΩ", "100 MΩ" (mega), "1 µF"
+PRINTED = {"T": 1e12, "G": 1e9, "M": 1e6, "k": 1e3, "": 1.0, "m": 1e-3, "µ": 1e-6,
+           "n": 1e-9, "p": 1e-12, "f": 1e-15}
+# the netlist writes them for SPICE: "59k", "100Meg", "1u" (M would be milli)
+SPICE = {"t": 1e12, "g": 1e9, "meg": 1e6, "k": 1e3, "": 1.0, "m": 1e-3, "u": 1e-6,
+         "n": 1e-9, "p": 1e-12, "f": 1e-15}
+UNIT = {"R": "Ω", "C": "F"}
+
+
+def _netlist(path):
+    """ref -> ("U", part) or (kind, value in SI), from the element lines."""
+    out = {}
+    for ln in path.read_text(encoding="utf-8").splitlines():
+        tok = ln.split()
+        if not tok or not re.match(r"[RCX]\w*$", tok[0]):
+            continue
+        if tok[0].startswith("X"):
+            out[tok[0][1:]] = ("U", tok[-1])
+        else:
+            n, p = re.fullmatch(r"(\d+(?:\.\d+)?)(meg|[a-z]?)", tok[3].lower()).groups()
+            out[tok[0]] = (tok[0][0], float(n) * SPICE[p])
+    return out
+
+
+def _rows(path):
+    with open(path, encoding="utf-8", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_bom_lists_every_netlist_component_once_with_its_value(ref_build):
+    out, _ = ref_build
+    parts = _netlist(out / "channel.cir")
+    rows = _rows(out / "bom.csv")
+    assert len(parts) > 40 and len(rows) > 10
+    seen = []
+    for row in rows:
+        refs = row["references (per channel)"].split()
+        seen += refs
+        assert int(row["quantity per channel"]) == len(refs), row
+        assert int(row["quantity (board, 2 channels)"]) == 2 * len(refs), row
+        for ref in refs:
+            kind, value = parts[ref]
+            if kind == "U":
+                assert row["value"] == row["part"] == value, (ref, row)
+                continue
+            m = re.fullmatch(r"(\d+(?:\.\d+)?) ([TGMkmµnpf]?)(Ω|F)", row["value"])
+            assert m and m.group(3) == UNIT[kind], (ref, row["value"])
+            assert math.isclose(float(m.group(1)) * PRINTED[m.group(2)], value,
+                                rel_tol=1e-12), (ref, row["value"], value)
+    assert sorted(seen) == sorted(parts)          # each once, none left out, none added
+
+
+def test_bom_groups_only_equal_parts(ref_build):
+    """Two components share a line only if they are the same thing to buy
+    (same netlist value or part), and two lines never are."""
+    out, _ = ref_build
+    parts = _netlist(out / "channel.cir")
+    rows = _rows(out / "bom.csv")
+    keys = [(r["value"], r["series"], r["tolerance"], r["description"]) for r in rows]
+    assert len(keys) == len(set(keys))
+    for row in rows:
+        assert len({parts[ref] for ref in row["references (per channel)"].split()}) == 1, row
+    assert len(rows) < len(parts)              # equal parts did share lines
