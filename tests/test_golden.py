@@ -1,5 +1,13 @@
 """netlists/ holds what `circuitgen build --alpha 7700 --fc 10 --out netlists`
-writes; regenerating it must give the same bytes."""
+writes; regenerating it must give the same bytes.
+
+The byte comparisons here are change detectors, not proofs: they show the
+output did not change since it was last reviewed, not that it is right (a
+wrong netlist that was committed stays wrong and passes). What the files
+say is proven elsewhere: the stages against their ideal transfer functions
+(test_stages.py), the loop against the paper (test_verify.py), schematic and
+BOM against channel.cir (test_schematic.py, test_bom.py), and below, the
+decks run by ngspice alone against hand-computed values."""
 
 from pathlib import Path
 
@@ -12,7 +20,10 @@ from circuitgen.spice import run_batch
 GOLDEN = Path(__file__).resolve().parent.parent / "netlists"
 
 
-def test_golden_netlists_byte_for_byte():
+def test_golden_netlists_unchanged_byte_for_byte():
+    """A change detector: any change to the reference build's files shows
+    here, to be reviewed and the files regenerated. Not a proof that they
+    are right."""
     _, files = render(Design(alpha=7700.0, fc_hz=10.0))
     # verify.json and report.html are simulation results (with timings), checked
     # by tolerance in their own tests, and not kept in netlists/
@@ -92,9 +103,10 @@ def test_board_operating_point_in_plain_ngspice(ngspice, tmp_path):
         assert abs(vals[f"pos_{ch}"]) < 1e-3
 
 
-def test_docs_schematic_is_the_reference_design():
+def test_docs_schematic_is_the_current_drawing():
     """docs/schematic.svg (shown by the README and docs) is the reference
-    design's schematic as the build draws it today."""
+    design's schematic as the build draws it today: a staleness check, not a
+    check of the drawing (test_schematic.py does that)."""
     _, files = render(Design(alpha=7700.0, fc_hz=10.0))
     docs = GOLDEN.parent / "docs" / "schematic.svg"
     assert docs.read_text(encoding="utf-8") == files["schematic.svg"], (
@@ -102,7 +114,8 @@ def test_docs_schematic_is_the_reference_design():
 
 
 def test_design_file_doc_lists_the_code_defaults():
-    """docs/design-file.md is what scripts/design_file_doc.py writes from design.py."""
+    """docs/design-file.md is what scripts/design_file_doc.py writes from
+    design.py: a staleness check of the document."""
     import importlib.util
     path = GOLDEN.parent / "scripts" / "design_file_doc.py"
     spec = importlib.util.spec_from_file_location("design_file_doc", path)
