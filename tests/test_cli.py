@@ -35,13 +35,14 @@ def test_design_json_components_orderable(tmp_path):
     rec = json.loads((out / "design.json").read_text())
     comps = rec["components"]
     assert comps and all({"ref", "value", "stage"} <= set(c) for c in comps)
-    for c in comps:
-        if c["kind"] == "U":
-            continue
+    passives = [c for c in comps if c["kind"] != "U"]
+    assert {c["series"] for c in passives} == {"E96", "E12", "bridge completion"}
+    for c in passives:
         assert {"series", "tolerance"} <= set(c)
-        if c["series"] in SERIES:
-            mant = c["value_si"] / 10 ** math.floor(math.log10(c["value_si"]) + 1e-9)
-            assert any(abs(mant - m) < 1e-6 for m in SERIES[c["series"]]), c
+        if c["series"] == "bridge completion":       # equal to the gauges, not a series value
+            assert c["value_si"] == 350.0, c
+        else:
+            assert _in_series(c["value_si"], c["series"]), c
     r = rec["realized"]
     assert abs(r["alpha"]["realized"] / 7700 - 1) < 0.01
     assert abs(r["fc"]["realized"] / 10 - 1) < 0.01
@@ -51,6 +52,18 @@ def test_design_json_components_orderable(tmp_path):
     fc = 1 / (2 * math.pi * by_role["filter.r"]["value_si"] * by_role["filter.c"]["value_si"])
     assert math.isclose(alpha, r["alpha"]["realized"], rel_tol=1e-9)
     assert math.isclose(fc, r["fc"]["realized"], rel_tol=1e-9)
+
+
+def _in_series(value, series):
+    mant = value / 10 ** math.floor(math.log10(value) + 1e-9)
+    return any(abs(mant - m) < 1e-6 for m in SERIES[series])
+
+
+def _alpha_fc_by_hand(rec):
+    """α = 1/(R C) of the integrator, fc = 1/(2π R C) of the filter, from
+    the component values in design.json."""
+    v = {c["role"]: c["value_si"] for c in rec["components"] if c["kind"] != "U"}
+    return 1 / (v["int.r"] * v["int.c"]), 1 / (2 * math.pi * v["filter.r"] * v["filter.c"])
 
 
 def test_bom_counts_match_design(tmp_path):
@@ -71,10 +84,17 @@ def test_alpha_fc_within_1pct_e96(tmp_path, series, alpha, fc):
     code, _, err = run(["build", "--alpha", str(alpha), "--fc", str(fc), "--series", series,
                         "--out", str(out)])
     assert code == 0, err
-    r = json.loads((out / "design.json").read_text())["realized"]
+    rec = json.loads((out / "design.json").read_text())
     limit = 0.01 if series == "E96" else 0.03
-    assert abs(r["alpha"]["error_pct"]) < 100 * limit
-    assert abs(r["fc"]["error_pct"]) < 100 * limit
+    a, f = _alpha_fc_by_hand(rec)
+    assert abs(a / alpha - 1) < limit and abs(f / fc - 1) < limit
+    # the error design.json reports is the one of the values it lists
+    r = rec["realized"]
+    assert r["alpha"]["error_pct"] == pytest.approx(100 * (a / alpha - 1), abs=1e-3)
+    assert r["fc"]["error_pct"] == pytest.approx(100 * (f / fc - 1), abs=1e-3)
+    for c in rec["components"]:
+        if c["kind"] == "R" and c["series"] != "bridge completion":
+            assert c["series"] == series and _in_series(c["value_si"], series), c
 
 
 def test_alpha_omitted_uses_root_locus_optimum(tmp_path):
@@ -166,7 +186,10 @@ def test_design_file_overrides(tmp_path):
     assert run(["build", "--alpha", "7700", "--config", str(cfg), "--out", str(out)])[0] == 0
     rec = json.loads((out / "design.json").read_text())
     assert rec["inputs"]["fc_hz"] == 20.0
-    assert {c["series"] for c in rec["components"] if c["kind"] == "R"} >= {"E24"}
+    assert abs(_alpha_fc_by_hand(rec)[1] / 20.0 - 1) < 0.03
+    resistors = [c for c in rec["components"] if c["kind"] == "R"]
+    assert {c["series"] for c in resistors} == {"E24", "bridge completion"}
+    assert all(_in_series(c["value_si"], "E24") for c in resistors if c["series"] == "E24")
 
 
 def test_missing_simulator_message(monkeypatch):

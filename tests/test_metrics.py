@@ -191,8 +191,11 @@ def test_facts_single_mode_model():
     assert m.min_damping_ratio == pytest.approx(0.40, abs=0.015)
 
 
-def test_recommended_fit_reproduces_documented_figures():
-    # docs/plant-fit.md: resonance_hz = 2424, zero_hz = 1229, damping_ratio = 0.008394
+def test_plant_fit_doc_is_current():
+    """docs/plant-fit.md's figures for its recommended fit (resonance_hz =
+    2424, zero_hz = 1229, damping_ratio = 0.008394) were computed with this
+    code: a check that the document is current, not a proof of the metrics
+    (the hand-derived tests above are that)."""
     d = _design(2424.0, 1229.0, 0.008394)
     m = metrics.loop_metrics(d)
     assert m.resonance_hz == pytest.approx(2423.8, abs=0.1)

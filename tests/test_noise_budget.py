@@ -82,13 +82,47 @@ def test_spot_density_matches_ngspice(noise_run, f0):
     assert abs(sim / ana - 1) < 0.03, (f0, sim, ana)
 
 
-def test_circuit_noise_stated_and_white_part_small(ref_build):
-    """In the white region the circuit adds little to the bridge's noise:
-    the in-amp's 1 nV/√Hz beside the bridge's 2.41 nV/√Hz adds ≈ 8 % (hand:
-    √(1 + (1.0² + (1.5 pA·175 Ω·√2)²)/2.41²) − 1)."""
-    _, syn = ref_build
-    b = budget(syn)
+def _bridge_and_circuit(syn, vectors, prefix, pick):
+    """Squared sums (bridge, circuit) over the devices of an ngspice noise
+    plot: ``prefix`` + device name, each vector reduced by ``pick``."""
+    groups = _groups_of_refs(syn)
+    bridge = circuit = 0.0
+    for k, v in vectors.items():
+        if not k.startswith(prefix) or k.endswith(("_thermal", "_1overf")):
+            continue
+        x = pick(v) ** 2
+        if groups.get(_device_ref(k[len(prefix):])) == "bridge":
+            bridge += x
+        else:
+            circuit += x
+    return bridge, circuit
+
+
+@pytest.mark.ngspice
+def test_circuit_adds_to_the_bridge_noise_as_in_ngspice(noise_run):
+    """design.json's "the circuit adds x % to the bridge's own noise" against
+    the same ratio of ngspice's per-device noise: at 100 Hz and over 0.1 Hz
+    to 10 kHz. At 100 Hz it is at least the hand value of the in-amp's
+    1 nV/√Hz and 1.5 pA/√Hz in the 175 Ω bridge beside the bridge's
+    2.41 nV/√Hz: √(1 + (1.0² + (1.5 pA·175 Ω·√2)²)/2.41²) − 1 = 9.4 %."""
+    syn, spectra, totals = noise_run
+    b = budget(syn, fmin=0.1, fmax=10e3)
+    f = np.real(spectra["frequency"])
+    i = int(np.argmin(np.abs(np.log(f / 100.0))))
+    assert abs(f[i] / 100.0 - 1) < 1e-9
+    spot = {k: v for k, v in spectra.items() if k != "onoise_spectrum"}
+    br, ci = _bridge_and_circuit(syn, spot, "onoise_", lambda v: float(np.real(v[i])))
+    w = b["at_100hz"]
+    assert abs(w["bridge_v_per_rthz"] / math.sqrt(br) - 1) < 0.03
+    assert abs(w["circuit_v_per_rthz"] / math.sqrt(ci) - 1) < 0.03
+    sim_pct = 100 * (math.sqrt(1 + ci / br) - 1)
+    assert abs(w["circuit_adds_pct"] - sim_pct) < 1.0, (w["circuit_adds_pct"], sim_pct)
     hand = math.sqrt(1 + (1.0 ** 2 + (1.5e-3 * 175 * math.sqrt(2)) ** 2) / 2.41 ** 2) - 1
-    # at 100 Hz F_L has cut the strain path, the force path's own noise shows
-    assert 100 * hand < b["at_100hz"]["circuit_adds_pct"] < 25
-    assert 0 < b["circuit_adds_pct"] < 60
+    assert 100 * hand < w["circuit_adds_pct"]
+    # integrated over the band: the devices' totals add up to ngspice's own total
+    tot = {k: v for k, v in totals.items() if k != "onoise_total"}
+    br, ci = _bridge_and_circuit(syn, tot, "onoise_total_", lambda v: float(np.real(v[0])))
+    assert math.isclose(math.sqrt(br + ci), float(np.real(totals["onoise_total"][0])),
+                        rel_tol=1e-6)
+    sim_pct = 100 * (math.sqrt(1 + ci / br) - 1)
+    assert abs(b["circuit_adds_pct"] - sim_pct) < 1.5, (b["circuit_adds_pct"], sim_pct)

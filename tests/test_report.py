@@ -77,10 +77,21 @@ def made(ngspice, tmp_path_factory):
     return out, path, text, page, vj, lines
 
 
+# the figures the report promises (its docstring, docs/report.md)
+FIGURE_IDS = {"stage-integrator", "stage-bridge", "stage-strain", "stage-force",
+              "loop-response", "root-locus", "noise", "triangle"}
+
+
+def test_figure_list_is_the_promised_one():
+    assert set(rp.FIGURES) == FIGURE_IDS
+    assert all(rp.FIGURES.values())
+
+
 @pytest.mark.ngspice
 def test_report_written_with_pngs(made):
     out, path, text, page, vj, lines = made
     assert path == out / "report.html"
+    assert {p.stem for p in (out / "report").glob("*.png")} == FIGURE_IDS
     assert text.startswith("<!DOCTYPE html>") and text.rstrip().endswith("</html>")
     for key in rp.FIGURES:
         png = out / "report" / f"{key}.png"
@@ -112,6 +123,7 @@ def test_self_contained(made):
 @pytest.mark.ngspice
 def test_every_figure_embedded(made):
     out, page = made[0], made[3]
+    assert set(page.imgs) == {f"fig-{k}" for k in FIGURE_IDS}
     for key, caption in rp.FIGURES.items():
         img = page.imgs.get(f"fig-{key}")
         assert img is not None, key
@@ -122,13 +134,13 @@ def test_every_figure_embedded(made):
         assert png == (out / "report" / f"{key}.png").read_bytes()
 
 
-@pytest.mark.ngspice
 def _svg_texts(svg):
     """The strings of an SVG's <text> elements, in order, namespaced or not."""
     return ["".join(t.itertext()) for t in ET.fromstring(svg).iter()
             if t.tag.rsplit("}", 1)[-1] == "text"]
 
 
+@pytest.mark.ngspice
 def test_sections_present(made):
     out, text, page, vj = made[0], made[2], made[3], made[4]
     assert page.failed == [] and "incomplete" not in text
@@ -140,7 +152,7 @@ def test_sections_present(made):
     assert "U4 AD8429" in drawn and "R9 59k" in drawn
     # verification table: one row per check, same status
     rows = page.tables["verification"][1:]
-    assert len(rows) == len(vj["checks"])
+    assert len(rows) == len(vj["checks"]) > 10
     for row, c in zip(rows, vj["checks"]):
         assert row[1][1] == c["name"]
         assert row[5][1] == c["status"]
@@ -153,6 +165,7 @@ def test_sections_present(made):
     # noise contributions: the verify.json figures
     contrib = vj["figures"]["closed_loop_noise"]["contributions_rms_m"]
     got = {r[0][1]: float(r[2][1]) for r in page.tables["noise-contributions"][1:]}
+    assert len(got) >= 5 and "U4" in got
     assert got == {k: float(rp.fmt(v * 1e12)) for k, v in contrib.items()}
 
 
@@ -203,7 +216,6 @@ def test_paper_vs_design_table_equals_verify_json(made):
         assert row[3][1] and row[5][1]
 
 
-@pytest.mark.ngspice
 @pytest.mark.ngspice
 def test_second_report_keeps_verify_json_and_flags_a_failed_schematic(made, tmp_path,
                                                                      monkeypatch):
