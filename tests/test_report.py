@@ -1,9 +1,13 @@
 """circuitgen report: the self-contained HTML design report of a build."""
 
 import base64
+import csv
+import io
 import json
 import math
 import re
+import shutil
+import xml.etree.ElementTree as ET
 from html.parser import HTMLParser
 
 import pytest
@@ -21,12 +25,15 @@ class _Page(HTMLParser):
         self.imgs = {}
         self.links = []          # (tag, attr, value) of every src/href
         self.tables = {}         # id -> list of rows of (attrs, text)
+        self.failed = []         # (tag, attrs) of every element of class "failed"
         self._table = None
         self._row = None
         self._cell = None
 
     def handle_starttag(self, tag, attrs):
         a = dict(attrs)
+        if "failed" in (a.get("class") or "").split():
+            self.failed.append((tag, a))
         for k in ("src", "href", "xlink:href", "data"):
             if k in a:
                 self.links.append((tag, k, a[k]))
@@ -71,15 +78,28 @@ def made(ngspice, tmp_path_factory):
     return out, path, text, page, vj, lines
 
 
+# the figures the report promises (its docstring, docs/report.md)
+FIGURE_IDS = {"stage-integrator", "stage-bridge", "stage-strain", "stage-force",
+              "loop-response", "root-locus", "noise", "triangle"}
+
+
+def test_figure_list_is_the_promised_one():
+    assert set(rp.FIGURES) == FIGURE_IDS
+    assert all(rp.FIGURES.values())
+
+
+@pytest.mark.ngspice
 def test_report_written_with_pngs(made):
     out, path, text, page, vj, lines = made
     assert path == out / "report.html"
+    assert {p.stem for p in (out / "report").glob("*.png")} == FIGURE_IDS
     assert text.startswith("<!DOCTYPE html>") and text.rstrip().endswith("</html>")
     for key in rp.FIGURES:
         png = out / "report" / f"{key}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", key
 
 
+@pytest.mark.ngspice
 def test_progress_counts_every_step(made):
     lines = made[5]
     steps = [m for m in lines if re.match(r"\[\d+/\d+\] ", m)]
@@ -88,6 +108,7 @@ def test_progress_counts_every_step(made):
     assert not any("verify" in m for m in steps)        # the report runs no verify
 
 
+@pytest.mark.ngspice
 def test_self_contained(made):
     text, page = made[2], made[3]
     assert "http://" not in text and "https://" not in text
@@ -100,8 +121,10 @@ def test_self_contained(made):
         assert m.group(1).startswith("data:"), m.group(0)[:80]
 
 
+@pytest.mark.ngspice
 def test_every_figure_embedded(made):
     out, page = made[0], made[3]
+    assert set(page.imgs) == {f"fig-{k}" for k in FIGURE_IDS}
     for key, caption in rp.FIGURES.items():
         img = page.imgs.get(f"fig-{key}")
         assert img is not None, key
@@ -112,23 +135,38 @@ def test_every_figure_embedded(made):
         assert png == (out / "report" / f"{key}.png").read_bytes()
 
 
+def _svg_texts(svg):
+    """The strings of an SVG's <text> elements, in order, namespaced or not."""
+    return ["".join(t.itertext()) for t in ET.fromstring(svg).iter()
+            if t.tag.rsplit("}", 1)[-1] == "text"]
+
+
+@pytest.mark.ngspice
 def test_sections_present(made):
-    text, page, vj = made[2], made[3], made[4]
-    assert 'id="schematic"' in text
-    assert "<svg" in text or "schematic not available" in text
+    out, text, page, vj = made[0], made[2], made[3], made[4]
+    assert page.failed == [] and "incomplete" not in text
+    # the schematic is inline and is the build's schematic.svg: the same texts
+    m = re.search(r'<div class="schematic" id="schematic">(<svg\b.*?</svg>)\s*</div>', text, re.S)
+    assert m, "no inline schematic"
+    drawn = _svg_texts(m.group(1))
+    assert drawn == _svg_texts((out / "schematic.svg").read_text(encoding="utf-8"))
+    assert "U4 AD8429" in drawn and "R9 59k" in drawn
     # verification table: one row per check, same status
     rows = page.tables["verification"][1:]
-    assert len(rows) == len(vj["checks"])
+    assert len(rows) == len(vj["checks"]) > 10
     for row, c in zip(rows, vj["checks"]):
         assert row[1][1] == c["name"]
         assert row[5][1] == c["status"]
         assert float(row[2][1]) == float(rp.fmt(c["value"]))
-    # BOM: the csv's rows
-    bom = (made[0] / "bom.csv").read_text(encoding="utf-8").strip().splitlines()
-    assert len(page.tables["bom"]) >= 2 and len(page.tables["bom"]) <= len(bom)
+    # BOM: bom.csv row for row, header included, each cell as written
+    with open(out / "bom.csv", encoding="utf-8", newline="") as fh:
+        bom = list(csv.reader(fh))
+    assert len(bom) > 2
+    assert [[cell for _, cell in row] for row in page.tables["bom"]] == bom
     # noise contributions: the verify.json figures
     contrib = vj["figures"]["closed_loop_noise"]["contributions_rms_m"]
     got = {r[0][1]: float(r[2][1]) for r in page.tables["noise-contributions"][1:]}
+    assert len(got) >= 5 and "U4" in got
     assert got == {k: float(rp.fmt(v * 1e12)) for k, v in contrib.items()}
 
 
@@ -157,6 +195,7 @@ PAPER = {"resonance_hz": 2400, "damping_db": 33, "bandwidth_hz": 1800, "alpha": 
          "tri_ol_rms_m": 10, "tri_cl_pp_m": 6.7, "tri_cl_rms_m": 1.9}
 
 
+@pytest.mark.ngspice
 def test_paper_vs_design_table_equals_verify_json(made):
     page, vj = made[3], made[4]
     rows = page.tables["paper-vs-design"][1:]
@@ -199,16 +238,66 @@ def test_report_runs_no_simulation_and_needs_results(made, tmp_path, monkeypatch
         rp.report(bare)
 
 
+@pytest.mark.ngspice
+def test_second_report_keeps_verify_json_and_flags_a_failed_schematic(made, tmp_path,
+                                                                     monkeypatch):
+    """`circuitgen report` again, on a copy of the build, with the schematic
+    drawer broken: verify is not run again, the report is written with the
+    schematic as a failed section, and the command says so and exits 4."""
+    from circuitgen import schematic
+    from circuitgen.cli import main
+
+    def broken(syn):
+        raise RuntimeError("drawer broken on purpose")
+
+    monkeypatch.setattr(schematic, "render_svgs", broken)
+    out = tmp_path / "build"
+    shutil.copytree(made[0], out)
+    (out / "report.html").unlink()
+    before = (out / "verify.json").read_bytes()
+    stdout, stderr = io.StringIO(), io.StringIO()
+    code = main(["report", str(out)], stdout=stdout, stderr=stderr)
+    assert (out / "verify.json").read_bytes() == before
+    assert not any("verify" in m for m in stderr.getvalue().splitlines() if m.startswith("["))
+    assert code == 4
+    errors = [ln for ln in stderr.getvalue().splitlines() if ln.startswith("circuitgen: error")]
+    assert len(errors) == 1 and "schematic" in errors[0] and "drawer broken on purpose" in errors[0]
+    text = (out / "report.html").read_text(encoding="utf-8")
+    page = _Page()
+    page.feed(text)
+    assert [(tag, a.get("id")) for tag, a in page.failed] == [("p", None), ("div", "schematic")]
+    assert "RuntimeError: drawer broken on purpose" in text and "<svg" not in text
+    assert page.tables["bom"] == made[3].tables["bom"]       # the rest is all there
+
+
 def test_fmt():
     assert rp.fmt(2424.659925) == "2425"
     assert rp.fmt(0.401956) == "0.402"
     assert rp.fmt(float("nan")) == "–"
 
 
-def test_schematic_missing_is_a_failed_section(made, tmp_path):
-    import shutil
-    bare = tmp_path / "b"
-    shutil.copytree(made[0], bare)
-    (bare / "schematic.svg").unlink()
-    html = rp._schematic_html(bare)
-    assert "FAILED" in html and "<svg" not in html
+def test_schematic_failure_is_a_failed_section(monkeypatch):
+    from circuitgen import schematic
+    from circuitgen.synth import synthesize
+    from circuitgen.design import validate
+
+    def broken(syn):
+        raise RuntimeError("not ready")
+
+    monkeypatch.setattr(schematic, "render_svgs", broken)
+    syn = synthesize(validate(Design(alpha=7700.0, fc_hz=10.0)))
+    failed = {}
+    page = _Page()
+    html_text = rp._schematic_html(syn, failed)
+    page.feed(html_text)
+    assert page.failed == [("div", {"class": "failed", "id": "schematic"})]
+    assert "RuntimeError: not ready" in html_text and "<svg" not in html_text
+    assert failed == {"schematic": "RuntimeError: not ready"}
+
+
+def test_missing_bom_is_a_failed_section(tmp_path):
+    failed = {}
+    page = _Page()
+    page.feed(rp._bom_html(tmp_path, failed))
+    assert page.failed == [("div", {"class": "failed", "id": "bom"})]
+    assert list(failed) == ["bom"] and "bom.csv" in failed["bom"]
