@@ -39,8 +39,14 @@ GROUPS = (("netlist", lambda b, s, r: netlist_checks(b, r)),
 def check_results(board, sim):
     """Every check on simulation results ``sim`` of ``board``."""
     res = VerifyResult(digest=board.digest)
-    for _, fn in GROUPS:
-        fn(board, sim, res)
+    for name, fn in GROUPS:
+        try:
+            fn(board, sim, res)
+        except (ArithmeticError, ValueError, IndexError, KeyError, np.linalg.LinAlgError) as exc:
+            # a board so broken that a figure cannot be computed fails, by name
+            gid = name.split()[0].lower()
+            res.add(f"{gid}.evaluation", name, f"{name}: figures could not be computed",
+                    float("nan"), 0.0, "", why=f"{type(exc).__name__}: {exc}")
     return res
 
 

@@ -26,6 +26,8 @@ def path_errors(f, sim, ideal_resp, passband):
     (dB) and phase (°) errors where the path is within 20 dB of it."""
     norm = np.max(np.abs(sim - ideal_resp)) / passband
     live = np.abs(ideal_resp) >= 0.1 * passband
+    if not live.any():                      # no pass band: nothing to compare
+        return float(norm), float("nan"), float("nan")
     ratio = sim[live] / ideal_resp[live]
     return (float(norm), float(np.max(np.abs(ideal.db(ratio)))),
             float(np.max(np.abs(np.angle(ratio, deg=True)))))
@@ -139,9 +141,13 @@ def stage_checks(board, sim, res):
     # own high-pass, Eq. 11, is the next check's)
     fl, fh = _normalised_paths(fs, hs, hff, f_lo, fc_r)
     ratio = np.log(np.abs(fl) / np.abs(fh))
-    i = int(np.where(np.diff(np.sign(ratio)))[0][0])
+    cross = np.where(np.diff(np.sign(ratio)))[0]
     lf = np.log(fs)
-    fc = math.exp(lf[i] - ratio[i] * (lf[i + 1] - lf[i]) / (ratio[i + 1] - ratio[i]))
+    if len(cross) and np.all(np.isfinite(ratio)):
+        i = int(cross[0])
+        fc = math.exp(lf[i] - ratio[i] * (lf[i + 1] - lf[i]) / (ratio[i + 1] - ratio[i]))
+    else:                                   # the paths never cross: no crossover
+        fc = float("nan")
     res.figures["fc_measured_hz"] = fc
     add("stages.fc_error_pct", "AC stages", "crossover f_c measured vs requested",
         abs(fc / d.fc_hz - 1) * 100, lim, "%", reference=d.fc_hz,
