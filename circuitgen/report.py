@@ -134,11 +134,50 @@ def _figure(nrows=1, ncols=1, size=(8.0, 4.5), **kw):
     axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
     w, h = size
     fig.subplots_adjust(left=0.75 / w, right=1 - 0.25 / w, bottom=0.55 / h, top=1 - 0.45 / h,
-                        wspace=0.8 / (w / ncols), hspace=0.6 / (h / nrows))
+                        wspace=1.1 / (w / ncols), hspace=0.6 / (h / nrows))
     return fig, axes
 
 
+_FIGS = {}
+
+
+def _png_of(key):
+    return _png(_FIGS[key])
+
+
+def render_pngs(figs):
+    """{figure id: PNG bytes}, drawn two at a time in forked processes when
+    the machine has two cores and this process no other thread (a fork
+    inherits the figures; nothing is pickled but the PNGs)."""
+    import multiprocessing
+    import os
+    import threading
+    keys = list(figs)
+    jobs = min(2, os.cpu_count() or 1)
+    if (jobs > 1 and len(keys) > 1 and threading.active_count() == 1
+            and "fork" in multiprocessing.get_all_start_methods()):
+        _FIGS.update(figs)
+        try:
+            with multiprocessing.get_context("fork").Pool(jobs) as pool:
+                return dict(zip(keys, pool.map(_png_of, keys, chunksize=1)))
+        finally:
+            _FIGS.clear()
+    return {k: _png(f) for k, f in figs.items()}
+
+
+def _plain_ticks(fig):
+    """Log axes labelled 1, 10, 100, 1k … (engineering prefixes) instead of
+    mathtext powers of ten: as readable, and the PNG draws twice as fast."""
+    from matplotlib.ticker import EngFormatter, NullFormatter
+    for ax in fig.axes:
+        for axis, scale in ((ax.xaxis, ax.get_xscale()), (ax.yaxis, ax.get_yscale())):
+            if scale == "log":
+                axis.set_major_formatter(EngFormatter(sep=""))
+                axis.set_minor_formatter(NullFormatter())
+
+
 def _png(fig):
+    _plain_ticks(fig)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", metadata={"Software": None})
     return buf.getvalue()
@@ -624,7 +663,7 @@ def report(build_dir, progress=None):
     step()
     figs.update(_triangle(res, board, vj))
     step()
-    pngs = {k_: _png(figs[k_]) for k_ in FIGURES}
+    pngs = render_pngs({k_: figs[k_] for k_ in FIGURES})
     failed = {}
     text = _html(out, board, vj, rec, pngs, opt, failed)
     files = {REPORT_FILE: text}
