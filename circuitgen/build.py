@@ -7,15 +7,14 @@ from . import __version__
 from .bom import bom_csv, component_records
 from .budget import budget
 from .design import SOURCES, validate
-from .netlist import (BENCH_FILE, BOARD_FILE, CHANNEL_FILE, MODELS_FILE, bench_text,
-                      board_text, channel_text, models_text, part_objects)
+from .netlist import (BENCH_FILE, BOARD_FILE, CHANNEL_FILE, DESIGN_FILE, MODELS_FILE,
+                      bench_text, board_text, channel_text, models_text, part_objects)
 from .output import write_atomic
 from .schematic import render_svgs
 from .synth import synthesize
 
 __all__ = ["DESIGN_FILE", "BOM_FILE", "DERIVED", "render", "build"]
 
-DESIGN_FILE = "design.json"
 BOM_FILE = "bom.csv"
 
 #: What verify and report derive from a build folder's design (files, and

@@ -7,13 +7,14 @@ from .parts import part
 from .units import parse_value, spice_value
 
 __all__ = ["subckt_text", "channel_text", "board_text", "bench_text", "models_text", "CHANNEL",
-           "MODELS_FILE", "CHANNEL_FILE", "BOARD_FILE", "BENCH_FILE", "part_objects"]
+           "MODELS_FILE", "CHANNEL_FILE", "DESIGN_FILE", "BOARD_FILE", "BENCH_FILE", "part_objects"]
 
 CHANNEL = "circuitgen_channel"
 MODELS_FILE = "models.lib"
 CHANNEL_FILE = "channel.cir"
 BOARD_FILE = "board.cir"
 BENCH_FILE = "bench.cir"
+DESIGN_FILE = "design.json"
 
 
 def _line(c):

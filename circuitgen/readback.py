@@ -214,8 +214,7 @@ class Board:
 def digest_of(folder):
     """SHA-256 over design.json, channel.cir and models.lib of ``folder``."""
     import hashlib
-    from .build import DESIGN_FILE
-    from .netlist import CHANNEL_FILE, MODELS_FILE
+    from .netlist import CHANNEL_FILE, DESIGN_FILE, MODELS_FILE
     h = hashlib.sha256()
     for name in (DESIGN_FILE, CHANNEL_FILE, MODELS_FILE):
         h.update(name.encode())
@@ -228,9 +227,8 @@ def read_build(folder):
     or its files are missing or are not this board."""
     import json
     from dataclasses import replace
-    from .build import DESIGN_FILE
     from .design import design_from_dict, validate
-    from .netlist import CHANNEL_FILE, MODELS_FILE
+    from .netlist import CHANNEL_FILE, DESIGN_FILE, MODELS_FILE
     from .synth import realized_figures
     d = Path(folder)
     path = d / DESIGN_FILE

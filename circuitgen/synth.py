@@ -11,7 +11,6 @@ Ranges held to (outside them a ParameterError says which value needs what):
 
 import math
 
-from . import ideal
 from .circuit import Circuit
 from .errors import ParameterError
 from .parts import part
@@ -98,6 +97,7 @@ def _scaler(ckt, d, g, src, dst, role, tol):
 def synthesize(d):
     """Build the channel for a validated design."""
     if d.alpha is None:
+        from . import ideal                 # python-control: only for the optimum
         alpha, zeta = ideal.optimal_alpha(d)
         alpha_source = (f"optimal IFF gain from the plant's root locus: α = {alpha:.4g} 1/s "
                         f"maximises the smallest closed-loop damping ratio ({zeta:.3f})")

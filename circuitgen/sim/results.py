@@ -15,7 +15,6 @@
 import json
 from dataclasses import dataclass, field
 
-import control
 import numpy as np
 
 __all__ = ["Trace", "Spectrum", "Results", "RESULTS_FILE", "response_hz", "response_complex"]
@@ -72,6 +71,7 @@ class Results:
     timing: dict = field(default_factory=dict)
 
     def add_response(self, name, f_hz, h, unit):
+        import control                      # heavy: imported when results are made
         self.responses[name] = control.frd(np.asarray(h, dtype=complex),
                                            2 * np.pi * np.asarray(f_hz, dtype=float))
         self.units[name] = unit

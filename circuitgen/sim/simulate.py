@@ -23,10 +23,14 @@ from .rawfile import read_raw
 from .benches import UM, channel_deck, corners_deck, loop_deck
 from .results import Results, Spectrum, Trace
 
-__all__ = ["simulate", "build_decks", "TRI_HZ", "TRI_PERIODS", "TRI_PP_M", "FULL_PP_M",
+__all__ = ["simulate", "start", "Pending", "build_decks", "TRI_HZ", "TRI_PERIODS", "TRI_PP_M", "FULL_PP_M",
            "STEP_M", "tri_source", "ac_start_hz", "Runner", "device_ref"]
 
-TRI_HZ, TRI_PERIODS = 130.0, 4          # Fig. 15: 130 Hz triangle
+TRI_HZ = 130.0                          # Fig. 15: 130 Hz triangle
+#: periods simulated: the open loop rings for 1/(ζ ω_p) ≈ 8 ms, so four; the
+#: closed loop settles within one, so two; the full-range run needs its
+#: first peaks only
+TRI_PERIODS = {"triangle_open": 4, "triangle_closed": 2, "triangle_full": 1.5}
 TRI_PP_M = 600e-9                       # Fig. 15: 600 nm p-p
 FULL_PP_M = 10e-6                       # §2: the 10 µm range
 STEP_M = 100e-9                         # small-signal step
@@ -125,19 +129,19 @@ def build_decks(board):
     step_v = STEP_M / pscale
     decks.append(loop_deck(
         "step", f"closed loop: {STEP_M * 1e9:g} nm step at {STEP_T0 * 1e3:g} ms", folder, d,
-        ports, [f".tran 2u {STEP_END:g} 0 2u uic"],
+        ports, [f".tran 5u {STEP_END:g} 0 5u uic"],
         ref=f"PULSE(0 {step_v:.9g} {STEP_T0:g} 1u 1u 1 2)",
         saves=["v(pd)", "v(ref)"] + amp_v))
     per = 1 / TRI_HZ
     # every transient starts from rest (uic: all nodes at 0 V, the supplies
     # on): a start-up, which a stage with positive feedback does not survive
-    tran = f".tran 2u {TRI_PERIODS * per:g} 0 2u uic"
     for name, pp, closed in (("triangle_open", TRI_PP_M, False),
                              ("triangle_closed", TRI_PP_M, True),
                              ("triangle_full", FULL_PP_M, True)):
         decks.append(loop_deck(
             name, f"{TRI_HZ:g} Hz triangle, {pp * 1e9:g} nm p-p, "
-                  f"{'closed' if closed else 'open'} loop", folder, d, ports, [tran],
+                  f"{'closed' if closed else 'open'} loop", folder, d, ports,
+            [f".tran 2u {TRI_PERIODS[name] * per:g} 0 2u uic"],
             ref=tri_source(pp / 2 / pscale, TRI_HZ), closed=closed,
             saves=["v(pd)"] + (amp_v if closed else [])))
     return decks, {"vout": vout, "variants": variants}
@@ -184,17 +188,39 @@ class Runner:
             plots.setdefault(plot.rstrip("0123456789"), []).append(vec)
         return plots
 
+    def start(self, decks):
+        """Write the decks and run them in the background; a Future of
+        {deck name: {plot kind: [vectors of each plot]}}."""
+        from concurrent.futures import ThreadPoolExecutor
+        self._t = time.perf_counter()
+        write_atomic(self.workdir, {f"{dk.name}.cir": dk.text(self.workdir) for dk in decks})
+        # longest first, so that the processes finish together
+        order = sorted(decks, key=lambda dk: -_cost(dk))
+        self._pool = ThreadPoolExecutor(self.jobs)
+        futures = [self._pool.submit(self._one, dk) for dk in order]
+        self.runs += len(decks)
+        return _Gather([dk.name for dk in order], futures, self)
+
+    def close(self):
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
     def run_all(self, decks):
         """{deck name: {plot kind: [vectors of each plot]}}, every deck run once."""
-        from concurrent.futures import ThreadPoolExecutor
-        t = time.perf_counter()
-        write_atomic(self.workdir, {f"{dk.name}.cir": dk.text(self.workdir) for dk in decks})
-        # longest first, so that two processes finish together
-        order = sorted(decks, key=lambda dk: -_cost(dk))
-        with ThreadPoolExecutor(self.jobs) as pool:
-            out = dict(zip([dk.name for dk in order], pool.map(self._one, order)))
-        self.seconds += time.perf_counter() - t
-        self.runs += len(decks)
+        try:
+            return self.start(decks).result()
+        finally:
+            self.close()
+
+
+class _Gather:
+    """The results of several futures, by name, when all are done."""
+
+    def __init__(self, names, futures, runner):
+        self.names, self.futures, self.runner = names, futures, runner
+
+    def result(self):
+        out = {n: f.result() for n, f in zip(self.names, self.futures)}
+        self.runner.seconds += time.perf_counter() - self.runner._t
         return out
 
 
@@ -227,24 +253,51 @@ def device_ref(dev):
     return p[-1].upper()
 
 
+class Pending:
+    """Decks running in the background (:func:`start`); ``result()`` waits
+    for them and returns the Results."""
+
+    def __init__(self, board, decks_dir, progress, jobs):
+        self.board = board
+        self.t0 = time.perf_counter()
+        self.decks, self.info = build_decks(board)
+        (progress or (lambda msg: None))(
+            f"simulate: {len(self.decks)} ngspice decks "
+            f"({', '.join(dk.name for dk in self.decks)})")
+        self._tmp = None
+        if decks_dir is None:
+            self._tmp = tempfile.TemporaryDirectory(prefix="circuitgen-decks-")
+            decks_dir = self._tmp.name
+        self.runner = Runner(decks_dir, jobs)
+        self._future = self.runner.start(self.decks)
+
+    def result(self):
+        try:
+            plots = self._future.result()
+        finally:
+            self.runner.close()
+            if self._tmp is not None:
+                self._tmp.cleanup()
+        res = Results(digest=self.board.digest, decks=[dk.name for dk in self.decks])
+        pscale = self.board.design.plant.dc_gain_m_per_v
+        for dk in self.decks:
+            _extract(dk.name, plots[dk.name], res, self.board, self.info, pscale)
+        res.timing = {"simulate_s": time.perf_counter() - self.t0,
+                      "ngspice_s": self.runner.seconds, "runs": self.runner.runs,
+                      "jobs": self.runner.jobs}
+        return res
+
+
+def start(board, decks_dir=None, progress=None, jobs=None):
+    """Start every deck of ``board`` in the background; returns a Pending."""
+    return Pending(board, decks_dir, progress, jobs)
+
+
 def simulate(board, decks_dir=None, progress=None, jobs=None):
     """Run every deck of ``board`` (a :class:`~circuitgen.readback.Board`)
     once; return the Results. ``decks_dir``: keep the decks (and the raw
     files they write) there; otherwise they run in a temporary folder."""
-    say = progress or (lambda msg: None)
-    t0 = time.perf_counter()
-    decks, info = build_decks(board)
-    say(f"simulate: {len(decks)} ngspice decks ({', '.join(dk.name for dk in decks)})")
-    with tempfile.TemporaryDirectory(prefix="circuitgen-decks-") as tmp:
-        runner = Runner(decks_dir if decks_dir is not None else tmp, jobs)
-        plots = runner.run_all(decks)
-    res = Results(digest=board.digest, decks=[dk.name for dk in decks])
-    pscale = board.design.plant.dc_gain_m_per_v
-    for dk in decks:
-        _extract(dk.name, plots[dk.name], res, board, info, pscale)
-    res.timing = {"simulate_s": time.perf_counter() - t0, "ngspice_s": runner.seconds,
-                  "runs": runner.runs, "jobs": runner.jobs}
-    return res
+    return start(board, decks_dir, progress, jobs).result()
 
 
 def _extract(name, p, res, board, info, pscale):

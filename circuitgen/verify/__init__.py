@@ -16,30 +16,43 @@ import numpy as np
 
 from ..output import write_atomic
 from ..readback import read_build
-from ..sim import RESULTS_FILE, simulate
+from ..sim.results import RESULTS_FILE
 from .checks import Check, VerifyResult
-from .loop import loop_checks, transient_checks
-from .netlist import netlist_checks
-from .noise import noise_checks
-from .paper import PAPER, paper_checks, spec_checks
-from .stages import stage_checks
 
-__all__ = ["Check", "VerifyResult", "verify", "table", "VERIFY_FILE", "PAPER", "GROUPS"]
+__all__ = ["Check", "VerifyResult", "verify", "check_results", "groups", "table",
+           "VERIFY_FILE", "PAPER"]
 
 VERIFY_FILE = "verify.json"
 
-#: The check groups in order: (name, function(board, sim, res)).
-GROUPS = (("netlist", lambda b, s, r: netlist_checks(b, r)),
-          ("AC stages", stage_checks), ("closed loop", loop_checks),
-          ("transient", transient_checks), ("noise", noise_checks),
-          ("spec", lambda b, s, r: spec_checks(b, r)),
-          ("paper", lambda b, s, r: paper_checks(b, r)))
+
+def groups():
+    """The check groups in order: (name, function(board, sim, res)).
+
+    Imported when called: they need python-control and scipy, whose import
+    verify overlaps with the simulation."""
+    from .loop import loop_checks, transient_checks
+    from .netlist import netlist_checks
+    from .noise import noise_checks
+    from .paper import paper_checks, spec_checks
+    from .stages import stage_checks
+    return (("netlist", lambda b, s, r: netlist_checks(b, r)),
+            ("AC stages", stage_checks), ("closed loop", loop_checks),
+            ("transient", transient_checks), ("noise", noise_checks),
+            ("spec", lambda b, s, r: spec_checks(b, r)),
+            ("paper", lambda b, s, r: paper_checks(b, r)))
+
+
+def __getattr__(name):
+    if name == "PAPER":
+        from .paper import PAPER
+        return PAPER
+    raise AttributeError(name)
 
 
 def check_results(board, sim):
     """Every check on simulation results ``sim`` of ``board``."""
     res = VerifyResult(digest=board.digest)
-    for name, fn in GROUPS:
+    for name, fn in groups():
         try:
             fn(board, sim, res)
         except (ArithmeticError, ValueError, IndexError, KeyError, np.linalg.LinAlgError) as exc:
@@ -58,7 +71,10 @@ def verify(build_dir, progress=None, decks=None):
     board = read_build(build_dir)
     say(f"verify: {Path(build_dir) / 'channel.cir'} read back ({len(board.circuit.components)} "
         f"components, {len(board.differences)} differ from the design)")
-    sim = simulate(board, decks_dir=decks, progress=say)
+    from ..sim.simulate import start
+    pending = start(board, decks_dir=decks, progress=say)
+    groups()                            # the heavy imports, while ngspice runs
+    sim = pending.result()
     say(f"      simulated in {sim.timing['simulate_s']:.1f} s ({sim.timing['runs']} decks, "
         f"{sim.timing['jobs']} at a time)")
     res = check_results(board, sim)

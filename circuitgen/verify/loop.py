@@ -224,9 +224,12 @@ def transient_checks(board, sim, res):
     per = 1 / TRI_HZ
     amp = TRI_PP_M / 2 / d.plant.dc_gain_m_per_v
     out = {}
-    tt = np.linspace(0, TRI_PERIODS * per, 40001)
     for closed in (False, True):
         tag = "closed" if closed else "open"
+        # python-control takes the input as linear between samples, so the
+        # triangle is exact on any grid with its corners on samples
+        n_per = TRI_PERIODS[f"triangle_{tag}"]
+        tt = np.linspace(0, n_per * per, int(round(2000 * n_per)) + 1)
         tr = sim.traces[f"triangle_{tag}"]
         sysd, lag = triangle_system(board, closed)
         pp, rms = deviation(tr.t, tr["d"], per, lag)
@@ -238,7 +241,8 @@ def transient_checks(board, sim, res):
             f"130 Hz triangle, {tag} loop: deviation p-p, ngspice vs python-control",
             abs(pp / ppi - 1) * 100, 5.0, "%", reference=ppi,
             why=f"ngspice {pp * 1e9:.3g} nm, python-control {ppi * 1e9:.3g} nm; the stimulus is "
-                "the same; time steps differ (2 µs vs 0.19 µs)")
+                "the same; time steps differ (ngspice ≤ 2 µs, python-control 3.8 µs, exact for "
+                "a piecewise-linear input)")
     res.figures["triangle_130hz_600nm"] = out
     hw, who = _headroom(board, sim.traces["triangle_full"])
     add("transient.full_range_headroom_v", "transient",
