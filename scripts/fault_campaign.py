@@ -1,0 +1,195 @@
+"""Fault campaign: which single-part faults of the signal path does verify catch?
+
+    .venv/bin/python scripts/fault_campaign.py --alpha 7700 --fc 10 [--json out.json]
+        [--only REF[,REF...]] [--kinds x10,div10,open,short,swap]
+
+Builds the design once, then for every single-part fault copies the build
+folder, reads channel.cir back into a Circuit, mutates the Circuit, writes
+channel.cir again with ``subckt_text`` and runs ``verify`` on the copy.
+
+Faults (issue #8):
+
+- every R and C of the signal-path stages (force_buffer, bridge, bridge_amp,
+  scaling, filter, summing, integrator): value ×10, ÷10, open (R → 1e12 Ω,
+  C → 1e-18 F), shorted (an extra 1 mΩ resistor ``RSHORTn`` across it);
+- the two inputs of every amplifier (an op-amp or in-amp of the part
+  library; the REF5050 reference is not one) swapped;
+- controls that must pass: the unchanged folder and a decoupling capacitor ×10.
+
+exc.cref (the reference's output capacitor, stage ``bridge``) is a
+decoupling-like part: its faults are run and listed separately.
+
+Prints one row per fault (fault, PASS/FAIL of verify, the failing check ids),
+then the summary: caught / total, the escapes (faults verify passed), the
+faults where verify raised, and faults caught only by the netlist checks (the
+values read back) and not by any simulated figure.
+"""
+
+import argparse
+import json
+import shutil
+import sys
+import tempfile
+import time
+import traceback
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from circuitgen.build import build                     # noqa: E402
+from circuitgen.circuit import Component                # noqa: E402
+from circuitgen.design import Design                    # noqa: E402
+from circuitgen.netlist import CHANNEL_FILE, subckt_text  # noqa: E402
+from circuitgen.parts import PARTS, InAmp, OpAmp        # noqa: E402
+from circuitgen.readback import ReadbackError, read_build  # noqa: E402
+from circuitgen.verify import verify                    # noqa: E402
+
+SIGNAL_STAGES = ("force_buffer", "bridge", "bridge_amp", "scaling", "filter", "summing",
+                 "integrator")
+#: Parts in the signal stages that are decoupling-like (reported apart).
+DECOUPLING_LIKE = ("exc.cref",)
+OPEN = {"R": 1e12, "C": 1e-18}
+KINDS = ("x10", "div10", "open", "short", "swap")
+
+
+def is_amplifier(c):
+    return c.kind == "U" and isinstance(PARTS.get(c.part), (OpAmp, InAmp))
+
+
+def faults(circuit, kinds=KINDS):
+    """[(name, category, function(circuit) -> mutated circuit)] for every fault."""
+    out = []
+    for c in circuit.components:
+        if c.stage not in SIGNAL_STAGES:
+            continue
+        cat = "decoupling-like" if c.role in DECOUPLING_LIKE else "signal"
+        tag = f"{c.ref} {c.role}"
+        if c.kind in "RC":
+            if "x10" in kinds:
+                out.append((f"{tag} x10", cat, lambda k, r=c.ref: k.with_values(
+                    {r: k[r].value * 10})))
+            if "div10" in kinds:
+                out.append((f"{tag} /10", cat, lambda k, r=c.ref: k.with_values(
+                    {r: k[r].value / 10})))
+            if "open" in kinds:
+                out.append((f"{tag} open", cat, lambda k, r=c.ref, v=OPEN[c.kind]:
+                            k.with_values({r: v})))
+            if "short" in kinds:
+                out.append((f"{tag} shorted", cat, lambda k, r=c.ref: shorted(k, r)))
+        elif is_amplifier(c) and "swap" in kinds:
+            out.append((f"{tag} inputs swapped", cat, lambda k, r=c.ref: swapped(k, r)))
+    return out
+
+
+def shorted(circuit, ref):
+    n = 1 + sum(1 for c in circuit.components if c.ref.startswith("RSHORT"))
+    a, b = circuit[ref].nodes[:2]
+    return circuit.added(Component(ref=f"RSHORT{n}", kind="R", nodes=(a, b), stage="extra",
+                                   role="extra", value=1e-3))
+
+
+def swapped(circuit, ref):
+    nodes = list(circuit[ref].nodes)
+    nodes[0], nodes[1] = nodes[1], nodes[0]
+    return circuit.replaced(ref, nodes=tuple(nodes))
+
+
+def controls(circuit):
+    """Mutants that must pass: the unchanged board, a decoupling capacitor ×10."""
+    dec = next(c for c in circuit.components if c.stage == "supply" and c.kind == "C")
+    return [("unchanged", "control", None),
+            (f"{dec.ref} {dec.role} x10", "control",
+             lambda k, r=dec.ref: k.with_values({r: k[r].value * 10}))]
+
+
+def run_mutant(built, name, mutate, workdir):
+    """Copy ``built``, apply ``mutate`` to its read-back circuit, verify the copy."""
+    dst = Path(workdir) / "m"
+    if dst.exists():
+        shutil.rmtree(dst)
+    shutil.copytree(built, dst)
+    if mutate is not None:
+        ckt = read_build(dst).circuit
+        (dst / CHANNEL_FILE).write_text(subckt_text(mutate(ckt), header=[f"* mutated: {name}"]),
+                                        encoding="utf-8")
+    return verify(dst)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--alpha", type=float, default=7700.0)
+    ap.add_argument("--fc", type=float, default=10.0)
+    ap.add_argument("--only", help="comma-separated references (R14,U9): only their faults")
+    ap.add_argument("--kinds", default=",".join(KINDS), help=f"subset of {','.join(KINDS)}")
+    ap.add_argument("--json", help="write every row to this JSON file")
+    ap.add_argument("--no-controls", action="store_true")
+    args = ap.parse_args()
+    kinds = set(args.kinds.split(","))
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="faults-") as tmp:
+        built = Path(tmp) / "build"
+        build(Design(alpha=args.alpha, fc_hz=args.fc), built)
+        ckt = read_build(built).circuit
+        todo = ([] if args.no_controls else controls(ckt)) + faults(ckt, kinds)
+        if args.only:
+            refs = set(args.only.upper().split(","))
+            todo = [t for t in todo if t[0].split()[0] in refs]
+        print(f"# α={args.alpha:g} fc={args.fc:g}: {len(todo)} mutants", flush=True)
+        print(f"{'fault':<34} {'category':<15} {'verify':<6} {'s':>5}  failing checks",
+              flush=True)
+        for name, cat, mutate in todo:
+            t = time.perf_counter()
+            row = {"fault": name, "category": cat, "passed": None, "failed": [], "error": None}
+            try:
+                res = run_mutant(built, name, mutate, tmp)
+                row["passed"] = res.passed
+                row["failed"] = [c.id for c in res.failed]
+            except ReadbackError as exc:
+                row["error"] = f"ReadbackError: {exc}"
+            except Exception as exc:          # report every crash, with its traceback
+                row["error"] = f"{type(exc).__name__}: {exc}"
+                row["traceback"] = traceback.format_exc()
+            row["seconds"] = time.perf_counter() - t
+            rows.append(row)
+            status = "ERROR" if row["error"] else ("PASS" if row["passed"] else "FAIL")
+            detail = row["error"] or " ".join(row["failed"])
+            print(f"{name:<34} {cat:<15} {status:<6} {row['seconds']:>5.1f}  {detail}",
+                  flush=True)
+    summary(rows)
+    if args.json:
+        Path(args.json).write_text(json.dumps({"alpha": args.alpha, "fc": args.fc, "rows": rows},
+                                              indent=1) + "\n")
+
+
+def summary(rows):
+    print()
+    for cat in ("signal", "decoupling-like"):
+        rs = [r for r in rows if r["category"] == cat]
+        if not rs:
+            continue
+        caught = [r for r in rs if r["passed"] is False]
+        esc = [r for r in rs if r["passed"] is True]
+        print(f"{cat} faults caught: {len(caught)} / {len(rs)}")
+        for r in esc:
+            print(f"  ESCAPE  {r['fault']}")
+    ctl = [r for r in rows if r["category"] == "control"]
+    for r in ctl:
+        ok = r["passed"] is True
+        print(f"control {r['fault']}: {'passes (as it must)' if ok else 'DOES NOT PASS'}"
+              + ("" if ok else f" {r['error'] or ' '.join(r['failed'])}"))
+    errs = [r for r in rows if r["error"]]
+    print(f"verify raised: {len(errs)}")
+    for r in errs:
+        print(f"  {r['fault']}: {r['error']}")
+        if r.get("traceback"):
+            print("    " + r["traceback"].rstrip().replace("\n", "\n    "))
+    only_net = [r for r in rows if r["passed"] is False and r["category"] != "control"
+                and all(i.startswith("netlist.") for i in r["failed"])]
+    print(f"caught only by the netlist checks (values read back), no simulated figure: "
+          f"{len(only_net)}")
+    for r in only_net:
+        print(f"  {r['fault']}: {' '.join(r['failed'])}")
+
+
+if __name__ == "__main__":
+    main()
