@@ -169,7 +169,9 @@ def summary(rows):
             continue
         caught = [r for r in rs if r["passed"] is False]
         esc = [r for r in rs if r["passed"] is True]
-        print(f"{cat} faults caught: {len(caught)} / {len(rs)}")
+        err = [r for r in rs if r["error"]]
+        print(f"{cat} faults caught: {len(caught)} / {len(rs)} (escapes {len(esc)}, "
+              f"verify raised {len(err)})")
         for r in esc:
             print(f"  ESCAPE  {r['fault']}")
     ctl = [r for r in rows if r["category"] == "control"]

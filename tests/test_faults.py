@@ -1,0 +1,145 @@
+"""Single-part faults of the signal path fail verify (issue #8).
+
+A fixed sample of mutants of the reference design (α = 7700, f_c = 10 Hz),
+every kind of fault (×10, ÷10, open, shorted, amplifier inputs swapped) and
+every signal-path stage: each must give a failed verify with at least one
+FAIL check. The unchanged folder and a decoupling capacitor ×10 must pass.
+The whole campaign (every part, three designs) is scripts/fault_campaign.py.
+
+Each mutant is a copy of one build whose channel.cir is read back into a
+Circuit, changed through it (with_values / replaced / added) and written
+again with subckt_text.
+"""
+
+import shutil
+
+import pytest
+
+from circuitgen.build import build
+from circuitgen.circuit import Component
+from circuitgen.design import Design
+from circuitgen.netlist import CHANNEL_FILE, subckt_text
+from circuitgen.readback import read_build
+from circuitgen.verify import verify
+
+pytestmark = [
+    pytest.mark.ngspice,
+    # sim/rawfile.read_raw leaves each raw file open (open(path).read()): its
+    # ResourceWarning is not what these tests are about. Remove once it closes them.
+    pytest.mark.filterwarnings(
+        r"ignore:Exception ignored in. <_io.FileIO name='[^']*\.raw'"
+        ":pytest.PytestUnraisableExceptionWarning"),
+]
+
+OPEN = {"R": 1e12, "C": 1e-18}
+
+
+def _scaled(role, factor):
+    def mutate(ckt):
+        c = ckt.by_role(role)
+        return ckt.with_values({c.ref: c.value * factor})
+    return mutate
+
+
+def _open(role):
+    def mutate(ckt):
+        c = ckt.by_role(role)
+        return ckt.with_values({c.ref: OPEN[c.kind]})
+    return mutate
+
+
+def _shorted(role):
+    """The part kept, a 1 mΩ resistor added across its two nodes."""
+    def mutate(ckt):
+        a, b = ckt.by_role(role).nodes
+        return ckt.added(Component(ref="RSHORT1", kind="R", nodes=(a, b), stage="extra",
+                                   role="extra", value=1e-3))
+    return mutate
+
+
+def _swapped(role):
+    """The amplifier's + and − inputs (its first two pins) exchanged."""
+    def mutate(ckt):
+        c = ckt.by_role(role)
+        return ckt.replaced(c.ref, nodes=(c.nodes[1], c.nodes[0]) + tuple(c.nodes[2:]))
+    return mutate
+
+
+#: (id, mutation, a word the id of some FAIL check must contain, or None).
+#: The words are the figure the fault spoils by construction: C_int ×10 divides
+#: α by 10; R_filter ÷10 multiplies f_c by 10; RG open leaves the in-amp at
+#: gain 1; R_f of g_H ×10 multiplies g_H by ≈ 5; R3 of the difference amplifier
+#: ×10 unbalances it (REF and POS gains differ); R_bias ÷10 moves the sensor's
+#: high-pass 10× up. Shorts and swapped inputs spoil the simulated figures
+#: (gains, loop, transients): any FAIL check will do.
+MUTANTS = [
+    ("int.c-x10", _scaled("int.c", 10), "alpha"),
+    ("filter.r-div10", _scaled("filter.r", 0.1), "fc"),
+    ("ina.rg-open", _open("ina.rg"), "bridge_gain"),
+    ("filter.c-shorted", _shorted("filter.c"), None),
+    ("gain_h.rf-x10", _scaled("gain_h.rf", 10), "g_h"),
+    ("err.r3-x10", _scaled("err.r3", 10), "diff_balance"),
+    ("force.rbias-div10", _scaled("force.rbias", 0.1), "f_hp"),
+    ("exc.amp-swapped", _swapped("exc.amp"), None),
+    ("force.amp-swapped", _swapped("force.amp"), None),
+    ("int.amp-swapped", _swapped("int.amp"), None),
+    ("gain_l.amp-swapped", _swapped("gain_l.amp"), None),
+    ("ina.amp-swapped", _swapped("ina.amp"), None),
+]
+
+#: Opens that make verify itself raise today instead of returning a FAIL
+#: (found by scripts/fault_campaign.py): an open R_f leaves the g_H op-amp at
+#: open loop, so the normalised paths never cross (stages.py: no sign change
+#: of log|F_L/F_H|, IndexError); an open filter C puts the realized f_c at
+#: ~1e12 Hz, so the ideal force path is nowhere within 20 dB of its pass band
+#: (stages.path_errors: max of an empty array, ValueError). f_c is what they
+#: spoil. strict: once verify reports them, these markers must go.
+_CRASH = pytest.mark.xfail(raises=(IndexError, ValueError), strict=True,
+                           reason="verify raises on this fault instead of failing a check")
+CRASHING = [
+    pytest.param("gain_h.rf-open", _open("gain_h.rf"), "fc", marks=_CRASH, id="gain_h.rf-open"),
+    pytest.param("filter.c-open", _open("filter.c"), "fc", marks=_CRASH, id="filter.c-open"),
+]
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory, ngspice):
+    """The reference design, built once for every mutant of this module."""
+    out = tmp_path_factory.mktemp("faults") / "build"
+    build(Design(alpha=7700.0, fc_hz=10.0), out)
+    return out
+
+
+def _verify_mutant(built, tmp_path, name, mutate):
+    dst = tmp_path / "mutant"
+    shutil.copytree(built, dst)
+    if mutate is not None:
+        ckt = read_build(dst).circuit
+        (dst / CHANNEL_FILE).write_text(subckt_text(mutate(ckt), header=[f"* mutated: {name}"]),
+                                        encoding="utf-8")
+    return verify(dst)
+
+
+def test_unchanged_folder_passes(built, tmp_path):
+    res = _verify_mutant(built, tmp_path, "unchanged", None)
+    assert res.passed, [c.id for c in res.failed]
+
+
+def test_decoupling_capacitor_x10_passes(built, tmp_path):
+    """A supply decoupling capacitor is not in the signal path: ×10 changes
+    no figure verify proves (its netlist difference is an INFO row)."""
+    res = _verify_mutant(built, tmp_path, "dec.U9.vcc x10", _scaled("dec.U9.vcc", 10))
+    assert res.passed, [c.id for c in res.failed]
+    assert any(c.id.startswith("netlist.diff.") for c in res.checks)
+
+
+@pytest.mark.parametrize("name,mutate,figure",
+                         [pytest.param(*m, id=m[0]) for m in MUTANTS] + CRASHING)
+def test_signal_path_fault_fails(built, tmp_path, name, mutate, figure):
+    res = _verify_mutant(built, tmp_path, name, mutate)
+    fails = [c for c in res.failed if c.status == "FAIL"]
+    assert not res.passed and fails, f"{name} escaped verify: every check passed"
+    assert all(c.id and c.name for c in fails)
+    if figure is not None:
+        ids = [c.id for c in fails]
+        assert any(figure in i for i in ids), f"{name}: no FAIL check on {figure}: {ids}"
