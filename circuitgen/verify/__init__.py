@@ -72,7 +72,8 @@ def verify(build_dir, progress=None, decks=None):
     say(f"verify: {Path(build_dir) / 'channel.cir'} read back ({len(board.circuit.components)} "
         f"components, {len(board.differences)} differ from the design)")
     from ..sim.simulate import start
-    pending = start(board, decks_dir=decks, progress=say)
+    # one deck at a time: the other core imports python-control meanwhile
+    pending = start(board, decks_dir=decks, progress=say, jobs=1)
     groups()                            # the heavy imports, while ngspice runs
     sim = pending.result()
     say(f"      simulated in {sim.timing['simulate_s']:.1f} s ({sim.timing['runs']} decks, "
