@@ -93,9 +93,19 @@ class LoopMetrics:
 
 
 class _Mag:
-    """|G(j2πf)| / |G(0)| of a SISO rational function, evaluated fast."""
+    """|G(j2πf)| / |G(0)| of a SISO rational function, evaluated fast; or of
+    measured (simulated) data, a ``control.FrequencyResponseData``, whose
+    magnitude is interpolated on log-log axes and whose lowest frequency
+    stands for DC. One definition of peak and bandwidth serves both."""
 
     def __init__(self, sys):
+        if isinstance(sys, control.FrequencyResponseData):
+            h = np.abs(np.asarray(sys.complex).reshape(-1))
+            self.lf = np.log(np.asarray(sys.omega) / (2 * math.pi))
+            self.lmag = np.log(np.maximum(h, 1e-300))
+            self.dc = float(h[0])
+            self.num = self.den = None
+            return
         sys = control.tf(sys)
         if sys.ninputs != 1 or sys.noutputs != 1:
             raise ValueError("a SISO transfer function is needed")
@@ -113,6 +123,9 @@ class _Mag:
         return np.polyval(self.num, s) / np.polyval(self.den, s)
 
     def __call__(self, f_hz):
+        if self.num is None:
+            lf = np.log(np.asarray(f_hz, dtype=float))
+            return np.exp(np.interp(lf, self.lf, self.lmag)) / self.dc
         return np.abs(self._eval(f_hz)) / self.dc
 
 

@@ -47,31 +47,23 @@ def dominant_fit(f, h_sim, cl_tf):
     return float(sol.x[1]), float(sol.x[0]), float(z0), float(wn0)
 
 
-def response_metrics(f, h_ol, h_cl):
-    """Open-loop resonance (peak of DRIVE→d), damping (dB), −3 dB bandwidth.
+def response_metrics(ol, cl, f_lo_hz, f_hi_hz):
+    """Open-loop resonance (peak of DRIVE→d), damping (dB), −3 dB bandwidth
+    of an open-loop and a closed-loop response, each a python-control
+    system or FrequencyResponseData (ngspice), by the definitions of
+    :mod:`circuitgen.metrics` over [f_lo_hz, f_hi_hz].
 
     "Damped by 33 dB" (§6) is read as the open-loop peak over the closed-
     loop peak, both relative to DC (docs/plant-fit.md); the level at the
     resonance frequency is kept too."""
-    ol = np.abs(h_ol) / np.abs(h_ol[0])
-    cl = np.abs(h_cl) / np.abs(h_cl[0])
-    i = min(max(int(np.argmax(ol)), 1), len(f) - 2)
-    lf = np.log(f)
-    cpk = np.polyfit(lf[i - 1:i + 2], ideal.db(ol[i - 1:i + 2]), 2)
-    fpk = math.exp(-cpk[1] / (2 * cpk[0])) if cpk[0] < 0 else float(f[i])
-    ol_pk = float(np.polyval(cpk, math.log(fpk))) if cpk[0] < 0 else float(ideal.db(ol[i]))
-    cl_at = float(ideal.db(np.interp(math.log(fpk), lf, cl)))
-    below = np.where(cl < 1 / math.sqrt(2))[0]
-    if len(below) == 0 or below[0] == 0:
-        bw = float("nan")
-    else:
-        k = int(below[0])
-        bw = math.exp(np.interp(-3.0103, [ideal.db(cl[k]), ideal.db(cl[k - 1])],
-                                [lf[k], lf[k - 1]]))
+    from ..metrics import bandwidth_hz, frequency_magnitude, peak_response
+    fpk, ol_pk = peak_response(ol, f_lo_hz, f_hi_hz)
+    _, cl_pk = peak_response(cl, f_lo_hz, f_hi_hz)
+    cl_at = 20 * math.log10(frequency_magnitude(cl, fpk)[0])
     return {"resonance_hz": fpk, "open_loop_peak_db": ol_pk, "closed_loop_at_resonance_db": cl_at,
-            "closed_loop_peak_db": float(ideal.db(cl).max()),
-            "damping_db": ol_pk - float(ideal.db(cl).max()),
-            "damping_at_resonance_db": ol_pk - cl_at, "bandwidth_hz": bw}
+            "closed_loop_peak_db": cl_pk, "damping_db": ol_pk - cl_pk,
+            "damping_at_resonance_db": ol_pk - cl_at,
+            "bandwidth_hz": bandwidth_hz(cl, f_lo_hz=f_lo_hz, f_hi_hz=f_hi_hz)}
 
 
 def _headroom(board, trace):
@@ -97,9 +89,14 @@ def loop_checks(board, sim, res):
     a_b, est = as_built(board)
     gcl, _ = ideal.closed_loop(d, a_b, **est)
     gol = ideal.plant_displacement(d)
-    i_cl, i_ol = ideal.response(gcl, f), ideal.response(gol, f)
-    m_sim = response_metrics(f, h_ol, h_cl)
-    m_id = response_metrics(f, i_ol, i_cl)
+    i_cl = ideal.response(gcl, f)
+    band_hz = (float(f[0]), float(f[-1]))
+    m_sim = response_metrics(sim.responses["loop_open"], sim.responses["loop_closed"], *band_hz)
+    # python-control sampled where ngspice was: the same definitions on the
+    # same grid (both normalised at the sweep's lowest frequency)
+    w = 2 * np.pi * f
+    m_id = response_metrics(control.frd(ideal.response(gol, f), w), control.frd(i_cl, w),
+                            *band_hz)
     res.figures["closed_loop"] = {"ngspice": m_sim, "python_control": m_id}
     band = f <= 2e4
     add("loop.ref_to_d_mag_db", "closed loop", "REF→d: ngspice vs python-control |H|, 1 Hz–20 kHz",
