@@ -82,6 +82,8 @@ class Reference:
     datasheet: str
     sources: dict = field(default_factory=dict)
     pins: tuple = ("VIN", "OUT", "GND")
+    cout_min_f: float = 0.0        # output capacitance for stability, F
+    cout_max_f: float = float("inf")
 
 
 PARTS = {
@@ -143,6 +145,7 @@ PARTS = {
         name="REF5050", maker="Texas Instruments",
         kind="5.000 V precision series reference, 0.05 %",
         vout_v=5.0, dropout_v=0.2, en_v=0.72e-6, iout_a=0.010,
+        cout_min_f=1e-6, cout_max_f=50e-6,
         datasheet="TI SBOS410, REF50xx, Electrical Characteristics",
         sources={
             "vout_v": "output voltage 5.000 V, initial accuracy ±0.05 %",
@@ -150,6 +153,10 @@ PARTS = {
             "en_v": "derived: 0.1–10 Hz noise 3 µV p-p/V × 5 V = 15 µV p-p "
                     "(÷6.6 → 2.3 µV RMS over ≈10 Hz) taken as white",
             "iout_a": "output current, ±10 mA",
+            "cout_min_f": "Electrical Characteristics are specified with C_L = 1 µF; the "
+                          "application section (load capacitance) gives 1 µF to 50 µF for "
+                          "stability (upper bound to be checked against the current revision)",
+            "cout_max_f": "see cout_min_f",
         }),
 }
 

@@ -59,6 +59,24 @@ def netlist_checks(board, res):
             bal_lim + 1e-9, "%",
             why=f"the four matched resistors at their ±{gen.by_role('err.r1').tolerance * 100:g} % "
                 f"corners give up to {bal_lim:.3g} %; beyond it the loop holds POS at a scaled REF")
+    # the reference's output capacitor: its range is a datasheet rule for
+    # stability, which the macro-model (an ideal regulator) cannot show
+    from ..parts import PARTS
+    ref_u = board.circuit.by_role("exc.ref")
+    part = PARTS[ref_u.part]
+    caps = [c for c in board.circuit.components if c.kind == "C" and c.value is not None
+            and set(n.lower() for n in c.nodes) == {ref_u.nodes[1].lower(), "0"}]
+    c_out = sum(c.value for c in caps)
+    names = ", ".join(c.ref for c in caps) or "none"
+    why = (f"{part.name} is stable with {part.cout_min_f * 1e6:g}–{part.cout_max_f * 1e6:g} µF "
+           f"at its output ({part.datasheet}); a datasheet rule, which its macro-model (an "
+           "ideal regulator) cannot show")
+    res.add("netlist.reference_cap_min_f", "netlist",
+            f"{part.name} output capacitance ({names}), at least", c_out, part.cout_min_f, "F",
+            "min", why=why)
+    res.add("netlist.reference_cap_max_f", "netlist",
+            f"{part.name} output capacitance ({names}), at most", c_out, part.cout_max_f, "F",
+            why=why)
     refs = path_refs(gen)
     mm_lim = 100 * worst_case(lambda c: path_mismatch(d, c, alpha), gen, refs)
     res.figures["path_mismatch_limit_pct"] = mm_lim
