@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from circuitgen.bench import channel_bench
+from injection_bench import channel_bench
 from circuitgen.budget import budget, pos_noise_densities
 from circuitgen.models import KT4
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from circuitgen import ideal
-from circuitgen.bench import channel_bench
+from injection_bench import channel_bench
 from conftest import ac_plot, interp_log
 
 AC = ".ac dec 40 0.01 100k"
