@@ -216,8 +216,7 @@ def main(argv=None, stdout=None, stderr=None):
             from .build import build
             design = _design(args)
             if not args.no_verify:            # say so before anything is written
-                from .spice import find_executable, find_library
-                find_library()
+                from .sim.ngspice import find_executable
                 find_executable()
             syn, files = build(design, args.out)
             _report_build(syn, files, args.out.rstrip("/"), stdout)

@@ -3,7 +3,7 @@ import os
 import numpy as np
 import pytest
 
-from circuitgen.spice import Ngspice, have_ngspice
+from circuitgen.sim.ngspice import Ngspice, have_ngspice
 
 IN_CI = os.environ.get("CI", "").lower() == "true"
 

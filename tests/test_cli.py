@@ -193,7 +193,7 @@ def test_design_file_overrides(tmp_path):
 
 
 def test_missing_simulator_message(monkeypatch):
-    from circuitgen import spice
+    from circuitgen.sim import ngspice as spice
     from circuitgen.errors import SimulatorMissing
     monkeypatch.setenv("NGSPICE_LIBRARY_PATH", "/nonexistent/libngspice.so")
     monkeypatch.setattr(spice, "_CANDIDATES", ())
@@ -208,10 +208,9 @@ def test_missing_simulator_message(monkeypatch):
 
 
 def test_build_without_ngspice_says_how_to_install_and_writes_nothing(tmp_path, monkeypatch):
-    from circuitgen import spice
-    monkeypatch.setenv("NGSPICE_LIBRARY_PATH", "/nonexistent/libngspice.so")
-    monkeypatch.setattr(spice, "_CANDIDATES", ())
-    monkeypatch.setattr(spice.ctypes.util, "find_library", lambda name: None)
+    """verify runs the ngspice program; without it on PATH build says how to
+    install it before writing anything."""
+    monkeypatch.setenv("PATH", "/nonexistent")
     out = tmp_path / "b"
     code, _, err = run(["build", "--alpha", "7700", "--fc", "10", "--out", str(out), "--verify"])
     assert code == 3
@@ -428,7 +427,7 @@ def test_bare_circuitgen_prints_usage_and_the_subcommands():
 def test_board_cir_finds_its_operating_point_without_help(ngspice, tmp_path):
     """`ngspice -b board.cir` converges at once: no gmin or source stepping,
     no singular matrix, no error, and it prints the operating point."""
-    from circuitgen.spice import run_batch
+    from circuitgen.sim.ngspice import run_batch
     out = tmp_path / "b"
     assert run(["build", "--alpha", "7700", "--fc", "10", "--out", str(out)])[0] == 0
     code, text = run_batch(out / "board.cir")
@@ -506,7 +505,8 @@ def test_build_exit_status_of_verify_and_report(tmp_path, monkeypatch, verify_st
     """build = netlists, verify, report: a failed check (1) outranks a failed
     report section (4), which outranks success. verify and report stand in
     here by their exit statuses; their own tests run them."""
-    from circuitgen import cli, spice
+    from circuitgen import cli
+    from circuitgen.sim import ngspice as spice
     monkeypatch.setattr(spice, "find_library", lambda: "libngspice.so")
     monkeypatch.setattr(spice, "find_executable", lambda: "ngspice")
     monkeypatch.setattr(cli, "_verify", lambda out, so, se: cli.ExitStatus(verify_status))

@@ -15,7 +15,7 @@ import pytest
 
 from circuitgen.build import render
 from circuitgen.design import Design
-from circuitgen.spice import run_batch
+from circuitgen.sim.ngspice import run_batch
 
 GOLDEN = Path(__file__).resolve().parent.parent / "netlists"
 

@@ -207,7 +207,7 @@ def test_decks_run_alone_in_plain_ngspice(paper_verified, tmp_path):
     decks = sorted((moved / "decks").glob("*.cir"))
     from circuitgen.sim import Results
     from circuitgen.sim.rawfile import read_raw
-    from circuitgen.spice import run_batch
+    from circuitgen.sim.ngspice import run_batch
     res = Results.load(moved / "b" / "results.npz")
     assert [p.stem for p in decks] == sorted(res.decks)
     for raw in (moved / "decks").glob("*.raw"):

@@ -168,7 +168,7 @@ class Runner:
         self.runs = 0
 
     def _one(self, deck):
-        from ..spice import FATAL, find_executable
+        from .ngspice import FATAL, find_executable
         path = self.workdir / f"{deck.name}.cir"
         try:
             proc = subprocess.run([find_executable(), "-b", path.name], cwd=self.workdir,
