@@ -37,7 +37,7 @@ import control
 import numpy as np
 
 from . import __version__, ideal
-from .build import BOM_FILE, DESIGN_FILE
+from .build import BOM_FILE
 from .errors import BuildFolderError, ReportIncomplete
 from .output import write_atomic
 
@@ -334,7 +334,6 @@ def _root_locus(syn, alpha_opt):
 
 
 def _noise(res, board, vj):
-    d = board.design
     f, strain = res.spectra["strain"].f, res.spectra["strain"].density
     force = np.interp(np.log(f), np.log(res.spectra["force"].f), res.spectra["force"].density)
     fn, pos = res.spectra["position"].f, res.spectra["position"].density

@@ -148,10 +148,8 @@ def synthesize(d):
     # 4. path gains: A = g_L·SG, B = g_H·VF. g_L is referred to the strain
     #    signal at the designed amplifier gain; correct for the realized one.
     g_l_req, g_h_req = d.g_l, d.g_h
-    g_l_stage = _scaler(ckt, d, g_l_req * d.strain.amp_gain / amp_gain, "SG", "A",
-                        "gain_l", tr)
-    g_h = _scaler(ckt, d, g_h_req, "VF", "B", "gain_h", tr)
-    g_l = g_l_stage * amp_gain / d.strain.amp_gain
+    _scaler(ckt, d, g_l_req * d.strain.amp_gain / amp_gain, "SG", "A", "gain_l", tr)
+    _scaler(ckt, d, g_h_req, "VF", "B", "gain_h", tr)
 
     # 5. complementary filter: X = (A + sRC·B)/(1 + sRC), so F_L + F_H = 1
     #    for any R and C.

@@ -27,7 +27,6 @@ values read back) and not by any simulated figure.
 
 import argparse
 import json
-import shutil
 import sys
 import tempfile
 import time
@@ -37,61 +36,19 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from circuitgen.build import build                     # noqa: E402
-from circuitgen.circuit import Component                # noqa: E402
 from circuitgen.design import Design                    # noqa: E402
-from circuitgen.netlist import CHANNEL_FILE, subckt_text  # noqa: E402
-from circuitgen.parts import PARTS, InAmp, OpAmp        # noqa: E402
+from circuitgen.faults import KINDS, faults as signal_faults, write_mutant  # noqa: E402
 from circuitgen.readback import ReadbackError, read_build  # noqa: E402
 from circuitgen.verify import verify                    # noqa: E402
 
-SIGNAL_STAGES = ("force_buffer", "bridge", "bridge_amp", "scaling", "filter", "summing",
-                 "integrator")
 #: Parts in the signal stages that are decoupling-like (reported apart).
 DECOUPLING_LIKE = ("exc.cref",)
-OPEN = {"R": 1e12, "C": 1e-18}
-KINDS = ("x10", "div10", "open", "short", "swap")
-
-
-def is_amplifier(c):
-    return c.kind == "U" and isinstance(PARTS.get(c.part), (OpAmp, InAmp))
 
 
 def faults(circuit, kinds=KINDS):
     """[(name, category, function(circuit) -> mutated circuit)] for every fault."""
-    out = []
-    for c in circuit.components:
-        if c.stage not in SIGNAL_STAGES:
-            continue
-        cat = "decoupling-like" if c.role in DECOUPLING_LIKE else "signal"
-        tag = f"{c.ref} {c.role}"
-        if c.kind in "RC":
-            if "x10" in kinds:
-                out.append((f"{tag} x10", cat, lambda k, r=c.ref: k.with_values(
-                    {r: k[r].value * 10})))
-            if "div10" in kinds:
-                out.append((f"{tag} /10", cat, lambda k, r=c.ref: k.with_values(
-                    {r: k[r].value / 10})))
-            if "open" in kinds:
-                out.append((f"{tag} open", cat, lambda k, r=c.ref, v=OPEN[c.kind]:
-                            k.with_values({r: v})))
-            if "short" in kinds:
-                out.append((f"{tag} shorted", cat, lambda k, r=c.ref: shorted(k, r)))
-        elif is_amplifier(c) and "swap" in kinds:
-            out.append((f"{tag} inputs swapped", cat, lambda k, r=c.ref: swapped(k, r)))
-    return out
-
-
-def shorted(circuit, ref):
-    n = 1 + sum(1 for c in circuit.components if c.ref.startswith("RSHORT"))
-    a, b = circuit[ref].nodes[:2]
-    return circuit.added(Component(ref=f"RSHORT{n}", kind="R", nodes=(a, b), stage="extra",
-                                   role="extra", value=1e-3))
-
-
-def swapped(circuit, ref):
-    nodes = list(circuit[ref].nodes)
-    nodes[0], nodes[1] = nodes[1], nodes[0]
-    return circuit.replaced(ref, nodes=tuple(nodes))
+    return [(name, "decoupling-like" if c.role in DECOUPLING_LIKE else "signal", fn)
+            for name, c, fn in signal_faults(circuit, kinds)]
 
 
 def controls(circuit):
@@ -104,15 +61,7 @@ def controls(circuit):
 
 def run_mutant(built, name, mutate, workdir):
     """Copy ``built``, apply ``mutate`` to its read-back circuit, verify the copy."""
-    dst = Path(workdir) / "m"
-    if dst.exists():
-        shutil.rmtree(dst)
-    shutil.copytree(built, dst)
-    if mutate is not None:
-        ckt = read_build(dst).circuit
-        (dst / CHANNEL_FILE).write_text(subckt_text(mutate(ckt), header=[f"* mutated: {name}"]),
-                                        encoding="utf-8")
-    return verify(dst)
+    return verify(write_mutant(built, Path(workdir) / "m", name, mutate))
 
 
 def main():

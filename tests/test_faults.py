@@ -11,51 +11,30 @@ Circuit, changed through it (with_values / replaced / added) and written
 again with subckt_text.
 """
 
-import shutil
 
 import pytest
 
+from circuitgen import faults
 from circuitgen.build import build
-from circuitgen.circuit import Component
 from circuitgen.design import Design
-from circuitgen.netlist import CHANNEL_FILE, subckt_text
-from circuitgen.readback import read_build
 from circuitgen.verify import verify
 
 pytestmark = pytest.mark.ngspice
 
-OPEN = {"R": 1e12, "C": 1e-18}
-
-
 def _scaled(role, factor):
-    def mutate(ckt):
-        c = ckt.by_role(role)
-        return ckt.with_values({c.ref: c.value * factor})
-    return mutate
+    return lambda ckt: faults.scaled(ckt, ckt.by_role(role).ref, factor)
 
 
 def _open(role):
-    def mutate(ckt):
-        c = ckt.by_role(role)
-        return ckt.with_values({c.ref: OPEN[c.kind]})
-    return mutate
+    return lambda ckt: faults.opened(ckt, ckt.by_role(role).ref)
 
 
 def _shorted(role):
-    """The part kept, a 1 mΩ resistor added across its two nodes."""
-    def mutate(ckt):
-        a, b = ckt.by_role(role).nodes
-        return ckt.added(Component(ref="RSHORT1", kind="R", nodes=(a, b), stage="extra",
-                                   role="extra", value=1e-3))
-    return mutate
+    return lambda ckt: faults.shorted(ckt, ckt.by_role(role).ref)
 
 
 def _swapped(role):
-    """The amplifier's + and − inputs (its first two pins) exchanged."""
-    def mutate(ckt):
-        c = ckt.by_role(role)
-        return ckt.replaced(c.ref, nodes=(c.nodes[1], c.nodes[0]) + tuple(c.nodes[2:]))
-    return mutate
+    return lambda ckt: faults.swapped(ckt, ckt.by_role(role).ref)
 
 
 #: (id, mutation, a word the id of some FAIL check must contain, or None).
@@ -89,13 +68,7 @@ def built(tmp_path_factory, ngspice):
 
 
 def _verify_mutant(built, tmp_path, name, mutate):
-    dst = tmp_path / "mutant"
-    shutil.copytree(built, dst)
-    if mutate is not None:
-        ckt = read_build(dst).circuit
-        (dst / CHANNEL_FILE).write_text(subckt_text(mutate(ckt), header=[f"* mutated: {name}"]),
-                                        encoding="utf-8")
-    return verify(dst)
+    return verify(faults.write_mutant(built, tmp_path / "mutant", name, mutate))
 
 
 def test_unchanged_folder_passes(built, tmp_path):

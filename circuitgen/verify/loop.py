@@ -12,7 +12,7 @@ from scipy.optimize import least_squares
 from .. import ideal
 from ..parts import PARTS
 from ..sim.simulate import (FULL_PP_M, STEP_END, STEP_M, STEP_T0, TRI_HZ, TRI_PERIODS,
-                            TRI_PP_M, vector_name)
+                            TRI_PP_M)
 
 __all__ = ["loop_checks", "transient_checks", "response_metrics", "triangle_segments",
            "deviation", "tri_wave", "as_built"]

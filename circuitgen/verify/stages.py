@@ -4,7 +4,6 @@ paths' sensitivities to displacement."""
 
 import math
 
-import control
 import numpy as np
 
 from .. import ideal

@@ -1,0 +1,94 @@
+"""Single-part faults of a board, as variants of its read-back Circuit.
+
+The kinds of fault a verifier must catch (issue #8): a signal-path R or C
+×10, ÷10, open (R → 1 TΩ, C → 1 aF) or shorted (the part kept and a 1 mΩ
+resistor added across it), and the two inputs of an amplifier swapped. Each
+fault is a function Circuit → Circuit made with ``with_values``, ``added``
+or ``replaced``; :func:`write_mutant` puts one into a copy of a build
+folder. ``scripts/fault_campaign.py`` runs them all; tests/test_faults.py a
+sample.
+"""
+
+import shutil
+from pathlib import Path
+
+from .circuit import Component
+from .netlist import CHANNEL_FILE, subckt_text
+from .parts import PARTS, InAmp, OpAmp
+
+__all__ = ["SIGNAL_STAGES", "OPEN", "KINDS", "is_amplifier", "scaled", "opened", "shorted",
+           "swapped", "faults", "write_mutant"]
+
+#: The stages of the signal path (not the supply decoupling).
+SIGNAL_STAGES = ("force_buffer", "bridge", "bridge_amp", "scaling", "filter", "summing",
+                 "integrator")
+#: An open part's value.
+OPEN = {"R": 1e12, "C": 1e-18}
+KINDS = ("x10", "div10", "open", "short", "swap")
+
+
+def is_amplifier(c):
+    """An op-amp or in-amp of the part library (a reference is not one)."""
+    return c.kind == "U" and isinstance(PARTS.get(c.part), (OpAmp, InAmp))
+
+
+def scaled(circuit, ref, factor):
+    return circuit.with_values({ref: circuit[ref].value * factor})
+
+
+def opened(circuit, ref):
+    return circuit.with_values({ref: OPEN[circuit[ref].kind]})
+
+
+def shorted(circuit, ref):
+    """The part kept, a 1 mΩ resistor RSHORTn added across its two nodes."""
+    n = 1 + sum(1 for c in circuit.components if c.ref.startswith("RSHORT"))
+    a, b = circuit[ref].nodes[:2]
+    return circuit.added(Component(ref=f"RSHORT{n}", kind="R", nodes=(a, b), stage="extra",
+                                   role="extra", value=1e-3))
+
+
+def swapped(circuit, ref):
+    """The amplifier's + and − inputs (its first two pins) exchanged."""
+    nodes = list(circuit[ref].nodes)
+    nodes[0], nodes[1] = nodes[1], nodes[0]
+    return circuit.replaced(ref, nodes=tuple(nodes))
+
+
+def faults(circuit, kinds=KINDS):
+    """[(name, component, function(circuit) -> mutated circuit)] for every
+    single-part fault of the signal path."""
+    out = []
+    for c in circuit.components:
+        if c.stage not in SIGNAL_STAGES:
+            continue
+        tag = f"{c.ref} {c.role}"
+        if c.kind in "RC":
+            if "x10" in kinds:
+                out.append((f"{tag} x10", c, lambda k, r=c.ref: scaled(k, r, 10)))
+            if "div10" in kinds:
+                out.append((f"{tag} /10", c, lambda k, r=c.ref: scaled(k, r, 0.1)))
+            if "open" in kinds:
+                out.append((f"{tag} open", c, lambda k, r=c.ref: opened(k, r)))
+            if "short" in kinds:
+                out.append((f"{tag} shorted", c, lambda k, r=c.ref: shorted(k, r)))
+        elif is_amplifier(c) and "swap" in kinds:
+            out.append((f"{tag} inputs swapped", c, lambda k, r=c.ref: swapped(k, r)))
+    return out
+
+
+def write_mutant(built, dst, name, mutate):
+    """Copy the build folder ``built`` to ``dst`` and write its channel.cir
+    from ``mutate`` (Circuit → Circuit) of the circuit read back; ``mutate``
+    None leaves it as it is (written again through the Circuit)."""
+    from .readback import read_build
+    dst = Path(dst)
+    if dst.exists():
+        shutil.rmtree(dst)
+    shutil.copytree(built, dst)
+    ckt = read_build(dst).circuit
+    if mutate is not None:
+        ckt = mutate(ckt)
+    (dst / CHANNEL_FILE).write_text(subckt_text(ckt, header=[f"* mutated: {name}"]),
+                                    encoding="utf-8")
+    return dst
