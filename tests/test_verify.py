@@ -103,11 +103,16 @@ def test_paper_design_reproduces_paper_scale(paper_verified):
 
 
 def test_results_and_verify_json_carry_the_digest_of_the_netlists(paper_verified):
+    """The digest is SHA-256 over the names and bytes of design.json,
+    channel.cir and models.lib (docs/verification.md), computed here by hand."""
+    import hashlib
     *_, out, _, _ = paper_verified
-    from circuitgen.readback import digest_of
     from circuitgen.sim import Results
-    d = digest_of(out)
-    assert _rec(out)["digest"] == d and Results.load(out / "results.npz").digest == d
+    h = hashlib.sha256()
+    for name in ("design.json", "channel.cir", "models.lib"):
+        h.update(name.encode() + (out / name).read_bytes())
+    assert _rec(out)["digest"] == h.hexdigest()
+    assert Results.load(out / "results.npz").digest == h.hexdigest()
 
 
 def _copy(src, tmp_path):
