@@ -63,8 +63,9 @@ def main():
             mv, mn, mb = (statistics.median(x) for x in (v, n, b))
             print(f"α={alpha:g} fc={fc:g}".ljust(16) + f" {mv:>9.2f} {mn:>22.2f} "
                   f"{mv / mn:>6.2f} {len(files):>6} {mb:>22.2f}")
-    print(f"median of {args.repeat}; whole processes, wall clock; verify runs its decks two "
-          "at a time (2 cores), ngspice -b one after another")
+    print(f"median of {args.repeat}; whole processes, wall clock; verify runs its decks one at "
+          "a time while it imports python-control and scipy on the other core; the decks "
+          "column runs them one after another in ngspice -b")
 
 
 if __name__ == "__main__":
