@@ -240,13 +240,15 @@ def test_report_refuses_results_of_other_netlists(paper_verified, tmp_path):
 
 def test_design_file_stage_with_e24_spec_and_other_scale(tmp_path, ngspice):
     """Another stage from a design file (3 kHz resonance, f_c 5 Hz, E24/E6,
-    0.5 µm/V): checks scale with the design (the step check with the
-    position scale), and the [spec] keys set become PASS/FAIL rows: a
+    0.5 µm/V, 120 Ω gauges): checks scale with the design (the step check
+    with the position scale; the strain noise against this bridge's part
+    figures, not the paper's 350 Ω measurement), and the [spec] keys set
+    become PASS/FAIL rows: a
     bandwidth of at least 1 kHz holds, a 0.3 nm tracking error does not (this
     stage deviates by ≈0.8 nm p-p on the 130 Hz triangle)."""
     cfg = tmp_path / "stage.toml"
     cfg.write_text("fc_hz = 5.0\n[plant]\nresonance_hz = 3000.0\nzero_hz = 1500.0\n"
-                   "dc_gain_m_per_v = 5e-07\n"
+                   "dc_gain_m_per_v = 5e-07\n[strain]\ngauge_ohm = 120.0\n"
                    "[board]\nresistor_series = 'E24'\ncapacitor_series = 'E6'\n"
                    "[spec]\nbandwidth_hz = 1000.0\ntracking_pp_m = 0.3e-9\n")
     out = tmp_path / "b"
@@ -257,7 +259,9 @@ def test_design_file_stage_with_e24_spec_and_other_scale(tmp_path, ngspice):
     assert code == 1 and failed == ["spec.tracking_pp_m"], failed
     st = _status(rec)
     assert st["spec.bandwidth_hz"] == "PASS" and st["spec.damping_db"] == "INFO"
-    assert st["loop.step_error_pct"] == "PASS"
+    assert st["loop.step_error_pct"] == "PASS" and st["noise.strain_white_error_pct"] == "PASS"
+    # the dummies are the gauges' 120 Ω (read back from channel.cir)
+    assert "R2 SGEXC SGP 120\n" in (out / "channel.cir").read_text()
     cl = rec["figures"]["closed_loop"]["ngspice"]
     assert abs(cl["resonance_hz"] / 3000 - 1) < 0.02       # the stage's own resonance
 
