@@ -147,15 +147,6 @@ def build_decks(board):
     return decks, {"vout": vout, "variants": variants}
 
 
-def _plots(plots):
-    """{kind: [vectors of each plot of that kind, in order]}."""
-    out = {}
-    for name, vec in plots:
-        kind = name.rstrip("0123456789")
-        out.setdefault(kind, []).append(vec)
-    return out
-
-
 class Runner:
     """Runs decks as ``ngspice -b`` processes in a folder, ``jobs`` at a
     time, and reads the raw files they write: the simulated decks are the
