@@ -61,6 +61,11 @@ def stage_checks(board, sim, res):
     add("stages.alpha", "AC stages", "integrator α, |DRIVE/(REF−POS)|·ω over 1 Hz–1 kHz",
         alpha_meas, r["alpha"]["requested"], "1/s", "info", r["alpha"]["requested"],
         "measured in ngspice, against the requested α")
+    add("stages.alpha_vs_request_pct", "AC stages", "integrator α: ngspice vs the request",
+        abs(alpha_meas / r["alpha"]["requested"] - 1) * 100, lim + 0.5, "%",
+        reference=r["alpha"]["requested"],
+        why=f"E-series realization ≤ {lim:g} % + 0.5 % for the op-amps' finite gain: the "
+            "simulated board, not only its values, must give the α asked for")
     add("stages.alpha_error_pct", "AC stages", "integrator α: ngspice vs its R and C",
         abs(alpha_meas / a - 1) * 100, 0.5, "%", reference=a,
         why=f"α of the values read back = {a:.6g} 1/s; only the op-amps' finite gain may differ")
