@@ -144,8 +144,10 @@ def _verify(out, stdout, stderr, decks=None):
         print(f"verify: decks written to {decks}/ (ngspice -b NAME.cir there)", file=stdout)
     failed = [c for c in res.checks if not c.passed]
     if failed:
-        print("FAILED: " + "; ".join(f"{c.id} ({c.name}: {c.value:.4g} {c.unit}, limit "
-                                     f"{c.limit:.4g})" for c in failed), file=stdout)
+        print("FAILED: " + "; ".join(
+            f"{c.id} ({c.why})" if c.id.endswith(".evaluation") else
+            f"{c.id} ({c.name}: {c.value:.4g} {c.unit}, limit {c.limit:.4g})" for c in failed),
+            file=stdout)
     return ExitStatus.OK if res.passed else ExitStatus.CHECK_FAILED
 
 

@@ -24,7 +24,7 @@ from .benches import UM, channel_deck, corners_deck, loop_deck
 from .results import Results, Spectrum, Trace
 
 __all__ = ["simulate", "start", "Pending", "build_decks", "TRI_HZ", "TRI_PERIODS", "TRI_PP_M", "FULL_PP_M",
-           "STEP_M", "tri_source", "ac_start_hz", "Runner", "device_ref"]
+           "STEP_M", "STEP_T0", "step_end_s", "tri_source", "ac_start_hz", "Runner", "device_ref"]
 
 TRI_HZ = 130.0                          # Fig. 15: 130 Hz triangle
 #: periods simulated: the open loop rings for 1/(ζ ω_p) ≈ 8 ms, so four; the
@@ -34,7 +34,14 @@ TRI_PERIODS = {"triangle_open": 4, "triangle_closed": 2, "triangle_full": 1.5}
 TRI_PP_M = 600e-9                       # Fig. 15: 600 nm p-p
 FULL_PP_M = 10e-6                       # §2: the 10 µm range
 STEP_M = 100e-9                         # small-signal step
-STEP_T0, STEP_END = 1e-3, 20e-3         # step at 1 ms, run to 20 ms
+STEP_T0, STEP_RUN = 1e-3, 19e-3         # step at 1 ms, then at least 19 ms
+
+
+def step_end_s(alpha):
+    """End of the step run: at least 19 ms after the step, and 8 time
+    constants 1/α of the loop's slowest pole (≈ −α with unity-sensitivity
+    paths), so a slow loop is seen settled (e^−8 ≈ 0.03 %)."""
+    return STEP_T0 + max(STEP_RUN, 8.0 / alpha)
 
 
 def ac_start_hz(fc_hz):
@@ -129,7 +136,7 @@ def build_decks(board):
     step_v = STEP_M / pscale
     decks.append(loop_deck(
         "step", f"closed loop: {STEP_M * 1e9:g} nm step at {STEP_T0 * 1e3:g} ms", folder, d,
-        ports, [f".tran 5u {STEP_END:g} 0 5u uic"],
+        ports, [f".tran 5u {step_end_s(board.realized['alpha']['realized']):.6g} 0 5u uic"],
         ref=f"PULSE(0 {step_v:.9g} {STEP_T0:g} 1u 1u 1 2)",
         saves=["v(pd)", "v(ref)"] + amp_v))
     per = 1 / TRI_HZ

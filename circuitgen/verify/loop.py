@@ -11,8 +11,7 @@ from scipy.optimize import least_squares
 
 from .. import ideal
 from ..parts import PARTS
-from ..sim.simulate import (FULL_PP_M, STEP_END, STEP_M, STEP_T0, TRI_HZ, TRI_PERIODS,
-                            TRI_PP_M)
+from ..sim.simulate import FULL_PP_M, STEP_M, STEP_T0, TRI_HZ, TRI_PERIODS, TRI_PP_M
 
 __all__ = ["loop_checks", "transient_checks", "response_metrics", "triangle_segments",
            "deviation", "tri_wave", "as_built"]
@@ -153,11 +152,22 @@ def loop_checks(board, sim, res):
             "arms, stage values); limit 10 % of the range")
     # step: settles, stays, every output inside its swing
     t, x = st.t, st["d"]
-    late = t > STEP_END - 5e-3
-    settle = float(np.max(np.abs(x[late] - STEP_M)) / STEP_M * 100)
+    # python-control's step of the model as built, on a uniform grid (the
+    # step is a ramp of 1 µs, exact for linear-between-samples input)
+    n = 4000
+    dt = (t[-1] - STEP_T0) / n
+    tu = STEP_T0 + dt * np.arange(-1, n + 1)
+    y = control.forced_response(gcl, tu - tu[0], np.where(tu > STEP_T0,
+                                                          STEP_M / d.plant.dc_gain_m_per_v,
+                                                          0.0)).outputs
+    late = tu > tu[-1] - 5e-3
+    x_late = np.interp(tu[late], t, x)
+    settle = float(np.max(np.abs(x_late - y[late])) / STEP_M * 100)
+    res.figures["step_python_control_final_m"] = float(y[-1])
     add("loop.step_error_pct", "closed loop",
-        f"step {STEP_M * 1e9:g} nm: error over the last 5 ms (ngspice .tran)", settle, 2.0, "%",
-        why="a stable loop settles at the step; an unstable one grows (AC cannot show it)")
+        f"step {STEP_M * 1e9:g} nm: ngspice vs python-control over the last 5 ms", settle, 2.0,
+        "%", why="a stable loop follows its model to the end of the run; an unstable one grows "
+                 "away from it (AC cannot show it); the run lasts 8/α at least")
     err = np.abs(x - STEP_M) > 0.02 * STEP_M
     after = t >= STEP_T0
     idx = np.where(err & after)[0]

@@ -52,6 +52,11 @@ def stage_checks(board, sim, res):
     # integrator
     f, h = sim.response("integrator")
     a = r["alpha"]["realized"]
+    # compared where its gain is above −60 dB: below that the op-amp's
+    # output feeds through the capacitor, which no loop sees
+    f_top = min(float(f[-1]), a / (2 * np.pi * 1e-3))
+    keep = f <= f_top
+    f, h = f[keep], h[keep]
     hi = a / (1j * 2 * np.pi * f)
     e_db = np.abs(ideal.db(h / hi))
     e_ph = np.abs(np.angle(h / hi, deg=True))
@@ -72,16 +77,16 @@ def stage_checks(board, sim, res):
     op = PARTS[ckt.by_role("int.amp").part]
     f0 = float(f[0])
     leak = a / (10 ** (op.aol_db / 20) * 2 * np.pi * f0)
-    ph_lim = math.degrees(math.atan(leak) + 3 * 1e5 / op.gbw_hz) + 1.0
+    ph_lim = math.degrees(math.atan(leak) + 3 * f_top / op.gbw_hz) + 1.0
     db_lim = 20 * math.log10(math.sqrt(1 + leak ** 2)) + 0.1
-    add("stages.integrator_mag_db", "AC stages", "integrator |H| vs α/s over the sweep",
-        float(e_db.max()), db_lim, "dB",
-        why=f"the A_ol leak (α/A_ol) at {f0:g} Hz, + 0.1 dB")
-    add("stages.integrator_phase_deg", "AC stages", "integrator phase vs α/s over the sweep",
-        float(e_ph.max()), ph_lim, "°",
+    add("stages.integrator_mag_db", "AC stages",
+        f"integrator |H| vs α/s, {f0:g} Hz–{f_top:.3g} Hz", float(e_db.max()), db_lim, "dB",
+        why=f"the A_ol leak (α/A_ol) at {f0:g} Hz, + 0.1 dB; up to where |α/s| = −60 dB")
+    add("stages.integrator_phase_deg", "AC stages",
+        f"integrator phase vs α/s, {f0:g} Hz–{f_top:.3g} Hz", float(e_ph.max()), ph_lim, "°",
         why=f"A_ol leak at {f0:g} Hz ({math.degrees(math.atan(leak)):.2g}°) and 3·f/GBW at "
-            f"100 kHz ({math.degrees(3e5 / op.gbw_hz):.2g}°: integrator and difference "
-            "amplifier), + 1°")
+            f"{f_top:.3g} Hz ({math.degrees(3 * f_top / op.gbw_hz):.2g}°: integrator and "
+            "difference amplifier), + 1°")
     # excitation and bridge
     ports = ckt.ports
     exc_node = vector_name("SGEXC", ports)
