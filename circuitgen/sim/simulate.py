@@ -35,13 +35,17 @@ TRI_PP_M = 600e-9                       # Fig. 15: 600 nm p-p
 FULL_PP_M = 10e-6                       # §2: the 10 µm range
 STEP_M = 100e-9                         # small-signal step
 STEP_T0, STEP_RUN = 1e-3, 19e-3         # step at 1 ms, then at least 19 ms
+STEP_RUN_MAX = 0.5                      # and at most 0.5 s (α ≥ 16 1/s settles in it)
+DECK_TIMEOUT_S = 120.0                  # a deck of a sane board runs in seconds
 
 
 def step_end_s(alpha):
     """End of the step run: at least 19 ms after the step, and 8 time
     constants 1/α of the loop's slowest pole (≈ −α with unity-sensitivity
-    paths), so a slow loop is seen settled (e^−8 ≈ 0.03 %)."""
-    return STEP_T0 + max(STEP_RUN, 8.0 / alpha)
+    paths), so a slow loop is seen settled (e^−8 ≈ 0.03 %); at most 0.5 s,
+    whatever a broken netlist's α is."""
+    run = 8.0 / alpha if alpha > 0 else STEP_RUN_MAX
+    return STEP_T0 + min(STEP_RUN_MAX, max(STEP_RUN, run))
 
 
 def ac_start_hz(fc_hz):
@@ -170,9 +174,10 @@ class Runner:
         path = self.workdir / f"{deck.name}.cir"
         try:
             proc = subprocess.run([find_executable(), "-b", path.name], cwd=self.workdir,
-                                  capture_output=True, text=True, timeout=600)
+                                  capture_output=True, text=True, timeout=DECK_TIMEOUT_S)
         except subprocess.TimeoutExpired:
-            raise SimulationError(f"ngspice: deck {deck.name} ran over 600 s") from None
+            raise SimulationError(f"ngspice: deck {deck.name} ran over {DECK_TIMEOUT_S:g} s "
+                                  f"({path})") from None
         log = (proc.stdout + proc.stderr).splitlines()
         bad = [ln.strip() for ln in log if FATAL.search(ln)]
         missing = [r for r in deck.raw_files() if not (self.workdir / r).exists()]
