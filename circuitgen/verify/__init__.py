@@ -51,10 +51,15 @@ def __getattr__(name):
 
 def check_results(board, sim):
     """Every check on simulation results ``sim`` of ``board``."""
+    import warnings
     res = VerifyResult(digest=board.digest)
     for name, fn in groups():
         try:
-            fn(board, sim, res)
+            # a broken board's figures overflow or come out empty: they are
+            # NaN or inf and fail their checks; numpy's warnings say nothing more
+            with warnings.catch_warnings(), np.errstate(all="ignore"):
+                warnings.simplefilter("ignore", RuntimeWarning)
+                fn(board, sim, res)
         except (ArithmeticError, ValueError, IndexError, KeyError, np.linalg.LinAlgError) as exc:
             # a board so broken that a figure cannot be computed fails, by name
             gid = name.split()[0].lower()
