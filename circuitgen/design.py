@@ -29,12 +29,15 @@ __all__ = ["Plant", "ForceSensor", "StrainBridge", "Board", "Tolerances",
 
 @dataclass(frozen=True)
 class Plant:
-    """Single-mode stage model driven from the HV amplifier's input (DRIVE)."""
+    """Single-mode stage model driven from the HV amplifier's input (DRIVE).
 
-    resonance_hz: float = 2424.0            # §2, §6 fit: docs/plant-fit.md
-    zero_hz: float = 1229.0                 # Eq. 21 ω_z < ω_p; fit: docs/plant-fit.md
-    damping_ratio: float = 0.008394         # §1 "order of 0.01"; fit: docs/plant-fit.md
-    dc_gain_m_per_v: float = 1.0e-6         # §2: 10 µm over 200 V × PDL200 gain 20
+    The defaults are the fit of docs/plant-fit.md (scripts/fit_plant.py).
+    """
+
+    resonance_hz: float = 2620.0            # §2, Figs. 12, 13, 15 fit: docs/plant-fit.md
+    zero_hz: float = 1427.0                 # Eq. 21 ω_z < ω_p; fit: docs/plant-fit.md
+    damping_ratio: float = 0.009603         # §1 "order of 0.01"; fit: docs/plant-fit.md
+    dc_gain_m_per_v: float = 0.72e-6        # Fig. 16: 5.4 µm at 150 V p-p, gain 20
     hv_gain: float = 20.0                   # §2: PiezoDrive PDL200, gain 20 V/V
     hv_bandwidth_hz: float = 22e3           # §2: ≈22 kHz into 330 nF
     actuator_capacitance_f: float = 330e-9  # §2: Noliac SCMAP07
@@ -155,10 +158,15 @@ class Design:
 #: Where each default comes from, for the docs and design.json.
 SOURCES = {
     "fc_hz": "§5: f_c = 10 Hz, force-sensor phase error < 0.5° there",
-    "plant.resonance_hz": "§2 (2.4 kHz resonance), fitted with §6/Fig. 12–13 at α = 7700, fc = 10 Hz: docs/plant-fit.md",
-    "plant.zero_hz": "Eq. 21 (ω_z = √(k_l/M) < ω_p), fitted: docs/plant-fit.md",
-    "plant.damping_ratio": "§1 (order of 0.01), fitted to the 33 dB damping of §6: docs/plant-fit.md",
-    "plant.dc_gain_m_per_v": "§2: 10 µm range over 200 V, PDL200 gain 20 → 1 µm per volt at DRIVE (assumed; Fig. 3 is not in the text)",
+    "plant.resonance_hz": "§2 (2.4 kHz resonance), fitted to Figs. 12, 13 and 15 at once at "
+                          "α = 7700, fc = 10 Hz: docs/plant-fit.md (misses the 2.4 kHz by +9 %)",
+    "plant.zero_hz": "Eq. 21 (ω_z = √(k_l/M) < ω_p), fitted to Figs. 12, 13, 15: "
+                     "docs/plant-fit.md",
+    "plant.damping_ratio": "§1 (order of 0.01), fitted to Figs. 12, 13, 15 (the 33 dB of §6): "
+                           "docs/plant-fit.md",
+    "plant.dc_gain_m_per_v": "Fig. 16: 460 nm = 8.5 % → 5.4 µm at 150 V p-p, PDL200 gain 20 → "
+                             "0.72 µm per volt at DRIVE (Fig. 17 gives 0.59 µm/V: "
+                             "docs/plant-fit.md)",
     "plant.hv_gain": "§2: PiezoDrive PDL200, gain 20 V/V",
     "plant.hv_bandwidth_hz": "§2: ≈22 kHz bandwidth into the 330 nF actuator",
     "plant.actuator_capacitance_f": "§2: Noliac SCMAP07, 330 nF",

@@ -571,10 +571,16 @@ def _html(build_dir, syn, vj, rec, pngs, opt, failed):
         "<h2 id=\"sec-summary\">Paper against this design</h2>",
         _comparison_html(vj),
         "<p class=\"note\">This design's figures are those of <code>verify.json</code> "
-        f"(printed to {_FMT_DIGITS} significant digits). The plant is a single-mode model fitted "
-        "to the paper (docs/plant-fit.md): no single mode matches all four reported loop figures "
-        "at once, and the linear model has no hysteresis, so the open-loop triangle shows only "
-        "the resonance's ringing. The optimum α of this plant's root locus is "
+        f"(printed to {_FMT_DIGITS} significant digits). The default plant is a single mode fitted "
+        "to Figs. 12, 13, 15 and 16 at once (docs/plant-fit.md), and the departures over 10 % "
+        "follow from it: resonance and bandwidth come out high (+9 %, +16 % for the default) "
+        "because at α = 7700 1/s a single mode is damped enough for Fig. 15's triangle only "
+        "when the whole mode moves up; the damping ratio stays below 0.557 and the closed-loop "
+        "triangle above 6.7 nm (the corners ring at that damping ratio); the open-loop "
+        "triangle lies below the paper's because the linear model has no hysteresis (only the "
+        "resonance's ringing); the noise lies below Eq. 29 because the strain path is quieter "
+        "and Eq. 29 takes π, not π/2, as the noise-bandwidth factor (docs/verification.md). "
+        "The optimum α of this plant's root locus is "
         f"{opt[0]:.4g} 1/s (ζ_min = {opt[1]:.3f}).</p>",
         "<h2 id=\"sec-design\">Realized values</h2>", _design_html(syn, rec),
         "<h2 id=\"sec-stages\">Stages: ngspice against the ideal transfer functions</h2>",

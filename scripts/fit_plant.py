@@ -1,40 +1,36 @@
 #!/usr/bin/env python3
-"""Fit the single-mode plant to the paper's four closed-loop figures.
+"""Fit the single-mode plant to all the paper's figures at once.
 
 Fleming & Leang (2010) report, for α = 7700 1/s and f_c = 10 Hz:
 
-=====================================  =========  =======================
-figure                                 value      source
-=====================================  =========  =======================
-open-loop resonance                    2.4 kHz    §2, abstract, §6
-resonance damped by                    33 dB      abstract, §6, Fig. 12
-closed-loop bandwidth (REF → d)        1.8 kHz    abstract, §6, Fig. 12
-closed-loop damping ratio (root locus) 0.557      Fig. 13
-=====================================  =========  =======================
+==============================================  =========  ============
+figure                                          value      source
+==============================================  =========  ============
+open-loop resonance                             2.4 kHz    §2, §6
+resonance damped by                             33 dB      §6, Fig. 12
+closed-loop bandwidth (REF → d)                 1.8 kHz    §6, Fig. 12
+closed-loop damping ratio (root locus)          0.557      Fig. 13
+130 Hz triangle, closed loop: p-p / RMS          6.7/1.9 nm Fig. 15
+130 Hz triangle, open loop: p-p / RMS            45/10 nm   Fig. 15
+DC gain DRIVE → d                               0.72 µm/V  Fig. 16
+==============================================  =========  ============
 
-Free parameters: ``plant.resonance_hz`` (ω_p), ``plant.zero_hz`` (ω_z) and
-``plant.damping_ratio`` (ζ); the HV amplifier pole (22 kHz) and the DC
-gain (1 µm/V) stay as in the design.  The figures are computed by
-:mod:`circuitgen.metrics`:
+Free parameters: ``plant.resonance_hz``, ``plant.zero_hz`` and
+``plant.damping_ratio`` (ζ); ``--kappa`` adds a loop-gain scale κ
+(α_eff = κ · 7700 1/s). The HV pole (22 kHz) is kept. The DC gain enters no
+normalised figure: it is set from Fig. 16 and Fig. 17's value is reported.
 
-* "resonance" is the peak frequency of the open-loop |DRIVE → d| (the
-  natural reading of "resonance frequency 2.4 kHz": ω_p ≈ 2π·2.4 kHz);
-* "33 dB" is, by default, the open-loop peak height minus the closed-loop
-  peak height, both relative to DC (``--reading at`` uses the closed-loop
-  magnitude at the open-loop resonance frequency instead);
-* the bandwidth is the half-power frequency of REF → d;
-* the damping ratio is the smallest of the closed-loop poles.
-
-Least squares on the errors normalised by σ = (50 Hz, 0.5 dB, 50 Hz, 0.05):
-half a unit of the last quoted digit for the three figures measured on the
-stage (Fig. 12), and 0.05 for the damping ratio, which is a property of the
-authors' identified model (Fig. 13, not printed), not a measurement; see
-docs/plant-fit.md for the reasons.
+The cost is ½ Σ r², with r = (model − paper)/σ for the four loop figures
+(σ = 50 Hz, 0.5 dB, 50 Hz, 0.05) and, for the four triangle figures, a
+one-sided r = max(0, model − paper)/σ with σ = 10 % of the paper's figure:
+the paper's triangles include hysteresis and sensor noise, which a linear
+model does not have, so its deviation may lie below the measurement but
+should not lie above it. See docs/plant-fit.md.
 
 Run from the project root::
 
-    python scripts/fit_plant.py            # recommended fit, alternatives, trade-off
-    python scripts/fit_plant.py --quick    # recommended fit only
+    python scripts/fit_plant.py            # the fits and the residual tables (≈ 3 min)
+    python scripts/fit_plant.py --quick    # the recommended fit only
 """
 
 import argparse
@@ -43,143 +39,120 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+import control
 import numpy as np
-from scipy.optimize import brentq, least_squares, minimize_scalar
+from scipy.optimize import least_squares
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from circuitgen import ideal, metrics  # noqa: E402
 from circuitgen.design import Design  # noqa: E402
+from circuitgen.verify.loop import deviation, tri_wave  # noqa: E402
 
 ALPHA = 7700.0          # 1/s, Fig. 13
 FC_HZ = 10.0            # Hz, §5
-NAMES = ("resonance", "damping", "bandwidth", "damping ratio")
-UNITS = ("Hz", "dB", "Hz", "")
-TARGET = np.array([2400.0, 33.0, 1800.0, 0.557])
-#: recommended normalisation of the errors (see the module docstring)
-SIGMA = np.array([50.0, 0.5, 50.0, 0.05])
-EXACT = 1e-3            # σ factor that makes a figure an (almost) exact constraint
+TRI_HZ, TRI_AMP_M = 130.0, 300e-9      # Fig. 15: 130 Hz, 600 nm p-p
+#: (name, unit, paper, σ, one-sided)
+FIGURES = (
+    ("resonance", "Hz", 2400.0, 50.0, False),
+    ("damping (peak)", "dB", 33.0, 0.5, False),
+    ("bandwidth", "Hz", 1800.0, 50.0, False),
+    ("damping ratio", "", 0.557, 0.05, False),
+    ("triangle CL p-p", "nm", 6.7, 0.67, True),
+    ("triangle CL RMS", "nm", 1.9, 0.19, True),
+    ("triangle OL p-p", "nm", 45.0, 4.5, True),
+    ("triangle OL RMS", "nm", 10.0, 1.0, True),
+)
+TARGET = np.array([f[2] for f in FIGURES])
+SIGMA = np.array([f[3] for f in FIGURES])
+ONE_SIDED = np.array([f[4] for f in FIGURES])
+#: DC gain DRIVE → d, m/V: Fig. 16 (5.4 µm at 150 V p-p, ×20 amplifier) and Fig. 17
+DC_FIG16, DC_FIG17 = 0.72e-6, 0.59e-6
 
 
-def design(fp_hz, fz_hz, zeta, base=None):
-    base = Design(alpha=ALPHA, fc_hz=FC_HZ) if base is None else base
-    return replace(base, plant=replace(base.plant, resonance_hz=fp_hz,
-                                       zero_hz=fz_hz, damping_ratio=zeta))
+def design(fp_hz, fz_hz, zeta, dc=DC_FIG16):
+    base = Design(alpha=ALPHA, fc_hz=FC_HZ)
+    return replace(base, plant=replace(base.plant, resonance_hz=fp_hz, zero_hz=fz_hz,
+                                       damping_ratio=zeta, dc_gain_m_per_v=dc))
+
+
+def triangles(d, alpha):
+    """Fig. 15 deviations (p-p, RMS, nm) of the closed and open loop, by
+    python-control on the ideal model, as verify computes them."""
+    per = 1 / TRI_HZ
+    out = []
+    for closed, n in ((True, 2), (False, 4)):
+        sysd = ideal.closed_loop(d, alpha)[0] if closed else ideal.plant_displacement(d)
+        lag = -float(np.angle(ideal.response(sysd, [TRI_HZ])[0])) / (2 * np.pi * TRI_HZ)
+        tt = np.linspace(0, n * per, 2000 * n + 1)
+        u = tri_wave(tt, TRI_AMP_M / d.plant.dc_gain_m_per_v, TRI_HZ)
+        y = np.asarray(control.forced_response(sysd, tt, u).outputs)
+        pp, rms = deviation(tt, y, per, lag)
+        out += [float(pp) * 1e9, float(rms) * 1e9]
+    return out
+
+
+def figures(d, alpha=ALPHA):
+    """The eight figures of a design at integrator gain ``alpha``."""
+    m = metrics.loop_metrics(d, alpha)
+    return np.array([m.resonance_hz, m.damping_peak_db, m.bandwidth_hz,
+                     m.min_damping_ratio] + triangles(d, alpha))
+
+
+def residuals(figs, sigma=SIGMA):
+    r = (figs - TARGET) / sigma
+    return np.where(ONE_SIDED, np.maximum(r, 0.0), r)
 
 
 def _params(x):
-    """x = (ln f_p, logit(f_z/f_p), ln ζ) → (f_p, f_z, ζ); keeps 0 < f_z < f_p."""
+    """x = (ln f_p, logit(f_z/f_p), ln ζ[, ln κ]) → (f_p, f_z, ζ[, κ])."""
     fp = math.exp(x[0])
-    return fp, fp / (1.0 + math.exp(-x[1])), math.exp(x[2])
+    return (fp, fp / (1.0 + math.exp(-x[1])), math.exp(x[2])) + tuple(np.exp(x[3:]))
 
 
-def _x(fp, fz, zeta):
+def _x(fp, fz, zeta, *kappa):
     r = fz / fp
-    return np.array([math.log(fp), math.log(r / (1 - r)), math.log(zeta)])
+    return np.array([math.log(fp), math.log(r / (1 - r)), math.log(zeta)]
+                    + [math.log(k) for k in kappa])
 
 
-def figures(d, reading="peak"):
-    """The four figures of a design at α = 7700: Hz, dB, Hz, 1."""
-    m = metrics.loop_metrics(d, ALPHA)
-    damp = m.damping_peak_db if reading == "peak" else m.damping_at_resonance_db
-    return np.array([m.resonance_hz, damp, m.bandwidth_hz, m.min_damping_ratio])
-
-
-def fit(sigma, reading="peak",
-        starts=((2400, 1200, 0.01), (3000, 1500, 0.03), (2500, 1250, 0.008))):
+def fit(sigma=SIGMA, kappa=False, starts=((2424, 1229, 0.0084), (2600, 1400, 0.012),
+                                          (3000, 1500, 0.02))):
     """Weighted least squares from a few starts; returns (params, figures, cost)."""
+    def fun(x):
+        p = _params(x)
+        a = ALPHA * (p[3] if kappa else 1.0)
+        return residuals(figures(design(*p[:3]), a), sigma)
     best = None
     for s in starts:
-        res = least_squares(lambda x: (figures(design(*_params(x)), reading) - TARGET) / sigma,
-                            _x(*s), diff_step=1e-3, xtol=1e-12, ftol=1e-12, gtol=1e-12)
+        x0 = _x(*s, *((0.75,) if kappa else ()))
+        res = least_squares(fun, x0, diff_step=1e-3, xtol=1e-10, ftol=1e-10, gtol=1e-10)
         if best is None or res.cost < best.cost:
             best = res
     p = _params(best.x)
-    return p, figures(design(*p), reading), best.cost
+    return p, fun(best.x) * 0 + figures(design(*p[:3]), ALPHA * (p[3] if kappa else 1.0)), \
+        best.cost
 
 
-def _fmt(v, unit):
-    if unit == "Hz":
-        return f"{v:8.1f} Hz"
-    if unit == "dB":
-        return f"{v:8.2f} dB"
-    return f"{v:11.4f}"
+def _rounded(p):
+    return tuple(float(f"{v:.4g}") for v in p)
 
 
-def print_fit(title, p, figs, reading="peak"):
-    fp, fz, z = p
-    d = design(*p)
-    a_opt, xi_opt = ideal.optimal_alpha(d)
-    print(f"\n## {title}")
-    print(f"   resonance_hz = {fp:.4g} Hz, zero_hz = {fz:.4g} Hz (ω_z/ω_p = {fz / fp:.4f}), "
-          f"damping_ratio = {z:.4g}")
-    label = "damping (peak)" if reading == "peak" else "damping (at f_r)"
-    print(f"   {'figure':<18}{'paper':>14}{'model':>14}{'error':>10}")
-    for name, u, t, v in zip(NAMES, UNITS, TARGET, figs):
-        name = label if name == "damping" else name
-        print(f"   {name:<18}{_fmt(t, u):>14}{_fmt(v, u):>14}{100 * (v / t - 1):>+9.1f}%")
-    print(f"   root-locus optimum of this plant: α* = {a_opt:.4g} 1/s "
-          f"(ξ = {xi_opt:.4f}); paper: α = 7700 1/s, ξ = 0.557")
-    return a_opt, xi_opt
-
-
-def iff_relations(rec):
-    """Why no single mode meets all four figures (Preumont's IFF relations)."""
-    print("\n## IFF root-locus relations")
-    fp, fz, z = rec
-    d = design(*rec)
-    a_opt, xi_opt = ideal.optimal_alpha(d)
-    print(f"   recommended plant: Preumont ξ_max = (ω_p − ω_z)/(2 ω_z) = {(fp - fz) / (2 * fz):.4f} "
-          f"at α* = {ideal.alpha_iff_formula(d):.4g} 1/s; exact model (ζ, HV pole, filters) "
-          f"ξ = {xi_opt:.4f} at α* = {a_opt:.4g} 1/s; at α = 7700 1/s ξ = "
-          f"{ideal.min_damping(d, ALPHA):.4f}")
-    r = 1 + 2 * TARGET[3]                         # ξ_max = (ω_p − ω_z)/(2 ω_z)
-    wp = ALPHA * r ** 1.5                          # α* = ω_p (ω_z/ω_p)^{3/2}
-    fp, fz = wp / (2 * math.pi), wp / r / (2 * math.pi)
-    print(f"   α = 7700 1/s optimal with ξ_max = 0.557 (Eq. 23, Preumont) needs "
-          f"ω_p/ω_z = {r:.3f}: f_p = {fp:.4g} Hz, f_z = {fz:.4g} Hz")
-    d = design(fp, fz, 0.01)
-    m = metrics.loop_metrics(d, ALPHA)
-    print(f"   that plant (ζ = 0.01), exact model: resonance {m.resonance_hz:.1f} Hz, "
-          f"bandwidth {m.bandwidth_hz:.1f} Hz, ξ(7700) = {m.min_damping_ratio:.4f}")
-
-    def best_xi(zeta, fp_hz=TARGET[0]):
-        res = minimize_scalar(
-            lambda lf: -ideal.min_damping(design(fp_hz, math.exp(lf), zeta), ALPHA),
-            bounds=(math.log(0.3 * fp_hz), math.log(0.9 * fp_hz)), method="bounded",
-            options={"xatol": 1e-4})
-        return -res.fun, math.exp(res.x)
-
-    xi1, fz1 = best_xi(0.01)
-    print(f"   f_p = 2400 Hz, ζ = 0.01: the largest ξ at α = 7700 over all f_z is "
-          f"{xi1:.4f} (f_z = {fz1:.4g} Hz)")
-    z_need = brentq(lambda z: best_xi(z)[0] - TARGET[3], 0.01, 0.2, xtol=1e-5)
-    xi2, fz2 = best_xi(z_need)
-    d = design(TARGET[0], fz2, z_need)
-    m = metrics.loop_metrics(d, ALPHA)
-    print(f"   ξ = 0.557 at f_p = 2400 Hz needs ζ ≥ {z_need:.4f} (f_z = {fz2:.4g} Hz): "
-          f"open-loop peak only {m.resonance_peak_db:.2f} dB, damping "
-          f"{m.damping_peak_db:.2f} dB (peak) / {m.damping_at_resonance_db:.2f} dB (at f_r), "
-          f"bandwidth {m.bandwidth_hz:.1f} Hz")
-
-
-def loop_gain_free():
-    """A fourth free parameter, a loop-gain scale κ (α_eff = κ · 7700 1/s):
-    tests whether a different normalisation of the paper's α would reconcile
-    the four figures (it does not)."""
-    def res(x):
-        m = metrics.loop_metrics(design(*_params(x[:3])), ALPHA * math.exp(x[3]))
-        f = np.array([m.resonance_hz, m.damping_peak_db, m.bandwidth_hz, m.min_damping_ratio])
-        return (f - TARGET) / SIGMA
-    r = least_squares(res, np.r_[_x(2400, 1200, 0.01), 0.0], diff_step=1e-3,
-                      xtol=1e-12, ftol=1e-12, gtol=1e-12)
-    p, kappa = _params(r.x[:3]), math.exp(r.x[3])
-    f = res(r.x) * SIGMA + TARGET
-    print("\n## Loop gain also free (α_eff = κ · 7700 1/s), recommended σ")
-    print(f"   resonance_hz = {p[0]:.4g} Hz, zero_hz = {p[1]:.4g} Hz, damping_ratio = {p[2]:.4g}, "
-          f"κ = {kappa:.4f} (α_eff = {kappa * ALPHA:.4g} 1/s)")
-    for name, u, t, v in zip(NAMES, UNITS, TARGET, f):
-        print(f"   {name:<18}{_fmt(t, u):>14}{_fmt(v, u):>14}{100 * (v / t - 1):>+9.1f}%")
+def table(columns):
+    """Markdown residual table: columns = [(title, figures)]."""
+    head = "| figure | paper | σ | " + " | ".join(t for t, _ in columns) + " |"
+    lines = [head, "|" + "---|" * (3 + len(columns))]
+    for i, (name, unit, paper, sig, one) in enumerate(FIGURES):
+        cells = []
+        for _, f in columns:
+            r = residuals(f)[i]
+            cells.append(f"{f[i]:.4g} ({r:+.2f})")
+        s = f"{sig:g}" + (" (upper)" if one else "")
+        lines.append(f"| {name}{' (' + unit + ')' if unit else ''} | {paper:g} | {s} | "
+                     + " | ".join(cells) + " |")
+    lines.append("| cost ½Σr² | | | " + " | ".join(
+        f"{0.5 * float(np.sum(residuals(f) ** 2)):.3g}" for _, f in columns) + " |")
+    return "\n".join(lines)
 
 
 def main(argv=None):
@@ -187,52 +160,40 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="recommended fit only")
     args = ap.parse_args(argv)
 
-    print("Single-mode plant fit at α = 7700 1/s, f_c = 10 Hz "
-          "(HV pole 22 kHz, DC gain 1 µm/V)")
-    print("σ (recommended) = 50 Hz, 0.5 dB, 50 Hz, 0.05")
-    p, figs, _ = fit(SIGMA)
-    a_opt, xi_opt = print_fit("Recommended: weighted least squares, σ = (50 Hz, 0.5 dB, "
-                              "50 Hz, 0.05), damping read peak to peak", p, figs)
-    rec = p
-    if not args.quick:
-        e = EXACT
-        alternatives = [
-            ("Equal relative weights (σ = the targets)", TARGET.copy(), "peak"),
-            ("Quoted precision for all four, σ_ξ = 0.0005", np.array([50, 0.5, 50, 0.0005]), "peak"),
-            ("Damping ratio and bandwidth exact", SIGMA * [1, 1, e, e], "peak"),
-            ("Resonance and 33 dB exact", SIGMA * [e, e, 1, 1], "peak"),
-            ("Resonance and damping ratio exact", SIGMA * [e, 1, 1, e], "peak"),
-            ("Damping read at f_r, recommended σ", SIGMA, "at"),
-            ("Damping read at f_r, damping ratio and bandwidth exact", SIGMA * [1, 1, e, e], "at"),
-        ]
-        for title, sig, reading in alternatives:
-            q, f, _ = fit(sig, reading)
-            print_fit(title, q, f, reading)
-
-        print("\n## Trade-off: recommended σ with σ_ξ varied (damping peak to peak)")
-        print(f"   {'σ_ξ':>8}{'f_p Hz':>9}{'f_z Hz':>9}{'ζ':>8}{'res Hz':>9}"
-              f"{'dB':>7}{'bw Hz':>9}{'ξ':>8}")
-        for sx in (0.2, 0.05, 0.02, 0.01, 0.005, 0.002, 0.0005):
-            q, f, _ = fit(np.array([50, 0.5, 50, sx]))
-            print(f"   {sx:>8g}{q[0]:>9.1f}{q[1]:>9.1f}{q[2]:>8.4f}{f[0]:>9.1f}"
-                  f"{f[1]:>7.2f}{f[2]:>9.1f}{f[3]:>8.4f}")
-        iff_relations(rec)
-        loop_gain_free()
-
-    fp, fz, z = rec
-    print("\n## Recommended default plant (4 significant figures)")
-    print("   [plant]")
-    print(f"   resonance_hz = {float(f'{fp:.4g}')}")
-    print(f"   zero_hz = {float(f'{fz:.4g}')}")
-    print(f"   damping_ratio = {float(f'{z:.4g}')}")
-    d = design(float(f"{fp:.4g}"), float(f"{fz:.4g}"), float(f"{z:.4g}"))
-    m = metrics.loop_metrics(d, ALPHA)
-    print("   with these rounded values at α = 7700 1/s:")
-    for k, v in m.as_dict().items():
-        print(f"     {k:<28} {v:.6g}")
+    print(f"Single-mode plant at α = {ALPHA:g} 1/s, f_c = {FC_HZ:g} Hz, HV pole 22 kHz, "
+          f"DC gain {DC_FIG16 * 1e6:g} µm/V (Fig. 16; Fig. 17: {DC_FIG17 * 1e6:g} µm/V, "
+          f"{100 * (DC_FIG16 / DC_FIG17 - 1):+.0f} % from the chosen value)")
+    p, _, cost = fit()
+    rec = _rounded(p)
+    d = design(*rec)
+    f_rec = figures(d)
     a_opt, xi_opt = ideal.optimal_alpha(d)
-    print(f"   its own root-locus optimum: α* = {a_opt:.4g} 1/s, ξ = {xi_opt:.4f} "
-          f"(7700/α* = {ALPHA / a_opt:.3f})")
+    print("\n## Recommended: all eight figures, κ = 1 (rounded to 4 significant figures)")
+    print(f"   resonance_hz = {rec[0]}, zero_hz = {rec[1]}, damping_ratio = {rec[2]}, "
+          f"dc_gain_m_per_v = {DC_FIG16:g}  (cost {cost:.4g} before rounding)")
+    print(f"   its root-locus optimum: α* = {a_opt:.4g} 1/s, ξ = {xi_opt:.4f}")
+    cols = [("recommended", f_rec)]
+    if not args.quick:
+        old = figures(design(2424.0, 1229.0, 0.008394))
+        cols.insert(0, ("previous default (2424, 1229, 0.008394)", old))
+        q, _, c = fit(kappa=True)
+        qr = _rounded(q)
+        f_k = figures(design(*qr[:3]), ALPHA * qr[3])
+        print(f"\n## Loop gain also free: resonance_hz = {qr[0]}, zero_hz = {qr[1]}, "
+              f"damping_ratio = {qr[2]}, κ = {qr[3]} (α_eff = {ALPHA * qr[3]:.4g} 1/s), "
+              f"cost {c:.4g}")
+        cols.append((f"κ = {qr[3]:g} ({qr[0]:g}, {qr[1]:g}, {qr[2]:g})", f_k))
+        q2, _, c2 = fit(sigma=SIGMA * np.array([1, 1, 1, 1e3, 1, 1, 1, 1]))
+        q2r = _rounded(q2)
+        print(f"\n## Without the damping ratio (σ_ξ × 1000): resonance_hz = {q2r[0]}, "
+              f"zero_hz = {q2r[1]}, damping_ratio = {q2r[2]}, cost {c2:.4g}")
+        cols.append((f"no ξ term ({q2r[0]:g}, {q2r[1]:g}, {q2r[2]:g})", figures(design(*q2r))))
+    print("\n## Residual table (figure, residual r in σ)\n")
+    print(table(cols))
+    m = metrics.loop_metrics(d, ALPHA)
+    print("\n## Recommended plant, rounded values, at α = 7700 1/s (circuitgen.metrics)")
+    for k, v in m.as_dict().items():
+        print(f"   {k:<28} {v:.6g}")
     return 0
 
 

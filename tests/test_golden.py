@@ -69,9 +69,10 @@ def test_bench_deck_measures_the_design_in_plain_ngspice(ngspice):
     assert abs(vals["bridge_gain"] / 2000 - 1) < 0.01
     assert abs(vals["fc_strain"] / 10 - 1) < 0.01
     assert abs(vals["fc_force"] / 10 - 1) < 0.01
-    # unity sensitivities (Eq. 26) by hand: POS per bridge volt = A_v / (S_s·G_dV(0))
-    assert abs(vals["pos_per_bridge_volt"] / (2000 / 0.3633) - 1) < 0.01
-    assert abs(vals["g_h"] / (1 / (26e-3 / 38e-9 * 1e-6)) - 1) < 0.01
+    # unity sensitivities (Eq. 26) by hand: POS per bridge volt = A_v / (S_s·G_dV(0)),
+    # with S_s = 0.3633 V/µm (§3.1) and G_dV(0) = 0.72 µm/V (Fig. 16)
+    assert abs(vals["pos_per_bridge_volt"] / (2000 / (0.3633 * 0.72)) - 1) < 0.01
+    assert abs(vals["g_h"] / (1 / (26e-3 / 38e-9 * 0.72e-6)) - 1) < 0.01
 
 
 @pytest.mark.ngspice

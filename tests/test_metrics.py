@@ -193,16 +193,19 @@ def test_facts_single_mode_model():
 
 def test_plant_fit_doc_is_current():
     """docs/plant-fit.md's figures for its recommended fit (resonance_hz =
-    2424, zero_hz = 1229, damping_ratio = 0.008394) were computed with this
-    code: a check that the document is current, not a proof of the metrics
-    (the hand-derived tests above are that)."""
-    d = _design(2424.0, 1229.0, 0.008394)
+    2620, zero_hz = 1427, damping_ratio = 0.009603, 0.72 µm/V) were computed
+    with this code, and are the defaults: a check that the document is
+    current, not a proof of the metrics (the hand-derived tests above are
+    that). The triangle figures are checked against ngspice in verify."""
+    d = replace(_design(2620.0, 1427.0, 0.009603),
+                plant=replace(_design(2620.0, 1427.0, 0.009603).plant, dc_gain_m_per_v=0.72e-6))
+    assert Design().plant == d.plant
     m = metrics.loop_metrics(d)
-    assert m.resonance_hz == pytest.approx(2423.8, abs=0.1)
-    assert m.damping_peak_db == pytest.approx(32.96, abs=0.01)
-    assert m.damping_at_resonance_db == pytest.approx(44.77, abs=0.01)
-    assert m.bandwidth_hz == pytest.approx(1807.0, abs=0.5)
-    assert m.min_damping_ratio == pytest.approx(0.4017, abs=2e-4)
+    assert m.resonance_hz == pytest.approx(2620, abs=0.5)
+    assert m.damping_peak_db == pytest.approx(32.67, abs=0.01)
+    assert m.bandwidth_hz == pytest.approx(2103, abs=0.5)
+    assert m.min_damping_ratio == pytest.approx(0.4387, abs=2e-4)
+    assert m.closed_loop_peak_db == pytest.approx(1.60, abs=0.01)
     a, xi = ideal.optimal_alpha(d)
-    assert a == pytest.approx(5214.0, rel=0.005)
-    assert xi == pytest.approx(0.5686, abs=1e-3)
+    assert a == pytest.approx(6280.0, rel=0.005)
+    assert xi == pytest.approx(0.4965, abs=1e-3)

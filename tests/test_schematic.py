@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from circuitgen.circuit import PORTS, STAGES
-from circuitgen.design import Design, ForceSensor, StrainBridge, validate
+from circuitgen.design import Design, ForceSensor, Plant, StrainBridge, validate
 from circuitgen.netlist import channel_text
 from circuitgen.schematic import PT_PER_UNIT, draw, render_svgs
 from circuitgen.synth import synthesize
@@ -54,7 +54,8 @@ def _topology(ckt, prefix):
 
 VARIANTS = {
     "reference": dict(),
-    "divider+follower": dict(strain_sens=4e6, force_sens=1e6),
+    # g_L = 1/(S_s·dc) < 1: a divider; g_H = 1/(S_f·dc) = 1: a follower
+    "divider+follower": dict(strain_sens=4e6, force_sens=1 / Plant().dc_gain_m_per_v),
     "inverting": dict(strain_sens=-0.3633e6, force_sens=-2e6),
 }
 
