@@ -22,9 +22,30 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["Plant", "ForceSensor", "StrainBridge", "Board", "Tolerances",
+__all__ = ["Plant", "Mode", "ForceSensor", "StrainBridge", "Board", "Tolerances",
            "Limits", "Spec", "SPEC_SETTINGS", "MAX_TOLERANCE", "Design", "load_design",
            "design_from_dict", "default_design", "validate", "SOURCES"]
+
+
+@dataclass(frozen=True)
+class Mode:
+    """A higher mode of the stage, a ``[[plant.modes]]`` table.
+
+    The stage is a sum of modes driven by the actuator (collocated, Eqs.
+    12–21 for each): mode i moves ``dc_share``·``dc_gain_m_per_v`` per volt
+    at DC and, alone, would give the force sensor a zero at ``zero_hz``
+    below its ``resonance_hz``. The first mode is the ``[plant]`` keys; it
+    carries the rest of the DC gain, 1 − Σ ``dc_share``.
+    """
+
+    resonance_hz: float
+    zero_hz: float
+    damping_ratio: float
+    dc_share: float
+
+
+#: keys of a [[plant.modes]] table
+MODE_KEYS = tuple(f for f in Mode.__dataclass_fields__)
 
 
 @dataclass(frozen=True)
@@ -41,6 +62,14 @@ class Plant:
     hv_gain: float = 20.0                   # §2: PiezoDrive PDL200, gain 20 V/V
     hv_bandwidth_hz: float = 22e3           # §2: ≈22 kHz into 330 nF
     actuator_capacitance_f: float = 330e-9  # §2: Noliac SCMAP07
+    modes: tuple = ()                       # higher modes, [[plant.modes]]: Mode
+
+    def all_modes(self):
+        """Every mode as (resonance_hz, zero_hz, damping_ratio, dc_share),
+        the first one the ``[plant]`` keys with the rest of the DC gain."""
+        rest = 1.0 - sum(m.dc_share for m in self.modes)
+        return ((self.resonance_hz, self.zero_hz, self.damping_ratio, rest),) + tuple(
+            (m.resonance_hz, m.zero_hz, m.damping_ratio, m.dc_share) for m in self.modes)
 
 
 @dataclass(frozen=True)
@@ -152,7 +181,12 @@ class Design:
         return 1.0 / (self.force.sensitivity_v_per_m * self.plant.dc_gain_m_per_v)
 
     def to_dict(self):
-        return asdict(self)
+        """The design as nested dicts (design.json's inputs); ``plant.modes``
+        only when there are higher modes."""
+        out = asdict(self)
+        if not self.plant.modes:
+            del out["plant"]["modes"]
+        return out
 
 
 #: Where each default comes from, for the docs and design.json.
@@ -258,6 +292,9 @@ def design_from_dict(data, origin="design"):
             names = {f.name: f for f in fields(cls)}
             kw = {}
             for k, v in val.items():
+                if key == "plant" and k == "modes":
+                    kw[k] = _modes(v, origin)
+                    continue
                 if k not in names:
                     raise DesignFileError(
                         f"{origin}: unknown key {key}.{k}; accepted: {', '.join(names)}")
@@ -278,6 +315,24 @@ def design_from_dict(data, origin="design"):
     return replace(d, **top)
 
 
+def _modes(val, origin):
+    """[[plant.modes]] (a list of tables, or of dicts from design.json) → Mode tuple."""
+    if not isinstance(val, (list, tuple)) or not all(isinstance(m, dict) for m in val):
+        raise DesignFileError(f"{origin}: plant.modes must be a list of tables "
+                              "([[plant.modes]])")
+    out = []
+    for i, m in enumerate(val, start=2):
+        unknown = sorted(set(m) - set(MODE_KEYS))
+        missing = [k for k in MODE_KEYS if k not in m]
+        if unknown or missing:
+            raise DesignFileError(
+                f"{origin}: [[plant.modes]] (mode {i}): "
+                + (f"unknown key {unknown[0]}" if unknown else f"missing key {missing[0]}")
+                + f"; keys: {', '.join(MODE_KEYS)}")
+        out.append(Mode(**{k: _number(f"plant.modes[{i}].{k}", m[k]) for k in MODE_KEYS}))
+    return tuple(out)
+
+
 def _spec_keys():
     return tuple(f.name for f in fields(Spec) if f.name not in SPEC_SETTINGS)
 
@@ -294,7 +349,8 @@ def validate(d):
     _positive("fc", d.fc_hz, " Hz")
     for sec in ("plant", "force", "strain", "limits", "spec"):
         for f in fields(getattr(d, sec)):
-            _positive(f"{sec}.{f.name}", getattr(getattr(d, sec), f.name))
+            if f.name != "modes":
+                _positive(f"{sec}.{f.name}", getattr(getattr(d, sec), f.name))
     for f in fields(d.tolerances):
         v = getattr(d.tolerances, f.name)
         if not 0 < v <= MAX_TOLERANCE:
@@ -315,6 +371,23 @@ def validate(d):
                              f"must be below plant.resonance_hz = {p.resonance_hz} Hz (Eq. 21)")
     if not p.damping_ratio < 1:
         raise ParameterError("plant.damping_ratio", p.damping_ratio, "must be in (0, 1)")
+    for i, m in enumerate(p.modes, start=2):
+        name = f"plant.modes[{i}]"
+        for k in MODE_KEYS:
+            _positive(f"{name}.{k}", getattr(m, k))
+        if not m.zero_hz < m.resonance_hz:
+            raise ParameterError(f"{name}.zero_hz", m.zero_hz,
+                                 f"must be below its resonance_hz = {m.resonance_hz} Hz")
+        if not m.resonance_hz > p.resonance_hz:
+            raise ParameterError(f"{name}.resonance_hz", m.resonance_hz,
+                                 f"must be above plant.resonance_hz = {p.resonance_hz} Hz "
+                                 "(the [plant] keys are the first mode)")
+        if not m.damping_ratio < 1:
+            raise ParameterError(f"{name}.damping_ratio", m.damping_ratio, "must be in (0, 1)")
+    share = sum(m.dc_share for m in p.modes)
+    if p.modes and not share < 1:
+        raise ParameterError("plant.modes dc_share", f"{share:g} in all",
+                             "must add up to less than 1 (the first mode has the rest)")
     b = d.board
     if b.resistor_series not in RESISTOR_SERIES:
         raise ParameterError("series", b.resistor_series,

@@ -11,7 +11,7 @@ import control
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-__all__ = ["response", "db", "as_built", "plant_displacement", "plant_force", "plant_strain", "filters",
+__all__ = ["response", "db", "balanced", "as_built", "plant_displacement", "plant_force", "plant_strain", "filters",
            "position_estimate", "loop", "closed_loop", "min_damping",
            "alpha_iff_formula", "optimal_alpha"]
 
@@ -21,6 +21,31 @@ _s = control.tf("s")
 def response(tf, f_hz):
     """Complex frequency response of ``tf`` at the frequencies ``f_hz`` (Hz)."""
     return control.frequency_response(tf, 2 * np.pi * np.asarray(f_hz, dtype=float)).complex
+
+
+def balanced(sys):
+    """A state-space realization of ``sys`` with its states scaled so that
+    the rows and columns of A have comparable norms
+    (:func:`scipy.linalg.matrix_balance`).
+
+    The controllable canonical form of a rational function of order 8 at
+    kHz frequencies has coefficients over 30 decades, and its time response
+    can diverge numerically although every pole is stable (a two-mode
+    closed loop does); the balanced realization has the same transfer
+    function and a well-conditioned A.
+
+    Parameters
+    ----------
+    sys : control.TransferFunction or control.StateSpace
+
+    Returns
+    -------
+    control.StateSpace
+    """
+    from scipy.linalg import matrix_balance
+    s = control.ss(sys)
+    a, (scale, _) = matrix_balance(s.A, permute=False, separate=True)
+    return control.ss(a, s.B / scale[:, None], s.C * scale[None, :], s.D)
 
 
 def db(x):
@@ -33,11 +58,19 @@ def _w(f):
 
 
 def plant_displacement(d):
-    """DRIVE → displacement, m/V (Eq. 15 with the HV amplifier's pole)."""
+    """DRIVE → displacement, m/V (Eq. 15 with the HV amplifier's pole); with
+    higher modes (``plant.modes``) the sum of the modes, each with its share
+    of the DC gain."""
     p = d.plant
     wp, wa = _w(p.resonance_hz), _w(p.hv_bandwidth_hz)
-    return (p.dc_gain_m_per_v * wp ** 2 / (_s ** 2 + 2 * p.damping_ratio * wp * _s + wp ** 2)
-            * wa / (_s + wa))
+    if not p.modes:
+        return (p.dc_gain_m_per_v * wp ** 2 / (_s ** 2 + 2 * p.damping_ratio * wp * _s + wp ** 2)
+                * wa / (_s + wa))
+    g = 0
+    for fp, _, zeta, share in p.all_modes():
+        w = _w(fp)
+        g = g + share * w ** 2 / (_s ** 2 + 2 * zeta * w * _s + w ** 2)
+    return p.dc_gain_m_per_v * g * wa / (_s + wa)
 
 
 def _sensor_hp(d):
@@ -49,9 +82,21 @@ def plant_force(d, high_pass=True):
     """DRIVE → force-sensor voltage, V/V (Eqs. 19–20), with the buffer's
     parasitic high-pass (Eq. 11) unless ``high_pass`` is False."""
     p = d.plant
-    wp, wz = _w(p.resonance_hz), _w(p.zero_hz)
-    num = (_s ** 2 + 2 * p.damping_ratio * wp * _s + wz ** 2) / wz ** 2
-    g = d.force.sensitivity_v_per_m * num * plant_displacement(d)
+    if not p.modes:
+        wp, wz = _w(p.resonance_hz), _w(p.zero_hz)
+        num = (_s ** 2 + 2 * p.damping_ratio * wp * _s + wz ** 2) / wz ** 2
+        g = d.force.sensitivity_v_per_m * num * plant_displacement(d)
+    else:
+        # collocated modes: each (ω_p/ω_z)²(s² + 2ζω_p s + ω_z²)/(s² + 2ζω_p s + ω_p²) with
+        # its share of the DC gain; the sum is r∞ − Σ c_i ω_i²/(s² + …), all c_i > 0, whose
+        # zeros interlace with its poles (one zero below each pole)
+        wa = _w(p.hv_bandwidth_hz)
+        g = 0
+        for fp, fz, zeta, share in p.all_modes():
+            w, wz = _w(fp), _w(fz)
+            g = g + share * (w / wz) ** 2 * (_s ** 2 + 2 * zeta * w * _s + wz ** 2) / (
+                _s ** 2 + 2 * zeta * w * _s + w ** 2)
+        g = d.force.sensitivity_v_per_m * p.dc_gain_m_per_v * g * wa / (_s + wa)
     return g * _sensor_hp(d) if high_pass else g
 
 

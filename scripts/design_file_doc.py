@@ -14,6 +14,8 @@ from circuitgen.design import SOURCES, Design  # noqa: E402
 
 SECTIONS = ("plant", "force", "strain", "board", "tolerances", "limits", "parts", "spec")
 EXTRA = {
+    "plant.modes": "none: the paper's model is one mode (§4.3); §5.1: higher modes keep the "
+                   "zero-pole ordering of the force sensor. See Higher modes below",
     "board.supply_v": "± rails; 6 V to 18 V accepted (36 V op-amp maximum)",
     "board.resistor_series": "E96 1 % (E24 accepted)",
     "board.capacitor_series": "E12 (E6 accepted)",
@@ -28,6 +30,31 @@ EXTRA = {
     "parts.opamp": "OPA192: see docs/stages.md",
     "parts.reference": "REF5050: the 5 V excitation (§3.1)",
 }
+
+
+MODES_TOML = [
+    "# [[plant.modes]]       # a higher mode; repeat the table for each; none by default",
+    "# resonance_hz = 9000.0",
+    "# zero_hz = 7500.0",
+    "# damping_ratio = 0.01",
+    "# dc_share = 0.1        # its share of dc_gain_m_per_v; the [plant] mode has the rest",
+    ""]
+
+MODES_TEXT = [
+    "## Higher modes", "",
+    "The `[plant]` keys describe the first mode. Each `[[plant.modes]]` table adds a higher",
+    "mode with four keys, all required: `resonance_hz` (above `plant.resonance_hz`), `zero_hz`",
+    "(below its own resonance), `damping_ratio` in (0, 1) and `dc_share`, the mode's share of",
+    "`dc_gain_m_per_v`; the first mode carries the rest, 1 − Σ `dc_share` (so the shares add up",
+    "to less than 1). The stage is the sum of the modes, each collocated with the actuator as",
+    "in Eqs. 12–21: mode i moves `dc_share`·`dc_gain_m_per_v` per volt at DC, and its force",
+    "term, alone, has its zero at `zero_hz`. The sum's force response is a constant minus a",
+    "positive sum of the modes, so its zeros interlace with its poles (one zero below each",
+    "resonance: integral force feedback's alternating pole–zero pattern, §5.1); each zero lies",
+    "near the mode's own `zero_hz` when the modes are well apart. In ngspice each mode is a",
+    "series R-L-C (`sim/benches.py`). With higher modes, the root-locus optimum α (used when",
+    "`alpha` is omitted) maximises the smallest damping ratio of all the poles, which a mode",
+    "whose zero lies close to its resonance can dominate: give `alpha`.", ""]
 
 
 def _toml(v):
@@ -61,15 +88,21 @@ def text():
         lines.append(f"[{sec}]")
         for f in fields(getattr(d, sec)):
             v = getattr(getattr(d, sec), f.name)
+            if f.name == "modes":
+                flat[f"{sec}.{f.name}"] = "none"
+                continue
             flat[f"{sec}.{f.name}"] = v
             lines.append(f"{f.name} = {_toml(v)}")
         lines.append("")
+        if sec == "plant":
+            lines += MODES_TOML
     lines += ["```", "", "## Where each default comes from", "",
               "| key | default | source |", "|---|---|---|"]
     for k, v in flat.items():
         shown = f"{v:g}" if isinstance(v, float) else v
         lines.append(f"| `{k}` | {shown} | {SOURCES.get(k) or EXTRA.get(k, '')} |")
-    lines += ["", "The part library (`circuitgen/parts.py`) lists each part's datasheet figures "
+    lines += [""] + MODES_TEXT
+    lines += ["The part library (`circuitgen/parts.py`) lists each part's datasheet figures "
               "and their sources;", "a `[parts]` entry must name a library part of the right kind."]
     return "\n".join(lines) + "\n"
 

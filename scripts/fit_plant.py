@@ -130,8 +130,7 @@ def fit(sigma=SIGMA, kappa=False, starts=((2424, 1229, 0.0084), (2600, 1400, 0.0
         if best is None or res.cost < best.cost:
             best = res
     p = _params(best.x)
-    return p, fun(best.x) * 0 + figures(design(*p[:3]), ALPHA * (p[3] if kappa else 1.0)), \
-        best.cost
+    return p, figures(design(*p[:3]), ALPHA * (p[3] if kappa else 1.0)), best.cost
 
 
 def _rounded(p):

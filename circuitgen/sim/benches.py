@@ -126,12 +126,16 @@ def plant_lines(design, drive="DRIVE", prefix="P"):
     ratio = (wp / wz) ** 2
     sf = fs.sensitivity_v_per_m * UM               # V per µm
     a, dn, vf = f"{prefix}ACT", f"{prefix}D", f"{prefix}VF"
-    return [
+    hv = [
         f"* plant: HV amplifier gain {p.hv_gain:g}, {p.hv_bandwidth_hz:g} Hz into "
         f"{p.actuator_capacitance_f * 1e9:g} nF",
         f"E{prefix}HV {prefix}hvo 0 {drive} 0 {p.hv_gain:.6g}",
         f"R{prefix}HV {prefix}hvo {a} {r_hv:.6g} noisy=0",
         f"C{prefix}ACT {a} 0 {p.actuator_capacitance_f:.6g}",
+    ]
+    if p.modes:
+        return hv + _mode_lines(design, a, dn, vf, prefix, k_um, cm, sf)
+    return hv + [
         f"* mechanics: {p.resonance_hz:g} Hz, damping ratio {p.damping_ratio:g}, "
         f"{k_um:.6g} um per actuator volt; V({dn}) is the displacement in um",
         f"E{prefix}F {prefix}f 0 {a} 0 {k_um:.6g}",
@@ -141,6 +145,33 @@ def plant_lines(design, drive="DRIVE", prefix="P"):
         f"* force sensor: zero at {p.zero_hz:g} Hz, {sf:.6g} V/um at DC",
         f"B{prefix}VF {vf} 0 V={sf * ratio * k_um:.8g}*V({a})-{sf * (ratio - 1):.8g}*V({dn})",
     ]
+
+
+def _mode_lines(design, a, dn, vf, prefix, k_um, cm, sf):
+    """Several modes: mode i a series R-L-C driven by share_i·K·V_a, its
+    capacitor voltage the mode's displacement d_i (µm); d = Σ d_i and
+    V_f = S_f·Σ [r_i·share_i·K·V_a − (r_i − 1)·d_i], r_i = (ω_p,i/ω_z,i)²:
+    each mode's F_s = F_a − k_a·d_i, summed (collocated)."""
+    lines = [f"* mechanics: {len(design.plant.all_modes())} modes, "
+             f"{k_um:.6g} um per actuator volt in all; V({dn}) is the displacement in um"]
+    direct, terms = 0.0, []
+    for i, (fp, fz, zeta, share) in enumerate(design.plant.all_modes(), start=1):
+        wp, wz = 2 * math.pi * fp, 2 * math.pi * fz
+        r = (wp / wz) ** 2
+        t = f"{prefix}{i}"
+        lines += [f"* mode {i}: {fp:g} Hz, zero {fz:g} Hz, damping ratio {zeta:g}, "
+                  f"share {share:g} of the DC gain",
+                  f"E{prefix}F{i} {t}f 0 {a} 0 {k_um * share:.8g}",
+                  f"R{prefix}M{i} {t}f {t}m1 {2 * zeta / (wp * cm):.6g} noisy=0",
+                  f"L{prefix}M{i} {t}m1 {t}d {1 / (wp ** 2 * cm):.6g}",
+                  f"C{prefix}M{i} {t}d 0 {cm:.6g}"]
+        direct += sf * r * share * k_um
+        terms.append(f"-{sf * (r - 1):.8g}*V({t}d)")
+    lines += [f"B{prefix}D {dn} 0 V=" + "+".join(f"V({prefix}{i}d)" for i in
+                                                  range(1, len(design.plant.all_modes()) + 1)),
+              f"* force sensor: the modes' zeros, {sf:.6g} V/um at DC",
+              f"B{prefix}VF {vf} 0 V={direct:.8g}*V({a})" + "".join(terms)]
+    return lines
 
 
 def loop_deck(name, title, folder, design, ports, analyses, *, ref="DC 0 AC 1", closed=True,

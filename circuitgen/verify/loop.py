@@ -230,7 +230,7 @@ def transient_checks(board, sim, res):
         tr = sim.traces[f"triangle_{tag}"]
         sysd, lag = triangle_system(board, closed)
         pp, rms = deviation(tr.t, tr["d"], per, lag)
-        y = control.forced_response(sysd, tt, tri_wave(tt, amp, TRI_HZ)).outputs
+        y = control.forced_response(ideal.balanced(sysd), tt, tri_wave(tt, amp, TRI_HZ)).outputs
         ppi, rmsi = deviation(tt, y, per, lag)
         out[tag] = {"pp_m": pp, "rms_m": rms, "python_control_pp_m": ppi,
                     "python_control_rms_m": rmsi, "lag_s": lag}
