@@ -110,6 +110,20 @@ def parser():
                                    "red).")
     r.add_argument("dir", nargs="?", default="build", metavar="DIR",
                    help="build folder (default build/)")
+    i = sub.add_parser("identify", help="fit the stage to a measured FRF: a design file",
+                       parents=[common],
+                       description="Fit the plant (resonance, zero, damping, DC gain, HV "
+                                   "amplifier pole) and the sensor sensitivities to a measured "
+                                   "frequency response (CSV: frequency_hz and <name>_re,"
+                                   "<name>_im or <name>_db,<name>_deg for force, strain, "
+                                   "displacement; force and one other required), print each "
+                                   "parameter with its uncertainty and the residual, and write "
+                                   "a design file for 'circuitgen build --config' and a PNG of "
+                                   "data against fit beside it. Exit 2, nothing written, if "
+                                   "the data cannot be fitted.")
+    i.add_argument("frf", metavar="FRF.csv", help="the measured frequency response")
+    i.add_argument("--out", metavar="FILE.toml", default="stage.toml",
+                   help="design file to write (default stage.toml); the PNG is FILE.png")
     return p
 
 
@@ -208,7 +222,7 @@ def main(argv=None, stdout=None, stderr=None):
     args = p.parse_args(argv)
     if args.command is None:                 # bare `circuitgen`: say what it can do
         print(p.format_help().rstrip(), file=stderr)
-        print("circuitgen: error: a subcommand is required: build, verify or report",
+        print("circuitgen: error: a subcommand is required: build, verify, report or identify",
               file=stderr)
         return ExitStatus.BAD_INPUT
     try:
@@ -230,6 +244,9 @@ def main(argv=None, stdout=None, stderr=None):
             return _verify(args.dir.rstrip("/"), stdout, stderr, decks=args.decks)
         elif args.command == "report":
             return _report(args.dir.rstrip("/"), stdout, stderr)
+        elif args.command == "identify":
+            from .identify import run_cli
+            return run_cli(args.frf, args.out, stdout, stderr)
         return ExitStatus.OK
     except (ParameterError, DesignFileError, BuildFolderError) as exc:
         if args.traceback:
