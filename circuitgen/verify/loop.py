@@ -157,9 +157,8 @@ def loop_checks(board, sim, res):
     n = 4000
     dt = (t[-1] - STEP_T0) / n
     tu = STEP_T0 + dt * np.arange(-1, n + 1)
-    y = control.forced_response(gcl, tu - tu[0], np.where(tu > STEP_T0,
-                                                          STEP_M / d.plant.dc_gain_m_per_v,
-                                                          0.0)).outputs
+    u = np.where(tu > STEP_T0, STEP_M / d.plant.dc_gain_m_per_v, 0.0)
+    y = control.forced_response(ideal.balanced(gcl), tu - tu[0], u).outputs
     late = tu > tu[-1] - 5e-3
     x_late = np.interp(tu[late], t, x)
     settle = float(np.max(np.abs(x_late - y[late])) / STEP_M * 100)
