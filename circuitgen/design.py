@@ -22,7 +22,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["Plant", "Mode", "ForceSensor", "StrainBridge", "Board", "Tolerances",
+__all__ = ["Plant", "Mode", "Hysteresis", "Creep", "ForceSensor", "StrainBridge", "Board", "Tolerances",
            "Limits", "Spec", "SPEC_SETTINGS", "MAX_TOLERANCE", "Design", "load_design",
            "design_from_dict", "default_design", "validate", "SOURCES"]
 
@@ -49,6 +49,33 @@ MODE_KEYS = tuple(f for f in Mode.__dataclass_fields__)
 
 
 @dataclass(frozen=True)
+class Hysteresis:
+    """Bouc–Wen hysteresis (n = 1) of the actuator, ``[plant.hysteresis]``:
+    the actuator acts as if driven by V_a − h, with
+    dh/dt = a·dV_a/dt − β·|dV_a/dt|·h − γ·dV_a/dt·|h| (h in volts)."""
+
+    a: float
+    beta_per_v: float
+    gamma_per_v: float
+
+
+@dataclass(frozen=True)
+class Creep:
+    """Creep of the actuator, ``[plant.creep]``: ``sections`` first-order
+    lags of V_a with time constants log-spaced from ``tau_min_s`` to
+    ``tau_max_s``, each adding ``fraction``/``sections`` of V_a once settled."""
+
+    fraction: float
+    tau_min_s: float
+    tau_max_s: float
+    sections: float
+
+
+#: the optional sub-tables of [plant]: key -> dataclass (None = off)
+PLANT_TABLES = {"hysteresis": Hysteresis, "creep": Creep}
+
+
+@dataclass(frozen=True)
 class Plant:
     """Single-mode stage model driven from the HV amplifier's input (DRIVE).
 
@@ -63,6 +90,8 @@ class Plant:
     hv_bandwidth_hz: float = 22e3           # §2: ≈22 kHz into 330 nF
     actuator_capacitance_f: float = 330e-9  # §2: Noliac SCMAP07
     modes: tuple = ()                       # higher modes, [[plant.modes]]: Mode
+    hysteresis: object = None               # [plant.hysteresis]: Hysteresis; None = off
+    creep: object = None                    # [plant.creep]: Creep; None = off
 
     def all_modes(self):
         """Every mode as (resonance_hz, zero_hz, damping_ratio, dc_share),
@@ -186,6 +215,9 @@ class Design:
         out = asdict(self)
         if not self.plant.modes:
             del out["plant"]["modes"]
+        for key in PLANT_TABLES:
+            if getattr(self.plant, key) is None:
+                del out["plant"][key]
         return out
 
 
@@ -295,6 +327,9 @@ def design_from_dict(data, origin="design"):
                 if key == "plant" and k == "modes":
                     kw[k] = _modes(v, origin)
                     continue
+                if key == "plant" and k in PLANT_TABLES:
+                    kw[k] = _table(k, PLANT_TABLES[k], v, origin)
+                    continue
                 if k not in names:
                     raise DesignFileError(
                         f"{origin}: unknown key {key}.{k}; accepted: {', '.join(names)}")
@@ -333,6 +368,20 @@ def _modes(val, origin):
     return tuple(out)
 
 
+def _table(name, cls, val, origin):
+    """[plant.hysteresis] / [plant.creep]: every key required."""
+    keys = tuple(cls.__dataclass_fields__)
+    if not isinstance(val, dict):
+        raise DesignFileError(f"{origin}: [plant.{name}] must be a table")
+    unknown = sorted(set(val) - set(keys))
+    missing = [k for k in keys if k not in val]
+    if unknown or missing:
+        raise DesignFileError(f"{origin}: [plant.{name}]: "
+                              + (f"unknown key {unknown[0]}" if unknown
+                                 else f"missing key {missing[0]}") + f"; keys: {', '.join(keys)}")
+    return cls(**{k: _number(f"plant.{name}.{k}", val[k]) for k in keys})
+
+
 def _spec_keys():
     return tuple(f.name for f in fields(Spec) if f.name not in SPEC_SETTINGS)
 
@@ -349,7 +398,7 @@ def validate(d):
     _positive("fc", d.fc_hz, " Hz")
     for sec in ("plant", "force", "strain", "limits", "spec"):
         for f in fields(getattr(d, sec)):
-            if f.name != "modes":
+            if f.name != "modes" and f.name not in PLANT_TABLES:
                 _positive(f"{sec}.{f.name}", getattr(getattr(d, sec), f.name))
     for f in fields(d.tolerances):
         v = getattr(d.tolerances, f.name)
@@ -384,6 +433,17 @@ def validate(d):
                                  "(the [plant] keys are the first mode)")
         if not m.damping_ratio < 1:
             raise ParameterError(f"{name}.damping_ratio", m.damping_ratio, "must be in (0, 1)")
+    for key in PLANT_TABLES:
+        t = getattr(p, key)
+        for f in fields(t) if t is not None else ():
+            _positive(f"plant.{key}.{f.name}", getattr(t, f.name))
+    if p.creep is not None:
+        if not p.creep.tau_min_s < p.creep.tau_max_s:
+            raise ParameterError("plant.creep.tau_min_s", p.creep.tau_min_s,
+                                 f"must be below plant.creep.tau_max_s = {p.creep.tau_max_s} s")
+        if p.creep.sections != int(p.creep.sections) or not 1 <= p.creep.sections <= 12:
+            raise ParameterError("plant.creep.sections", p.creep.sections,
+                                 "must be a whole number from 1 to 12")
     share = sum(m.dc_share for m in p.modes)
     if p.modes and not share < 1:
         raise ParameterError("plant.modes dc_share", f"{share:g} in all",

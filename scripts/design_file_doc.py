@@ -14,6 +14,10 @@ from circuitgen.design import SOURCES, Design  # noqa: E402
 
 SECTIONS = ("plant", "force", "strain", "board", "tolerances", "limits", "parts", "spec")
 EXTRA = {
+    "plant.hysteresis": "off; [plant.hysteresis] a, beta_per_v, gamma_per_v (Bouc–Wen): "
+                        "docs/nonlinear.md",
+    "plant.creep": "off; [plant.creep] fraction, tau_min_s, tau_max_s, sections: "
+                   "docs/nonlinear.md",
     "plant.modes": "none: the paper's model is one mode (§4.3); §5.1: higher modes keep the "
                    "zero-pole ordering of the force sensor. See Higher modes below",
     "board.supply_v": "± rails; 6 V to 18 V accepted (36 V op-amp maximum)",
@@ -38,6 +42,17 @@ MODES_TOML = [
     "# zero_hz = 7500.0",
     "# damping_ratio = 0.01",
     "# dc_share = 0.1        # its share of dc_gain_m_per_v; the [plant] mode has the rest",
+    "",
+    "# [plant.hysteresis]    # Bouc–Wen; off by default (docs/nonlinear.md)",
+    "# a = 0.41",
+    "# beta_per_v = 0.01",
+    "# gamma_per_v = 0.01",
+    "",
+    "# [plant.creep]         # a ladder of lags; off by default (docs/nonlinear.md)",
+    "# fraction = 0.124",
+    "# tau_min_s = 1.0",
+    "# tau_max_s = 100.0",
+    "# sections = 3",
     ""]
 
 MODES_TEXT = [
@@ -88,8 +103,8 @@ def text():
         lines.append(f"[{sec}]")
         for f in fields(getattr(d, sec)):
             v = getattr(getattr(d, sec), f.name)
-            if f.name == "modes":
-                flat[f"{sec}.{f.name}"] = "none"
+            if f.name in ("modes", "hysteresis", "creep"):
+                flat[f"{sec}.{f.name}"] = "none" if f.name == "modes" else "off"
                 continue
             flat[f"{sec}.{f.name}"] = v
             lines.append(f"{f.name} = {_toml(v)}")

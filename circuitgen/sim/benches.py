@@ -102,7 +102,7 @@ def corners_deck(name, title, folder, design, variants, analyses, saves=()):
     return Deck(name, title, _files(folder, channel=False), lines, list(analyses), list(saves))
 
 
-def plant_lines(design, drive="DRIVE", prefix="P"):
+def plant_lines(design, drive="DRIVE", prefix="P", effective=None):
     """The stage, its sensors and the HV amplifier as native elements.
 
     * HV amplifier: gain ``hv_gain`` and an output resistance that, with the
@@ -113,7 +113,10 @@ def plant_lines(design, drive="DRIVE", prefix="P"):
       i.e. F_s = F_a − k_a·d, as a source behind the sensor capacitance.
 
     Nodes: ``{prefix}ACT`` actuator voltage, ``{prefix}D`` displacement (µm),
-    ``{prefix}VF`` force-sensor open-circuit voltage.
+    ``{prefix}VF`` force-sensor open-circuit voltage. ``effective``: a node
+    whose voltage drives the mechanics and the actuator force in place of
+    ``{prefix}ACT`` (the actuator's hysteresis and creep,
+    :mod:`circuitgen.sim.nonlinear`, which writes that node).
     """
     p, fs = design.plant, design.force
     wp = 2 * math.pi * p.resonance_hz
@@ -125,13 +128,14 @@ def plant_lines(design, drive="DRIVE", prefix="P"):
     rm = 2 * p.damping_ratio / (wp * cm)
     ratio = (wp / wz) ** 2
     sf = fs.sensitivity_v_per_m * UM               # V per µm
-    a, dn, vf = f"{prefix}ACT", f"{prefix}D", f"{prefix}VF"
+    act, dn, vf = f"{prefix}ACT", f"{prefix}D", f"{prefix}VF"
+    a = effective or act
     hv = [
         f"* plant: HV amplifier gain {p.hv_gain:g}, {p.hv_bandwidth_hz:g} Hz into "
         f"{p.actuator_capacitance_f * 1e9:g} nF",
         f"E{prefix}HV {prefix}hvo 0 {drive} 0 {p.hv_gain:.6g}",
-        f"R{prefix}HV {prefix}hvo {a} {r_hv:.6g} noisy=0",
-        f"C{prefix}ACT {a} 0 {p.actuator_capacitance_f:.6g}",
+        f"R{prefix}HV {prefix}hvo {act} {r_hv:.6g} noisy=0",
+        f"C{prefix}ACT {act} 0 {p.actuator_capacitance_f:.6g}",
     ]
     if p.modes:
         return hv + _mode_lines(design, a, dn, vf, prefix, k_um, cm, sf)
@@ -175,12 +179,13 @@ def _mode_lines(design, a, dn, vf, prefix, k_um, cm, sf):
 
 
 def loop_deck(name, title, folder, design, ports, analyses, *, ref="DC 0 AC 1", closed=True,
-              gauge_probe=False, saves=()):
+              gauge_probe=False, saves=(), plant=None):
     """The channel closing the loop through the plant (``closed``), or the
     plant alone driven at DRIVE by the REF source with the bridge excited
     at its nominal voltage (open loop, the paper's 'amplifier input'
     measurements). ``gauge_probe`` puts a 1 V AC source VXG1 in series
-    with gauge 1 (its transfer to the displacement)."""
+    with gauge 1 (its transfer to the displacement). ``plant``: the plant's
+    lines in place of :func:`plant_lines` (the nonlinear plant)."""
     lines = _supplies(design)
     cs = sv(design.force.capacitance_f)
     if closed:
@@ -190,7 +195,7 @@ def loop_deck(name, title, folder, design, ports, analyses, *, ref="DC 0 AC 1", 
                   f"VEXC SGEXC 0 DC {sv(design.strain.excitation_v)}",
                   f"RDUM1 SGEXC SGP {sv(design.strain.gauge_ohm)}",
                   f"RDUM2 SGN 0 {sv(design.strain.gauge_ohm)}"]
-    lines += plant_lines(design)
+    lines += plant_lines(design) if plant is None else list(plant)
     lines.append(f"CSENSE PVF FSENSE {cs}")
     g = gauge_lines(design, "PD")
     if gauge_probe:
