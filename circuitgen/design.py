@@ -22,22 +22,83 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["Plant", "ForceSensor", "StrainBridge", "Board", "Tolerances",
+__all__ = ["Plant", "Mode", "Hysteresis", "Creep", "ForceSensor", "StrainBridge", "Board", "Tolerances",
            "Limits", "Spec", "SPEC_SETTINGS", "MAX_TOLERANCE", "Design", "load_design",
            "design_from_dict", "default_design", "validate", "SOURCES"]
 
 
 @dataclass(frozen=True)
-class Plant:
-    """Single-mode stage model driven from the HV amplifier's input (DRIVE)."""
+class Mode:
+    """A higher mode of the stage, a ``[[plant.modes]]`` table.
 
-    resonance_hz: float = 2424.0            # §2, §6 fit: docs/plant-fit.md
-    zero_hz: float = 1229.0                 # Eq. 21 ω_z < ω_p; fit: docs/plant-fit.md
-    damping_ratio: float = 0.008394         # §1 "order of 0.01"; fit: docs/plant-fit.md
-    dc_gain_m_per_v: float = 1.0e-6         # §2: 10 µm over 200 V × PDL200 gain 20
+    The stage is a sum of modes driven by the actuator (collocated, Eqs.
+    12–21 for each): mode i moves ``dc_share``·``dc_gain_m_per_v`` per volt
+    at DC and, alone, would give the force sensor a zero at ``zero_hz``
+    below its ``resonance_hz``. The first mode is the ``[plant]`` keys; it
+    carries the rest of the DC gain, 1 − Σ ``dc_share``.
+    """
+
+    resonance_hz: float
+    zero_hz: float
+    damping_ratio: float
+    dc_share: float
+
+
+#: keys of a [[plant.modes]] table
+MODE_KEYS = tuple(f for f in Mode.__dataclass_fields__)
+
+
+@dataclass(frozen=True)
+class Hysteresis:
+    """Bouc–Wen hysteresis (n = 1) of the actuator, ``[plant.hysteresis]``:
+    the actuator acts as if driven by V_a − h, with
+    dh/dt = a·dV_a/dt − β·|dV_a/dt|·h − γ·dV_a/dt·|h| (h in volts)."""
+
+    a: float
+    beta_per_v: float
+    gamma_per_v: float
+
+
+@dataclass(frozen=True)
+class Creep:
+    """Creep of the actuator, ``[plant.creep]``: ``sections`` first-order
+    lags of V_a with time constants log-spaced from ``tau_min_s`` to
+    ``tau_max_s``, each adding ``fraction``/``sections`` of V_a once settled."""
+
+    fraction: float
+    tau_min_s: float
+    tau_max_s: float
+    sections: float
+
+
+#: the optional sub-tables of [plant]: key -> dataclass (None = off)
+PLANT_TABLES = {"hysteresis": Hysteresis, "creep": Creep}
+
+
+@dataclass(frozen=True)
+class Plant:
+    """Single-mode stage model driven from the HV amplifier's input (DRIVE).
+
+    The defaults are the fit of docs/plant-fit.md (scripts/fit_plant.py).
+    """
+
+    resonance_hz: float = 2620.0            # §2, Figs. 12, 13, 15 fit: docs/plant-fit.md
+    zero_hz: float = 1427.0                 # Eq. 21 ω_z < ω_p; fit: docs/plant-fit.md
+    damping_ratio: float = 0.009603         # §1 "order of 0.01"; fit: docs/plant-fit.md
+    dc_gain_m_per_v: float = 0.72e-6        # Fig. 16: 5.4 µm at 150 V p-p, gain 20
     hv_gain: float = 20.0                   # §2: PiezoDrive PDL200, gain 20 V/V
     hv_bandwidth_hz: float = 22e3           # §2: ≈22 kHz into 330 nF
     actuator_capacitance_f: float = 330e-9  # §2: Noliac SCMAP07
+    modes: tuple = ()                       # higher modes, [[plant.modes]]: Mode
+    hysteresis: object = None               # [plant.hysteresis]: Hysteresis; None = off
+    creep: object = None                    # [plant.creep]: Creep; None = off
+
+    def all_modes(self):
+        """Every mode as (resonance_hz, zero_hz, damping_ratio, dc_share),
+        the first one the ``[plant]`` keys with the rest of the DC gain."""
+        rest = 1.0 - sum(m.dc_share for m in self.modes)
+        return ((self.resonance_hz, self.zero_hz, self.damping_ratio, rest),) + tuple(
+            (m.resonance_hz, m.zero_hz, m.damping_ratio, m.dc_share) for m in self.modes)
 
 
 @dataclass(frozen=True)
@@ -149,16 +210,29 @@ class Design:
         return 1.0 / (self.force.sensitivity_v_per_m * self.plant.dc_gain_m_per_v)
 
     def to_dict(self):
-        return asdict(self)
+        """The design as nested dicts (design.json's inputs); ``plant.modes``
+        only when there are higher modes."""
+        out = asdict(self)
+        if not self.plant.modes:
+            del out["plant"]["modes"]
+        for key in PLANT_TABLES:
+            if getattr(self.plant, key) is None:
+                del out["plant"][key]
+        return out
 
 
 #: Where each default comes from, for the docs and design.json.
 SOURCES = {
     "fc_hz": "§5: f_c = 10 Hz, force-sensor phase error < 0.5° there",
-    "plant.resonance_hz": "§2 (2.4 kHz resonance), fitted with §6/Fig. 12–13 at α = 7700, fc = 10 Hz: docs/plant-fit.md",
-    "plant.zero_hz": "Eq. 21 (ω_z = √(k_l/M) < ω_p), fitted: docs/plant-fit.md",
-    "plant.damping_ratio": "§1 (order of 0.01), fitted to the 33 dB damping of §6: docs/plant-fit.md",
-    "plant.dc_gain_m_per_v": "§2: 10 µm range over 200 V, PDL200 gain 20 → 1 µm per volt at DRIVE (assumed; Fig. 3 is not in the text)",
+    "plant.resonance_hz": "§2 (2.4 kHz resonance), fitted to Figs. 12, 13 and 15 at once at "
+                          "α = 7700, fc = 10 Hz: docs/plant-fit.md (misses the 2.4 kHz by +9 %)",
+    "plant.zero_hz": "Eq. 21 (ω_z = √(k_l/M) < ω_p), fitted to Figs. 12, 13, 15: "
+                     "docs/plant-fit.md",
+    "plant.damping_ratio": "§1 (order of 0.01), fitted to Figs. 12, 13, 15 (the 33 dB of §6): "
+                           "docs/plant-fit.md",
+    "plant.dc_gain_m_per_v": "Fig. 16: 460 nm = 8.5 % → 5.4 µm at 150 V p-p, PDL200 gain 20 → "
+                             "0.72 µm per volt at DRIVE (Fig. 17 gives 0.59 µm/V: "
+                             "docs/plant-fit.md)",
     "plant.hv_gain": "§2: PiezoDrive PDL200, gain 20 V/V",
     "plant.hv_bandwidth_hz": "§2: ≈22 kHz bandwidth into the 330 nF actuator",
     "plant.actuator_capacitance_f": "§2: Noliac SCMAP07, 330 nF",
@@ -250,6 +324,12 @@ def design_from_dict(data, origin="design"):
             names = {f.name: f for f in fields(cls)}
             kw = {}
             for k, v in val.items():
+                if key == "plant" and k == "modes":
+                    kw[k] = _modes(v, origin)
+                    continue
+                if key == "plant" and k in PLANT_TABLES:
+                    kw[k] = _table(k, PLANT_TABLES[k], v, origin)
+                    continue
                 if k not in names:
                     raise DesignFileError(
                         f"{origin}: unknown key {key}.{k}; accepted: {', '.join(names)}")
@@ -270,6 +350,38 @@ def design_from_dict(data, origin="design"):
     return replace(d, **top)
 
 
+def _modes(val, origin):
+    """[[plant.modes]] (a list of tables, or of dicts from design.json) → Mode tuple."""
+    if not isinstance(val, (list, tuple)) or not all(isinstance(m, dict) for m in val):
+        raise DesignFileError(f"{origin}: plant.modes must be a list of tables "
+                              "([[plant.modes]])")
+    out = []
+    for i, m in enumerate(val, start=2):
+        unknown = sorted(set(m) - set(MODE_KEYS))
+        missing = [k for k in MODE_KEYS if k not in m]
+        if unknown or missing:
+            raise DesignFileError(
+                f"{origin}: [[plant.modes]] (mode {i}): "
+                + (f"unknown key {unknown[0]}" if unknown else f"missing key {missing[0]}")
+                + f"; keys: {', '.join(MODE_KEYS)}")
+        out.append(Mode(**{k: _number(f"plant.modes[{i}].{k}", m[k]) for k in MODE_KEYS}))
+    return tuple(out)
+
+
+def _table(name, cls, val, origin):
+    """[plant.hysteresis] / [plant.creep]: every key required."""
+    keys = tuple(cls.__dataclass_fields__)
+    if not isinstance(val, dict):
+        raise DesignFileError(f"{origin}: [plant.{name}] must be a table")
+    unknown = sorted(set(val) - set(keys))
+    missing = [k for k in keys if k not in val]
+    if unknown or missing:
+        raise DesignFileError(f"{origin}: [plant.{name}]: "
+                              + (f"unknown key {unknown[0]}" if unknown
+                                 else f"missing key {missing[0]}") + f"; keys: {', '.join(keys)}")
+    return cls(**{k: _number(f"plant.{name}.{k}", val[k]) for k in keys})
+
+
 def _spec_keys():
     return tuple(f.name for f in fields(Spec) if f.name not in SPEC_SETTINGS)
 
@@ -286,7 +398,8 @@ def validate(d):
     _positive("fc", d.fc_hz, " Hz")
     for sec in ("plant", "force", "strain", "limits", "spec"):
         for f in fields(getattr(d, sec)):
-            _positive(f"{sec}.{f.name}", getattr(getattr(d, sec), f.name))
+            if f.name != "modes" and f.name not in PLANT_TABLES:
+                _positive(f"{sec}.{f.name}", getattr(getattr(d, sec), f.name))
     for f in fields(d.tolerances):
         v = getattr(d.tolerances, f.name)
         if not 0 < v <= MAX_TOLERANCE:
@@ -307,6 +420,34 @@ def validate(d):
                              f"must be below plant.resonance_hz = {p.resonance_hz} Hz (Eq. 21)")
     if not p.damping_ratio < 1:
         raise ParameterError("plant.damping_ratio", p.damping_ratio, "must be in (0, 1)")
+    for i, m in enumerate(p.modes, start=2):
+        name = f"plant.modes[{i}]"
+        for k in MODE_KEYS:
+            _positive(f"{name}.{k}", getattr(m, k))
+        if not m.zero_hz < m.resonance_hz:
+            raise ParameterError(f"{name}.zero_hz", m.zero_hz,
+                                 f"must be below its resonance_hz = {m.resonance_hz} Hz")
+        if not m.resonance_hz > p.resonance_hz:
+            raise ParameterError(f"{name}.resonance_hz", m.resonance_hz,
+                                 f"must be above plant.resonance_hz = {p.resonance_hz} Hz "
+                                 "(the [plant] keys are the first mode)")
+        if not m.damping_ratio < 1:
+            raise ParameterError(f"{name}.damping_ratio", m.damping_ratio, "must be in (0, 1)")
+    for key in PLANT_TABLES:
+        t = getattr(p, key)
+        for f in fields(t) if t is not None else ():
+            _positive(f"plant.{key}.{f.name}", getattr(t, f.name))
+    if p.creep is not None:
+        if not p.creep.tau_min_s < p.creep.tau_max_s:
+            raise ParameterError("plant.creep.tau_min_s", p.creep.tau_min_s,
+                                 f"must be below plant.creep.tau_max_s = {p.creep.tau_max_s} s")
+        if p.creep.sections != int(p.creep.sections) or not 1 <= p.creep.sections <= 12:
+            raise ParameterError("plant.creep.sections", p.creep.sections,
+                                 "must be a whole number from 1 to 12")
+    share = sum(m.dc_share for m in p.modes)
+    if p.modes and not share < 1:
+        raise ParameterError("plant.modes dc_share", f"{share:g} in all",
+                             "must add up to less than 1 (the first mode has the rest)")
     b = d.board
     if b.resistor_series not in RESISTOR_SERIES:
         raise ParameterError("series", b.resistor_series,

@@ -157,9 +157,8 @@ def loop_checks(board, sim, res):
     n = 4000
     dt = (t[-1] - STEP_T0) / n
     tu = STEP_T0 + dt * np.arange(-1, n + 1)
-    y = control.forced_response(gcl, tu - tu[0], np.where(tu > STEP_T0,
-                                                          STEP_M / d.plant.dc_gain_m_per_v,
-                                                          0.0)).outputs
+    u = np.where(tu > STEP_T0, STEP_M / d.plant.dc_gain_m_per_v, 0.0)
+    y = control.forced_response(ideal.balanced(gcl), tu - tu[0], u).outputs
     late = tu > tu[-1] - 5e-3
     x_late = np.interp(tu[late], t, x)
     settle = float(np.max(np.abs(x_late - y[late])) / STEP_M * 100)
@@ -240,7 +239,7 @@ def transient_checks(board, sim, res):
         tr = sim.traces[f"triangle_{tag}"]
         sysd, lag = triangle_system(board, closed)
         pp, rms = deviation(tr.t, tr["d"], per, lag)
-        y = control.forced_response(sysd, tt, tri_wave(tt, amp, TRI_HZ)).outputs
+        y = control.forced_response(ideal.balanced(sysd), tt, tri_wave(tt, amp, TRI_HZ)).outputs
         ppi, rmsi = deviation(tt, y, per, lag)
         out[tag] = {"pp_m": pp, "rms_m": rms, "python_control_pp_m": ppi,
                     "python_control_rms_m": rmsi, "lag_s": lag}
