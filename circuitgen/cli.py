@@ -1,4 +1,4 @@
-"""Command line: ``circuitgen build``.
+"""Command line: ``circuitgen build``, ``verify``, ``report``, ``montecarlo``.
 
 Expected errors print one line ``circuitgen: error: ...`` on stderr and exit
 with status 2 (bad input), 3 (simulator missing or failing) or 4 (report.html
@@ -110,7 +110,114 @@ def parser():
                                    "red).")
     r.add_argument("dir", nargs="?", default="build", metavar="DIR",
                    help="build folder (default build/)")
+    m = sub.add_parser("montecarlo", help="yield over the parts' tolerances and temperature",
+                       parents=[common],
+                       description="Draw every resistor's and capacitor's value from its "
+                                   "tolerance and temperature coefficient at a temperature in "
+                                   "the range, run each board in ngspice (batches of variants, "
+                                   "one deck a batch), measure its figures as verify does and "
+                                   "hold them to the [spec]; add the worst-case corners. "
+                                   "Writes DIR/montecarlo.json and DIR/montecarlo.csv "
+                                   "(docs/montecarlo.md). Exit status: 0 done, 1 --min-yield "
+                                   "not met, 2 bad input, 3 ngspice missing or failing.")
+    m.add_argument("dir", metavar="DIR", help="build folder")
+    m.add_argument("--runs", metavar="N", default="100", help="number of runs (default 100)")
+    m.add_argument("--seed", metavar="S", default="0",
+                   help="seed: the same seed gives the same runs (default 0)")
+    where = m.add_mutually_exclusive_group()
+    where.add_argument("--workers", metavar="K", default="1",
+                       help="local processes to run the batches in (default 1)")
+    where.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                       help="a running Dask distributed scheduler, tcp://HOST:PORT")
+    m.add_argument("--temperature", metavar="TMIN,TMAX", default="15,35",
+                   help="board temperature range in °C (default 15,35)")
+    m.add_argument("--min-yield", metavar="Y", default=None,
+                   help="exit 1 if the yield (a fraction, 0 to 1) is below Y")
+    m.add_argument("--no-worst-case", action="store_true",
+                   help="skip the worst-case corners")
     return p
+
+
+def _int_arg(name, text, lo, hi=None):
+    try:
+        v = int(text)
+    except (TypeError, ValueError):
+        v = None
+    if v is None or v < lo or (hi is not None and v > hi):
+        rng = f"an integer ≥ {lo}" if hi is None else f"an integer {lo} to {hi}"
+        raise ParameterError(name, text, f"must be {rng}")
+    return v
+
+
+def _montecarlo_args(args):
+    """The checked arguments of montecarlo: (runs, seed, workers, scheduler,
+    (tmin, tmax), min_yield); ParameterError naming the first bad one."""
+    import os
+    runs = _int_arg("--runs", args.runs, 1, 10_000_000)
+    seed = _int_arg("--seed", args.seed, 0)
+    workers = _int_arg("--workers", args.workers, 1, max(64, 4 * (os.cpu_count() or 1)))
+    sched = args.scheduler
+    if sched is not None and not (sched.startswith("tcp://") and ":" in sched[6:]
+                                  and sched[6:].rsplit(":", 1)[1].isdigit()):
+        raise ParameterError("--scheduler", sched, "must be tcp://HOST:PORT")
+    parts = args.temperature.split(",")
+    try:
+        tmin, tmax = (float(x) for x in parts)
+    except ValueError:
+        tmin = tmax = None
+    if tmin is None or not (math.isfinite(tmin) and math.isfinite(tmax)) or \
+            not -55.0 <= tmin <= tmax <= 125.0:
+        raise ParameterError("--temperature", args.temperature,
+                             "must be TMIN,TMAX in °C with -55 ≤ TMIN ≤ TMAX ≤ 125")
+    min_yield = None
+    if args.min_yield is not None:
+        try:
+            min_yield = float(args.min_yield)
+        except ValueError:
+            min_yield = None
+        if min_yield is None or not 0.0 <= min_yield <= 1.0:
+            raise ParameterError("--min-yield", args.min_yield, "must be a fraction 0 to 1")
+    return runs, seed, workers, sched, (tmin, tmax), min_yield
+
+
+def _montecarlo(args, stdout, stderr):
+    from .montecarlo import MONTECARLO_CSV, MONTECARLO_FILE, montecarlo, summary_text, write
+    from .readback import read_build
+    from .sim.ngspice import find_executable
+    runs, seed, workers, sched, temps, min_yield = _montecarlo_args(args)
+    folder = args.dir.rstrip("/")
+    read_build(folder)                      # a bad folder: exit 2 before anything runs
+    find_executable()
+    bar = None
+    if runs >= 100:
+        from tqdm import tqdm
+        bar = tqdm(total=runs, unit="run", file=stderr, desc="montecarlo", leave=True)
+    try:
+        rec = montecarlo(folder, runs, seed, workers=workers, scheduler=sched,
+                         temperature_c=temps, progress=bar.update if bar else None,
+                         worst=not args.no_worst_case,
+                         say=lambda m: (bar.close() if bar else None,
+                                        print(m, file=stderr, flush=True)))
+    except OSError as exc:              # the Dask scheduler did not answer
+        if sched is None:
+            raise
+        raise ParameterError("--scheduler", sched,
+                             f"no Dask scheduler answered there ({exc})") from None
+    finally:
+        if bar is not None:
+            bar.close()
+    write(folder, rec)
+    t = rec["timing"]
+    print(f"montecarlo: {folder}/{MONTECARLO_FILE}, {folder}/{MONTECARLO_CSV}; "
+          f"{runs} runs in {t['runs_s']:.1f} s ({runs / t['runs_s']:.1f} runs/s, "
+          f"{'scheduler ' + sched if sched else f'{workers} worker(s)'}); "
+          f"{t['total_s']:.1f} s in all", file=stdout)
+    print(summary_text(rec), file=stdout)
+    if min_yield is not None and rec["yield"] < min_yield:
+        print(f"montecarlo: yield {rec['yield']:.4g} below --min-yield {min_yield:g}",
+              file=stdout)
+        return ExitStatus.CHECK_FAILED
+    return ExitStatus.OK
 
 
 def _report(out, stdout, stderr):
@@ -208,7 +315,8 @@ def main(argv=None, stdout=None, stderr=None):
     args = p.parse_args(argv)
     if args.command is None:                 # bare `circuitgen`: say what it can do
         print(p.format_help().rstrip(), file=stderr)
-        print("circuitgen: error: a subcommand is required: build, verify or report",
+        print("circuitgen: error: a subcommand is required: build, verify, report or "
+              "montecarlo",
               file=stderr)
         return ExitStatus.BAD_INPUT
     try:
@@ -230,6 +338,8 @@ def main(argv=None, stdout=None, stderr=None):
             return _verify(args.dir.rstrip("/"), stdout, stderr, decks=args.decks)
         elif args.command == "report":
             return _report(args.dir.rstrip("/"), stdout, stderr)
+        elif args.command == "montecarlo":
+            return _montecarlo(args, stdout, stderr)
         return ExitStatus.OK
     except (ParameterError, DesignFileError, BuildFolderError) as exc:
         if args.traceback:

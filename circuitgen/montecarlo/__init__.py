@@ -1,0 +1,175 @@
+"""circuitgen montecarlo: the yield of a built board over its parts'
+tolerances and temperature, on this machine or a Dask cluster.
+
+:func:`montecarlo` reads a build folder back, draws every run's values
+(:mod:`.sampling`: run ``i`` from ``SeedSequence(seed).spawn(runs)[i]``),
+evaluates them in fixed batches of :data:`.batch.BATCH_SIZE` runs, one
+ngspice deck a batch (:mod:`.batch`), locally or on a cluster
+(:mod:`.scale`), computes the figures by verify's definitions
+(:mod:`.figures`), the worst-case corners (:mod:`.worstcase`) and the
+statistics. :func:`write` puts ``montecarlo.json`` and ``montecarlo.csv``
+into the folder, atomically. See docs/montecarlo.md.
+"""
+
+import csv
+import io
+import json
+import math
+import time
+
+import numpy as np
+
+from .figures import FIGURES, requirements, spec_limits
+from .sampling import DEFAULT_TEMPERATURE_C, SIGMA_TRUNCATED, draw_runs
+
+__all__ = ["montecarlo", "write", "summary_text", "MONTECARLO_FILE", "MONTECARLO_CSV",
+           "FIGURES", "DEFAULT_TEMPERATURE_C", "SIGMA_TRUNCATED"]
+
+MONTECARLO_FILE = "montecarlo.json"
+MONTECARLO_CSV = "montecarlo.csv"
+QUANTILES = (0.001, 0.999)
+#: runs per deck of the worst case: its corners can latch the board (an
+#: amplifier at its rail), and ngspice's gmin stepping on a latched run costs
+#: more the more runs share its deck
+WORST_BATCH_SIZE = 5
+
+
+def _batches(items, size):
+    return [items[i:i + size] for i in range(0, len(items), size)]
+
+
+def _stats(x):
+    a = np.asarray(x, dtype=float)
+    ok = a[np.isfinite(a)]
+    if not len(ok):
+        return {"mean": None, "std": None, "q0.001": None, "q0.999": None, "nan_runs": len(a)}
+    return {"mean": float(ok.mean()), "std": float(ok.std(ddof=1)) if len(ok) > 1 else 0.0,
+            "q0.001": float(np.quantile(ok, QUANTILES[0])),
+            "q0.999": float(np.quantile(ok, QUANTILES[1])),
+            "nan_runs": int(len(a) - len(ok))}
+
+
+def montecarlo(folder, runs, seed, workers=1, scheduler=None,
+               temperature_c=DEFAULT_TEMPERATURE_C, progress=None, worst=True, say=None):
+    """The Monte Carlo record of a build folder (a dict, as montecarlo.json).
+
+    ``progress(n)`` is called with the number of runs each finished batch
+    held (a progress bar); ``worst`` adds the worst-case corners; ``say``
+    is told when the worst case starts."""
+    from ..readback import read_build
+    from .batch import BATCH_SIZE, make_plan
+    from .scale import BatchRunner
+    with BatchRunner(None, workers, scheduler) as runner:
+        return _montecarlo(runner, read_build, make_plan, BATCH_SIZE, folder, runs, seed,
+                           workers, scheduler, temperature_c, progress, worst,
+                           say or (lambda msg: None))
+
+
+def _montecarlo(runner, read_build, make_plan, batch_size, folder, runs, seed, workers,
+                scheduler, temperature_c, progress, worst, say):
+    from .worstcase import worst_case
+    t0 = time.perf_counter()
+    board = read_build(folder)
+    d = board.design
+    draws = draw_runs(board.circuit, runs, seed, temperature_c)
+    runner.set_plan(make_plan(board))
+    items = [(dr.index, dr.values) for dr in draws]
+    results = runner(_batches(items, batch_size), progress)
+    limits, user = spec_limits(d)
+    t_runs = time.perf_counter() - t0
+    out_runs, fails = [], {}
+    for dr, (index, figs) in zip(draws, results):
+        assert index == dr.index
+        req = requirements(figs, limits)
+        for k, ok in req.items():
+            if not ok:
+                fails[k] = fails.get(k, 0) + 1
+        out_runs.append({"index": index, "temperature_k": dr.temperature_k,
+                         "values": dr.values, "figures": figs, "requirements": req,
+                         "passed": all(req.values())})
+    n_pass = sum(r["passed"] for r in out_runs)
+    rec = {
+        "seed": seed, "n_runs": runs, "folder": str(folder), "digest": board.digest,
+        "temperature_k": [t + 273.15 for t in temperature_c],
+        "distribution": {
+            "values": "normal, tolerance = 3σ, truncated at the tolerance "
+                      f"(σ of the truncated normal {SIGMA_TRUNCATED:.5f} × tolerance/3)",
+            "tcr": "uniform within ± the class bound (circuitgen.parts.TCR), per part",
+            "temperature": "uniform in the range, one per run; values at T = v25·(1 + tcr·"
+                           "(T − 25 °C))",
+            "not_drawn": "op-amp offsets and other model spreads (the models carry none; "
+                         "issue #9), sensor sensitivities (no stated uncertainty in the "
+                         "design), the plant"},
+        "requirements": {k: {"kind": kind, "limit": lim, "unit": _unit_of_spec(k)}
+                         for k, (kind, lim) in limits.items()},
+        "requirements_source": "design file [spec]" if user else
+        "no [spec] key set in the design file: the paper's defaults are the yield criteria",
+        "yield": n_pass / runs if runs else float("nan"),
+        "failures": dict(sorted(fails.items(), key=lambda kv: -kv[1])),
+        "units": {k: u for k, (u, _, _) in FIGURES.items()},
+        "statistics": {k: _stats([r["figures"][k] for r in out_runs]) for k in FIGURES},
+        "runs": out_runs,
+    }
+    if worst:
+        say("montecarlo: worst case: each part at its ends, then the corners")
+        rec["worst_case"] = worst_case(board.circuit, list(FIGURES), temperature_c,
+                                       lambda its: runner(_batches(its, WORST_BATCH_SIZE)))
+    rec["timing"] = {"runs_s": t_runs, "total_s": time.perf_counter() - t0,
+                     "workers": workers, "scheduler": scheduler}
+    return rec
+
+
+def _unit_of_spec(key):
+    return FIGURES[key][0]
+
+
+def _clean(o):
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    if isinstance(o, dict):
+        return {k: _clean(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_clean(v) for v in o]
+    if isinstance(o, np.generic):
+        return _clean(o.item())
+    return o
+
+
+def json_text(rec):
+    return json.dumps(_clean(rec), indent=1, ensure_ascii=False) + "\n"
+
+
+def csv_text(rec):
+    """One row per run: index, temperature, passed, the figures, each
+    requirement, each drawn value."""
+    runs = rec["runs"]
+    figs = list(FIGURES)
+    reqs = list(runs[0]["requirements"]) if runs else []
+    refs = list(runs[0]["values"]) if runs else []
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["index", "temperature_k", "passed"] + figs + [f"ok_{k}" for k in reqs] + refs)
+    for r in runs:
+        w.writerow([r["index"], repr(r["temperature_k"]), int(r["passed"])]
+                   + [repr(float(r["figures"][k])) for k in figs]
+                   + [int(r["requirements"][k]) for k in reqs]
+                   + [repr(float(r["values"][k])) for k in refs])
+    return buf.getvalue()
+
+
+def write(folder, rec):
+    """montecarlo.json and montecarlo.csv into ``folder``, atomically."""
+    from ..output import write_atomic
+    write_atomic(folder, {MONTECARLO_FILE: json_text(rec), MONTECARLO_CSV: csv_text(rec)})
+
+
+def summary_text(rec):
+    """The last lines for the terminal: yield and the most failed."""
+    n = rec["n_runs"]
+    lines = [f"montecarlo: {n} runs, seed {rec['seed']}: yield {rec['yield']:.1%} "
+             f"({round(rec['yield'] * n)} of {n} meet every requirement; "
+             f"{rec['requirements_source']})"]
+    top = list(rec["failures"].items())[:3]
+    if top:
+        lines.append("most failed: " + ", ".join(f"{k} ({v} of {n} runs)" for k, v in top))
+    return "\n".join(lines)

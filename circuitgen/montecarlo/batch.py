@@ -1,0 +1,161 @@
+"""A batch of Monte Carlo runs: one ngspice deck, one ``ngspice -b``.
+
+Each run of a batch is a variant of the board's circuit
+(``Circuit.with_values``) carried as an inline subcircuit, closing its own
+loop through its own copy of the plant and its sensors
+(:func:`circuitgen.sim.benches.plant_lines`, ``gauge_lines``); one more plant
+alone gives the open-loop DRIVE→d. The analysis is verify's closed-loop
+sweep (``.ac dec 200 1 100k``), so the figures are read on verify's grid.
+
+The deck starts Newton from the nominal board's operating point
+(``.nodeset`` of every node of every run, from one ngspice ``.op`` of the
+nominal circuit made once per Monte Carlo): without it ngspice needs
+gmin and source stepping for each loop, four times the whole AC time.
+Each run's operating point is still its own circuit's (a nodeset is a
+starting guess, released before the solution).
+
+A :class:`Plan` carries the build's files as text, so a worker on another
+machine (Dask) needs nothing but the plan.
+"""
+
+import re
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..netlist import CHANNEL, CHANNEL_FILE, DESIGN_FILE, MODELS_FILE, subckt_text
+from ..units import spice_value as sv
+
+__all__ = ["Plan", "make_plan", "batch_deck", "evaluate_batch", "AC_LOOP", "BATCH_SIZE"]
+
+AC_LOOP = ".ac dec 200 1 100k"          # verify's loop_closed sweep
+ANALYSES = (".op", AC_LOOP)
+BATCH_SIZE = 20                         # runs per deck (the batches depend on nothing else)
+_NODESET_KEY = "r000"
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What every batch needs: the build's files (name → text) and the
+    nominal operating point {vector name of run r0: volts}."""
+
+    files: dict
+    nodeset: dict
+
+
+def _key(j):
+    return f"r{j:03d}"
+
+
+def _variant_lines(design, circuit, key):
+    from ..sim.benches import gauge_lines, plant_lines
+    name = f"{CHANNEL}_{key}"
+    s = f"_{key}"
+    lines = subckt_text(circuit, name, [f"* run {key}"]).rstrip("\n").splitlines()
+    nodes = [p if p in ("VCC", "VEE", "REF") else f"{p}{s}" for p in circuit.ports]
+    lines.append(f"X{key} {' '.join(nodes)} {name}")
+    lines += plant_lines(design, drive=f"DRIVE{s}", prefix=f"P{key}_")
+    lines.append(f"CSENSE{s} P{key}_VF FSENSE{s} {sv(design.force.capacitance_f)}")
+    lines += gauge_lines(design, f"P{key}_D", f"SGP{s}", f"SGN{s}", f"SGEXC{s}", tag=s)
+    return lines
+
+
+def _rename(vec, key):
+    """A vector of run r0 as the same node of run ``key``."""
+    if vec.startswith(f"x{_NODESET_KEY}."):
+        return f"x{key}." + vec[len(_NODESET_KEY) + 2:]
+    if vec.startswith(f"p{_NODESET_KEY}_"):
+        return f"p{key}_" + vec[len(_NODESET_KEY) + 2:]
+    return re.sub(rf"_{_NODESET_KEY}$", f"_{key}", vec)
+
+
+def amp_outputs(circuit, key):
+    """{reference: vector} of every amplifier output of run ``key``."""
+    from ..sim.simulate import _opamp_outputs, vector_name
+    return {ref: f"{n.lower()}_{key}" if n.upper() in circuit.ports
+            else vector_name(n, circuit.ports, inst=key)
+            for ref, n in _opamp_outputs(circuit).items()}
+
+
+def batch_deck(folder, design, circuits, nodeset=None, analyses=ANALYSES):
+    """The deck of one batch: ``circuits`` (one per run) each in its loop,
+    and the plant alone; REF (AC 1) is shared. Saved: each run's
+    displacement and amplifier outputs (the operating point's headroom)."""
+    from ..sim.benches import plant_lines
+    from ..sim.deck import Deck
+    v = design.board.supply_v
+    lines = [f"VCC VCC 0 DC {sv(v)}", f"VEE VEE 0 DC {sv(-v)}", "VREF REF 0 DC 0 AC 1",
+             "VOL DRIVE_OL 0 DC 0 AC 1"]
+    lines += plant_lines(design, drive="DRIVE_OL", prefix="POL_")
+    saves = ["v(POL_D)"]
+    for j, ckt in enumerate(circuits):
+        lines += _variant_lines(design, ckt, _key(j))
+        saves.append(f"v(P{_key(j)}_D)")
+        saves += [f"v({v})" for v in amp_outputs(ckt, _key(j)).values()]
+        for vec, volts in (nodeset or {}).items():
+            lines.append(f".nodeset v({_rename(vec, _key(j))})={volts:.12g}")
+    return Deck("mc_batch", "Monte Carlo batch: each run in its loop through its plant",
+                [Path(folder) / MODELS_FILE], lines, list(analyses), saves)
+
+
+def _nominal_op(board, workdir):
+    from ..sim.simulate import Runner
+    deck = batch_deck(board.folder, board.design, [board.circuit], analyses=(".op",))
+    deck.saves = []
+    plots = Runner(workdir, jobs=1).run_all([deck])["mc_batch"]["op"][0]
+    return {k: float(np.real(x[0])) for k, x in plots.items()
+            if not k.startswith("i(") and "#" not in k
+            and (k.startswith((f"x{_NODESET_KEY}.", f"p{_NODESET_KEY}_"))
+                 or k.endswith(f"_{_NODESET_KEY}"))}
+
+
+def make_plan(board):
+    """The Plan of a board read back (one ngspice ``.op`` of the nominal
+    circuit)."""
+    d = Path(board.folder)
+    files = {n: (d / n).read_text(encoding="utf-8") for n in (DESIGN_FILE, CHANNEL_FILE,
+                                                              MODELS_FILE)}
+    with tempfile.TemporaryDirectory(prefix="circuitgen-mc-") as tmp:
+        nodeset = _nominal_op(board, tmp)
+    return Plan(files, nodeset)
+
+
+def _board_of(plan, tmp):
+    from ..readback import read_build
+    for name, text in plan.files.items():
+        (Path(tmp) / name).write_text(text, encoding="utf-8")
+    return read_build(tmp)
+
+
+def evaluate_batch(plan, items):
+    """Figures of the runs ``items`` [(index, {ref: value})] of a Plan, in
+    one ngspice run: a list of (index, figures)."""
+    import control
+    from ..parts import PARTS
+    from ..sim.benches import UM
+    from ..sim.simulate import Runner
+    from .figures import as_built_figures, loop_figures
+    with tempfile.TemporaryDirectory(prefix="circuitgen-mc-") as tmp:
+        board = _board_of(plan, tmp)
+        d, alpha_req = board.design, board.alpha_requested
+        circuits = [board.circuit.with_values(vals) for _, vals in items]
+        work = Path(tmp) / "decks"
+        work.mkdir()
+        deck = batch_deck(tmp, d, circuits, plan.nodeset)
+        plots = Runner(work, jobs=1).run_all([deck])["mc_batch"]
+        op, ac = plots["op"][0], plots["ac"][0]
+    f = np.real(ac["frequency"])
+    ol = control.frd(ac["pol_d"] * UM, 2 * np.pi * f)
+    out = []
+    for j, ((index, _), ckt) in enumerate(zip(items, circuits)):
+        realized, figs = as_built_figures(d, ckt, alpha_req)
+        h_cl = ac[f"p{_key(j)}_d"] * UM          # REF is 1 V AC
+        figs.update(loop_figures(d, ckt, realized, f, h_cl, ol))
+        figs["dc_displacement_m"] = float(np.real(op[f"p{_key(j)}_d"][0])) * UM
+        figs["op_headroom_v"] = min(
+            d.board.supply_v - PARTS[ckt[ref].part].swing_v - abs(float(np.real(op[v][0])))
+            for ref, v in amp_outputs(ckt, _key(j)).items())
+        out.append((index, figs))
+    return out

@@ -1,0 +1,209 @@
+"""The figures of one Monte Carlo run, by the definitions verify uses, and
+the [spec] requirements they are held to.
+
+From ngspice (the run's closed loop REF→d, the plant's DRIVE→d): the
+closed-loop −3 dB bandwidth and the damping of the resonance
+(:func:`circuitgen.verify.loop.response_metrics`) and the smallest damping
+ratio (:func:`circuitgen.verify.loop.dominant_fit`). From the run's values:
+α, f_c, g_H, g_L (:func:`circuitgen.synth.realized_figures`) and the path
+mismatch. From the python-control model of the board as built (its α, f_c,
+g_L, g_H): the closed-loop poles (stability), the 6σ position noise (the
+part figures of :mod:`circuitgen.budget` through the loop, which verify
+checks against ngspice ``.noise`` within 5 %), the 130 Hz triangle's
+tracking error and the step's 2 % settling time (verify checks the model's
+triangle against ngspice within 5 %).
+"""
+
+import math
+
+import numpy as np
+
+__all__ = ["FIGURES", "requirements", "spec_limits", "as_built_figures", "loop_figures",
+           "closed_loop_polynomials"]
+
+#: figure key: (unit, what, the [spec] key that limits it or None)
+FIGURES = {
+    "alpha": ("1/s", "integrator gain α = k_pos/(R C)", None),
+    "fc_hz": ("Hz", "complementary-filter crossover 1/(2π R C)", None),
+    "g_h": ("V/V", "force-path gain g_H", None),
+    "g_l": ("V/V", "strain-path gain g_L (referred to the designed bridge gain)", None),
+    "path_mismatch": ("", "strain-path over force-path POS per metre, − 1 (from the values)",
+                      None),
+    "bandwidth_hz": ("Hz", "closed-loop −3 dB bandwidth (ngspice)", "bandwidth_hz"),
+    "damping_db": ("dB", "damping of the resonance (ngspice)", "damping_db"),
+    "damping_ratio": ("", "smallest damping ratio, fitted to ngspice", "damping_ratio"),
+    "max_pole_real": ("1/s", "largest real part of the closed-loop poles (python-control)",
+                      None),
+    "noise_6sigma_m": ("m", "6σ position noise over the noise band (part figures × loop)",
+                       "noise_6sigma_m"),
+    "strain_noise_m_per_rthz": ("m/√Hz", "strain-path white noise density (part figures)",
+                                "strain_noise_m_per_rthz"),
+    "tracking_pp_m": ("m", "130 Hz, 600 nm p-p triangle: deviation p-p (python-control)",
+                      "tracking_pp_m"),
+    "step_settling_s": ("s", "2 % settling of a small step (python-control)",
+                        "step_settling_s"),
+    "dc_displacement_m": ("m", "untrimmed DC offset: the stage's displacement at the operating "
+                          "point, REF = 0 (ngspice .op; the netlist's own imbalance, no op-amp "
+                          "offsets)", None),
+    "op_headroom_v": ("V", "operating point: smallest amplifier headroom to its swing limit "
+                      "(ngspice .op)", None),
+}
+
+#: verify's limit on the operating point's headroom (loop.op_headroom_v): an
+#: amplifier closer to its rail is latched, and the run's figures are not a
+#: working board's
+OP_HEADROOM_MIN_V = 1.0
+
+
+def spec_limits(design):
+    """The requirements the runs are held to: {spec key: (kind, limit)} and
+    whether they are the design file's (True) or, none being set, the
+    paper's defaults (False)."""
+    from ..verify.paper import SPEC_ROWS
+    keys = list(design.spec_required)
+    user = bool(keys)
+    if not user:
+        keys = list(SPEC_ROWS)
+    return {k: (SPEC_ROWS[k][2], float(getattr(design.spec, k))) for k in keys}, user
+
+
+def requirements(figures, limits):
+    """{spec key: held} for one run's figures, 'stable' (closed-loop poles
+    in the left half plane) and 'op_headroom' (no amplifier latched at the
+    operating point, verify's limit)."""
+    out = {"stable": bool(figures["max_pole_real"] < 0),
+           "op_headroom": bool(figures["op_headroom_v"] >= OP_HEADROOM_MIN_V)}
+    for k, (kind, lim) in limits.items():
+        v = figures[k]
+        out[k] = bool(np.isfinite(v) and (v <= lim if kind == "max" else v >= lim))
+    return out
+
+
+def as_built_figures(design, circuit, alpha_requested):
+    """(realized dict, the figures that follow from the values alone)."""
+    from ..parts import PARTS
+    from ..models import KT4
+    from ..synth import realized_figures
+    r = realized_figures(design, circuit, alpha_requested)
+    s_strain = design.strain.sensitivity_v_per_m * r["g_l"]["realized"]
+    s_force = design.force.sensitivity_v_per_m * abs(r["g_h"]["realized"])
+    # the strain path's white density at d: as verify's noise.strain_white check
+    ina = PARTS[circuit.by_role("ina.amp").part]
+    rg = design.strain.gauge_ohm
+    e_in = math.sqrt(KT4 * rg + ina.en_in_white_v ** 2 + 2 * (ina.in_a * rg / 2) ** 2
+                     + (ina.en_out_v / r["bridge_gain"]["realized"]) ** 2)
+    white = e_in / (design.strain.sensitivity_v_per_m / design.strain.amp_gain)
+    return r, {"alpha": r["alpha"]["realized"], "fc_hz": r["fc"]["realized"],
+               "g_h": r["g_h"]["realized"], "g_l": r["g_l"]["realized"],
+               "path_mismatch": s_strain / s_force - 1, "strain_noise_m_per_rthz": white}
+
+
+class _BoardLike:
+    def __init__(self, design, circuit, realized):
+        self.design, self.circuit, self.realized = design, circuit, realized
+
+
+def loop_figures(design, circuit, realized, f, h_cl, ol_frd):
+    """Loop figures of one run: ``f`` (Hz) and ``h_cl`` (REF→d, m/V) from
+    ngspice, ``ol_frd`` the plant's DRIVE→d (FrequencyResponseData)."""
+    import control
+    from ..budget import pos_noise_densities, rms_of_psd
+    from ..sim.simulate import STEP_END, STEP_T0, TRI_HZ, TRI_PERIODS, TRI_PP_M
+    from ..verify.loop import deviation, dominant_fit, response_metrics, tri_wave
+    a = realized["alpha"]["realized"]
+    est = {"g_l": realized["g_l"]["realized"], "g_h": realized["g_h"]["realized"],
+           "fc_hz": realized["fc"]["realized"]}
+    out = {}
+    w = 2 * np.pi * f
+    m = response_metrics(ol_frd, control.frd(h_cl, w), float(f[0]), float(f[-1]))
+    out["bandwidth_hz"] = float(m["bandwidth_hz"])
+    out["damping_db"] = float(m["damping_db"])
+    # the model as built (ideal.closed_loop's, in polynomials: the same
+    # rational function without python-control's generic algebra)
+    num, den = closed_loop_polynomials(design, a, **est)
+    gcl = control.tf(num, den)
+    poles = np.roots(den)
+    out["max_pole_real"] = float(poles.real.max())
+    try:
+        out["damping_ratio"] = float(dominant_fit(f, h_cl, gcl)[0])
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError):
+        out["damping_ratio"] = float("nan")
+    sp = design.spec
+    fg = np.logspace(math.log10(sp.noise_band_min_hz), math.log10(sp.noise_band_max_hz), 4000)
+    jw = 2j * np.pi * fg
+    t_d = np.abs(np.polyval(num, jw) / np.polyval(den, jw))
+    psd = sum(v ** 2 for v in pos_noise_densities(_BoardLike(design, circuit, realized),
+                                                   fg).values()) * t_d ** 2
+    out["noise_6sigma_m"] = 6 * rms_of_psd(fg, psd)
+    # triangle and step on the model (as verify's python-control figures)
+    per = 1 / TRI_HZ
+    n_per = TRI_PERIODS["triangle_closed"]
+    tt = np.linspace(0, n_per * per, int(round(2000 * n_per)) + 1)
+    amp = TRI_PP_M / 2 / design.plant.dc_gain_m_per_v
+    jw0 = 2j * np.pi * TRI_HZ
+    lag = -float(np.angle(np.polyval(num, jw0) / np.polyval(den, jw0))) / (2 * np.pi * TRI_HZ)
+    modes = _modes(num, den, poles)
+    y = _forced_foh(modes, tt, tri_wave(tt, amp, TRI_HZ))
+    out["tracking_pp_m"] = float(deviation(tt, y, per, lag)[0])
+    ts = np.arange(0.0, STEP_END - STEP_T0, 5e-6)
+    ys = _step(modes, ts) / design.plant.dc_gain_m_per_v
+    late = np.where(np.abs(ys - 1) > 0.02)[0]
+    out["step_settling_s"] = float(ts[late[-1]]) if len(late) else 0.0
+    return out
+
+
+def closed_loop_polynomials(design, alpha, g_l, g_h, fc_hz):
+    """(numerator, denominator) coefficients of REF → d (m/V) of the board
+    as built: :func:`circuitgen.ideal.closed_loop` written out. With the
+    plant G_d = N_g/D_g, the estimate P = G_d·N_p/D_p,
+    N_p = g_L S_s ω_c (s + ω_hp) ω_z² + g_H S_f s² (s² + 2ζω_p s + ω_z²),
+    D_p = (s + ω_c)(s + ω_hp) ω_z², and C = α/s:
+    d/REF = α N_g D_p / (s D_g D_p + α N_g N_p)."""
+    p, fs, st = design.plant, design.force, design.strain
+    wp, wz, wa = (2 * math.pi * x for x in (p.resonance_hz, p.zero_hz, p.hv_bandwidth_hz))
+    whp = 1.0 / (fs.bias_resistor_ohm * fs.capacitance_f)
+    wc = 2 * math.pi * fc_hz
+    ng = np.array([p.dc_gain_m_per_v * wp ** 2 * wa])
+    dg = np.polymul([1.0, 2 * p.damping_ratio * wp, wp ** 2], [1.0, wa])
+    n_p = np.polyadd(g_l * st.sensitivity_v_per_m * wc * wz ** 2 * np.array([1.0, whp]),
+                     g_h * fs.sensitivity_v_per_m * np.array([1.0, 2 * p.damping_ratio * wp,
+                                                              wz ** 2, 0.0, 0.0]))
+    d_p = wz ** 2 * np.polymul([1.0, wc], [1.0, whp])
+    num = alpha * np.polymul(ng, d_p)
+    den = np.polyadd(np.polymul([1.0, 0.0], np.polymul(dg, d_p)), alpha * np.polymul(ng, n_p))
+    return num, den
+
+
+def _modes(num, den, poles):
+    """(λ, residues, D) of a strictly proper SISO system with simple poles:
+    y = Σ r_i z_i with z_i' = λ_i z_i + u, r_i = N(λ_i)/D'(λ_i)."""
+    r = np.polyval(num, poles) / np.polyval(np.polyder(den), poles)
+    return poles, r, 0.0
+
+
+def _forced_foh(modes, t, u):
+    """Response from rest to ``u`` taken as linear between the samples of the
+    uniform grid ``t`` (as python-control's forced_response), mode by mode:
+    z[k+1] = e^{λh} z[k] + (g0 − g1) u[k] + g1 u[k+1], exact for that input."""
+    from scipy.signal import lfilter
+    lam, r, dd = modes
+    h = float(t[1] - t[0])
+    x = lam * h
+    e = np.exp(x)
+    small = np.abs(x) < 1e-3
+    g0 = np.where(small, h * (1 + x / 2 + x ** 2 / 6), np.expm1(x) / np.where(small, 1, lam))
+    g1 = np.where(small, h * (0.5 + x / 6 + x ** 2 / 24),
+                  (np.expm1(x) - x) / np.where(small, 1, lam ** 2 * h))
+    y = np.full(len(t), dd) * u
+    u = np.asarray(u, dtype=float)
+    for i in range(len(lam)):
+        v = (g0[i] - g1[i]) * u[:-1] + g1[i] * u[1:]
+        z = lfilter([1.0], [1.0, -e[i]], v.astype(complex))
+        y[1:] += np.real(r[i] * z)
+    return y
+
+
+def _step(modes, t):
+    """Unit-step response from rest: Σ r_i (e^{λ_i t} − 1)/λ_i + D."""
+    lam, r, dd = modes
+    return np.real(np.expm1(np.outer(t, lam)) / lam @ r) + dd

@@ -1,0 +1,93 @@
+"""What one Monte Carlo run draws: every passive part's value from its
+tolerance, its temperature coefficient from its class, and the board's
+temperature; the run's values are the parts' values at that temperature.
+
+* value at 25 °C: ``v·(1 + t·z)`` with ``t`` the part's tolerance and ``z``
+  a standard normal truncated at ±3 (the tolerance is the 3σ point, no part
+  beyond it: a resistor outside its tolerance band is rejected at test by
+  its maker). The truncated normal's σ is ``SIGMA_TRUNCATED`` = 0.98658 of
+  the untruncated one's;
+* temperature coefficient: uniform in ±bound of the part's class
+  (:data:`circuitgen.parts.TCR`: the datasheet bound, nothing known within);
+* temperature: uniform in [TMIN, TMAX] (default 15 … 35 °C), one per run,
+  the same for every part (a board in a room);
+* value at the run's temperature: ``v_25·(1 + α_T·(T − 25 °C))``.
+
+Run ``i`` draws from ``numpy.random.SeedSequence(seed).spawn(runs)[i]``, so
+its values depend on the seed and its index only.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..parts import TCR, TCR_REFERENCE_C, tcr_class
+
+__all__ = ["Draw", "draw_runs", "draw_run", "drawn_components", "SIGMA_TRUNCATED",
+           "TRUNCATE_Z", "extreme_fraction", "ZERO_C_K", "DEFAULT_TEMPERATURE_C"]
+
+#: Where the normal is cut, in σ (the tolerance is 3σ).
+TRUNCATE_Z = 3.0
+#: σ of a standard normal truncated at ±3: √(1 − 2·3·φ(3)/(2Φ(3) − 1)).
+SIGMA_TRUNCATED = math.sqrt(1 - 2 * TRUNCATE_Z * math.exp(-TRUNCATE_Z ** 2 / 2)
+                            / math.sqrt(2 * math.pi) / math.erf(TRUNCATE_Z / math.sqrt(2)))
+ZERO_C_K = 273.15
+DEFAULT_TEMPERATURE_C = (15.0, 35.0)
+
+
+@dataclass(frozen=True)
+class Draw:
+    """One run's draw: ``values`` {ref: value at the run's temperature} (Ω,
+    F), ``temperature_k`` (K), and per part the drawn deviation ``z`` (in
+    units of its tolerance/3) and coefficient ``tcr`` (1/K)."""
+
+    index: int
+    values: dict
+    temperature_k: float
+    z: dict
+    tcr: dict
+
+
+def drawn_components(circuit):
+    """The R and C of ``circuit`` with a tolerance, in circuit order."""
+    return [c for c in circuit.components if c.kind in "RC" and c.tolerance and c.value]
+
+
+def _truncated_normal(rng):
+    while True:
+        z = rng.standard_normal()
+        if abs(z) <= TRUNCATE_Z:
+            return float(z)
+
+
+def draw_run(circuit, seed_sequence, index, temperature_c=DEFAULT_TEMPERATURE_C):
+    """The Draw of run ``index`` from its own ``seed_sequence``."""
+    rng = np.random.default_rng(seed_sequence)
+    values, zs, tcrs = {}, {}, {}
+    comps = drawn_components(circuit)
+    for c in comps:
+        zs[c.ref] = _truncated_normal(rng)
+    for c in comps:
+        bound = TCR[tcr_class(c)][0]
+        tcrs[c.ref] = float(rng.uniform(-bound, bound)) if bound else 0.0
+    t_c = float(rng.uniform(*temperature_c)) if temperature_c[1] > temperature_c[0] \
+        else float(temperature_c[0])
+    for c in comps:
+        v25 = c.value * (1 + c.tolerance * zs[c.ref] / TRUNCATE_Z)
+        values[c.ref] = v25 * (1 + tcrs[c.ref] * (t_c - TCR_REFERENCE_C))
+    return Draw(index, values, t_c + ZERO_C_K, zs, tcrs)
+
+
+def draw_runs(circuit, runs, seed, temperature_c=DEFAULT_TEMPERATURE_C):
+    """The Draws of runs 0 … runs − 1 for ``seed``."""
+    seqs = np.random.SeedSequence(seed).spawn(runs)
+    return [draw_run(circuit, s, i, temperature_c) for i, s in enumerate(seqs)]
+
+
+def extreme_fraction(component, temperature_c=DEFAULT_TEMPERATURE_C):
+    """The largest relative deviation a part can have over the temperature
+    range: its tolerance plus its TCR bound times the largest distance of
+    the range from 25 °C (the worst-case corners)."""
+    dt = max(abs(t - TCR_REFERENCE_C) for t in temperature_c)
+    return component.tolerance + TCR[tcr_class(component)][0] * dt

@@ -1,0 +1,68 @@
+"""Where the batches run: in this process, in K local processes, or on a
+running Dask distributed cluster. The batches are the same in every case
+(fixed runs per batch, each run's values drawn before), so the results are
+too.
+"""
+
+from concurrent.futures import ProcessPoolExecutor, as_completed
+
+__all__ = ["BatchRunner", "SCHEDULER_TIMEOUT_S"]
+
+SCHEDULER_TIMEOUT_S = 30.0
+
+
+class BatchRunner:
+    """``with BatchRunner(plan, workers, scheduler) as run: run(batches)``:
+    evaluates batches (lists of (index, values)) and returns every (index,
+    figures) sorted by index; the processes or the Dask client live as long
+    as the ``with``."""
+
+    def __init__(self, plan, workers=1, scheduler=None):
+        self.plan, self.workers, self.scheduler = plan, workers, scheduler
+        self._pool = self._client = self._plan_f = None
+
+    def set_plan(self, plan):
+        """The Plan every later batch runs with (sent once to a cluster)."""
+        self.plan = plan
+        if self._client is not None:
+            [self._plan_f] = self._client.scatter([plan], broadcast=True)
+
+    def __enter__(self):
+        if self.scheduler is not None:
+            from distributed import Client
+            self._client = Client(self.scheduler, timeout=SCHEDULER_TIMEOUT_S)
+            if self.plan is not None:
+                self.set_plan(self.plan)
+        elif self.workers > 1:
+            self._pool = ProcessPoolExecutor(max_workers=self.workers)
+        return self
+
+    def __exit__(self, *exc):
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+        if self._client is not None:
+            self._client.close()
+        return False
+
+    def __call__(self, batches, done=None):
+        from .batch import evaluate_batch
+        done = done or (lambda n: None)
+        out = []
+        if self._client is not None:
+            from distributed import as_completed as dask_completed
+            futures = self._client.map(evaluate_batch, [self._plan_f] * len(batches), batches,
+                                       pure=False)
+            sizes = {f.key: len(b) for f, b in zip(futures, batches)}
+            for fut in dask_completed(futures):
+                out += fut.result()
+                done(sizes[fut.key])
+        elif self._pool is not None:
+            futures = {self._pool.submit(evaluate_batch, self.plan, b): len(b) for b in batches}
+            for fut in as_completed(futures):
+                out += fut.result()
+                done(futures[fut])
+        else:
+            for b in batches:
+                out += evaluate_batch(self.plan, b)
+                done(len(b))
+        return sorted(out, key=lambda item: item[0])

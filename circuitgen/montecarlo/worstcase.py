@@ -1,0 +1,84 @@
+"""Worst case by sensitivity analysis, beside the Monte Carlo spread.
+
+1. One at a time: each drawn part at the end of its range, value ×
+   (1 + e), e its tolerance plus its TCR bound times the temperature
+   range's largest distance from 25 °C; the change of every figure from the
+   nominal board is that part's sensitivity.
+2. For each figure two corners: every part at the end that raises the
+   figure (``high``), and at the end that lowers it (``low``); a part that
+   does not move the figure stays nominal. Each corner is evaluated as a
+   run (ngspice and all), not extrapolated.
+3. The corner that hurts is the one against the figure's [spec] limit: the
+   high corner of a maximum (noise, settling), the low corner of a minimum
+   (bandwidth, damping); for the path mismatch the larger in magnitude; the
+   high corner of the largest pole real part. Figures without a limit (α,
+   f_c, g_H, g_L) report both.
+
+The sensitivities are linear, so a figure that is not monotonic in a part
+within its tolerance can have a worse point inside the box than its corner;
+the Monte Carlo spread beside it shows whether that matters.
+"""
+
+import math
+
+__all__ = ["worst_case", "DIRECTION"]
+
+#: figure: which corner hurts ('max': high, 'min': low, 'abs': larger |x|, None: both)
+DIRECTION = {"bandwidth_hz": "min", "damping_db": "min", "damping_ratio": "min",
+             "max_pole_real": "max", "noise_6sigma_m": "max", "strain_noise_m_per_rthz": "max",
+             "tracking_pp_m": "max", "step_settling_s": "max", "path_mismatch": "abs"}
+
+
+#: a part moves a figure when its change is above this fraction of the
+#: largest part's: ngspice's own resolution (the operating point's
+#: displacement is fixed to ~10 nm by its convergence tolerances; the AC
+#: figures to ~1e-7) must not pick a corner's sign
+MOVED_FRACTION = 1e-3
+
+
+def _moved(delta, largest):
+    return math.isfinite(delta) and abs(delta) > MOVED_FRACTION * largest
+
+
+def worst_case(circuit, figures, temperature_c, evaluate):
+    """{figure: {nominal, low, high, worst, direction, low_values,
+    high_values, low_op_headroom_v, high_op_headroom_v, sensitivity}};
+    ``sensitivity`` {ref: change of the figure with that part at its upper
+    end}; a corner whose operating-point headroom is below 1 V is a latched
+    board (its loop figures are not a working board's). ``evaluate(items)``
+    returns [(index, figures)] (the same batches the Monte Carlo runs in)."""
+    from .sampling import drawn_components, extreme_fraction
+    comps = drawn_components(circuit)
+    ext = {c.ref: extreme_fraction(c, temperature_c) for c in comps}
+    items = [(0, {})] + [(i + 1, {c.ref: c.value * (1 + ext[c.ref])})
+                         for i, c in enumerate(comps)]
+    res = dict(evaluate(items))
+    nom = res[0]
+    sens = {k: {c.ref: res[i + 1][k] - nom[k] for i, c in enumerate(comps)} for k in figures}
+    largest = {k: max([abs(v) for v in sens[k].values() if math.isfinite(v)] or [0.0])
+               for k in figures}
+    corners, keys = [], []
+    for k in figures:
+        for side, sgn in (("high", 1), ("low", -1)):
+            vals = {}
+            for c in comps:
+                dlt = sens[k][c.ref]
+                if _moved(dlt, largest[k]):
+                    up = (dlt > 0) == (sgn > 0)
+                    vals[c.ref] = c.value * (1 + (ext[c.ref] if up else -ext[c.ref]))
+            corners.append((len(corners), vals))
+            keys.append((k, side))
+    cres = dict(evaluate(corners))
+    out = {}
+    for i, (k, side) in enumerate(keys):
+        e = out.setdefault(k, {"nominal": nom[k], "direction": DIRECTION.get(k),
+                               "sensitivity": {ref: v for ref, v in sens[k].items()
+                                               if _moved(v, largest[k])}})
+        e[side] = cres[i][k]
+        e[f"{side}_op_headroom_v"] = cres[i]["op_headroom_v"]
+        e[f"{side}_values"] = corners[i][1]
+    for k, e in out.items():
+        dirn = e["direction"]
+        e["worst"] = (e["high"] if dirn == "max" else e["low"] if dirn == "min"
+                      else max(e["low"], e["high"], key=abs) if dirn == "abs" else None)
+    return out
