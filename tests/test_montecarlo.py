@@ -1,0 +1,295 @@
+"""circuitgen montecarlo on the reference design (α = 7700, f_c = 10 Hz):
+the drawn values follow the stated distribution (σ of α predicted by hand
+from the integrator's R and C and the difference amplifier's resistors),
+each run's α and f_c are its own values' 1/(RC), a run's figures equal a
+full verify of that run's netlist, the worst-case corner of α is the one
+derived by hand, the same seed gives the same record in one process, two
+processes and a Dask cluster (scheduler and workers started here as
+separate processes), and bad input is one line and exit 2."""
+
+import io
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from circuitgen.cli import main
+from circuitgen.montecarlo.sampling import SIGMA_TRUNCATED, draw_runs
+from circuitgen.parts import TCR
+
+RUNS, SEED = 25, 11          # two batches of the 20-run decks
+
+
+def _run(argv):
+    out, err = io.StringIO(), io.StringIO()
+    code = main(argv, stdout=out, stderr=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    from circuitgen.build import build
+    from circuitgen.design import Design
+    out = tmp_path_factory.mktemp("mc") / "build"
+    build(Design(alpha=7700.0, fc_hz=10.0), out)
+    return out
+
+
+def _copy(built, tmp_path, name):
+    dst = tmp_path / name
+    dst.mkdir()
+    for f in ("design.json", "channel.cir", "models.lib"):
+        shutil.copy(built / f, dst / f)
+    return dst
+
+
+@pytest.fixture(scope="module")
+def one_worker(built, ngspice):
+    code, out, err = _run(["montecarlo", str(built), "--runs", str(RUNS), "--seed", str(SEED),
+                           "--no-worst-case"])
+    assert code == 0, err
+    return json.loads((built / "montecarlo.json").read_text()), out
+
+
+def _k_pos(r1, r2, r3, r4):
+    return r4 / (r3 + r4) * (1 + r2 / r1)
+
+
+def test_alpha_and_fc_are_each_runs_own_values(one_worker, built):
+    rec, out = one_worker
+    assert rec["seed"] == SEED and len(rec["runs"]) == RUNS
+    assert [r["index"] for r in rec["runs"]] == list(range(RUNS))
+    for r in rec["runs"]:
+        v = r["values"]
+        alpha = _k_pos(v["R10"], v["R11"], v["R12"], v["R13"]) / (v["R14"] * v["C3"])
+        assert r["figures"]["alpha"] == pytest.approx(alpha, rel=1e-12)
+        assert r["figures"]["fc_hz"] == pytest.approx(1 / (2 * math.pi * v["R9"] * v["C2"]),
+                                                      rel=1e-12)
+        assert 288.15 <= r["temperature_k"] <= 308.15
+    # the values differ from run to run, and the CSV holds the same runs
+    assert len({r["values"]["R14"] for r in rec["runs"]}) == RUNS
+    rows = (built / "montecarlo.csv").read_text().splitlines()
+    head = rows[0].split(",")
+    assert len(rows) == RUNS + 1
+    assert float(rows[4].split(",")[head.index("alpha")]) == rec["runs"][3]["figures"]["alpha"]
+    # no [spec] key in this design: the paper's defaults, said so
+    assert "paper's defaults" in rec["requirements_source"] and "paper's defaults" in out
+    assert rec["yield"] == sum(r["passed"] for r in rec["runs"]) / RUNS
+
+
+def test_alpha_spread_is_the_stated_distribution(built):
+    """σ of α = k_pos/(R C) by hand: each part's σ is tolerance/3 times the
+    truncated normal's 0.98658; the four 0.1 % resistors of k_pos add σ_m²
+    (∂ln k_pos = (δr4 − δr3 + δr2 − δr1)/2); the TCRs (uniform ±b) times a
+    uniform ±10 K add (b/√3·10/√3)² each. 4000 draws: the sample σ within
+    5 % (its standard error is ≈ 1/√(2N) = 1.1 %); a uniform distribution
+    of the tolerance would be 73 % off."""
+    from circuitgen.readback import read_build
+    ckt = read_build(built).circuit
+    n = 4000
+    draws = draw_runs(ckt, n, 123)
+    a = np.array([_k_pos(*(d.values[f"R1{i}"] for i in range(4))) / (d.values["R14"]
+                                                                      * d.values["C3"])
+                  for d in draws])
+    fc = np.array([1 / (2 * math.pi * d.values["R9"] * d.values["C2"]) for d in draws])
+    tr, tc, tm = 0.01, 0.05, 0.001
+    temp = lambda b: (b / math.sqrt(3) * 10 / math.sqrt(3)) ** 2   # noqa: E731
+    s_r = (tr / 3 * SIGMA_TRUNCATED) ** 2 + temp(TCR["thin_film_1pct"][0])
+    s_c = (tc / 3 * SIGMA_TRUNCATED) ** 2 + temp(TCR["c0g"][0])
+    s_m = (tm / 3 * SIGMA_TRUNCATED) ** 2 + temp(TCR["thin_film_0p1pct"][0])
+    predicted_alpha = math.sqrt(s_r + s_c + s_m)
+    predicted_fc = math.sqrt(s_r + s_c)
+    assert np.std(np.log(a), ddof=1) == pytest.approx(predicted_alpha, rel=0.05)
+    assert np.std(np.log(fc), ddof=1) == pytest.approx(predicted_fc, rel=0.05)
+    assert SIGMA_TRUNCATED == pytest.approx(0.98658, abs=1e-5)
+    # no value beyond its tolerance plus its temperature drift
+    for d in draws[:200]:
+        for c in ckt.components:
+            if c.ref in d.values:
+                assert abs(d.values[c.ref] / c.value - 1) <= c.tolerance + 35e-6 * 10 + 1e-12
+
+
+def test_mc_spread_of_alpha_fits_the_prediction(one_worker):
+    """The 25 runs' σ of ln α against the prediction: χ² bounds at 99.9 %."""
+    from scipy.stats import chi2
+    rec, _ = one_worker
+    a = np.log([r["figures"]["alpha"] for r in rec["runs"]])
+    pred2 = (0.01 / 3 * SIGMA_TRUNCATED) ** 2 + (0.05 / 3 * SIGMA_TRUNCATED) ** 2
+    stat = (RUNS - 1) * np.var(a, ddof=1) / pred2
+    assert chi2.ppf(0.0005, RUNS - 1) < stat < chi2.ppf(0.9995, RUNS - 1)
+    st = rec["statistics"]["alpha"]
+    assert st["mean"] == pytest.approx(np.mean(np.exp(a)), rel=1e-12)
+    assert st["q0.001"] <= st["mean"] <= st["q0.999"]
+
+
+def test_a_run_equals_a_full_verify_of_its_netlist(one_worker, built, tmp_path):
+    """Run 7's values written as channel.cir (subckt_text of with_values)
+    into a copy of the folder and verified from scratch."""
+    from circuitgen.netlist import CHANNEL, subckt_text
+    from circuitgen.readback import read_build
+    from circuitgen.verify import verify
+    rec, _ = one_worker
+    run = rec["runs"][7]
+    board = read_build(built)
+    dst = _copy(built, tmp_path, "run7")
+    (dst / "channel.cir").write_text(subckt_text(board.circuit.with_values(run["values"]),
+                                                 CHANNEL, ["* Monte Carlo run 7"]))
+    res = verify(dst)
+    fig = run["figures"]
+    back = read_build(dst).realized
+    for k, rk in (("alpha", "alpha"), ("fc_hz", "fc"), ("g_h", "g_h"), ("g_l", "g_l")):
+        assert fig[k] == pytest.approx(back[rk]["realized"], rel=1e-11)
+    # ngspice: the same deck lines, but verify's .op lands elsewhere: the
+    # stage at d ≈ 0 with the g_L stage's output at the bridge offset, where
+    # the batch's (Newton from the nominal point) has moved the stage to null
+    # it; the gauges' δ·V makes the small-signal gain depend on d by k·d
+    d = board.design
+    k_per_m = 2 * d.strain.sensitivity_v_per_m / d.strain.amp_gain / d.strain.excitation_v
+    op_dep = 2 * k_per_m * abs(fig["dc_displacement_m"])
+    assert op_dep < 1e-3
+    cl = res.figures["closed_loop"]["ngspice"]
+    assert fig["bandwidth_hz"] == pytest.approx(cl["bandwidth_hz"], rel=1e-5 + op_dep)
+    assert fig["damping_db"] == pytest.approx(cl["damping_db"], abs=1e-4 + 20 * op_dep)
+    assert fig["damping_ratio"] == pytest.approx(res.figures["damping_ratio"]["ngspice_fit"],
+                                                 abs=1e-5 + op_dep)
+    nz = res.figures["closed_loop_noise"]
+    assert fig["noise_6sigma_m"] == pytest.approx(6 * nz["python_control_sigma_m"], rel=1e-6)
+    assert fig["noise_6sigma_m"] == pytest.approx(6 * nz["sigma_m"], rel=0.05)   # .noise
+    tri = res.figures["triangle_130hz_600nm"]["closed"]
+    assert fig["tracking_pp_m"] == pytest.approx(tri["python_control_pp_m"], rel=1e-6)
+    # (verify's ngspice transients start from rest and carry the untrimmed
+    # bridge offset's settling: no figure of theirs to compare a step with)
+    # the step's 2 % settling: python-control's own step response
+    import control
+    from circuitgen import ideal
+    gcl, _ = ideal.closed_loop(d, back["alpha"]["realized"], g_l=back["g_l"]["realized"],
+                               g_h=back["g_h"]["realized"], fc_hz=back["fc"]["realized"])
+    ts = np.arange(0.0, 19e-3, 5e-6)
+    y = control.step_response(gcl, ts).outputs / d.plant.dc_gain_m_per_v
+    assert fig["step_settling_s"] == pytest.approx(ts[np.where(np.abs(y - 1) > 0.02)[0][-1]],
+                                                   abs=1e-9)
+    poles = next(c for c in res.checks if c.id == "loop.max_pole_real")
+    assert fig["max_pole_real"] == pytest.approx(poles.value, rel=1e-6)
+    assert fig["strain_noise_m_per_rthz"] == pytest.approx(
+        res.figures["strain_noise"]["white_m_per_rthz"], rel=0.05)
+    # from the values (ideal amplifiers) vs ngspice's: the in-amp's loop gain
+    mm = res.figures["path_sensitivity_v_per_m"]["mismatch_pct"] / 100
+    assert fig["path_mismatch"] == pytest.approx(mm, abs=3e-3)
+
+
+def test_two_processes_and_worst_case(one_worker, built, tmp_path):
+    """--workers 2 gives the same runs; the worst-case high corner of α is
+    R14 and C3 at their lower ends and k_pos's resistors at the ends that
+    raise it, each end being tolerance + TCR bound × 10 K."""
+    rec1, _ = one_worker
+    dst = _copy(built, tmp_path, "w2")
+    code, out, err = _run(["montecarlo", str(dst), "--runs", str(RUNS), "--seed", str(SEED),
+                           "--workers", "2"])
+    assert code == 0, err
+    rec2 = json.loads((dst / "montecarlo.json").read_text())
+    assert rec2["runs"] == rec1["runs"]
+    assert rec2["statistics"] == rec1["statistics"]
+    from circuitgen.readback import read_build
+    ckt = read_build(built).circuit
+    e_r = 0.01 + TCR["thin_film_1pct"][0] * 10
+    e_c = 0.05 + TCR["c0g"][0] * 10
+    e_m = 0.001 + TCR["thin_film_0p1pct"][0] * 10
+    v = {c.ref: c.value for c in ckt.components if c.value}
+    hi = _k_pos(v["R10"] * (1 - e_m), v["R11"] * (1 + e_m), v["R12"] * (1 - e_m),
+                v["R13"] * (1 + e_m)) / (v["R14"] * (1 - e_r) * v["C3"] * (1 - e_c))
+    wc = rec2["worst_case"]
+    assert wc["alpha"]["high"] == pytest.approx(hi, rel=1e-12)
+    assert set(wc["alpha"]["high_values"]) == {"R10", "R11", "R12", "R13", "R14", "C3"}
+    # the corners enclose the spread; the hurting bandwidth corner is its low one
+    for k in ("alpha", "fc_hz", "g_h", "g_l"):
+        assert wc[k]["low"] <= rec2["statistics"][k]["q0.001"]
+        assert wc[k]["high"] >= rec2["statistics"][k]["q0.999"]
+    assert wc["bandwidth_hz"]["worst"] == wc["bandwidth_hz"]["low"]
+
+
+def _free_port():
+    import socket
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_dask_cluster_gives_the_same_runs(one_worker, built, tmp_path):
+    """A scheduler and two workers as separate processes on 127.0.0.1."""
+    rec1, _ = one_worker
+    dask = str(Path(sys.executable).with_name("dask"))
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    env = dict(os.environ, DASK_DISTRIBUTED__WORKER__DAEMON="False")
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    procs = []
+
+    def start(args, name):
+        fh = open(logs / name, "w")
+        procs.append((subprocess.Popen([dask] + args, cwd=tmp_path, env=env, stdout=fh,
+                                       stderr=subprocess.STDOUT), fh))
+
+    try:
+        start(["scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+              "scheduler.log")
+        for i in range(2):
+            start(["worker", addr, "--nworkers", "1", "--nthreads", "1", "--no-nanny",
+                   "--no-dashboard", "--host", "127.0.0.1", "--death-timeout", "10"], f"worker{i}.log")
+        from distributed import Client
+        with Client(addr, timeout=30) as client:
+            client.wait_for_workers(2, timeout=60)
+            assert len(client.scheduler_info()["workers"]) == 2
+        dst = _copy(built, tmp_path, "dask")
+        code, out, err = _run(["montecarlo", str(dst), "--runs", str(RUNS), "--seed",
+                               str(SEED), "--scheduler", addr, "--no-worst-case"])
+        assert code == 0, err
+        rec3 = json.loads((dst / "montecarlo.json").read_text())
+        assert rec3["runs"] == rec1["runs"]
+        assert f"scheduler {addr}" in out
+    finally:
+        # workers first (a worker whose scheduler is gone retries for its
+        # death timeout), then the scheduler; SIGKILL after 15 s
+        for p, fh in reversed(procs):
+            p.terminate()
+            try:
+                p.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait(timeout=10)
+            fh.close()
+
+
+@pytest.mark.parametrize("args, param", [
+    (["--runs", "0"], "--runs = 0"), (["--runs", "many"], "--runs = many"),
+    (["--seed", "-1"], "--seed = -1"), (["--workers", "0"], "--workers = 0"),
+    (["--temperature", "40,30"], "--temperature = 40,30"),
+    (["--temperature", "warm"], "--temperature = warm"),
+    (["--min-yield", "1.5"], "--min-yield = 1.5"),
+    (["--scheduler", "localhost"], "--scheduler = localhost")])
+def test_bad_input_is_one_line_and_writes_nothing(built, tmp_path, args, param):
+    dst = _copy(built, tmp_path, "bad")
+    before = sorted(p.name for p in dst.iterdir())
+    code, out, err = _run(["montecarlo", str(dst)] + args)
+    assert code == 2
+    assert err.startswith(f"circuitgen: error: {param}: ") and err.count("\n") == 1
+    assert sorted(p.name for p in dst.iterdir()) == before
+
+
+def test_min_yield_not_met_is_exit_1(built, tmp_path, ngspice):
+    """The paper's defaults (no [spec] set) ask ζ ≥ 0.557; this design has
+    0.40, so no run passes and a yield of 0 is below 0.5."""
+    dst = _copy(built, tmp_path, "y")
+    code, out, err = _run(["montecarlo", str(dst), "--runs", "2", "--seed", "1",
+                           "--no-worst-case", "--min-yield", "0.5"])
+    assert code == 1, err
+    rec = json.loads((dst / "montecarlo.json").read_text())
+    assert rec["yield"] == 0 and rec["failures"]["damping_ratio"] == 2
+    assert "below --min-yield" in out and "most failed: " in out
