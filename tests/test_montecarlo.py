@@ -116,6 +116,22 @@ def test_alpha_spread_is_the_stated_distribution(built):
                 assert abs(d.values[c.ref] / c.value - 1) <= c.tolerance + 35e-6 * 10 + 1e-12
 
 
+def test_untrimmed_offset_is_the_bridge_imbalance(one_worker):
+    """The operating point's displacement (ngspice .op of each run's loop)
+    against the bridge by hand: the loop moves the stage until the gauges
+    cancel the completion resistors' imbalance, d = −ΔV/S_b with
+    ΔV = V_b·(R_g/(R2 + R_g) − R3/(R_g + R3)) and S_b = S_s/A_v; the
+    gauges' δ·V product leaves ≈ k·d (≈ 1e-4 here) and ngspice's tolerance
+    ≈ 10 nm."""
+    rec, _ = one_worker
+    v_b, r_g, s_b = 5.0, 350.0, 0.3633e6 / 2000
+    for r in rec["runs"]:
+        v = r["values"]
+        d = -v_b * (r_g / (v["R2"] + r_g) - v["R3"] / (r_g + v["R3"])) / s_b
+        assert r["figures"]["dc_displacement_m"] == pytest.approx(d, rel=1e-3, abs=2e-8)
+    assert max(abs(r["figures"]["dc_displacement_m"]) for r in rec["runs"]) > 1e-6
+
+
 def test_mc_spread_of_alpha_fits_the_prediction(one_worker):
     """The 25 runs' σ of ln α against the prediction: χ² bounds at 99.9 %."""
     from scipy.stats import chi2

@@ -146,7 +146,7 @@ def loop_figures(design, circuit, realized, f, h_cl, ol_frd):
     y = _forced_foh(modes, tt, tri_wave(tt, amp, TRI_HZ))
     out["tracking_pp_m"] = float(deviation(tt, y, per, lag)[0])
     ts = np.arange(0.0, STEP_END - STEP_T0, 5e-6)
-    ys = _step(modes, ts) / design.plant.dc_gain_m_per_v
+    ys = _forced_foh(modes, ts, np.ones_like(ts)) / design.plant.dc_gain_m_per_v
     late = np.where(np.abs(ys - 1) > 0.02)[0]
     out["step_settling_s"] = float(ts[late[-1]]) if len(late) else 0.0
     return out
@@ -201,9 +201,3 @@ def _forced_foh(modes, t, u):
         z = lfilter([1.0], [1.0, -e[i]], v.astype(complex))
         y[1:] += np.real(r[i] * z)
     return y
-
-
-def _step(modes, t):
-    """Unit-step response from rest: Σ r_i (e^{λ_i t} − 1)/λ_i + D."""
-    lam, r, dd = modes
-    return np.real(np.expm1(np.outer(t, lam)) / lam @ r) + dd

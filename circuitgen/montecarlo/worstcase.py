@@ -41,12 +41,13 @@ def _moved(delta, largest):
 
 
 def worst_case(circuit, figures, temperature_c, evaluate):
-    """{figure: {nominal, low, high, worst, direction, low_values,
+    """{figure: {nominal, low, high, worst, worst_latched, direction, low_values,
     high_values, low_op_headroom_v, high_op_headroom_v, sensitivity}};
     ``sensitivity`` {ref: change of the figure with that part at its upper
     end}; a corner whose operating-point headroom is below 1 V is a latched
     board (its loop figures are not a working board's). ``evaluate(items)``
     returns [(index, figures)] (the same batches the Monte Carlo runs in)."""
+    from .figures import OP_HEADROOM_MIN_V
     from .sampling import drawn_components, extreme_fraction
     comps = drawn_components(circuit)
     ext = {c.ref: extreme_fraction(c, temperature_c) for c in comps}
@@ -79,6 +80,8 @@ def worst_case(circuit, figures, temperature_c, evaluate):
         e[f"{side}_values"] = corners[i][1]
     for k, e in out.items():
         dirn = e["direction"]
-        e["worst"] = (e["high"] if dirn == "max" else e["low"] if dirn == "min"
-                      else max(e["low"], e["high"], key=abs) if dirn == "abs" else None)
+        side = ("high" if dirn == "max" else "low" if dirn == "min"
+                else max(("low", "high"), key=lambda s: abs(e[s])) if dirn == "abs" else None)
+        e["worst"] = e[side] if side else None
+        e["worst_latched"] = (e[f"{side}_op_headroom_v"] < OP_HEADROOM_MIN_V) if side else None
     return out

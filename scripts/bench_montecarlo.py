@@ -1,0 +1,70 @@
+"""Benchmark: runs per second of ``circuitgen montecarlo`` on the reference
+design (α = 7700, f_c = 10 Hz), with 1 and with 2 worker processes.
+
+    .venv/bin/python scripts/bench_montecarlo.py [--runs 1000] [--workers 1,2]
+
+Builds the reference design once (--no-verify) and times, as a user sees
+them (whole processes, wall clock), ``circuitgen montecarlo DIR --runs N
+--seed 1 --workers K --no-worst-case`` for each K, then once with the worst
+case. The issue's target: 1000 runs in at most 60 s on the 2-core machine.
+Prints figures; asserts nothing (speed is shown, not tested). Run it on a
+quiet machine: the load average is printed beside the figures.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+CG = str(Path(sys.executable).parent / "circuitgen")
+
+
+def _wall(cmd):
+    t = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    dt = time.perf_counter() - t
+    if proc.returncode not in (0, 1):
+        raise SystemExit(f"{' '.join(cmd)} failed ({proc.returncode}): {proc.stderr[-400:]}")
+    return dt
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=1000)
+    ap.add_argument("--workers", default="1,2", help="worker counts, comma-separated")
+    ap.add_argument("--no-worst-case", action="store_true", help="skip timing the worst case")
+    a = ap.parse_args()
+    with tempfile.TemporaryDirectory(prefix="circuitgen-bench-mc-") as tmp:
+        out = Path(tmp) / "ref"
+        _wall([CG, "build", "--alpha", "7700", "--fc", "10", "--no-verify", "--out", str(out)])
+        base = None
+        print(f"montecarlo, reference design, {a.runs} runs, {os.cpu_count()} cores, "
+              f"load average {os.getloadavg()[0]:.2f} at start")
+        records = {}
+        for k in (int(x) for x in a.workers.split(",")):
+            dt = _wall([CG, "montecarlo", str(out), "--runs", str(a.runs), "--seed", "1",
+                        "--workers", str(k), "--no-worst-case"])
+            rec = json.loads((out / "montecarlo.json").read_text())
+            records[k] = rec["runs"]
+            base = base or dt
+            print(f"  --workers {k}: {dt:6.1f} s whole process, {a.runs / dt:6.1f} runs/s, "
+                  f"speedup {base / dt:4.2f} × (runs alone {rec['timing']['runs_s']:.1f} s); "
+                  f"load average {os.getloadavg()[0]:.2f}")
+        ks = list(records)
+        print(f"  same runs for every worker count: "
+              f"{all(records[k] == records[ks[0]] for k in ks)}")
+        if not a.no_worst_case:
+            k = max(ks)
+            dt = _wall([CG, "montecarlo", str(out), "--runs", "20", "--seed", "1",
+                        "--workers", str(k)])
+            rec = json.loads((out / "montecarlo.json").read_text())
+            print(f"  20 runs + worst case, --workers {k}: {dt:.1f} s "
+                  f"(worst case ≈ {rec['timing']['total_s'] - rec['timing']['runs_s']:.1f} s)")
+
+
+if __name__ == "__main__":
+    main()
