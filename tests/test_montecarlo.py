@@ -309,3 +309,23 @@ def test_min_yield_not_met_is_exit_1(built, tmp_path, ngspice):
     rec = json.loads((dst / "montecarlo.json").read_text())
     assert rec["yield"] == 0 and rec["failures"]["damping_ratio"] == 2
     assert "below --min-yield" in out and "most failed: " in out
+
+
+def test_report_section_from_montecarlo_json(one_worker, built):
+    """The report's Monte Carlo section: the yield and one row per
+    requirement with its failing runs counted from the runs, and the
+    histograms as a PNG."""
+    from circuitgen.readback import read_build
+    from circuitgen.report import montecarlo_section
+    rec, _ = one_worker
+    html_text, pngs = montecarlo_section(built, read_build(built).digest)
+    assert f"yield {rec['yield']:.1%}" in html_text
+    for k in rec["requirements"]:
+        failing = sum(not r["requirements"][k] for r in rec["runs"])
+        assert f"<td>{k}</td>" in html_text
+        assert f"<td>{failing}</td>" in html_text
+    [png] = pngs.values()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    # a record of other netlists is named, not drawn
+    other, none = montecarlo_section(built, "0" * 64)
+    assert "other netlists" in other and none == {}
