@@ -26,12 +26,21 @@ def _line(c):
 
 
 def _exact(x):
-    """The shortest SPICE text (4 digits at least) that gives back ``x``."""
-    for digits in range(4, 17):
-        text = spice_value(x, digits)
-        if abs(parse_value(text) - x) <= 1e-12 * abs(x):
-            return text
-    return text
+    """The shortest SPICE text (4 digits at least, 16 at most) that gives
+    back ``x``. Bisected on the digits: a value that d digits give back,
+    d + 1 give back too (the d-digit text is a (d + 1)-digit one), so the
+    shortest is found in four tries, not up to thirteen (Monte Carlo emits
+    thousands of variants)."""
+    def back(digits):
+        return abs(parse_value(spice_value(x, digits)) - x) <= 1e-12 * abs(x)
+
+    lo, hi = 4, 16
+    if back(lo) or not back(hi):
+        return spice_value(x, lo if back(lo) else hi)
+    while hi - lo > 1:                  # back(lo) is False, back(hi) True
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if back(mid) else (mid, hi)
+    return spice_value(x, hi)
 
 
 def subckt_text(circuit, name=CHANNEL, header=()):
