@@ -86,7 +86,11 @@ def batch_deck(folder, design, circuits, nodeset=None, analyses=ANALYSES):
     from ..sim.benches import plant_lines
     from ..sim.deck import Deck
     v = design.board.supply_v
-    lines = [f"VCC VCC 0 DC {sv(v)}", f"VEE VEE 0 DC {sv(-v)}", "VREF REF 0 DC 0 AC 1",
+    # the .op of twenty loops needs more than ngspice's 100 Newton iterations;
+    # past them it falls back to gmin and source stepping, which here ended
+    # on a wrong operating point (every run's DC offset ≈ 0): allow 1000
+    lines = [".options itl1=1000",
+             f"VCC VCC 0 DC {sv(v)}", f"VEE VEE 0 DC {sv(-v)}", "VREF REF 0 DC 0 AC 1",
              "VOL DRIVE_OL 0 DC 0 AC 1"]
     lines += plant_lines(design, drive="DRIVE_OL", prefix="POL_")
     saves = ["v(POL_D)"]

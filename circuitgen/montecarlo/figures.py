@@ -108,7 +108,7 @@ def loop_figures(design, circuit, realized, f, h_cl, ol_frd):
     ngspice, ``ol_frd`` the plant's DRIVE→d (FrequencyResponseData)."""
     import control
     from ..budget import pos_noise_densities, rms_of_psd
-    from ..sim.simulate import STEP_END, STEP_T0, TRI_HZ, TRI_PERIODS, TRI_PP_M
+    from ..sim.simulate import STEP_T0, TRI_HZ, TRI_PERIODS, TRI_PP_M, step_end_s
     from ..verify.loop import deviation, dominant_fit, response_metrics, tri_wave
     a = realized["alpha"]["realized"]
     est = {"g_l": realized["g_l"]["realized"], "g_h": realized["g_h"]["realized"],
@@ -145,7 +145,7 @@ def loop_figures(design, circuit, realized, f, h_cl, ol_frd):
     modes = _modes(num, den, poles)
     y = _forced_foh(modes, tt, tri_wave(tt, amp, TRI_HZ))
     out["tracking_pp_m"] = float(deviation(tt, y, per, lag)[0])
-    ts = np.arange(0.0, STEP_END - STEP_T0, 5e-6)
+    ts = np.arange(0.0, step_end_s(a) - STEP_T0, 5e-6)
     ys = _forced_foh(modes, ts, np.ones_like(ts)) / design.plant.dc_gain_m_per_v
     late = np.where(np.abs(ys - 1) > 0.02)[0]
     out["step_settling_s"] = float(ts[late[-1]]) if len(late) else 0.0
