@@ -41,7 +41,8 @@ from .build import BOM_FILE
 from .errors import BuildFolderError, ReportIncomplete
 from .output import write_atomic
 
-__all__ = ["report", "REPORT_FILE", "REPORT_DIR", "FIGURES", "comparison_rows", "fmt"]
+__all__ = ["report", "REPORT_FILE", "REPORT_DIR", "FIGURES", "OPTIONAL_FIGURES", "comparison_rows",
+           "fmt"]
 
 REPORT_FILE = "report.html"
 REPORT_DIR = "report"
@@ -57,6 +58,13 @@ FIGURES = {
     "noise": "Noise densities and cumulative RMS of the closed-loop position (cf. Fig. 5, Eqs. 28–29)",
     "triangle": "130 Hz, 600 nm p-p triangle: open against closed loop (cf. Fig. 15)",
 }
+#: figures drawn only when the design has [plant.hysteresis] or [plant.creep]
+OPTIONAL_FIGURES = {
+    "hysteresis": "10 Hz sine to 150 V p-p: displacement against input, open and closed "
+                  "loop (cf. Fig. 16)",
+    "creep": "196 V step held 50 s: open against closed loop (cf. Fig. 17)",
+}
+_OPTIONAL = tuple(OPTIONAL_FIGURES)
 
 _AC = ".ac dec 40 0.01 100k"
 _FMT_DIGITS = 4
@@ -114,6 +122,15 @@ def comparison_rows(vj):
         out.append({"key": key, "quantity": q, "unit": unit, "scale": scale,
                     "paper": pv * scale, "paper_source": psrc, "design": float(c["value"]),
                     "design_source": dsrc + f" (verify.json check {c['id']})", "path": c["id"]})
+    from .verify.nonlinear import NONLINEAR_PAPER
+    for c in vj["checks"]:
+        key = c["id"].removeprefix("paper.")
+        if key in NONLINEAR_PAPER:
+            out.append({"key": key, "quantity": c["name"], "unit": "%", "scale": 1.0,
+                        "paper": NONLINEAR_PAPER[key][0], "paper_source": NONLINEAR_PAPER[key][1],
+                        "design": float(c["value"]), "path": c["id"],
+                        "design_source": f"ngspice .tran, nonlinear plant (verify.json check "
+                                         f"{c['id']})"})
     c = check_by_id(vj, "stages.alpha")
     out.insert(3, {"key": "alpha", "quantity": "integrator gain α", "unit": "1/s", "scale": 1.0,
                    "paper": 7700.0, "paper_source": "Fig. 13, §6", "design": float(c["value"]),
@@ -366,6 +383,46 @@ def _noise(res, board, vj):
     return {"noise": fig}
 
 
+def _nonlinear(res, vj):
+    """The Fig. 16 and Fig. 17 counterparts, when verify ran them."""
+    from .sim.nonlinear import SINE_HZ, SINE_PERIODS
+    figs = {}
+    nl = vj["figures"].get("nonlinear", {})
+    if "nonlinear_hysteresis_open" in res.traces:
+        fig, ax = _figure(1, 2, size=(10.0, 4.2))
+        for j, tag in enumerate(("open", "closed")):
+            tr = res.traces.get(f"nonlinear_hysteresis_{tag}")
+            if tr is None:
+                continue
+            sel = tr.t >= (SINE_PERIODS - 1) / SINE_HZ
+            a = ax[0, j]
+            a.plot(tr["u"][sel], tr["d"][sel] * 1e6, "-")
+            a.set_xlabel("DRIVE (V)" if tag == "open" else "REF (V)")
+            a.set_ylabel("displacement (µm)")
+            key = f"hysteresis_{'ol' if tag == 'open' else 'cl'}_pct"
+            a.set_title(f"{'ab'[j]}) {tag} loop: {nl.get(key, float('nan')):.3g} % hysteresis",
+                        fontsize=10)
+            a.grid(True, alpha=0.3)
+        fig.suptitle(OPTIONAL_FIGURES["hysteresis"], fontsize=11)
+        figs["hysteresis"] = fig
+    if "nonlinear_creep_open" in res.traces:
+        fig, ax = _figure(1, 1, size=(8.0, 4.2))
+        a = ax[0, 0]
+        for tag, st in (("open", "--"), ("closed", "-")):
+            tr = res.traces.get(f"nonlinear_creep_{tag}")
+            if tr is not None:
+                key = f"creep_{'ol' if tag == 'open' else 'cl'}_pct"
+                a.plot(tr.t, tr["d"] * 1e6, st,
+                       label=f"{tag} loop: {nl.get(key, float('nan')):.3g} % drift")
+        a.set_xlabel("time (s)")
+        a.set_ylabel("displacement (µm)")
+        a.legend(fontsize=8)
+        a.grid(True, alpha=0.3)
+        fig.suptitle(OPTIONAL_FIGURES["creep"], fontsize=11)
+        figs["creep"] = fig
+    return figs
+
+
 def _triangle(res, board, vj):
     from .sim.simulate import TRI_HZ
     from .verify.loop import triangle_segments
@@ -427,7 +484,7 @@ def _e(x):
 
 def _img(fid, png):
     b64 = base64.b64encode(png).decode("ascii")
-    cap = FIGURES[fid]
+    cap = FIGURES.get(fid) or OPTIONAL_FIGURES[fid]
     return (f'<figure><img id="fig-{fid}" alt="{_e(cap)}" src="data:image/png;base64,{b64}">'
             f'<figcaption>{_e(cap)} (<code>{REPORT_DIR}/{fid}.png</code>)</figcaption></figure>')
 
@@ -603,6 +660,8 @@ def _html(build_dir, syn, vj, rec, pngs, opt, failed):
         _contrib_html(vj, syn),
         "<h2 id=\"sec-triangle\">130 Hz triangle, 600 nm p-p (Fig. 15)</h2>",
         _img("triangle", pngs["triangle"]),
+        *[x for k, title in zip(_OPTIONAL, ("Hysteresis (Fig. 16)", "Creep (Fig. 17)"))
+          if k in pngs for x in (f"<h2 id=\"sec-{k}\">{title}</h2>", _img(k, pngs[k]))],
         "<h2 id=\"sec-schematic\">Schematic (one channel)</h2>", schematic_html,
         "<h2 id=\"sec-bom\">Bill of materials</h2>", bom_html,
         "<h2 id=\"sec-verification\">Verification (verify.json)</h2>", _verify_html(vj),
@@ -667,8 +726,9 @@ def report(build_dir, progress=None):
     figs.update(_noise(res, board, vj))
     step()
     figs.update(_triangle(res, board, vj))
+    figs.update(_nonlinear(res, vj))
     step()
-    pngs = render_pngs({k_: figs[k_] for k_ in FIGURES})
+    pngs = render_pngs({k_: figs[k_] for k_ in (*FIGURES, *OPTIONAL_FIGURES) if k_ in figs})
     failed = {}
     text = _html(out, board, vj, rec, pngs, opt, failed)
     files = {REPORT_FILE: text}

@@ -24,18 +24,64 @@ CREEP = {"fraction": 0.124, "tau_min_s": 1.0, "tau_max_s": 100.0, "sections": 3}
 K = 0.72e-6 / 20          # m per actuator volt (the default DC gain, HV gain 20)
 
 
+TOML = """alpha = 7700.0
+
+[plant.hysteresis]
+a = 0.41
+beta_per_v = 0.01
+gamma_per_v = 0.01
+
+[plant.creep]
+fraction = 0.124
+tau_min_s = 1.0
+tau_max_s = 100.0
+sections = 3
+"""
+
+
 @pytest.fixture(scope="module")
-def traces(tmp_path_factory):
-    from circuitgen.build import build
-    from circuitgen.readback import read_build
-    from circuitgen.sim.nonlinear import run_nonlinear
-    d = validate(design_from_dict({"alpha": 7700.0,
-                                   "plant": {"hysteresis": HYST, "creep": CREEP}}))
+def built(tmp_path_factory):
+    """One build with verify and report of the stage with both tables."""
+    import subprocess
+    import sys
     out = tmp_path_factory.mktemp("nl")
-    build(d, out / "b")
-    board = read_build(out / "b")
-    (out / "decks").mkdir()
-    return run_nonlinear(board, out / "decks")
+    (out / "stage.toml").write_text(TOML, encoding="utf-8")
+    r = subprocess.run([sys.executable, "-m", "circuitgen", "build", "--config",
+                        str(out / "stage.toml"), "--out", str(out / "b")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr
+    return out / "b"
+
+
+@pytest.fixture(scope="module")
+def traces(built):
+    from circuitgen.sim import Results
+    res = Results.load(built / "results.npz")
+    out = {}
+    for k, tr in res.traces.items():
+        if k.startswith("nonlinear_"):
+            out[k.removeprefix("nonlinear_")] = (tr.t, tr["d"], tr.signals.get("u"))
+    return out
+
+
+@pytest.mark.ngspice
+def test_verify_and_report_carry_the_four_figures(built, traces):
+    import json
+    from circuitgen.sim.nonlinear import creep_pct, hysteresis_pct
+    vj = json.loads((built / "verify.json").read_text())
+    checks = {c["id"]: c for c in vj["checks"]}
+    t, d, u = traces["hysteresis_open"]
+    assert checks["paper.hysteresis_ol_pct"]["value"] == pytest.approx(hysteresis_pct(t, d, u))
+    t, d, _ = traces["creep_closed"]
+    assert checks["paper.creep_cl_pct"]["value"] == pytest.approx(creep_pct(t, d))
+    for key, paper in (("hysteresis_ol_pct", 8.5), ("hysteresis_cl_pct", 0.46),
+                       ("creep_ol_pct", 9.7), ("creep_cl_pct", 0.0)):
+        c = checks[f"paper.{key}"]
+        assert c["status"] == "INFO" and c["unit"] == "%" and c["reference"] == paper
+    html = (built / "report.html").read_text(encoding="utf-8")
+    assert 'id="sec-hysteresis"' in html and 'id="sec-creep"' in html
+    assert 'data-key="hysteresis_cl_pct"' in html       # in the paper-vs-design table
+    assert (built / "report" / "creep.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def _bouc_wen_last(v, sel, a=HYST["a"], b=HYST["beta_per_v"], g=HYST["gamma_per_v"]):

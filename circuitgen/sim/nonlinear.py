@@ -129,7 +129,7 @@ def nonlinear_decks(board):
             decks.append(loop_deck(
                 f"creep_{'closed' if closed else 'open'}",
                 f"Fig. 17: {SQUARE_V:g} V step held {SQUARE_HALF_S:g} s",
-                folder, d, ports, [f".tran 1m {end - 1e-3:g} 0 5m uic"],
+                folder, d, ports, [f".tran 1m {end - 1e-3:g} 0 50m uic"],
                 ref=f"PULSE(0 {SQUARE_V / g:.7g} {_T_STEP:g} 1m 1m {2 * SQUARE_HALF_S:g} "
                     f"{4 * SQUARE_HALF_S:g})",
                 closed=closed, saves=["v(pd)"], plant=plant))

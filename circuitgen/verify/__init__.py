@@ -41,7 +41,7 @@ def groups():
             ("transient", transient_checks), ("noise", noise_checks),
             ("spec", lambda b, s, r: spec_checks(b, r)),
             ("paper", lambda b, s, r: paper_checks(b, r)),
-            ("nonlinear", lambda b, s, r: nonlinear_checks(b, r)))
+            ("nonlinear", lambda b, s, r: nonlinear_checks(b, r, sim=s)))
 
 
 def __getattr__(name):

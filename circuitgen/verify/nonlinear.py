@@ -27,15 +27,23 @@ NONLINEAR_PAPER = {"hysteresis_ol_pct": (8.5, "Fig. 16"), "hysteresis_cl_pct": (
                    "creep_ol_pct": (9.7, "Fig. 17"), "creep_cl_pct": (0.0, "Fig. 17")}
 
 
-def nonlinear_checks(board, res, workdir=None):
+def nonlinear_checks(board, res, sim=None, workdir=None):
     """Add ``paper.hysteresis_ol_pct`` … ``paper.creep_cl_pct`` (INFO, %) for
-    the tests the design asks for; nothing when it has neither table."""
+    the tests the design asks for; nothing when it has neither table. With
+    ``sim`` (the Results that verify saves), the traces are kept there as
+    ``nonlinear_<deck>`` (signals ``d`` in m and ``u``, the input in V) for
+    the report."""
     from ..sim.nonlinear import creep_pct, hysteresis_pct, run_nonlinear
     p = board.design.plant
     if p.hysteresis is None and p.creep is None:
         return
     with tempfile.TemporaryDirectory(prefix="circuitgen-nl-") as tmp:
         tr = run_nonlinear(board, workdir or tmp)
+    if sim is not None:
+        from ..sim.results import Trace
+        for name, (t, d, u) in tr.items():
+            sig = {"d": d} if u is None else {"d": d, "u": u}
+            sim.traces[f"nonlinear_{name}"] = Trace(t, sig, {"d": "m", "u": "V"})
     why = {
         "hysteresis_ol_pct": "Bouc–Wen hysteresis of the actuator, [plant.hysteresis]",
         "hysteresis_cl_pct": "the loop's phase lag at 10 Hz (≈ ω/α and the force sensor's "
