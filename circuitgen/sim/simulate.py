@@ -155,7 +155,12 @@ def build_decks(board):
             [f".tran 2u {TRI_PERIODS[name] * per:g} 0 2u uic"],
             ref=tri_source(pp / 2 / pscale, TRI_HZ), closed=closed,
             saves=["v(pd)"] + (amp_v if closed else [])))
-    return decks, {"vout": vout, "variants": variants}
+    # the paper's nonlinear tests (Figs. 16, 17) when the design has the
+    # actuator's hysteresis or creep
+    from .nonlinear import nonlinear_decks
+    nl = nonlinear_decks(board)
+    decks += nl
+    return decks, {"vout": vout, "variants": variants, "nonlinear": {dk.name for dk in nl}}
 
 
 class Runner:
@@ -357,6 +362,13 @@ def _extract(name, p, res, board, info, pscale):
     elif name == "gauge_probe":
         v = p["ac"][0]
         res.add_response("gauge1_to_d", np.real(v["frequency"]), v["pd"] * UM, "m/V")
+    elif name in info["nonlinear"]:         # Figs. 16, 17: d (m) and the input (V)
+        v = p["tran"][0]
+        u = v.get("ref", v.get("drive"))
+        sig = {"d": np.real(v["pd"]) * UM}
+        if u is not None:
+            sig["u"] = np.real(u)
+        res.traces[f"nonlinear_{name}"] = Trace(np.real(v["time"]), sig, {"d": "m", "u": "V"})
     else:                                   # transients
         v = p["tran"][0]
         sig = {"d": np.real(v["pd"]) * UM}

@@ -33,17 +33,18 @@ def nonlinear_checks(board, res, sim=None, workdir=None):
     ``sim`` (the Results that verify saves), the traces are kept there as
     ``nonlinear_<deck>`` (signals ``d`` in m and ``u``, the input in V) for
     the report."""
-    from ..sim.nonlinear import creep_pct, hysteresis_pct, run_nonlinear
+    from ..sim.nonlinear import creep_pct, hysteresis_pct
     p = board.design.plant
     if p.hysteresis is None and p.creep is None:
         return
-    with tempfile.TemporaryDirectory(prefix="circuitgen-nl-") as tmp:
-        tr = run_nonlinear(board, workdir or tmp)
-    if sim is not None:
-        from ..sim.results import Trace
-        for name, (t, d, u) in tr.items():
-            sig = {"d": d} if u is None else {"d": d, "u": u}
-            sim.traces[f"nonlinear_{name}"] = Trace(t, sig, {"d": "m", "u": "V"})
+    if sim is None or not any(k.startswith("nonlinear_") for k in sim.traces):
+        # results without the nonlinear decks (called on its own): run them
+        from ..sim.nonlinear import run_nonlinear
+        with tempfile.TemporaryDirectory(prefix="circuitgen-nl-") as tmp:
+            tr = run_nonlinear(board, workdir or tmp)
+    else:                                   # simulated with every other deck
+        tr = {k[len("nonlinear_"):]: (v.t, v["d"], v.signals.get("u"))
+              for k, v in sim.traces.items() if k.startswith("nonlinear_")}
     why = {
         "hysteresis_ol_pct": "Bouc–Wen hysteresis of the actuator, [plant.hysteresis]",
         "hysteresis_cl_pct": "the loop's phase lag at 10 Hz (≈ ω/α and the force sensor's "
