@@ -7,7 +7,9 @@ loop through its own copy of the plant and its sensors
 alone gives the open-loop DRIVE→d. The analysis is verify's closed-loop
 sweep (``.ac dec 200 1 100k``), so the figures are read on verify's grid.
 
-The deck starts Newton from the nominal board's operating point
+The deck keeps the AC's operating point (``.options keepopinfo``) for the
+runs' DC offsets and headroom, so no second operating point is solved.
+It starts Newton from the nominal board's operating point
 (``.nodeset`` of every node of every run, from one ngspice ``.op`` of the
 nominal circuit made once per Monte Carlo): without it ngspice needs
 gmin and source stepping for each loop, four times the whole AC time.
@@ -26,12 +28,13 @@ from pathlib import Path
 import numpy as np
 
 from ..netlist import CHANNEL, CHANNEL_FILE, DESIGN_FILE, MODELS_FILE, subckt_text
+from ..sim.deck import Deck
 from ..units import spice_value as sv
 
 __all__ = ["Plan", "make_plan", "batch_deck", "evaluate_batch", "AC_LOOP", "BATCH_SIZE"]
 
 AC_LOOP = ".ac dec 200 1 100k"          # verify's loop_closed sweep
-ANALYSES = (".op", AC_LOOP)
+ANALYSES = (AC_LOOP,)
 BATCH_SIZE = 20                         # runs per deck (the batches depend on nothing else)
 _NODESET_KEY = "r000"
 
@@ -84,10 +87,14 @@ def batch_deck(folder, design, circuits, nodeset=None, analyses=ANALYSES):
     and the plant alone; REF (AC 1) is shared. Saved: each run's
     displacement and amplifier outputs (the operating point's headroom)."""
     from ..sim.benches import plant_lines
-    from ..sim.deck import Deck
     v = design.board.supply_v
+    keep_op = any(a.lower().startswith(".ac") for a in analyses)
     lines = [f"VCC VCC 0 DC {sv(v)}", f"VEE VEE 0 DC {sv(-v)}", "VREF REF 0 DC 0 AC 1",
              "VOL DRIVE_OL 0 DC 0 AC 1"]
+    if keep_op:
+        # the AC's own operating point as a plot (op1) of its own: no
+        # second .op solved for the offsets and the headroom
+        lines.append(".options keepopinfo")
     lines += plant_lines(design, drive="DRIVE_OL", prefix="POL_")
     saves = ["v(POL_D)"]
     for j, ckt in enumerate(circuits):
@@ -96,8 +103,17 @@ def batch_deck(folder, design, circuits, nodeset=None, analyses=ANALYSES):
         saves += [f"v({v})" for v in amp_outputs(ckt, _key(j)).values()]
         for vec, volts in (nodeset or {}).items():
             lines.append(f".nodeset v({_rename(vec, _key(j))})={volts:.12g}")
-    return Deck("mc_batch", "Monte Carlo batch: each run in its loop through its plant",
-                [Path(folder) / MODELS_FILE], lines, list(analyses), saves)
+    cls = _KeepOpDeck if keep_op else Deck
+    return cls("mc_batch", "Monte Carlo batch: each run in its loop through its plant",
+               [Path(folder) / MODELS_FILE], lines, list(analyses), saves)
+
+
+class _KeepOpDeck(Deck):
+    """A deck whose AC also writes its operating point (``keepopinfo``:
+    ngspice makes the plot op1, "AC Operating Point", before ac1)."""
+
+    def plots(self):
+        return ["op1"] + super().plots()
 
 
 def _nominal_op(board, workdir):
