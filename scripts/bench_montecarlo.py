@@ -8,7 +8,9 @@ them (whole processes, wall clock), ``circuitgen montecarlo DIR --runs N
 --seed 1 --workers K --no-worst-case`` for each K, then once with the worst
 case. The issue's target: 1000 runs in at most 60 s on the 2-core machine.
 Prints figures; asserts nothing (speed is shown, not tested). Run it on a
-quiet machine: the load average is printed beside the figures.
+quiet machine: the load average is printed beside the figures, and the CPU
+time of the process and its children (ngspice, the workers), which a busy
+machine stretches less than the wall time.
 """
 
 import argparse
@@ -24,12 +26,16 @@ CG = str(Path(sys.executable).parent / "circuitgen")
 
 
 def _wall(cmd):
+    """(wall s, CPU s of the process and every child: ngspice, workers)."""
+    import resource
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
     dt = time.perf_counter() - t
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode not in (0, 1):
         raise SystemExit(f"{' '.join(cmd)} failed ({proc.returncode}): {proc.stderr[-400:]}")
-    return dt
+    return dt, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
 
 
 def main():
@@ -46,21 +52,22 @@ def main():
               f"load average {os.getloadavg()[0]:.2f} at start")
         records = {}
         for k in (int(x) for x in a.workers.split(",")):
-            dt = _wall([CG, "montecarlo", str(out), "--runs", str(a.runs), "--seed", "1",
-                        "--workers", str(k), "--no-worst-case"])
+            dt, cpu = _wall([CG, "montecarlo", str(out), "--runs", str(a.runs), "--seed", "1",
+                             "--workers", str(k), "--no-worst-case"])
             rec = json.loads((out / "montecarlo.json").read_text())
             records[k] = rec["runs"]
             base = base or dt
             print(f"  --workers {k}: {dt:6.1f} s whole process, {a.runs / dt:6.1f} runs/s, "
                   f"speedup {base / dt:4.2f} × (runs alone {rec['timing']['runs_s']:.1f} s); "
-                  f"load average {os.getloadavg()[0]:.2f}")
+                  f"CPU {cpu:.1f} s ({cpu / a.runs * 1e3:.1f} ms a run: {cpu / k:.1f} s on "
+                  f"{k} free core(s)); load average {os.getloadavg()[0]:.2f}")
         ks = list(records)
         print(f"  same runs for every worker count: "
               f"{all(records[k] == records[ks[0]] for k in ks)}")
         if not a.no_worst_case:
             k = max(ks)
-            dt = _wall([CG, "montecarlo", str(out), "--runs", "20", "--seed", "1",
-                        "--workers", str(k)])
+            dt, _ = _wall([CG, "montecarlo", str(out), "--runs", "20", "--seed", "1",
+                           "--workers", str(k)])
             rec = json.loads((out / "montecarlo.json").read_text())
             print(f"  20 runs + worst case, --workers {k}: {dt:.1f} s "
                   f"(worst case ≈ {rec['timing']['total_s'] - rec['timing']['runs_s']:.1f} s)")

@@ -56,17 +56,15 @@ def montecarlo(folder, runs, seed, workers=1, scheduler=None,
     ``progress(n)`` is called with the number of runs each finished batch
     held (a progress bar); ``worst`` adds the worst-case corners; ``say``
     is told when the worst case starts."""
-    from ..readback import read_build
-    from .batch import BATCH_SIZE, make_plan
     from .scale import BatchRunner
     with BatchRunner(None, workers, scheduler) as runner:
-        return _montecarlo(runner, read_build, make_plan, BATCH_SIZE, folder, runs, seed,
-                           workers, scheduler, temperature_c, progress, worst,
+        return _montecarlo(runner, folder, runs, seed, temperature_c, progress, worst,
                            say or (lambda msg: None))
 
 
-def _montecarlo(runner, read_build, make_plan, batch_size, folder, runs, seed, workers,
-                scheduler, temperature_c, progress, worst, say):
+def _montecarlo(runner, folder, runs, seed, temperature_c, progress, worst, say):
+    from ..readback import read_build
+    from .batch import BATCH_SIZE, make_plan
     from .worstcase import worst_case
     t0 = time.perf_counter()
     board = read_build(folder)
@@ -74,7 +72,7 @@ def _montecarlo(runner, read_build, make_plan, batch_size, folder, runs, seed, w
     draws = draw_runs(board.circuit, runs, seed, temperature_c)
     runner.set_plan(make_plan(board))
     items = [(dr.index, dr.values) for dr in draws]
-    results = runner(_batches(items, batch_size), progress)
+    results = runner(_batches(items, BATCH_SIZE), progress)
     limits, user = spec_limits(d)
     t_runs = time.perf_counter() - t0
     out_runs, fails = [], {}
@@ -115,7 +113,7 @@ def _montecarlo(runner, read_build, make_plan, batch_size, folder, runs, seed, w
         rec["worst_case"] = worst_case(board.circuit, list(FIGURES), temperature_c,
                                        lambda its: runner(_batches(its, WORST_BATCH_SIZE)))
     rec["timing"] = {"runs_s": t_runs, "total_s": time.perf_counter() - t0,
-                     "workers": workers, "scheduler": scheduler}
+                     "workers": runner.workers, "scheduler": runner.scheduler}
     return rec
 
 
