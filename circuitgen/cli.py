@@ -110,6 +110,20 @@ def parser():
                                    "red).")
     r.add_argument("dir", nargs="?", default="build", metavar="DIR",
                    help="build folder (default build/)")
+    i = sub.add_parser("identify", help="fit the stage to a measured FRF: a design file",
+                       parents=[common],
+                       description="Fit the plant (resonance, zero, damping, DC gain, HV "
+                                   "amplifier pole) and the sensor sensitivities to a measured "
+                                   "frequency response (CSV: frequency_hz and <name>_re,"
+                                   "<name>_im or <name>_db,<name>_deg for force, strain, "
+                                   "displacement; force and one other required), print each "
+                                   "parameter with its uncertainty and the residual, and write "
+                                   "a design file for 'circuitgen build --config' and a PNG of "
+                                   "data against fit beside it. Exit 2, nothing written, if "
+                                   "the data cannot be fitted.")
+    i.add_argument("frf", metavar="FRF.csv", help="the measured frequency response")
+    i.add_argument("--out", metavar="FILE.toml", default="stage.toml",
+                   help="design file to write (default stage.toml); the PNG is FILE.png")
     m = sub.add_parser("montecarlo", help="yield over the parts' tolerances and temperature",
                        parents=[common],
                        description="Draw every resistor's and capacitor's value from its "
@@ -251,8 +265,10 @@ def _verify(out, stdout, stderr, decks=None):
         print(f"verify: decks written to {decks}/ (ngspice -b NAME.cir there)", file=stdout)
     failed = [c for c in res.checks if not c.passed]
     if failed:
-        print("FAILED: " + "; ".join(f"{c.id} ({c.name}: {c.value:.4g} {c.unit}, limit "
-                                     f"{c.limit:.4g})" for c in failed), file=stdout)
+        print("FAILED: " + "; ".join(
+            f"{c.id} ({c.why})" if c.id.endswith(".evaluation") else
+            f"{c.id} ({c.name}: {c.value:.4g} {c.unit}, limit {c.limit:.4g})" for c in failed),
+            file=stdout)
     return ExitStatus.OK if res.passed else ExitStatus.CHECK_FAILED
 
 
@@ -315,8 +331,8 @@ def main(argv=None, stdout=None, stderr=None):
     args = p.parse_args(argv)
     if args.command is None:                 # bare `circuitgen`: say what it can do
         print(p.format_help().rstrip(), file=stderr)
-        print("circuitgen: error: a subcommand is required: build, verify, report or "
-              "montecarlo",
+        print("circuitgen: error: a subcommand is required: build, verify, report, identify "
+              "or montecarlo",
               file=stderr)
         return ExitStatus.BAD_INPUT
     try:
@@ -338,6 +354,9 @@ def main(argv=None, stdout=None, stderr=None):
             return _verify(args.dir.rstrip("/"), stdout, stderr, decks=args.decks)
         elif args.command == "report":
             return _report(args.dir.rstrip("/"), stdout, stderr)
+        elif args.command == "identify":
+            from .identify import run_cli
+            return run_cli(args.frf, args.out, stdout, stderr)
         elif args.command == "montecarlo":
             return _montecarlo(args, stdout, stderr)
         return ExitStatus.OK

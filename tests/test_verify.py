@@ -92,8 +92,12 @@ def test_paper_design_reproduces_paper_scale(paper_verified):
     *_, out, alpha, fc = paper_verified
     rec = _rec(out)
     v = {c["id"]: c["value"] for c in rec["checks"]}
-    assert abs(v["paper.resonance_hz"] / 2400 - 1) < 0.02          # SI: Hz
-    assert 1500 < v["paper.bandwidth_hz"] < 2100
+    # the default plant's peak by hand, f_p·√(1 − 2ζ²) = 2619.8 Hz for 2620 Hz, ζ = 0.009603
+    # (the 200-points-a-decade AC grid reads it within 0.5 %); within 10 % of the paper's
+    # 2.4 kHz, which the fit to Figs. 12, 13, 15 misses by 9 % (docs/plant-fit.md)
+    assert abs(v["paper.resonance_hz"] / 2619.8 - 1) < 0.005        # SI: Hz
+    assert abs(v["paper.resonance_hz"] / 2400 - 1) < 0.10
+    assert 1500 < v["paper.bandwidth_hz"] < 2200
     assert 0.1e-9 < v["paper.noise_pp_m"] < 1.0e-9                   # SI: m
     n = rec["figures"]["closed_loop_noise"]
     # Eq. 29 with the paper's 20 pm/√Hz is 0.112 nm: hand value
@@ -240,13 +244,15 @@ def test_report_refuses_results_of_other_netlists(paper_verified, tmp_path):
 
 def test_design_file_stage_with_e24_spec_and_other_scale(tmp_path, ngspice):
     """Another stage from a design file (3 kHz resonance, f_c 5 Hz, E24/E6,
-    0.5 µm/V): checks scale with the design (the step check with the
-    position scale), and the [spec] keys set become PASS/FAIL rows: a
+    0.5 µm/V, 120 Ω gauges): checks scale with the design (the step check
+    with the position scale; the strain noise against this bridge's part
+    figures, not the paper's 350 Ω measurement), and the [spec] keys set
+    become PASS/FAIL rows: a
     bandwidth of at least 1 kHz holds, a 0.3 nm tracking error does not (this
     stage deviates by ≈0.8 nm p-p on the 130 Hz triangle)."""
     cfg = tmp_path / "stage.toml"
     cfg.write_text("fc_hz = 5.0\n[plant]\nresonance_hz = 3000.0\nzero_hz = 1500.0\n"
-                   "dc_gain_m_per_v = 5e-07\n"
+                   "dc_gain_m_per_v = 5e-07\n[strain]\ngauge_ohm = 120.0\n"
                    "[board]\nresistor_series = 'E24'\ncapacitor_series = 'E6'\n"
                    "[spec]\nbandwidth_hz = 1000.0\ntracking_pp_m = 0.3e-9\n")
     out = tmp_path / "b"
@@ -257,7 +263,9 @@ def test_design_file_stage_with_e24_spec_and_other_scale(tmp_path, ngspice):
     assert code == 1 and failed == ["spec.tracking_pp_m"], failed
     st = _status(rec)
     assert st["spec.bandwidth_hz"] == "PASS" and st["spec.damping_db"] == "INFO"
-    assert st["loop.step_error_pct"] == "PASS"
+    assert st["loop.step_error_pct"] == "PASS" and st["noise.strain_white_error_pct"] == "PASS"
+    # the dummies are the gauges' 120 Ω (read back from channel.cir)
+    assert "R2 SGEXC SGP 120\n" in (out / "channel.cir").read_text()
     cl = rec["figures"]["closed_loop"]["ngspice"]
     assert abs(cl["resonance_hz"] / 3000 - 1) < 0.02       # the stage's own resonance
 

@@ -102,7 +102,7 @@ def corners_deck(name, title, folder, design, variants, analyses, saves=()):
     return Deck(name, title, _files(folder, channel=False), lines, list(analyses), list(saves))
 
 
-def plant_lines(design, drive="DRIVE", prefix="P"):
+def plant_lines(design, drive="DRIVE", prefix="P", effective=None):
     """The stage, its sensors and the HV amplifier as native elements.
 
     * HV amplifier: gain ``hv_gain`` and an output resistance that, with the
@@ -113,7 +113,10 @@ def plant_lines(design, drive="DRIVE", prefix="P"):
       i.e. F_s = F_a − k_a·d, as a source behind the sensor capacitance.
 
     Nodes: ``{prefix}ACT`` actuator voltage, ``{prefix}D`` displacement (µm),
-    ``{prefix}VF`` force-sensor open-circuit voltage.
+    ``{prefix}VF`` force-sensor open-circuit voltage. ``effective``: a node
+    whose voltage drives the mechanics and the actuator force in place of
+    ``{prefix}ACT`` (the actuator's hysteresis and creep,
+    :mod:`circuitgen.sim.nonlinear`, which writes that node).
     """
     p, fs = design.plant, design.force
     wp = 2 * math.pi * p.resonance_hz
@@ -125,13 +128,18 @@ def plant_lines(design, drive="DRIVE", prefix="P"):
     rm = 2 * p.damping_ratio / (wp * cm)
     ratio = (wp / wz) ** 2
     sf = fs.sensitivity_v_per_m * UM               # V per µm
-    a, dn, vf = f"{prefix}ACT", f"{prefix}D", f"{prefix}VF"
-    return [
+    act, dn, vf = f"{prefix}ACT", f"{prefix}D", f"{prefix}VF"
+    a = effective or act
+    hv = [
         f"* plant: HV amplifier gain {p.hv_gain:g}, {p.hv_bandwidth_hz:g} Hz into "
         f"{p.actuator_capacitance_f * 1e9:g} nF",
         f"E{prefix}HV {prefix}hvo 0 {drive} 0 {p.hv_gain:.6g}",
-        f"R{prefix}HV {prefix}hvo {a} {r_hv:.6g} noisy=0",
-        f"C{prefix}ACT {a} 0 {p.actuator_capacitance_f:.6g}",
+        f"R{prefix}HV {prefix}hvo {act} {r_hv:.6g} noisy=0",
+        f"C{prefix}ACT {act} 0 {p.actuator_capacitance_f:.6g}",
+    ]
+    if p.modes:
+        return hv + _mode_lines(design, a, dn, vf, prefix, k_um, cm, sf)
+    return hv + [
         f"* mechanics: {p.resonance_hz:g} Hz, damping ratio {p.damping_ratio:g}, "
         f"{k_um:.6g} um per actuator volt; V({dn}) is the displacement in um",
         f"E{prefix}F {prefix}f 0 {a} 0 {k_um:.6g}",
@@ -143,13 +151,41 @@ def plant_lines(design, drive="DRIVE", prefix="P"):
     ]
 
 
+def _mode_lines(design, a, dn, vf, prefix, k_um, cm, sf):
+    """Several modes: mode i a series R-L-C driven by share_i·K·V_a, its
+    capacitor voltage the mode's displacement d_i (µm); d = Σ d_i and
+    V_f = S_f·Σ [r_i·share_i·K·V_a − (r_i − 1)·d_i], r_i = (ω_p,i/ω_z,i)²:
+    each mode's F_s = F_a − k_a·d_i, summed (collocated)."""
+    lines = [f"* mechanics: {len(design.plant.all_modes())} modes, "
+             f"{k_um:.6g} um per actuator volt in all; V({dn}) is the displacement in um"]
+    direct, terms = 0.0, []
+    for i, (fp, fz, zeta, share) in enumerate(design.plant.all_modes(), start=1):
+        wp, wz = 2 * math.pi * fp, 2 * math.pi * fz
+        r = (wp / wz) ** 2
+        t = f"{prefix}{i}"
+        lines += [f"* mode {i}: {fp:g} Hz, zero {fz:g} Hz, damping ratio {zeta:g}, "
+                  f"share {share:g} of the DC gain",
+                  f"E{prefix}F{i} {t}f 0 {a} 0 {k_um * share:.8g}",
+                  f"R{prefix}M{i} {t}f {t}m1 {2 * zeta / (wp * cm):.6g} noisy=0",
+                  f"L{prefix}M{i} {t}m1 {t}d {1 / (wp ** 2 * cm):.6g}",
+                  f"C{prefix}M{i} {t}d 0 {cm:.6g}"]
+        direct += sf * r * share * k_um
+        terms.append(f"-{sf * (r - 1):.8g}*V({t}d)")
+    lines += [f"B{prefix}D {dn} 0 V=" + "+".join(f"V({prefix}{i}d)" for i in
+                                                  range(1, len(design.plant.all_modes()) + 1)),
+              f"* force sensor: the modes' zeros, {sf:.6g} V/um at DC",
+              f"B{prefix}VF {vf} 0 V={direct:.8g}*V({a})" + "".join(terms)]
+    return lines
+
+
 def loop_deck(name, title, folder, design, ports, analyses, *, ref="DC 0 AC 1", closed=True,
-              gauge_probe=False, saves=()):
+              gauge_probe=False, saves=(), plant=None):
     """The channel closing the loop through the plant (``closed``), or the
     plant alone driven at DRIVE by the REF source with the bridge excited
     at its nominal voltage (open loop, the paper's 'amplifier input'
     measurements). ``gauge_probe`` puts a 1 V AC source VXG1 in series
-    with gauge 1 (its transfer to the displacement)."""
+    with gauge 1 (its transfer to the displacement). ``plant``: the plant's
+    lines in place of :func:`plant_lines` (the nonlinear plant)."""
     lines = _supplies(design)
     cs = sv(design.force.capacitance_f)
     if closed:
@@ -159,7 +195,7 @@ def loop_deck(name, title, folder, design, ports, analyses, *, ref="DC 0 AC 1", 
                   f"VEXC SGEXC 0 DC {sv(design.strain.excitation_v)}",
                   f"RDUM1 SGEXC SGP {sv(design.strain.gauge_ohm)}",
                   f"RDUM2 SGN 0 {sv(design.strain.gauge_ohm)}"]
-    lines += plant_lines(design)
+    lines += plant_lines(design) if plant is None else list(plant)
     lines.append(f"CSENSE PVF FSENSE {cs}")
     g = gauge_lines(design, "PD")
     if gauge_probe:

@@ -35,11 +35,13 @@ def groups():
     from .noise import noise_checks
     from .paper import paper_checks, spec_checks
     from .stages import stage_checks
+    from .nonlinear import nonlinear_checks
     return (("netlist", lambda b, s, r: netlist_checks(b, r)),
             ("AC stages", stage_checks), ("closed loop", loop_checks),
             ("transient", transient_checks), ("noise", noise_checks),
             ("spec", lambda b, s, r: spec_checks(b, r)),
-            ("paper", lambda b, s, r: paper_checks(b, r)))
+            ("paper", lambda b, s, r: paper_checks(b, r)),
+            ("nonlinear", lambda b, s, r: nonlinear_checks(b, r)))
 
 
 def __getattr__(name):
@@ -51,10 +53,15 @@ def __getattr__(name):
 
 def check_results(board, sim):
     """Every check on simulation results ``sim`` of ``board``."""
+    import warnings
     res = VerifyResult(digest=board.digest)
     for name, fn in groups():
         try:
-            fn(board, sim, res)
+            # a broken board's figures overflow or come out empty: they are
+            # NaN or inf and fail their checks; numpy's warnings say nothing more
+            with warnings.catch_warnings(), np.errstate(all="ignore"):
+                warnings.simplefilter("ignore", RuntimeWarning)
+                fn(board, sim, res)
         except (ArithmeticError, ValueError, IndexError, KeyError, np.linalg.LinAlgError) as exc:
             # a board so broken that a figure cannot be computed fails, by name
             gid = name.split()[0].lower()
