@@ -28,10 +28,10 @@ __all__ = ["montecarlo", "write", "summary_text", "MONTECARLO_FILE", "MONTECARLO
 MONTECARLO_FILE = "montecarlo.json"
 MONTECARLO_CSV = "montecarlo.csv"
 QUANTILES = (0.001, 0.999)
-#: runs per deck of the worst case: its corners can latch the board (an
-#: amplifier at its rail), and ngspice's gmin stepping on a latched run costs
-#: more the more runs share its deck
-WORST_BATCH_SIZE = 5
+#: runs per deck of the worst case: one. Its corners can latch the board
+#: (an amplifier at its rail), and a latched run's operating point must not
+#: share its Newton system with another's
+WORST_BATCH_SIZE = 1
 
 
 def _batches(items, size):

@@ -32,7 +32,14 @@ __all__ = ["Plan", "make_plan", "batch_deck", "evaluate_batch", "AC_LOOP", "BATC
 
 AC_LOOP = ".ac dec 200 1 100k"          # verify's loop_closed sweep
 ANALYSES = (".op", AC_LOOP)
-BATCH_SIZE = 20                         # runs per deck (the batches depend on nothing else)
+#: runs per deck (the batches depend on nothing else). Small: the operating
+#: point of a deck of loops is solved as one Newton system, and from ten
+#: loops up ngspice falls back to gmin and source stepping, which ended on
+#: wrong operating points (every DC offset ≈ 0) in four of the first five
+#: 20-run batches of seed 1, at 5–8 s a batch; with 1, 2, 4 or 5 loops a
+#: deck every one of 100 runs had the offset the bridge gives, at ≈ 28 ms a
+#: run (4), 34 ms (1)
+BATCH_SIZE = 4
 _NODESET_KEY = "r000"
 
 
