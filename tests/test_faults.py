@@ -47,11 +47,9 @@ def _swapped(role):
 MUTANTS = [
     ("int.c-x10", _scaled("int.c", 10), "alpha"),
     ("filter.r-div10", _scaled("filter.r", 0.1), "fc"),
-    ("ina.rg-open", _open("ina.rg"), "bridge_gain"),
+    ("ina.rg-open", _open("ina.rg"), "bridge_gain"),      # (every other open: the campaign)
     ("filter.c-shorted", _shorted("filter.c"), None),
     ("gain_h.rf-x10", _scaled("gain_h.rf", 10), "g_h"),
-    # an open filter C puts the realized f_c at ~1e12 Hz: no pass band left
-    ("filter.c-open", _open("filter.c"), "fc"),
     ("err.r3-x10", _scaled("err.r3", 10), "diff_balance"),
     ("force.rbias-div10", _scaled("force.rbias", 0.1), "f_hp"),
     ("exc.amp-swapped", _swapped("exc.amp"), None),
