@@ -38,20 +38,19 @@ def _swapped(role):
 
 
 #: (id, mutation, a word the id of some FAIL check must contain, or None).
-#: The words are the figure the fault spoils by construction: C_int ×10 divides
-#: α by 10; R_filter ÷10 multiplies f_c by 10; RG open leaves the in-amp at
-#: gain 1; R_f of g_H ×10 multiplies g_H by ≈ 5; R3 of the difference amplifier
-#: ×10 unbalances it (REF and POS gains differ); R_bias ÷10 moves the sensor's
-#: high-pass 10× up. Shorts and swapped inputs spoil the simulated figures
-#: (gains, loop, transients): any FAIL check will do.
+#: The words are the figure the fault spoils by construction: R_filter ÷10
+#: multiplies f_c by 10; RG open leaves the in-amp at gain 1; R_f of g_H ×10
+#: multiplies g_H by ≈ 5; R3 of the difference amplifier ×10 unbalances it
+#: (REF and POS gains differ). Shorts and swapped inputs spoil the simulated
+#: figures (gains, loop, transients): any FAIL check will do. Faults seen by
+#: the values read back alone (α, f_hp) are tests/test_verify.py's edited
+#: netlist and the campaign's.
 MUTANTS = [
-    ("int.c-x10", _scaled("int.c", 10), "alpha"),
     ("filter.r-div10", _scaled("filter.r", 0.1), "fc"),
     ("ina.rg-open", _open("ina.rg"), "bridge_gain"),      # (every other open: the campaign)
     ("filter.c-shorted", _shorted("filter.c"), None),
     ("gain_h.rf-x10", _scaled("gain_h.rf", 10), "g_h"),
     ("err.r3-x10", _scaled("err.r3", 10), "diff_balance"),
-    ("force.rbias-div10", _scaled("force.rbias", 0.1), "f_hp"),
     ("exc.amp-swapped", _swapped("exc.amp"), None),
     ("force.amp-swapped", _swapped("force.amp"), None),
     ("gain_l.amp-swapped", _swapped("gain_l.amp"), None),

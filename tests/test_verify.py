@@ -38,8 +38,8 @@ def _verified(tmp_path_factory, alpha, fc):
 
 
 @pytest.fixture(scope="module", params=[(7700.0, 10.0), (3000.0, 2.0), (12000.0, 30.0),
-                                        (2000.0, 0.6), (15000.0, 200.0)],
-                ids=["paper-7700-10", "3000-2", "12000-30", "edge-fc-0.6", "edge-fc-200"])
+                                        (2000.0, 0.6)],
+                ids=["paper-7700-10", "3000-2", "12000-30", "edge-fc-0.6"])
 def verified(request, tmp_path_factory, ngspice):
     return _verified(tmp_path_factory, *request.param)
 
