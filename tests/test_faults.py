@@ -46,6 +46,7 @@ def _swapped(role):
 #: the values read back alone (α, f_hp) are tests/test_verify.py's edited
 #: netlist and the campaign's.
 MUTANTS = [
+    ("int.c-x10", _scaled("int.c", 10), "alpha"),       # α ÷ 10: the integrator stage
     ("filter.r-div10", _scaled("filter.r", 0.1), "fc"),
     ("ina.rg-open", _open("ina.rg"), "bridge_gain"),      # (every other open: the campaign)
     ("filter.c-shorted", _shorted("filter.c"), None),
