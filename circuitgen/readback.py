@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from .circuit import PORTS, Circuit, Component
 from .errors import BuildFolderError
 from .netlist import CHANNEL
+from .parts import PARTS
 from .synth import KEY_ROLES
 from .units import parse_value
 
@@ -130,7 +131,7 @@ def parse_channel(text, records, models=None, path="channel.cir"):
         rec = by_ref.get(ref)
         if rec is not None and rec["kind"] == kind:
             if kind == "U":
-                part = next((p for p in _part_names() if p.lower() == part.lower()), part)
+                part = next((p for p in PARTS if p.lower() == part.lower()), part)
             comps.append(Component(ref=rec["ref"], kind=kind, nodes=nodes, stage=rec["stage"],
                                    role=rec["role"], value=value, part=part,
                                    series=rec.get("series"), tolerance=rec.get("tolerance"),
@@ -145,11 +146,6 @@ def parse_channel(text, records, models=None, path="channel.cir"):
             raise ReadbackError(f"{path}: {rec['ref']} ({KEY_ROLES[rec['role']]}, role "
                                 f"{rec['role']}) is missing: not the board of design.json")
     return Circuit(CHANNEL, ports, comps)
-
-
-def _part_names():
-    from .parts import PARTS
-    return PARTS
 
 
 @dataclass(frozen=True)

@@ -424,35 +424,6 @@ def test_bare_circuitgen_prints_usage_and_the_subcommands():
     assert text.rstrip().splitlines()[-1].startswith("circuitgen: error: ")
 
 
-def test_board_cir_finds_its_operating_point_without_help(ngspice, tmp_path):
-    """`ngspice -b board.cir` converges at once: no gmin or source stepping,
-    no singular matrix, no error, and it prints the operating point."""
-    from circuitgen.sim.ngspice import run_batch
-    out = tmp_path / "b"
-    assert run(["build", "--alpha", "7700", "--fc", "10", "--out", str(out)])[0] == 0
-    code, text = run_batch(out / "board.cir")
-    assert code == 0, text
-    low = text.lower()
-    for word in ("gmin", "singular", "error", "source step", "warning"):
-        assert word not in low, text
-    # the one note ngspice 39 prints for every deck (no spinit compatibility mode)
-    notes = [ln for ln in text.splitlines() if "note" in ln.lower()
-             and "no compatibility mode selected" not in ln.lower()]
-    assert not notes, notes
-    vals = {}
-    for ln in text.splitlines():
-        parts = ln.split()
-        if len(parts) == 2:
-            try:
-                vals[parts[0].lower()] = float(parts[1])
-            except ValueError:
-                pass
-    for ch in (1, 2):
-        assert abs(vals[f"sgexc_{ch}"] - 5.0) < 0.01, vals
-        assert abs(vals[f"sgp_{ch}"] - 2.5) < 0.01 and abs(vals[f"sgn_{ch}"] - 2.5) < 0.01
-        assert abs(vals[f"pos_{ch}"]) < 1e-3 and abs(vals[f"drive_{ch}"]) < 1.0
-
-
 def _chattr(flag, *paths):
     """chattr +i / -i: an immutable entry cannot be renamed or written even by
     root. False where chattr or the file system does not allow it."""

@@ -78,11 +78,18 @@ def test_bench_deck_measures_the_design_in_plain_ngspice(ngspice):
 @pytest.mark.ngspice
 def test_board_operating_point_in_plain_ngspice(ngspice):
     """board.cir, with the gauges, force sensors and REF it carries, converges
-    and its DC levels are the hand-computed ones: SGEXC = 5 V, bridge nodes at
+    at once (no gmin or source stepping, no note but ngspice's own) and its
+    DC levels are the hand-computed ones: SGEXC = 5 V, bridge nodes at
     2.5 V, outputs 0."""
     code, out = run_batch(GOLDEN / "board.cir")
     assert code == 0, out
-    assert "gmin" not in out.lower() and "singular" not in out.lower(), out
+    low = out.lower()
+    for word in ("gmin", "singular", "error", "source step", "warning"):
+        assert word not in low, out
+    # the one note ngspice 39 prints for every deck (no spinit compatibility mode)
+    notes = [ln for ln in out.splitlines() if "note" in ln.lower()
+             and "no compatibility mode selected" not in ln.lower()]
+    assert not notes, notes
     vals = {}
     for ln in out.splitlines():  # the operating-point listing: "node value"
         parts = ln.split()
@@ -94,7 +101,7 @@ def test_board_operating_point_in_plain_ngspice(ngspice):
     for ch in (1, 2):
         assert abs(vals[f"sgexc_{ch}"] - 5.0) < 0.01, vals
         assert abs(vals[f"sgp_{ch}"] - 2.5) < 0.01 and abs(vals[f"sgn_{ch}"] - 2.5) < 0.01
-        assert abs(vals[f"pos_{ch}"]) < 1e-3
+        assert abs(vals[f"pos_{ch}"]) < 1e-3 and abs(vals[f"drive_{ch}"]) < 1.0
         assert vals[f"ref_{ch}"] == 0.0
 
 

@@ -80,10 +80,10 @@ def _rename(vec, key):
 
 def amp_outputs(circuit, key):
     """{reference: vector} of every amplifier output of run ``key``."""
-    from ..sim.simulate import _opamp_outputs, vector_name
+    from ..sim.simulate import amplifier_outputs, vector_name
     return {ref: f"{n.lower()}_{key}" if n.upper() in circuit.ports
             else vector_name(n, circuit.ports, inst=key)
-            for ref, n in _opamp_outputs(circuit).items()}
+            for ref, n in amplifier_outputs(circuit).items()}
 
 
 def batch_deck(folder, design, circuits, nodeset=None, analyses=ANALYSES):

@@ -33,7 +33,7 @@ import numpy as np
 
 from .benches import loop_deck, plant_lines
 
-__all__ = ["effective_lines", "nonlinear_plant_lines", "nonlinear_decks", "run_nonlinear",
+__all__ = ["effective_lines", "nonlinear_plant_lines", "nonlinear_decks",
            "hysteresis_pct", "creep_pct", "SINE_HZ", "SINE_PP_V", "SINE_PERIODS",
            "SQUARE_V", "SQUARE_HALF_S", "CREEP_FROM_S"]
 
@@ -134,23 +134,6 @@ def nonlinear_decks(board):
                     f"{4 * SQUARE_HALF_S:g})",
                 closed=closed, saves=["v(pd)"], plant=plant))
     return decks
-
-
-def run_nonlinear(board, workdir):
-    """Run :func:`nonlinear_decks` in ``workdir``; {deck: (t, d in m, input in V)}."""
-    from .benches import UM
-    from .simulate import Runner
-    decks = nonlinear_decks(board)
-    if not decks:
-        return {}
-    plots = Runner(workdir).run_all(decks)
-    out = {}
-    for dk in decks:
-        vec = plots[dk.name]["tran"][0]
-        t = np.real(vec["time"])
-        u = vec.get("ref", vec.get("drive"))
-        out[dk.name] = (t, np.real(vec["pd"]) * UM, None if u is None else np.real(u))
-    return out
 
 
 def hysteresis_pct(t, d, u):

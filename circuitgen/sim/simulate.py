@@ -24,7 +24,7 @@ from .benches import UM, channel_deck, corners_deck, loop_deck
 from .results import Results, Spectrum, Trace
 
 __all__ = ["simulate", "start", "Pending", "build_decks", "TRI_HZ", "TRI_PERIODS", "TRI_PP_M", "FULL_PP_M",
-           "STEP_M", "STEP_T0", "step_end_s", "tri_source", "ac_start_hz", "Runner", "device_ref"]
+           "STEP_M", "STEP_T0", "step_end_s", "tri_source", "amplifier_outputs", "vector_name", "ac_start_hz", "Runner", "device_ref"]
 
 TRI_HZ = 130.0                          # Fig. 15: 130 Hz triangle
 #: periods simulated: the open loop rings for 1/(ζ ω_p) ≈ 8 ms, so four; the
@@ -61,7 +61,7 @@ def tri_source(amp_v, f0):
             f"{per:.9g} 0) r=0")
 
 
-def _opamp_outputs(circuit):
+def amplifier_outputs(circuit):
     """{reference: output node} of every amplifier with an OUT pin."""
     from ..parts import PARTS
     out = {}
@@ -101,7 +101,7 @@ def build_decks(board):
     nz = f"dec 20 {spec.noise_band_min_hz:g} {spec.noise_band_max_hz:g} 1"
     ac_ch = f".ac dec 40 {f_lo:.6g} 100k"
     ac_loop = ".ac dec 200 1 100k"
-    outs = _opamp_outputs(ckt)
+    outs = amplifier_outputs(ckt)
     vout = {ref: vector_name(n, ports) for ref, n in outs.items()}
     pscale = d.plant.dc_gain_m_per_v
     decks = []

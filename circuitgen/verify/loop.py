@@ -65,15 +65,15 @@ def response_metrics(ol, cl, f_lo_hz, f_hi_hz):
             "bandwidth_hz": bandwidth_hz(cl, f_lo_hz=f_lo_hz, f_hi_hz=f_hi_hz)}
 
 
-def _headroom(board, trace):
+def _headroom(board, signals):
     """Smallest distance (V) of any amplifier output to its swing limit over
-    a trace, and which amplifier."""
+    ``signals`` ({reference: volts}, arrays), and which amplifier."""
     d = board.design
     worst, who = math.inf, ""
     for c in board.circuit.components:
-        if c.ref not in trace.signals or c.part not in PARTS:
+        if c.ref not in signals or c.part not in PARTS:
             continue
-        x = trace.signals[c.ref]
+        x = signals[c.ref]
         margin = d.board.supply_v - PARTS[c.part].swing_v - float(np.max(np.abs(x)))
         if margin < worst:
             worst, who = margin, f"{c.ref} {c.part} ({c.role})"
@@ -132,11 +132,7 @@ def loop_checks(board, sim, res):
     st = sim.traces["step"]
     i_op = int(np.searchsorted(st.t, STEP_T0)) - 1
     op = {ref: float(v[i_op]) for ref, v in st.signals.items() if ref not in ("d", "ref")}
-    worst, who = math.inf, ""
-    for ref, v in op.items():
-        m = d.board.supply_v - PARTS[board.circuit[ref].part].swing_v - abs(v)
-        if m < worst:
-            worst, who = m, f"{ref} ({board.circuit[ref].role}) at {v:.4g} V"
+    worst, who = _headroom(board, {ref: np.array([v]) for ref, v in op.items()})
     add("loop.op_headroom_v", "closed loop",
         f"operating point {STEP_T0 * 1e3:g} ms after start-up, REF = 0: smallest amplifier "
         "headroom to its swing limit", worst, 1.0, "V", "min",
@@ -173,19 +169,11 @@ def loop_checks(board, sim, res):
     t_settle = float(t[idx[-1]] - STEP_T0) if len(idx) else 0.0
     res.figures["step"] = {"overshoot_pct": float((x.max() / STEP_M - 1) * 100),
                            "settling_s": t_settle}
-    hw, who = _headroom(board, st)
+    hw, who = _headroom(board, st.signals)
     add("loop.step_headroom_v", "closed loop",
         "step: smallest amplifier headroom to its swing limit", hw, 0.5, "V", "min",
         why=f"tightest: {who}; a stage with positive feedback runs to a rail when disturbed")
     return m_sim, z_sim
-
-
-def _outputs(board):
-    out = {}
-    for c in board.circuit.components:
-        if c.kind == "U" and c.part in PARTS and hasattr(PARTS[c.part], "swing_v"):
-            out[c.ref] = c.nodes[PARTS[c.part].pins.index("OUT")]
-    return out
 
 
 def triangle_segments(t, x, period, lag=0.0):
@@ -250,7 +238,7 @@ def transient_checks(board, sim, res):
                 "the same; time steps differ (ngspice ≤ 2 µs, python-control 3.8 µs, exact for "
                 "a piecewise-linear input)")
     res.figures["triangle_130hz_600nm"] = out
-    hw, who = _headroom(board, sim.traces["triangle_full"])
+    hw, who = _headroom(board, sim.traces["triangle_full"].signals)
     add("transient.full_range_headroom_v", "transient",
         f"{FULL_PP_M * 1e6:g} µm p-p at 130 Hz: smallest output headroom to the swing limit",
         hw, 0.0, "V", "min", why=f"tightest: {who}; no output (integrator included) may reach "

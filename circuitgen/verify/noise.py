@@ -108,7 +108,7 @@ def noise_checks(board, sim, res):
         why="the loop holds the estimate POS at REF, so within its bandwidth the sensor noise "
             "moves the stage, not POS")
     # .noise of gauge 1 / its density == .ac transfer == python-control
-    spec_g1 = _contribution_density(sim, "RGAUGE1")
+    spec_g1 = sim.spectra["position"].devices["RGAUGE1"]
     fa, h_ac_c = sim.response("gauge1_to_d")
     h_ac = np.abs(h_ac_c)
     h_noise = np.interp(np.log(fa), np.log(fn), spec_g1) / math.sqrt(KT4 * d.strain.gauge_ohm)
@@ -128,7 +128,3 @@ def noise_checks(board, sim, res):
         why="python-control with the values read back; the op-amps' finite gain and "
             "bandwidth remain")
     return white, sigma
-
-
-def _contribution_density(sim, ref):
-    return sim.spectra["position"].devices[ref]

@@ -18,8 +18,6 @@ the creep, the force sensor's high-pass, f_hp/f_c of the step, which decays
 with 1/(2π f_hp) = 3 s after the step (the creep itself the loop removes).
 """
 
-import tempfile
-
 __all__ = ["NONLINEAR_PAPER", "nonlinear_checks"]
 
 #: the paper's figures, %: Fig. 16 (8.5 % → 0.46 %), Fig. 17 (9.7 % → not detectable)
@@ -27,24 +25,18 @@ NONLINEAR_PAPER = {"hysteresis_ol_pct": (8.5, "Fig. 16"), "hysteresis_cl_pct": (
                    "creep_ol_pct": (9.7, "Fig. 17"), "creep_cl_pct": (0.0, "Fig. 17")}
 
 
-def nonlinear_checks(board, res, sim=None, workdir=None):
+def nonlinear_checks(board, res, sim=None):
     """Add ``paper.hysteresis_ol_pct`` … ``paper.creep_cl_pct`` (INFO, %) for
-    the tests the design asks for; nothing when it has neither table. With
-    ``sim`` (the Results that verify saves), the traces are kept there as
-    ``nonlinear_<deck>`` (signals ``d`` in m and ``u``, the input in V) for
-    the report."""
+    the tests the design asks for; nothing when it has neither table. The
+    traces are those ``simulate`` put in ``sim`` as ``nonlinear_<deck>``
+    (signals ``d`` in m and ``u``, the input in V)."""
     from ..sim.nonlinear import creep_pct, hysteresis_pct
     p = board.design.plant
     if p.hysteresis is None and p.creep is None:
         return
-    if sim is None or not any(k.startswith("nonlinear_") for k in sim.traces):
-        # results without the nonlinear decks (called on its own): run them
-        from ..sim.nonlinear import run_nonlinear
-        with tempfile.TemporaryDirectory(prefix="circuitgen-nl-") as tmp:
-            tr = run_nonlinear(board, workdir or tmp)
-    else:                                   # simulated with every other deck
-        tr = {k[len("nonlinear_"):]: (v.t, v["d"], v.signals.get("u"))
-              for k, v in sim.traces.items() if k.startswith("nonlinear_")}
+    # simulated with every other deck (sim.simulate.build_decks)
+    tr = {k[len("nonlinear_"):]: (v.t, v["d"], v.signals.get("u"))
+          for k, v in sim.traces.items() if k.startswith("nonlinear_")}
     why = {
         "hysteresis_ol_pct": "Bouc–Wen hysteresis of the actuator, [plant.hysteresis]",
         "hysteresis_cl_pct": "the loop's phase lag at 10 Hz (≈ ω/α and the force sensor's "
