@@ -51,6 +51,22 @@ def design_record(syn):
     }
 
 
+#: Schematic files already drawn in this process, by the text they draw
+#: (channel.cir and design.json): drawing is 90 % of a build's time and is a
+#: pure function of that text, so a second build of the same design (a test
+#: suite, a rebuild with other outputs) reuses them. A few entries only.
+_SVG_CACHE = {}
+_SVG_CACHE_SIZE = 8
+
+
+def _svgs(syn, key):
+    if key not in _SVG_CACHE:
+        if len(_SVG_CACHE) >= _SVG_CACHE_SIZE:
+            _SVG_CACHE.pop(next(iter(_SVG_CACHE)))
+        _SVG_CACHE[key] = render_svgs(syn)
+    return dict(_SVG_CACHE[key])
+
+
 def render(design):
     """Validate, synthesise and return (synthesis, {file name: text})."""
     syn = synthesize(validate(design))
@@ -62,7 +78,7 @@ def render(design):
         DESIGN_FILE: json.dumps(design_record(syn), indent=2, ensure_ascii=False) + "\n",
         BOM_FILE: bom_csv(syn.circuit),
     }
-    files.update(render_svgs(syn))
+    files.update(_svgs(syn, (files[CHANNEL_FILE], files[DESIGN_FILE])))
     return syn, files
 
 

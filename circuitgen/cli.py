@@ -7,6 +7,7 @@ written with a failed section); a traceback only with ``--traceback``.
 
 import argparse
 import math
+import os
 import sys
 from dataclasses import replace
 from enum import IntEnum
@@ -17,6 +18,13 @@ from .errors import (BuildFolderError, CircuitgenError, DesignFileError, Paramet
 from .series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series
 
 __all__ = ["main", "ExitStatus", "parser"]
+
+# One BLAS thread (unless the user's environment says otherwise), set before
+# NumPy is first imported: circuitgen's arrays are small, the parallel work is
+# the ngspice processes, and idle OpenBLAS threads spin on the same cores
+# (0.3 s of CPU per verify on a 2-core machine).
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 
 class ExitStatus(IntEnum):

@@ -1,6 +1,12 @@
 import os
 
-import numpy as np
+# as circuitgen's command line does: one BLAS thread per process (two xdist
+# workers and their ngspice children share 2 cores; spinning BLAS threads
+# only take CPU from them). Before NumPy is imported.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
 import pytest
 
 from circuitgen.sim.ngspice import Ngspice, have_ngspice

@@ -7,11 +7,13 @@ import math
 
 import control
 import numpy as np
+from scipy.integrate import trapezoid
 from scipy.optimize import least_squares
 
 from .. import ideal
 from ..parts import PARTS
-from ..sim.simulate import FULL_PP_M, STEP_M, full_triangle, STEP_T0, TRI_HZ, TRI_PERIODS, TRI_PP_M
+from ..sim.simulate import (FULL_PP_M, STEP_M, STEP_T0, TRI_HZ, TRI_MAX_STEP_S, TRI_PERIODS,
+                            TRI_PP_M, full_triangle)
 
 __all__ = ["loop_checks", "transient_checks", "response_metrics", "triangle_segments",
            "deviation", "tri_wave", "as_built"]
@@ -192,10 +194,12 @@ def triangle_segments(t, x, period, lag=0.0):
 
 
 def deviation(t, x, period, lag=0.0):
-    """Deviation from linear (p-p, RMS), the worse of the two half periods."""
+    """Deviation from linear (p-p, RMS), the worse of the two half periods.
+    The RMS is over time (trapezoids), not over samples: ngspice's steps are
+    not uniform (it refines them at the triangle's corners)."""
     segs = triangle_segments(t, x, period, lag)
     return (max(r.max() - r.min() for _, r in segs),
-            max(math.sqrt(np.mean(r ** 2)) for _, r in segs))
+            max(math.sqrt(trapezoid(r ** 2, ts) / (ts[-1] - ts[0])) for ts, r in segs))
 
 
 def tri_wave(t, amp, f0):
@@ -235,8 +239,8 @@ def transient_checks(board, sim, res):
             f"130 Hz triangle, {tag} loop: deviation p-p, ngspice vs python-control",
             abs(pp / ppi - 1) * 100, 5.0, "%", reference=ppi,
             why=f"ngspice {pp * 1e9:.3g} nm, python-control {ppi * 1e9:.3g} nm; the stimulus is "
-                "the same; time steps differ (ngspice ≤ 2 µs, python-control 3.8 µs, exact for "
-                "a piecewise-linear input)")
+                f"the same; time steps differ (ngspice ≤ {TRI_MAX_STEP_S['triangle_' + tag] * 1e6:g} µs, "
+                "python-control 3.8 µs, exact for a piecewise-linear input)")
     res.figures["triangle_130hz_600nm"] = out
     hw, who = _headroom(board, sim.traces["triangle_full"].signals)
     add("transient.full_range_headroom_v", "transient",
