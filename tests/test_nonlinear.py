@@ -12,6 +12,7 @@ the generated board, against hand computations:
 The stage's parameters are the ones fitted to the paper (docs/nonlinear.md)."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,39 +25,21 @@ CREEP = {"fraction": 0.124, "tau_min_s": 1.0, "tau_max_s": 100.0, "sections": 3}
 K = 0.72e-6 / 20          # m per actuator volt (the default DC gain, HV gain 20)
 
 
-# the closed loop asks more than 196 V of the amplifier to reach 196 V worth of
-# displacement through the hysteresis (V_eff = V_a − h): an amplifier of
-# +250 V, so that its +200 V default limit does not cut the paper's tests
-TOML = """alpha = 7700.0
-
-[plant]
-hv_output_max_v = 250.0
-
-[plant.hysteresis]
-a = 0.41
-beta_per_v = 0.01
-gamma_per_v = 0.01
-
-[plant.creep]
-fraction = 0.124
-tau_min_s = 1.0
-tau_max_s = 100.0
-sections = 3
-"""
+STAGE = Path(__file__).with_name("data") / "nonlinear_stage.toml"
 
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
-    """One build with verify and report of the stage with both tables."""
-    import subprocess
-    import sys
-    out = tmp_path_factory.mktemp("nl")
-    (out / "stage.toml").write_text(TOML, encoding="utf-8")
-    r = subprocess.run([sys.executable, "-m", "circuitgen", "build", "--config",
-                        str(out / "stage.toml"), "--out", str(out / "b")],
-                       capture_output=True, text=True)
-    assert r.returncode == 0, r.stdout[-3000:] + r.stderr
-    return out / "b"
+    """One build with verify of the stage with both tables (its report:
+    tests/test_report.py, which draws this stage)."""
+    import io
+    from circuitgen.cli import main
+    out = tmp_path_factory.mktemp("nl") / "b"
+    stdout, stderr = io.StringIO(), io.StringIO()
+    code = main(["build", "--config", str(STAGE), "--no-report", "--out", str(out)],
+                stdout=stdout, stderr=stderr)
+    assert code == 0, stdout.getvalue()[-3000:] + stderr.getvalue()
+    return out
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +54,7 @@ def traces(built):
 
 
 @pytest.mark.ngspice
-def test_verify_and_report_carry_the_four_figures(built, traces):
+def test_verify_carries_the_four_figures(built, traces):
     import json
     from circuitgen.sim.nonlinear import creep_pct, hysteresis_pct
     vj = json.loads((built / "verify.json").read_text())
@@ -84,10 +67,6 @@ def test_verify_and_report_carry_the_four_figures(built, traces):
                        ("creep_ol_pct", 9.7), ("creep_cl_pct", 0.0)):
         c = checks[f"paper.{key}"]
         assert c["status"] == "INFO" and c["unit"] == "%" and c["reference"] == paper
-    html = (built / "report.html").read_text(encoding="utf-8")
-    assert 'id="sec-hysteresis"' in html and 'id="sec-creep"' in html
-    assert 'data-key="hysteresis_cl_pct"' in html       # in the paper-vs-design table
-    assert (built / "report" / "creep.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def _bouc_wen_last(v, sel, a=HYST["a"], b=HYST["beta_per_v"], g=HYST["gamma_per_v"]):

@@ -9,12 +9,13 @@ import re
 import shutil
 import xml.etree.ElementTree as ET
 from html.parser import HTMLParser
+from pathlib import Path
 
 import pytest
 
 from circuitgen import report as rp
 from circuitgen.build import build
-from circuitgen.design import Design
+from circuitgen.design import Design, load_design
 
 
 class _Page(HTMLParser):
@@ -62,15 +63,31 @@ class _Page(HTMLParser):
             self._cell[1] += data
 
 
+#: the paper's stage with the actuator's hysteresis and creep (the reference
+#: design's circuit, α = 7700, f_c = 10 Hz), so that one report shows every
+#: section, the nonlinear ones included
+STAGE = Path(__file__).with_name("data") / "nonlinear_stage.toml"
+
+
 @pytest.fixture(scope="module")
 def made(ngspice, tmp_path_factory):
-    """A verified reference build and its report."""
+    """A verified build of the stage and its report, drawn with no process
+    allowed to start: the report runs no simulation (forked PNG workers are
+    not processes started by subprocess)."""
+    import subprocess
     from circuitgen.verify import verify
     out = tmp_path_factory.mktemp("report") / "build"
-    build(Design(alpha=7700.0, fc_hz=10.0), out)
+    build(load_design(STAGE), out)
     verify(out)
     lines = []
-    path = rp.report(out, progress=lines.append)
+
+    def no_process(*a, **k):
+        raise AssertionError("report ran a process")
+
+    with pytest.MonkeyPatch.context() as mp:
+        for name in ("run", "Popen", "call", "check_call", "check_output"):
+            mp.setattr(subprocess, name, no_process)
+        path = rp.report(out, progress=lines.append)
     text = path.read_text(encoding="utf-8")
     page = _Page()
     page.feed(text)
@@ -92,9 +109,10 @@ def test_figure_list_is_the_promised_one():
 def test_report_written_with_pngs(made):
     out, path, text, page, vj, lines = made
     assert path == out / "report.html"
-    assert {p.stem for p in (out / "report").glob("*.png")} == FIGURE_IDS
+    drawn = FIGURE_IDS | set(rp.OPTIONAL_FIGURES)          # the stage has both tables
+    assert {p.stem for p in (out / "report").glob("*.png")} == drawn
     assert text.startswith("<!DOCTYPE html>") and text.rstrip().endswith("</html>")
-    for key in rp.FIGURES:
+    for key in drawn:
         png = out / "report" / f"{key}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", key
 
@@ -124,8 +142,8 @@ def test_self_contained(made):
 @pytest.mark.ngspice
 def test_every_figure_embedded(made):
     out, page = made[0], made[3]
-    assert set(page.imgs) == {f"fig-{k}" for k in FIGURE_IDS}
-    for key, caption in rp.FIGURES.items():
+    assert set(page.imgs) == {f"fig-{k}" for k in FIGURE_IDS | set(rp.OPTIONAL_FIGURES)}
+    for key, caption in {**rp.FIGURES, **rp.OPTIONAL_FIGURES}.items():
         img = page.imgs.get(f"fig-{key}")
         assert img is not None, key
         assert img["alt"] == caption
@@ -188,11 +206,16 @@ EXPECTED = {
     "tri_ol_rms_m": lambda v: v["figures"]["triangle_130hz_600nm"]["open"]["rms_m"] * 1e9,
     "tri_cl_pp_m": lambda v: v["figures"]["triangle_130hz_600nm"]["closed"]["pp_m"] * 1e9,
     "tri_cl_rms_m": lambda v: v["figures"]["triangle_130hz_600nm"]["closed"]["rms_m"] * 1e9,
+    # the stage's hysteresis and creep rows (Figs. 16, 17), in %
+    **{k: (lambda v, k=k: _check(v, f"paper.{k}"))
+       for k in ("hysteresis_ol_pct", "hysteresis_cl_pct", "creep_ol_pct", "creep_cl_pct")},
 }
 
 PAPER = {"resonance_hz": 2400, "damping_db": 33, "bandwidth_hz": 1800, "alpha": 7700,
          "damping_ratio": 0.557, "sigma_m": 0.11, "noise_pp_m": 0.67, "tri_ol_pp_m": 45,
-         "tri_ol_rms_m": 10, "tri_cl_pp_m": 6.7, "tri_cl_rms_m": 1.9}
+         "tri_ol_rms_m": 10, "tri_cl_pp_m": 6.7, "tri_cl_rms_m": 1.9,
+         "hysteresis_ol_pct": 8.5, "hysteresis_cl_pct": 0.46, "creep_ol_pct": 9.7,
+         "creep_cl_pct": 0.0}
 
 
 @pytest.mark.ngspice
@@ -217,25 +240,31 @@ def test_paper_vs_design_table_equals_verify_json(made):
         assert row[3][1] and row[5][1]
 
 
-def test_report_runs_no_simulation_and_needs_results(made, tmp_path, monkeypatch):
-    """A second report reads the results again (ngspice is not called) and
-    a folder without results is refused in one line."""
-    import shutil
-    import subprocess
+@pytest.mark.ngspice
+def test_report_needs_results(made, tmp_path):
+    """The report reads results.npz (the fixture's report ran with no process
+    allowed: no simulation); a folder without it is refused in one line and
+    verify.json is left as it was."""
     out = made[0]
-    before = (out / "verify.json").read_bytes()
-
-    def no_ngspice(*a, **k):
-        raise AssertionError("report ran a process")
-
-    monkeypatch.setattr(subprocess, "run", no_ngspice)
-    rp.report(out)
-    assert (out / "verify.json").read_bytes() == before
     bare = tmp_path / "bare"
     shutil.copytree(out, bare)
     (bare / "results.npz").unlink()
+    before = (bare / "verify.json").read_bytes()
     with pytest.raises(rp.BuildFolderError, match="results.npz"):
         rp.report(bare)
+    assert (bare / "verify.json").read_bytes() == before
+
+
+@pytest.mark.ngspice
+def test_nonlinear_sections_and_rows(made):
+    """The stage has hysteresis and creep: their sections, figures and rows
+    in the paper-vs-design table (the figures themselves:
+    tests/test_nonlinear.py)."""
+    out, text = made[0], made[2]
+    assert 'id="sec-hysteresis"' in text and 'id="sec-creep"' in text
+    assert 'data-key="hysteresis_cl_pct"' in text
+    for png in ("creep.png", "hysteresis.png"):
+        assert (out / "report" / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
 
 
 @pytest.mark.ngspice

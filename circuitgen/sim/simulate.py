@@ -35,17 +35,6 @@ TRI_HZ = 130.0                          # Fig. 15: 130 Hz triangle
 #: closed loop settles within one, so two; the full-range run needs its
 #: first peaks only
 TRI_PERIODS = {"triangle_open": 4, "triangle_closed": 2, "triangle_full": 1.5}
-#: largest time step of each triangle deck: the open loop rings at the
-#: lightly damped resonance (2.4 kHz, 417 µs) and is compared point by point
-#: with python-control, so 2 µs; the closed loop damps it, and 4 µs (100 steps
-#: a resonance period) moves its deviation p-p and RMS by ≈ 0.1 % (measured on
-#: α = 7700 / f_c = 10 and 3000 / 2 against 2 µs) at half the CPU time
-TRI_MAX_STEP_S = {"triangle_open": 2e-6, "triangle_closed": 4e-6, "triangle_full": 4e-6}
-#: largest time step of the step decks (a 20 ms run or longer, mostly the
-#: slow tail of the complementary filters): 10 µs is 40 steps a resonance
-#: period; against 5 µs it moves the settling time by ≤ 0.5 % and the full
-#: step's DRIVE peak by 0.35 % (α = 7700 / f_c = 10 and 3000 / 2)
-STEP_MAX_STEP_S = 10e-6
 TRI_PP_M = 600e-9                       # Fig. 15: 600 nm p-p
 FULL_PP_M = 10e-6                       # §2: the 10 µm range
 STEP_M = 100e-9                         # small-signal step
@@ -198,8 +187,7 @@ def build_decks(board):
     step_v = STEP_M / pscale
     decks.append(loop_deck(
         "step", f"closed loop: {STEP_M * 1e9:g} nm step at {STEP_T0 * 1e3:g} ms", folder, d,
-        ports, [f".tran {STEP_MAX_STEP_S:g} {step_end_s(board.realized['alpha']['realized']):.6g} "
-                f"0 {STEP_MAX_STEP_S:g} uic"],
+        ports, [f".tran 5u {step_end_s(board.realized['alpha']['realized']):.6g} 0 5u uic"],
         ref=f"PULSE(0 {step_v:.9g} {STEP_T0:g} 1u 1u 1 2)",
         saves=["v(pd)", "v(ref)"] + amp_v))
     per = 1 / TRI_HZ
@@ -212,8 +200,7 @@ def build_decks(board):
         decks.append(loop_deck(
             name, f"{TRI_HZ:g} Hz triangle, {pp * 1e9:g} nm p-p about {centre:g} V, "
                   f"{'closed' if closed else 'open'} loop", folder, d, ports,
-            [f".tran {TRI_MAX_STEP_S[name]:g} {TRI_PERIODS[name] * per:g} 0 "
-             f"{TRI_MAX_STEP_S[name]:g} uic"],
+            [f".tran 2u {TRI_PERIODS[name] * per:g} 0 2u uic"],
             ref=tri_source(pp / 2 / pscale, TRI_HZ, centre), closed=closed,
             saves=["v(pd)"] + (amp_v + ["v(drive)"] if closed else [])))
     bottom, top = full_step(d)
@@ -221,7 +208,7 @@ def build_decks(board):
     decks.append(loop_deck(
         "full_step", f"closed loop: full-range step {bottom:.3g} V to {top:.3g} V at "
                      f"{FULL_STEP_T0 * 1e3:g} ms", folder, d, ports,
-        [f".tran {STEP_MAX_STEP_S:g} {end:.6g} 0 {STEP_MAX_STEP_S:g} uic"],
+        [f".tran 5u {end:.6g} 0 5u uic"],
         ref=f"PULSE({bottom:.9g} {top:.9g} {FULL_STEP_T0:g} 1u 1u 1 2)",
         saves=["v(pd)", "v(ref)", "v(drive)"] + amp_v))
     from ..synth import FAULT_STEP_V
