@@ -6,6 +6,7 @@ amplifier's gain and bandwidth are part of the plant.
 """
 
 import math
+from functools import lru_cache
 
 import control
 import numpy as np
@@ -16,6 +17,13 @@ __all__ = ["response", "db", "balanced", "as_built", "plant_displacement", "plan
            "alpha_iff_formula", "optimal_alpha"]
 
 _s = control.tf("s")
+
+#: The plant, estimate and loop functions below are pure functions of a
+#: frozen Design and numbers, and a verify asks for the same ones a dozen
+#: times (0.15 s of python-control arithmetic each time): they are cached.
+#: The systems they return are shared, so callers treat them as immutable
+#: (python-control's operators return new systems).
+_cached = lru_cache(maxsize=64)
 
 
 def response(tf, f_hz):
@@ -57,6 +65,7 @@ def _w(f):
     return 2 * math.pi * f
 
 
+@_cached
 def plant_displacement(d):
     """DRIVE → displacement, m/V (Eq. 15 with the HV amplifier's pole); with
     higher modes (``plant.modes``) the sum of the modes, each with its share
@@ -78,6 +87,7 @@ def _sensor_hp(d):
     return _s / (_s + whp)
 
 
+@_cached
 def plant_force(d, high_pass=True):
     """DRIVE → force-sensor voltage, V/V (Eqs. 19–20), with the buffer's
     parasitic high-pass (Eq. 11) unless ``high_pass`` is False."""
@@ -100,17 +110,20 @@ def plant_force(d, high_pass=True):
     return g * _sensor_hp(d) if high_pass else g
 
 
+@_cached
 def plant_strain(d):
     """DRIVE → bridge-amplifier output, V/V (Eq. 6 with the measured gain)."""
     return d.strain.sensitivity_v_per_m * plant_displacement(d)
 
 
+@_cached
 def filters(fc_hz):
     """Normalised complementary filters (F_L, F_H) of Eq. 26 without gains."""
     wc = _w(fc_hz)
     return wc / (_s + wc), _s / (_s + wc)
 
 
+@_cached
 def position_estimate(d, g_l=None, g_h=None, fc_hz=None):
     """DRIVE → POS: g_L F_L V_strain + g_H F_H V_force, as one rational function."""
     g_l = d.g_l if g_l is None else g_l
@@ -126,6 +139,7 @@ def loop(d, alpha, **est):
     return alpha / _s * position_estimate(d, **est)
 
 
+@_cached
 def closed_loop(d, alpha, **est):
     """REF → displacement (Eq. 27) and REF → POS."""
     c = alpha / _s

@@ -6,15 +6,16 @@ python-control, no netlist): d/V = K Σ s_i ω_i²/(ω_i² − ω² + 2jζ_iω_i
 times the HV pole, and the force sensor's collocated sum
 V_f/V = S_f K Σ s_i (ω_i/ω_zi)² (ω_zi² − ω² + 2jζ_iω_iω)/(ω_i² − ω² + 2jζ_iω_iω)."""
 
+import io
 import math
-import subprocess
-import sys
+from types import SimpleNamespace
 
 import control
 import numpy as np
 import pytest
 
 from circuitgen import ideal
+from circuitgen.cli import main
 from circuitgen.design import Design, design_from_dict, load_design, validate
 from circuitgen.errors import DesignFileError, ParameterError
 
@@ -143,10 +144,11 @@ def built(tmp_path_factory):
     out = tmp_path_factory.mktemp("modes")
     cfg = out / "stage.toml"
     cfg.write_text(TOML, encoding="utf-8")
-    r = subprocess.run([sys.executable, "-m", "circuitgen", "build", "--config", str(cfg),
-                        "--no-report", "--out", str(out / "b")],
-                       capture_output=True, text=True)
-    return out / "b", r
+    stdout, stderr = io.StringIO(), io.StringIO()
+    code = main(["build", "--config", str(cfg), "--no-report", "--out", str(out / "b")],
+                stdout=stdout, stderr=stderr)
+    return out / "b", SimpleNamespace(returncode=code, stdout=stdout.getvalue(),
+                                      stderr=stderr.getvalue())
 
 
 @pytest.mark.ngspice

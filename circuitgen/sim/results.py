@@ -100,7 +100,9 @@ class Results:
         arrays["header"] = np.frombuffer(json.dumps(head).encode("utf-8"), dtype=np.uint8)
         import io
         buf = io.BytesIO()
-        np.savez_compressed(buf, **arrays)
+        # not compressed: deflate saves a fifth of the 2.6 MB (mostly noise
+        # floats) for 0.1–0.2 s, a tenth of a verify
+        np.savez(buf, **arrays)
         return buf.getvalue() if path is None else _write(path, buf.getvalue())
 
     @classmethod
