@@ -16,13 +16,18 @@ Faults (issue #8):
   library; the REF5050 reference is not one) swapped;
 - controls that must pass: the unchanged folder and a decoupling capacitor ×10.
 
-exc.cref (the reference's output capacitor, stage ``bridge``) is a
-decoupling-like part: its faults are run and listed separately.
+exc.cref and exc.cnr (the reference's output and noise-reduction
+capacitors, stage ``bridge``) are decoupling-like parts: the excitation is
+ratiometric, so the reference's noise and its capacitors do not reach the
+signal at rest; their faults are run and listed separately (×10 and ÷10 of
+the NR capacitor move no figure by more than 0.0002 %, measured 2026-12-15).
 
 Prints one row per fault (fault, PASS/FAIL of verify, the failing check ids),
-then the summary: caught / total, the escapes (faults verify passed), the
-faults where verify raised, and faults caught only by the netlist checks (the
-values read back) and not by any simulated figure.
+then the summary: caught / total, the escapes (faults verify passed) each with
+the checks whose values moved most against the unchanged board (how much the
+fault changes what the board does), the faults where verify raised, and
+faults caught only by the netlist checks (the values read back) and not by
+any simulated figure.
 """
 
 import argparse
@@ -42,7 +47,7 @@ from circuitgen.readback import ReadbackError, read_build  # noqa: E402
 from circuitgen.verify import verify                    # noqa: E402
 
 #: Parts in the signal stages that are decoupling-like (reported apart).
-DECOUPLING_LIKE = ("exc.cref",)
+DECOUPLING_LIKE = ("exc.cref", "exc.cnr")
 
 
 def faults(circuit, kinds=KINDS):
@@ -82,7 +87,8 @@ def main():
         todo = ([] if args.no_controls else controls(ckt)) + faults(ckt, kinds)
         if args.only:
             refs = set(args.only.upper().split(","))
-            todo = [t for t in todo if t[0].split()[0] in refs]
+            # the controls stay: the unchanged board is what escapes are measured against
+            todo = [t for t in todo if t[1] == "control" or t[0].split()[0] in refs]
         print(f"# α={args.alpha:g} fc={args.fc:g}: {len(todo)} mutants", flush=True)
         print(f"{'fault':<34} {'category':<15} {'verify':<6} {'s':>5}  failing checks",
               flush=True)
@@ -93,6 +99,8 @@ def main():
                 res = run_mutant(built, name, mutate, tmp)
                 row["passed"] = res.passed
                 row["failed"] = [c.id for c in res.failed]
+                row["values"] = {c.id: c.value for c in res.checks
+                                 if not c.id.startswith("netlist.diff.")}
             except ReadbackError as exc:
                 row["error"] = f"ReadbackError: {exc}"
             except Exception as exc:          # report every crash, with its traceback
@@ -110,8 +118,23 @@ def main():
                                               indent=1) + "\n")
 
 
+def moved(row, base, n=3):
+    """The ``n`` checks whose values moved most from ``base`` (relative)."""
+    out = []
+    for k, v in row.get("values", {}).items():
+        b = base.get(k)
+        if b is None or not all(isinstance(x, (int, float)) for x in (v, b)):
+            continue
+        if b != b or v != v:              # NaN
+            continue
+        rel = abs(v - b) / max(abs(b), 1e-30) if v != b else 0.0
+        out.append((rel, k))
+    return sorted(out, reverse=True)[:n]
+
+
 def summary(rows):
     print()
+    base = next((r.get("values", {}) for r in rows if r["fault"] == "unchanged"), {})
     for cat in ("signal", "decoupling-like"):
         rs = [r for r in rows if r["category"] == cat]
         if not rs:
@@ -122,7 +145,9 @@ def summary(rows):
         print(f"{cat} faults caught: {len(caught)} / {len(rs)} (escapes {len(esc)}, "
               f"verify raised {len(err)})")
         for r in esc:
-            print(f"  ESCAPE  {r['fault']}")
+            most = ", ".join(f"{k} {rel * 100:.3g} %" for rel, k in moved(r, base)) if base \
+                else "(no unchanged control run)"
+            print(f"  ESCAPE  {r['fault']}: moved most {most}")
     ctl = [r for r in rows if r["category"] == "control"]
     for r in ctl:
         ok = r["passed"] is True
