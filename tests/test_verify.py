@@ -29,11 +29,14 @@ _DONE = {}
 
 
 def _verified(tmp_path_factory, alpha, fc):
-    """build (which ends with verify) once per design; no report."""
+    """Once per design: build, then verify keeping its decks in the build
+    folder's sibling ``decks/``; (verify's exit, stdout, stderr, folder, α, f_c)."""
     if (alpha, fc) not in _DONE:
         out = tmp_path_factory.mktemp("v") / "build"
-        code, stdout, err = _run(["build", "--alpha", str(alpha), "--fc", str(fc),
-                                  "--no-report", "--out", str(out)])
+        code, _, err = _run(["build", "--alpha", str(alpha), "--fc", str(fc), "--no-verify",
+                             "--out", str(out)])
+        assert code == 0, err
+        code, stdout, err = _run(["verify", str(out), "--decks", str(out.parent / "decks")])
         _DONE[alpha, fc] = (code, stdout, err, out, alpha, fc)
     return _DONE[alpha, fc]
 
@@ -207,18 +210,17 @@ def test_decks_run_alone_in_plain_ngspice(paper_verified, tmp_path):
     """--decks writes every deck; moved with the build folder, each runs in
     `ngspice -b` alone and writes its raw files; the integrator's response
     read from them is the one in results.npz."""
-    *_, src, _, _ = paper_verified
-    out = tmp_path / "pair" / "b"
-    shutil.copytree(src, out)
-    code, stdout, _ = _run(["verify", str(out), "--decks", str(tmp_path / "pair" / "decks")])
+    code, _, _, src, _, _ = paper_verified
     assert code == 0
+    shutil.copytree(src, tmp_path / "pair" / src.name)      # the decks include ../build/
+    shutil.copytree(src.parent / "decks", tmp_path / "pair" / "decks")
     moved = tmp_path / "moved"
     shutil.move(str(tmp_path / "pair"), str(moved))
     decks = sorted((moved / "decks").glob("*.cir"))
     from circuitgen.sim import Results
     from circuitgen.sim.rawfile import read_raw
     from circuitgen.sim.ngspice import run_batch
-    res = Results.load(moved / "b" / "results.npz")
+    res = Results.load(moved / src.name / "results.npz")
     assert [p.stem for p in decks] == sorted(res.decks)
     for raw in (moved / "decks").glob("*.raw"):
         raw.unlink()
