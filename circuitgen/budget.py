@@ -29,13 +29,13 @@ import numpy as np
 
 from .models import KT4
 from .parts import PARTS
-from .synth import force_bias_ohm, protection_series_ohm, scaler_gain
+from .synth import bridge_amps, force_bias_ohm, protection_series_ohm, scaler_gain, stage_resistors
 
 #: the elementary charge, C (shot noise 2qI of the clamp's reverse current)
 Q_E = 1.602176634e-19
 
 __all__ = ["pos_noise_densities", "budget", "rms_of_psd", "GROUPS", "GROUP_OF",
-           "clamp_current_noise", "strain_path_densities", "filter_resistor_max",
+           "clamp_current_noise", "strain_path_densities", "strain_white_input_v", "filter_resistor_max",
            "resistor_noise_shares", "NOISE_SHARE_MAX", "SHARE_BAND_HZ"]
 
 #: Largest share of its path's noise power a filter or integrator resistor
@@ -53,13 +53,14 @@ def _en(p, f):
 
 
 def _stage_noise(ckt, prefix, f, op):
-    """Output noise density of a scaler stage (op-amp and resistors)."""
-    roles = {c.role.split(".", 1)[1]: c.value for c in ckt.components
-             if c.role.startswith(prefix + ".") and c.kind == "R"}
+    """Output noise density of a scaler stage (op-amp and resistors; the
+    source resistance of its input, the in-amps' averaging network, folded
+    into its input resistor or, ``rsrc``, in series with its + input)."""
+    roles = stage_resistors(ckt, prefix)
     if "rf" in roles and "rg" in roles:            # non-inverting
         rf, rg = roles["rf"], roles["rg"]
         ng = 1 + rf / rg
-        res = KT4 * rf + KT4 * rg * (rf / rg) ** 2
+        res = KT4 * rf + KT4 * rg * (rf / rg) ** 2 + KT4 * roles.get("rsrc", 0.0) * ng ** 2
     elif "rf" in roles and "rin" in roles:         # inverting
         rf, ri = roles["rf"], roles["rin"]
         ng = 1 + rf / ri
@@ -69,7 +70,7 @@ def _stage_noise(ckt, prefix, f, op):
         ng = 1.0
         res = KT4 * ra * rb / (ra + rb)
     else:                                          # follower
-        ng, res = 1.0, 0.0
+        ng, res = 1.0, KT4 * roles.get("rsrc", 0.0)
     return np.sqrt((_en(op, f) * ng) ** 2 + res)
 
 
@@ -87,15 +88,26 @@ def clamp_current_noise(ckt):
 def strain_path_densities(d, ckt, f):
     """{source: density at A, the g_L stage's output (V/√Hz)} of the strain
     path up to the filter resistor, from the values in ``ckt`` (its bridge
-    amplifier and g_L stage must be placed): the bridge arms, the in-amp,
-    the g_L stage. At POS each is this times |F_L|."""
+    amplifiers and g_L stage must be placed): the bridge arms, the in-amps,
+    the g_L stage. At POS each is this times |F_L|.
+
+    The in-amps (synth.bridge_amps) are averaged into SG with weights w_i:
+    each one's own noise (e_n, its RG, its output stage) is uncorrelated with
+    the other's and enters as √Σ(w_i·x_i)²; their input currents all flow in
+    the same bridge, so the current noise at the inputs is √n·i_n·R_s per
+    side, whatever the weights."""
     from .dcbudget import load_factor
     f = np.asarray(f, dtype=float)
     one = np.ones_like(f)
-    ina = PARTS[d.parts.bridge_amp]
     op = PARTS[d.parts.opamp]
-    rg = ckt.by_role("ina.rg").value
-    g_ina = 1 + ina.gain_k_ohm / rg
+    amps, _r_src = bridge_amps(ckt)
+    ina = PARTS[amps[0][0].part]
+    gains = [(1 + PARTS[a.part].gain_k_ohm / g.value, g.value, w) for a, g, w in amps]
+    g_ina = sum(w * g for g, _rg, w in gains)
+    # per unit of the in-amps' input noise: √Σ(w_i·G_i)²/G (1/√2 for two equal)
+    k_en = math.sqrt(sum((w * g) ** 2 for g, _rg, w in gains)) / g_ina
+    rg_in = math.sqrt(sum((w * math.sqrt(KT4 * rg) * (g - 1)) ** 2 for g, rg, w in gains)) / g_ina
+    k_out = math.sqrt(sum(w ** 2 for *_x, w in gains))
     g_l_stage = scaler_gain(ckt, "gain_l")
     r = d.strain.gauge_ohm
     h = abs(g_ina * g_l_stage)                    # from the in-amp's input
@@ -111,13 +123,29 @@ def strain_path_densities(d, ckt, f):
     return {
         "bridge gauges (off board)": np.sqrt(KT4 * r / 2) * h_b * one,
         "bridge completion resistors": np.sqrt(KT4 * r / 2) * h_b * one,
-        "in-amp gain resistor RG": np.sqrt(KT4 * rg) * (g_ina - 1) / g_ina * h * one,
+        "in-amp gain resistor RG": rg_in * h * one,
         "bridge trim network": trim * h * one,
-        "in-amp input voltage noise": ina.en_in_white_v * np.sqrt(1 + ina.fnc_hz / f) * h,
-        "in-amp current noise": ina.in_a * (r / 2) * math.sqrt(2) * h * one,
-        "in-amp output noise": ina.en_out_v * np.sqrt(1 + ina.fnc_hz / f) * abs(g_l_stage),
+        "in-amp input voltage noise": k_en * ina.en_in_white_v * np.sqrt(1 + ina.fnc_hz / f) * h,
+        "in-amp current noise": (ina.in_a * (r / 2) * math.sqrt(2 * len(amps)) * h * one),
+        "in-amp output noise": k_out * ina.en_out_v * np.sqrt(1 + ina.fnc_hz / f)
+                               * abs(g_l_stage),
         "g_L stage": _stage_noise(ckt, "gain_l", f, op),
     }
+
+
+def strain_white_input_v(ckt, gauge_ohm):
+    """White noise density at the in-amps' input (V/√Hz) of the bridge arms
+    √(4kT·R_g) and the in-amps averaged into SG: e_n·√Σw_i², the current
+    noise of all n of them in the 175 Ω per side, √(2n)·i_n·R_g/2, and the
+    output stages' e_out·√Σw_i²/G1 (RG's own noise left out: the figure
+    verify's noise.strain_white check and the Monte Carlo compare with)."""
+    amps, _r = bridge_amps(ckt)
+    ina = PARTS[amps[0][0].part]
+    w2 = sum(w ** 2 for *_x, w in amps)
+    g1 = sum(w * (1 + PARTS[a.part].gain_k_ohm / g.value) for a, g, w in amps)
+    return math.sqrt(KT4 * gauge_ohm + w2 * ina.en_in_white_v ** 2
+                     + 2 * len(amps) * (ina.in_a * gauge_ohm / 2) ** 2
+                     + w2 * (ina.en_out_v / g1) ** 2)
 
 
 def _band(points=2000):
@@ -232,6 +260,8 @@ def budget(syn, fmin=0.1, fmax=10e3, points=2000):
     white = pos_noise_densities(syn, [100.0])
     w_sensor = math.sqrt(sum(v[0] ** 2 for k, v in white.items() if GROUP_OF[k] == "bridge"))
     w_circuit = math.sqrt(sum(v[0] ** 2 for k, v in white.items() if GROUP_OF[k] != "bridge"))
+    w_strain = math.sqrt(sum(v[0] ** 2 for k, v in white.items()
+                             if GROUP_OF[k] == "strain circuit"))
     return _round({
         "band_hz": [fmin, fmax],
         "pos_rms_v": {"bridge (sensor)": sensor, "circuit": circuit, "total": total},
@@ -239,8 +269,15 @@ def budget(syn, fmin=0.1, fmax=10e3, points=2000):
                                "total": total * scale},
         "circuit_to_sensor_ratio": circuit / sensor,
         "circuit_adds_pct": 100 * (total / sensor - 1),
+        # issue 9's criterion: the whole board at POS, and the strain path
+        # alone (its circuit over the bridge: what verify's
+        # noise.circuit_adds_pct holds to the limit, whatever f_c lets the
+        # force path add at 100 Hz)
         "at_100hz": {"bridge_v_per_rthz": w_sensor, "circuit_v_per_rthz": w_circuit,
-                     "circuit_adds_pct": 100 * (math.hypot(w_sensor, w_circuit) / w_sensor - 1)},
+                     "circuit_adds_pct": 100 * (math.hypot(w_sensor, w_circuit) / w_sensor - 1),
+                     "strain_circuit_v_per_rthz": w_strain,
+                     "strain_path_adds_pct": 100 * (math.hypot(w_sensor, w_strain) / w_sensor
+                                                    - 1)},
         "groups_rms_v": groups,
         "sources_rms_v": dict(sorted(src.items(), key=lambda kv: -kv[1])),
         "density_at_pos_v_per_rthz": {

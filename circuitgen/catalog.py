@@ -387,7 +387,8 @@ ROLE_FAMILIES = {
     "bridge.dummy1": "zfoil", "bridge.dummy2": "zfoil",   # bulk metal foil, any value
     "trim.rbal": "zfoil", "trim.upper": "bourns3296", "trim.lower": "bourns3296",
     "rfi.": "signal_cap",
-    "ina.rg": "resistor",
+    "ina.rg": "resistor", "ina.rg_b": "resistor",
+    "ina.ravg_a": "resistor", "ina.ravg_b": "resistor",   # the in-amps' averaging network
     "gain_l.": "resistor", "gain_h.": "resistor",
     "filter.r": "resistor", "filter.c": "signal_cap",
     "err.": "resistor",
@@ -584,6 +585,31 @@ def _node_ranges(circuit, supply_v, swing_v):
     return get
 
 
+def _averaging_dissipation_w(circuit, c, supply_v):
+    """An averaging resistor of the two in-amps (synth.INA_ROLES) joins two
+    outputs that follow the same input: it carries half the difference of
+    the outputs, at most 2(VOSI·G1 + VOSO) + 2·V_swing·(RG tolerance + gain
+    error), over 2·R_avg, and half of what the g_L stage's input draws from
+    SG (an inverting stage's R_in or a divider at the full swing)."""
+    from .dcbudget import dc
+    from .parts import PARTS
+    from .synth import bridge_amps, ina_gain, stage_resistors
+    amps = bridge_amps(circuit)[0]
+    if len(amps) < 2:
+        return 0.0
+    ina = PARTS[amps[0][0].part]
+    v_sw = supply_v - ina.swing_v
+    g1 = ina_gain(circuit)
+    tol = max(g.tolerance or 0.0 for _a, g, _w in amps)
+    dv = (2 * (dc(ina.name, "vos_in_v") * g1 + dc(ina.name, "vos_out_v"))
+          + 2 * v_sw * (tol + dc(ina.name, "gain_error")))
+    r_sum = sum(r.value for r in (circuit.by_role("ina.ravg_a"), circuit.by_role("ina.ravg_b")))
+    roles = stage_resistors(circuit, "gain_l")
+    r_in = roles.get("rin", roles.get("ra", 0.0) + roles.get("rb", 0.0)) or math.inf
+    i = dv / r_sum + v_sw / r_in / 2
+    return i * i * c.value
+
+
 def resistor_dissipation_w(circuit, supply_v, swing_v=0.1):
     """Worst-case DC dissipation of each resistor, {ref: W}: the largest
     voltage its two nets can have between them (``_node_ranges``) squared
@@ -607,10 +633,13 @@ def resistor_dissipation_w(circuit, supply_v, swing_v=0.1):
             i = (supply_v - swing_v) / (c.value + DRIVE_LOAD_MIN_OHM)
             out[c.ref] = i * i * c.value
             continue
-        if c.role == "ina.rg":
-            ina = PARTS[circuit.by_role("ina.amp").part]
+        if c.role in ("ina.rg", "ina.rg_b"):
+            ina = PARTS[circuit.by_role("ina.amp" + c.role[6:]).part]
             i = 2 * (supply_v - ina.swing_v) / (ina.gain_k_ohm + c.value)
             out[c.ref] = i * i * c.value
+            continue
+        if c.role in ("ina.ravg_a", "ina.ravg_b"):
+            out[c.ref] = _averaging_dissipation_w(circuit, c, supply_v)
             continue
         (alo, ahi), (blo, bhi) = rng(c.nodes[0]), rng(c.nodes[1])
         v = max(abs(ahi - blo), abs(bhi - alo))

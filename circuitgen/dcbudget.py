@@ -58,6 +58,9 @@ RESOLUTION_LIMIT_M = 20e-9
 MISMATCH_LIMIT_PCT = 100 * (10 ** (0.05 / 20) - 1)
 
 R_BAL_MIN = 1e3
+#: In-amps in parallel on the bridge (synth.INA_ROLES): their bias and offset
+#: currents all flow in the bridge's 175 Ω; their offset voltages average.
+INA_COUNT = 2
 
 
 def _bridge_half_ohm(d):
@@ -82,7 +85,7 @@ def design_offset_v(d):
     the part data alone (the bridge, VOSI and I_os·R_s): what sets G1 and R_bal."""
     ina = d.parts.bridge_amp
     return (sum(_bridge_imbalance_v(d).values()) + dc(ina, "vos_in_v")
-            + dc(ina, "ios_a") * _bridge_half_ohm(d))
+            + INA_COUNT * dc(ina, "ios_a") * _bridge_half_ohm(d))
 
 
 @functools.lru_cache(maxsize=64)
@@ -111,7 +114,7 @@ def first_stage_gain(d):
     # the smallest (least noise) with which the g_L stage's E-series ratio
     # matches the g_H stage's own realization within 0.01 % (the paths'
     # mismatch); failing that, the best match
-    from .synth import scaler_realized
+    from .synth import AVG_SOURCE_OHM, scaler_realized
     series = d.board.resistor_series
     k_load = load_factor(d.strain.gauge_ohm, balance_resistor(d, series), TRIM_OHM)
     gh_err = math.log(scaler_realized(d.g_h, series) / d.g_h) if 0.01 <= abs(d.g_h) <= 100 else 0.0
@@ -120,7 +123,7 @@ def first_stage_gain(d):
         want = d.g_l * d.strain.amp_gain / ((1 + p.gain_k_ohm / rg) * k_load)
         if not 0.01 <= abs(want) <= 100:
             return math.inf
-        return abs(math.log(scaler_realized(want, series) / want) - gh_err)
+        return abs(math.log(scaler_realized(want, series, AVG_SOURCE_OHM) / want) - gh_err)
     errs = [(err(v), v) for v in cands]
     good = [v for e, v in errs if e <= 1e-4]
     rg = min(good) if good else min(errs)[1]
@@ -199,8 +202,8 @@ def trim_setting(d, ckt, v_p0, v_n, r_s=None):
 def _stage_offset_gain(ckt, prefix):
     """Noise gain (1 + Rf/Rg or 1 + Rf/Rin) of a scaler stage: how its op-amp's
     offset reaches the stage output."""
-    roles = {c.role.split(".", 1)[1]: c.value for c in ckt.components
-             if c.role.startswith(prefix + ".") and c.kind == "R"}
+    from .synth import stage_resistors
+    roles = stage_resistors(ckt, prefix)
     if "rf" in roles and "rg" in roles:
         return 1 + roles["rf"] / roles["rg"]
     if "rf" in roles and "rin" in roles:
@@ -216,8 +219,9 @@ def dc_budget(d, ckt, realized, alpha=None):
     """The DC budget of a circuit (read back or synthesized): a dict of figures
     (SI), each term itemised, for verify.json's ``figures.dc_budget`` and
     design.json's ``dc_budget``."""
-    from .synth import difference_gains, scaler_gain
+    from .synth import bridge_amps, difference_gains, scaler_gain
     ina = ckt.by_role("ina.amp").part
+    n_ina = len(bridge_amps(ckt)[0])                  # their currents add in the bridge
     op = ckt.by_role("gain_l.amp").part
     vb = d.strain.excitation_v
     rs = _bridge_half_ohm(d)
@@ -239,10 +243,12 @@ def dc_budget(d, ckt, realized, alpha=None):
         "gauges (off board, ±{:g} %)".format(100 * d.strain.gauge_tolerance): imb["gauges"] * to_m_in,
         "completion resistors (±{:g} %)".format(100 * d.tolerances.bridge_completion):
             imb["completion resistors"] * to_m_in,
-        "in-amp input offset VOSI": dc(ina, "vos_in_v") * to_m_in,
-        "in-amp output offset VOSO / G1": dc(ina, "vos_out_v") * to_m_sg,
-        "in-amp offset current × R_s": dc(ina, "ios_a") * rs * to_m_in,
-        "in-amp bias current × source mismatch (R_bal)": dc(ina, "ib_a") * (rs - r_sgp) * to_m_in,
+        # the average of the in-amps' offsets is at most the worst of them
+        "in-amp input offset VOSI (their average)": dc(ina, "vos_in_v") * to_m_in,
+        "in-amp output offset VOSO / G1 (their average)": dc(ina, "vos_out_v") * to_m_sg,
+        f"in-amp offset current × R_s ({n_ina} in-amps)": n_ina * dc(ina, "ios_a") * rs * to_m_in,
+        f"in-amp bias current × source mismatch (R_bal; {n_ina} in-amps)":
+            n_ina * dc(ina, "ib_a") * (rs - r_sgp) * to_m_in,
         "g_L stage offset": vos_op * _stage_offset_gain(ckt, "gain_l") / g_stage * to_m_sg,
         "POS buffer, difference amplifier, integrator offsets":
             vos_op * (1 + (1 + k_ref) + 1) / k_pos * to_m_pos,
@@ -264,7 +270,7 @@ def dc_budget(d, ckt, realized, alpha=None):
     tcr_pot = dc("3296W", "tcr_per_k")
     v_trim = untrimmed_in_v                            # the trim's injection, worst case
     r_load = rb + rp / 4
-    nonratio_v = (dc(ina, "vos_in_v") + dc(ina, "ios_a") * rs
+    nonratio_v = (dc(ina, "vos_in_v") + n_ina * dc(ina, "ios_a") * rs
                   + dc(ina, "vos_out_v") / g1)         # offsets the ratiometric trim cancels at V_b
     drift = {
         "completion resistors TCR (both ADD, one thermal island)":
@@ -274,7 +280,8 @@ def dc_budget(d, ckt, realized, alpha=None):
             v_trim * tcr_pot * (rp / 4) / (rs + r_load) * to_m_in,
         "in-amp input offset drift": dc(ina, "vos_in_drift_v_per_k") * to_m_in,
         "in-amp output offset drift / G1": dc(ina, "vos_out_drift_v_per_k") * to_m_sg,
-        "in-amp offset-current drift × R_s": dc(ina, "ios_drift_a_per_k") * rs * to_m_in,
+        f"in-amp offset-current drift × R_s ({n_ina} in-amps)":
+            n_ina * dc(ina, "ios_drift_a_per_k") * rs * to_m_in,
         "g_L stage offset drift": dc(op, "vos_drift_v_per_k") * _stage_offset_gain(ckt, "gain_l")
             / g_stage * to_m_sg,
         "POS buffer, difference amplifier, integrator offset drift":

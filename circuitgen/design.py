@@ -168,6 +168,7 @@ class Spec:
     damping_ratio: float = 0.557            # minimum; Fig. 13
     step_settling_s: float = 1e-3           # maximum; 2 % settling, derived (SOURCES)
     tracking_pp_m: float = 6.7e-9           # maximum; Fig. 15: 130 Hz triangle, p-p error
+    circuit_noise_adds_pct: float = 10.0    # maximum; issue 9: circuit over the bridge, 100 Hz
 
 
 #: [spec] keys that set how a figure is computed, not a requirement on it:
@@ -292,6 +293,11 @@ SOURCES = {
                             "1 ms allowed",
     "spec.tracking_pp_m": "maximum; Fig. 15: closed-loop tracking error 6.7 nm p-p on the "
                           "130 Hz, 600 nm p-p triangle",
+    "spec.circuit_noise_adds_pct": "maximum; issue 9: the circuit adds at most 10 % (in "
+                                   "quadrature) to the strain bridge's own noise at 100 Hz. Not "
+                                   "a paper figure: required by default for the paper's 350 Ω "
+                                   "bridge (the one it was asked of), INFO for another gauge "
+                                   "unless set here (verify's noise.circuit_adds_pct)",
 }
 
 _SECTIONS = {"plant": Plant, "force": ForceSensor, "strain": StrainBridge,

@@ -636,14 +636,11 @@ def _stage_bridge(dr, o):
     return {}, {sgp: (cx, y + 2), sgn: (cx, y - 2)}
 
 
-def _stage_bridge_amp(dr, o):
-    ina, rg = dr.role("ina.amp"), dr.role("ina.rg")
-    if ina is None:
-        return {}, {}
+def _one_inamp(dr, ina, rg, o):
+    """An in-amp at ``o`` with its RG to the left and REF's ground."""
     x, y = o
     pos = dr.part(ina, o)
-    ref_net = dr.net_of(ina, "REF")
-    if ref_net == GROUND:
+    if dr.net_of(ina, "REF") == GROUND:
         dr.ground(pos["REF"])
     if rg is not None:
         a, b = (x - 0.8, y + 0.75), (x - 0.8, y - 0.75)
@@ -652,11 +649,38 @@ def _stage_bridge_amp(dr, o):
         dr.wire(rg.nodes[1], b, pos["RG2"])
         dr.hint(rg.nodes[0], ina, 2, -0.1, 0.12, "right", "bottom")
         dr.hint(rg.nodes[1], ina, 3, -0.1, -0.12, "right", "top")
-    sg = dr.net_of(ina, "OUT")
-    dr.hint(sg, ina, 5, 0.12, 0.12, "left", "bottom")
+    dr.hint(dr.net_of(ina, "OUT"), ina, 5, 0.12, 0.12, "left", "bottom")
+    return pos
+
+
+#: the second in-amp sits this far below the first
+_INA_B_DY = 7.0
+
+
+def _stage_bridge_amp(dr, o):
+    ina, rg = dr.role("ina.amp"), dr.role("ina.rg")
+    if ina is None:
+        return {}, {}
+    x, y = o
+    pos = _one_inamp(dr, ina, rg, o)
     dr.title(_TITLES["bridge_amp"], (x - 0.9, y + 3.35))
-    return ({dr.net_of(ina, "+IN"): pos["+IN"], dr.net_of(ina, "-IN"): pos["-IN"]},
-            {sg: _add(pos["OUT"], 0, 0)})
+    ins = {dr.net_of(ina, "+IN"): pos["+IN"], dr.net_of(ina, "-IN"): pos["-IN"]}
+    sg = dr.net_of(ina, "OUT")
+    # the second in-amp below, its inputs named SGP/SGN (wires to them would
+    # cross), and the averaging resistors from both outputs into SG
+    ina_b, ra, rb = dr.role("ina.amp_b"), dr.role("ina.ravg_a"), dr.role("ina.ravg_b")
+    if None in (ina_b, ra, rb) or ra.nodes[0] != sg or rb.nodes[0] != dr.net_of(ina_b, "OUT"):
+        return ins, {sg: _add(pos["OUT"], 0, 0)}
+    yb = y - _INA_B_DY
+    pos_b = _one_inamp(dr, ina_b, dr.role("ina.rg_b"), (x, yb))
+    for pin, dy, va in (("+IN", 0.12, "bottom"), ("-IN", -0.12, "top")):
+        dr.hint(dr.net_of(ina_b, pin), ina_b, PARTS[ina_b.part].pins.index(pin), -0.1, dy,
+                "right", va)
+    xs = pos["OUT"][0] + 3.0
+    dr.passive(ra, pos["OUT"], (xs, y), "above", note="averaging")
+    dr.passive(rb, pos_b["OUT"], (xs, yb), "above", note="averaging")
+    dr.wire(rb.nodes[1], (xs, yb), (xs, y), (xs + 1.5, y))
+    return ins, {ra.nodes[1]: (xs + 1.5, y)}
 
 
 def _inverting(dr, rin, fb, amp, o, hint_dx):
@@ -892,7 +916,9 @@ def _join(dr, outputs, inputs):
 
 
 def _full(dr):
-    xp, ym, yf = 0.0, 0.0, -9.0
+    # the force path below the two in-amps of the bridge amplifier
+    xp, ym = 0.0, 0.0
+    yf = -9.0 - (_INA_B_DY - 2.0 if dr.role("ina.amp_b") is not None else 0.0)
     _, br_out = _stage_bridge(dr, (xp, ym))
     ba_in, ba_out = _stage_bridge_amp(dr, (xp + 6.5, ym))
     _join(dr, br_out, ba_in)

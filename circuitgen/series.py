@@ -61,8 +61,10 @@ def nearest(x, series, lo=0.0, hi=math.inf):
     return min(cands, key=lambda v: abs(math.log(v / x)))
 
 
-def ratio_pair(ratio, series, lo, hi):
-    """Two values (a, b) of ``series`` in [lo, hi] with a/b closest to ``ratio``.
+def ratio_pair(ratio, series, lo, hi, a_add=0.0, b_add=0.0):
+    """Two values (a, b) of ``series`` in [lo, hi] with (a + a_add)/(b + b_add)
+    closest to ``ratio`` (``a_add``, ``b_add``: a fixed resistance in series
+    with either, e.g. the source resistance a stage's input resistor sees).
 
     Ties go to the pair whose geometric mean is nearest 10 kΩ-scale middle of
     the range, which keeps impedances moderate.
@@ -71,8 +73,11 @@ def ratio_pair(ratio, series, lo, hi):
     mid = math.sqrt(lo * hi)
     best = None
     for b in vals:
-        a = nearest(ratio * b, series, lo, hi)
-        err = abs(math.log((a / b) / ratio))
+        want = ratio * (b + b_add) - a_add
+        if want <= 0:
+            continue
+        a = nearest(want, series, lo, hi)
+        err = abs(math.log(((a + a_add) / (b + b_add)) / ratio))
         key = (round(err, 9), abs(math.log(math.sqrt(a * b) / mid)))
         if best is None or key < best[0]:
             best = (key, a, b)

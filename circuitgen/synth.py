@@ -23,7 +23,8 @@ from .series import nearest, ratio_pair, values
 
 __all__ = ["R_SIGNAL", "R_GAIN", "C_SIGNAL", "R_BIAS", "R_RG", "synthesize",
            "Synthesis", "scaler_gain", "realized_figures", "KEY_ROLES", "FAULT_STEP_V",
-           "FAULT_CURRENT_MAX_A", "clamp_leak_ohm", "force_bias_ohm", "protection_series_ohm"]
+           "FAULT_CURRENT_MAX_A", "clamp_leak_ohm", "force_bias_ohm", "protection_series_ohm",
+           "R_AVG", "AVG_SOURCE_OHM", "INA_ROLES", "bridge_amps", "ina_gain", "stage_resistors"]
 
 R_SIGNAL = (1e3, 1e6)
 R_GAIN = (1e3, 100e3)
@@ -53,6 +54,13 @@ C_DECOUPLE = 100e-9
 C_BULK = 10e-6          # per rail at the board entry (X7R 50 V, catalog)
 C_REF_OUT = 4.7e-6      # REF50xx output: datasheet range 1–50 µF (parts.PARTS)
 R_BIAS_TOLERANCE = 0.05  # the 100 MΩ class is ±5 % at best (catalog, Vishay RCHR)
+#: Two AD8429 in parallel on the bridge (issue 9's noise criterion): each
+#: output through R_AVG into SG, the g_L stage's input, which is their
+#: average (conductance-weighted) behind R_AVG/2 (docs/stages.md, section 3)
+R_AVG = 100.0
+AVG_SOURCE_OHM = R_AVG / 2
+#: (in-amp, its RG, its averaging resistor) roles of the two bridge amplifiers
+INA_ROLES = (("ina.amp", "ina.rg", "ina.ravg_a"), ("ina.amp_b", "ina.rg_b", "ina.ravg_b"))
 
 
 class Synthesis:
@@ -89,8 +97,11 @@ def _rc_pair(tau, d, what, param, value, unit, to_param, r_max=R_SIGNAL[1]):
     return best[1], best[2]
 
 
-def _scaler(ckt, d, g, src, dst, role, tol):
-    """A gain stage dst = g·src with one op-amp; returns the realized gain."""
+def _scaler(ckt, d, g, src, dst, role, tol, r_src=0.0):
+    """A gain stage dst = g·src with one op-amp; returns the realized gain.
+    ``r_src``: the source resistance of ``src`` (the in-amps' averaging
+    network), in series with an inverting stage's R_in or a divider's R_a:
+    their pair is chosen with it."""
     op = d.parts.opamp
     rs = d.board.resistor_series
     stage = "scaling"
@@ -100,11 +111,11 @@ def _scaler(ckt, d, g, src, dst, role, tol):
                              "1 kΩ–100 kΩ); check the sensor sensitivities and plant.dc_gain_m_per_v")
     n = f"{role}_n"
     if g < 0:
-        rf, ri = ratio_pair(-g, rs, *R_GAIN_INV)
+        rf, ri = ratio_pair(-g, rs, *R_GAIN_INV, b_add=r_src)
         ckt.add("R", (src, n), stage, f"{role}.rin", value=ri, series=rs, tolerance=tol)
         ckt.add("R", (n, dst), stage, f"{role}.rf", value=rf, series=rs, tolerance=tol)
         ckt.add("U", ("0", n, dst, "VCC", "VEE"), stage, f"{role}.amp", part=op)
-        return -rf / ri
+        return -rf / (ri + r_src)
     if abs(g - 1) < 1e-9:
         ckt.add("U", (src, dst, dst, "VCC", "VEE"), stage, f"{role}.amp", part=op)
         return 1.0
@@ -114,26 +125,27 @@ def _scaler(ckt, d, g, src, dst, role, tol):
         ckt.add("R", (dst, n), stage, f"{role}.rf", value=rf, series=rs, tolerance=tol)
         ckt.add("R", (n, "0"), stage, f"{role}.rg", value=rg, series=rs, tolerance=tol)
         return 1 + rf / rg
-    ra, rb = ratio_pair(1 / g - 1, rs, *R_GAIN)
+    ra, rb = ratio_pair(1 / g - 1, rs, *R_GAIN, a_add=r_src)
     p = f"{role}_p"
     ckt.add("R", (src, p), stage, f"{role}.ra", value=ra, series=rs, tolerance=tol)
     ckt.add("R", (p, "0"), stage, f"{role}.rb", value=rb, series=rs, tolerance=tol)
     ckt.add("U", (p, dst, dst, "VCC", "VEE"), stage, f"{role}.amp", part=op)
-    return rb / (ra + rb)
+    return rb / (ra + r_src + rb)
 
 
-def scaler_realized(g, rs):
-    """The gain _scaler realizes for a requested ``g`` from series ``rs``."""
+def scaler_realized(g, rs, r_src=0.0):
+    """The gain _scaler realizes for a requested ``g`` from series ``rs``
+    behind a source resistance ``r_src``."""
     if g < 0:
-        rf, ri = ratio_pair(-g, rs, *R_GAIN_INV)
-        return -rf / ri
+        rf, ri = ratio_pair(-g, rs, *R_GAIN_INV, b_add=r_src)
+        return -rf / (ri + r_src)
     if abs(g - 1) < 1e-9:
         return 1.0
     if g > 1:
         rf, rg = ratio_pair(g - 1, rs, *R_GAIN)
         return 1 + rf / rg
-    ra, rb = ratio_pair(1 / g - 1, rs, *R_GAIN)
-    return rb / (ra + rb)
+    ra, rb = ratio_pair(1 / g - 1, rs, *R_GAIN, a_add=r_src)
+    return rb / (ra + r_src + rb)
 
 
 def synthesize(d):
@@ -185,9 +197,13 @@ def synthesize(d):
     #    untrimmed bridge; the rest of strain.amp_gain is in the g_L stage.
     #    RFI filter on its inputs: C_D across, C_C to ground, with the
     #    bridge's own 175 Ω per side (no resistor, no added noise).
+    #    Two in-amps in parallel on the bridge nodes (the second is placed
+    #    last, step 11, so that the other references stay as they were), each
+    #    output into SG through R_AVG: their uncorrelated e_n and RG noise
+    #    fall by √2 in the average (docs/stages.md, section 3).
     g1 = dcbudget.first_stage_gain(d)
     rg = ina.gain_k_ohm / (g1 - 1)
-    ckt.add("U", ("SGP", "SGN", "rg1", "rg2", "0", "SG", "VCC", "VEE"), "bridge_amp",
+    ckt.add("U", ("SGP", "SGN", "rg1", "rg2", "0", "sga", "VCC", "VEE"), "bridge_amp",
             "ina.amp", part=ina.name)
     tg = d.tolerances.gain_resistor
     ckt.add("R", ("rg1", "rg2"), "bridge_amp", "ina.rg", value=rg, series=rs,
@@ -206,7 +222,7 @@ def synthesize(d):
                              f"mV) allows an in-amp gain of {g1:.3g} only, which leaves "
                              f"{g_stage:.3g} (over 100) for the g_L stage; accepted: gauges "
                              "matched well enough for G1 ≥ A_v·g_L/100")
-    _scaler(ckt, d, g_stage, "SG", "A", "gain_l", tg)
+    _scaler(ckt, d, g_stage, "SG", "A", "gain_l", tg, r_src=AVG_SOURCE_OHM)
     _scaler(ckt, d, g_h_req, "VF", "B", "gain_h", tg)
 
     # 5. complementary filter: X = (A + sRC·B)/(1 + sRC), so F_L + F_H = 1
@@ -288,6 +304,22 @@ def synthesize(d):
     ckt.add("C", ("SGP", "0"), "bridge_amp", "rfi.ccp", value=C_RFI_CM, series=cs, tolerance=tc)
     ckt.add("C", ("SGN", "0"), "bridge_amp", "rfi.ccn", value=C_RFI_CM, series=cs, tolerance=tc)
 
+    # 11. the second in-amp (step 3) on the same bridge nodes, after the RFI
+    #     filter, with its own RG of the same value, its decoupling, and the
+    #     averaging network: each output through R_AVG into SG. 1 % parts are
+    #     enough: their mismatch only weights the two gains (which differ by
+    #     their RG and gain errors, < 0.4 %) and the two offsets (whose
+    #     average stays within the worst of them); see docs/stages.md.
+    amp_b = ckt.add("U", ("SGP", "SGN", "rg1b", "rg2b", "0", "sgb", "VCC", "VEE"), "bridge_amp",
+                    "ina.amp_b", part=ina.name)
+    ckt.add("R", ("rg1b", "rg2b"), "bridge_amp", "ina.rg_b", value=rg, series=rs,
+            tolerance=RG_TOLERANCE)
+    ckt.add("R", ("sga", "SG"), "bridge_amp", "ina.ravg_a", value=R_AVG, series=rs, tolerance=tr)
+    ckt.add("R", ("sgb", "SG"), "bridge_amp", "ina.ravg_b", value=R_AVG, series=rs, tolerance=tr)
+    for rail in ("VCC", "VEE"):
+        ckt.add("C", (rail, "0"), "supply", f"dec.{amp_b.ref}.{rail.lower()}",
+                value=C_DECOUPLE, series=cs, tolerance=0.1)
+
     realized = realized_figures(d, ckt, alpha)
     return Synthesis(d, ckt, realized, alpha_source)
 
@@ -299,6 +331,9 @@ KEY_ROLES = {
     "bridge.dummy1": "bridge completion resistor SGEXC–SGP",
     "bridge.dummy2": "bridge completion resistor SGN–0",
     "ina.amp": "bridge amplifier", "ina.rg": "bridge amplifier gain resistor RG",
+    "ina.amp_b": "second bridge amplifier", "ina.rg_b": "second bridge amplifier's RG",
+    "ina.ravg_a": "averaging resistor, first in-amp output to SG",
+    "ina.ravg_b": "averaging resistor, second in-amp output to SG",
     "trim.upper": "bridge trimmer, SGEXC to wiper", "trim.lower": "bridge trimmer, wiper to 0",
     "trim.rbal": "bridge balance resistor, wiper to SGP",
     "gain_l.amp": "g_L stage op-amp", "gain_h.amp": "g_H stage op-amp",
@@ -312,11 +347,52 @@ KEY_ROLES = {
 }
 
 
-def scaler_gain(ckt, prefix):
-    """Gain of the path-gain stage ``prefix`` (``gain_l``/``gain_h``) from
-    the values in ``ckt``, by the topology its roles name (see _scaler)."""
+def bridge_amps(ckt):
+    """([(in-amp, its RG, weight)], r_src) of the bridge amplifiers averaged
+    into SG: each weight its averaging resistor's conductance over their sum
+    (SG is the weighted mean of the outputs), r_src the network's Thevenin
+    resistance 1/Σ(1/R_avg). A board without the network (one in-amp driving
+    SG): [(in-amp, RG, 1.0)], 0."""
+    have = [(ckt.by_role(a), ckt.by_role(g), _role(ckt, r)) for a, g, r in INA_ROLES
+            if _role(ckt, a) is not None and _role(ckt, g) is not None]
+    if len(have) < 2 or any(r is None for *_x, r in have):
+        amp, rg, _r = have[0]
+        return [(amp, rg, 1.0)], 0.0
+    cond = [1 / r.value for *_x, r in have]
+    tot = sum(cond)
+    return [(a, g, c / tot) for (a, g, _r), c in zip(have, cond)], 1 / tot
+
+
+def ina_gain(ckt):
+    """The bridge amplifier's gain V(SG)/(V(SGP) − V(SGN)): the weighted mean
+    of the in-amps' 1 + K/RG."""
+    amps, _r = bridge_amps(ckt)
+    return sum(w * (1 + PARTS[a.part].gain_k_ohm / g.value) for a, g, w in amps)
+
+
+def stage_resistors(ckt, prefix):
+    """{role suffix: value} of a path-gain stage's resistors, with the source
+    resistance of its input folded in: the g_L stage's input SG is the
+    averaging network's R_AVG/2, in series with an inverting stage's R_in or
+    a divider's R_a, or (key ``rsrc``) in series with a non-inverting input."""
     roles = {c.role.split(".", 1)[1]: c.value for c in ckt.components
              if c.role.startswith(prefix + ".") and c.kind == "R"}
+    r_src = bridge_amps(ckt)[1] if prefix == "gain_l" else 0.0
+    if r_src:
+        if "rin" in roles:
+            roles["rin"] += r_src
+        elif "ra" in roles:
+            roles["ra"] += r_src
+        else:
+            roles["rsrc"] = r_src
+    return roles
+
+
+def scaler_gain(ckt, prefix):
+    """Gain of the path-gain stage ``prefix`` (``gain_l``/``gain_h``) from
+    the values in ``ckt``, by the topology its roles name (see _scaler),
+    with its input's source resistance (:func:`stage_resistors`)."""
+    roles = stage_resistors(ckt, prefix)
     if "rin" in roles:
         return -roles["rf"] / roles["rin"]
     if "rg" in roles:
@@ -369,13 +445,13 @@ def realized_figures(d, ckt, alpha):
     """The figures the values of ``ckt`` realize, beside the request: α
     (with the difference amplifier's POS gain), f_c, g_H, g_L (referred to
     the designed bridge gain strain.amp_gain: the g_L stage × G1 × the
-    balance network's loading / A_v), bridge gain (the in-amp's G1 against
+    balance network's loading / A_v), bridge gain (the in-amps' G1, the
+    weighted mean of the two averaged into SG, :func:`ina_gain`, against
     the first-stage gain the design asks, dcbudget.first_stage_gain), f_hp
     (R_b with the input clamp's leakage resistance, :func:`force_bias_ohm`)
     and the difference amplifier's balance k_ref/k_pos − 1 (0 when matched)."""
     by = ckt.by_role
-    ina = part("bridge_amp", by("ina.amp").part)
-    amp_gain = 1 + ina.gain_k_ohm / by("ina.rg").value
+    amp_gain = ina_gain(ckt)
     up, lo = by("trim.upper").value, by("trim.lower").value
     k_load = dcbudget.load_factor(d.strain.gauge_ohm, by("trim.rbal").value, up + lo,
                                   lo / (up + lo))

@@ -14,7 +14,8 @@ from circuitgen.errors import DesignFileError, ParameterError
 PAPER = {"noise_band_min_hz": 0.1, "noise_band_max_hz": 100e3,
          "strain_noise_m_per_rthz": 20e-12, "noise_6sigma_m": 0.67e-9,
          "bandwidth_hz": 1800.0, "damping_db": 33.0, "damping_ratio": 0.557,
-         "step_settling_s": 1e-3, "tracking_pp_m": 6.7e-9}
+         "step_settling_s": 1e-3, "tracking_pp_m": 6.7e-9,
+         "circuit_noise_adds_pct": 10.0}         # issue 9's criterion, not the paper's
 
 
 def _load(tmp_path, text):

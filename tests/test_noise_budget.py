@@ -98,13 +98,41 @@ def _bridge_and_circuit(syn, vectors, prefix, pick):
     return bridge, circuit
 
 
+def _hand_share_pct(n_amps, rg, r_trim_load):
+    """The circuit's share at 100 Hz by hand, at the in-amps' input, from the
+    AD8429 data sheet (e_n 1 nV/√Hz at 1 kHz with the ≈ 10 Hz 1/f corner of
+    its noise plot, i_n 1.5 pA/√Hz, output stage 45 nV/√Hz, G = 1 + 6 kΩ/RG),
+    ``n_amps`` of them averaged: each one's e_n, RG noise and output noise
+    uncorrelated (÷ n in power), the input currents of all n in the same
+    175 Ω per side (× n in power); the trim network's R_L into the 175 Ω;
+    the bridge √(4kT·350 Ω) at 300 K. The g_L stage and the force path
+    (≈ 0.05 points) are left out."""
+    kt4 = 4 * 1.380649e-23 * 300.0
+    g = 1 + 6000.0 / rg
+    corner = 1 + 10.0 / 100.0                        # (1 + f_nc/f) at 100 Hz
+    e_n2 = (1e-9 ** 2 / (1 + 10.0 / 1e3)) * corner   # the 1 kHz figure's white part
+    rg2 = kt4 * rg * ((g - 1) / g) ** 2
+    out2 = (45e-9 / g) ** 2 * corner
+    i_n2 = 2 * n_amps * (1.5e-12 * 175.0) ** 2
+    trim2 = kt4 * r_trim_load * (175.0 / (175.0 + r_trim_load)) ** 2
+    circuit2 = (e_n2 + rg2 + out2) / n_amps + i_n2 + trim2
+    return 100 * (math.sqrt(1 + circuit2 / (kt4 * 350.0)) - 1)
+
+
+def test_hand_share_one_and_two_in_amps():
+    """One AD8429 at RG = 10.5 Ω adds 11.5 % (over issue 9's 10 %); two in
+    parallel ≈ 7.6 %: the brief's estimate (e_n and RG ÷ √2, i_n × √2)."""
+    one, two = _hand_share_pct(1, 10.5, 48.9e3), _hand_share_pct(2, 10.5, 48.9e3)
+    assert 11.0 < one < 12.0 and 7.3 < two < 7.9, (one, two)
+
+
 @pytest.mark.ngspice
 def test_circuit_adds_to_the_bridge_noise_as_in_ngspice(noise_run):
     """design.json's "the circuit adds x % to the bridge's own noise" against
     the same ratio of ngspice's per-device noise: at 100 Hz and over 0.1 Hz
-    to 10 kHz. At 100 Hz it is at least the hand value of the in-amp's
-    1 nV/√Hz and 1.5 pA/√Hz in the 175 Ω bridge beside the bridge's
-    2.41 nV/√Hz: √(1 + (1.0² + (1.5 pA·175 Ω·√2)²)/2.41²) − 1 = 9.4 %."""
+    to 10 kHz. At 100 Hz both are the hand value of the two in-amps beside
+    the bridge's 2.41 nV/√Hz (:func:`_hand_share_pct`, a lower bound by the
+    g_L stage's and the force path's share) and at most issue 9's 10 %."""
     syn, spectra, totals = noise_run
     b = budget(syn, fmin=0.1, fmax=10e3)
     f = np.real(spectra["frequency"])
@@ -117,8 +145,15 @@ def test_circuit_adds_to_the_bridge_noise_as_in_ngspice(noise_run):
     assert abs(w["circuit_v_per_rthz"] / math.sqrt(ci) - 1) < 0.03
     sim_pct = 100 * (math.sqrt(1 + ci / br) - 1)
     assert abs(w["circuit_adds_pct"] - sim_pct) < 1.0, (w["circuit_adds_pct"], sim_pct)
-    hand = math.sqrt(1 + (1.0 ** 2 + (1.5e-3 * 175 * math.sqrt(2)) ** 2) / 2.41 ** 2) - 1
-    assert 100 * hand < w["circuit_adds_pct"]
+    ckt = syn.circuit
+    assert len([c for c in ckt.components if c.part == "AD8429"]) == 2
+    rg = [ckt.by_role(r).value for r in ("ina.rg", "ina.rg_b")]
+    assert rg[0] == rg[1]
+    up, lo = ckt.by_role("trim.upper").value, ckt.by_role("trim.lower").value
+    hand = _hand_share_pct(2, rg[0], ckt.by_role("trim.rbal").value + up * lo / (up + lo))
+    assert 0 <= w["circuit_adds_pct"] - hand < 0.25, (w["circuit_adds_pct"], hand)
+    assert 0 <= sim_pct - hand < 0.25, (sim_pct, hand)
+    assert max(w["circuit_adds_pct"], sim_pct) <= 10.0
     # integrated over the band: the devices' totals add up to ngspice's own total
     tot = {k: v for k, v in totals.items() if k != "onoise_total"}
     br, ci = _bridge_and_circuit(syn, tot, "onoise_total_", lambda v: float(np.real(v[0])))

@@ -67,6 +67,22 @@ def test_every_check_passes(verified):
     assert "PASS" in stdout
 
 
+def test_circuit_noise_share_is_checked(paper_verified):
+    """noise.circuit_adds_pct (ngspice's per-device noise at SG, 100 Hz) is a
+    hard check on the paper's 350 Ω bridge at issue 9's 10 %, passes, and
+    agrees with the analytic budget's strain-path figure of design.json
+    within 0.1 points and with its whole-board figure at POS within 0.3;
+    both near the hand value of two AD8429 (tests/test_noise_budget.py:
+    7.6 %)."""
+    *_, out, _a, _f = paper_verified
+    c = next(c for c in _rec(out)["checks"] if c["id"] == "noise.circuit_adds_pct")
+    assert c["kind"] == "max" and c["limit"] == 10.0 and c["status"] == "PASS"
+    budget = json.loads((out / "design.json").read_text())["noise_budget"]["at_100hz"]
+    assert abs(c["value"] - budget["strain_path_adds_pct"]) < 0.1, (c["value"], budget)
+    assert abs(c["value"] - budget["circuit_adds_pct"]) < 0.3, (c["value"], budget)
+    assert 7.3 < c["value"] < 8.1
+
+
 def test_verify_json_has_ids_limits_and_reasons(verified):
     *_, out, alpha, fc = verified
     rec = _rec(out)

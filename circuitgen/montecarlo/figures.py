@@ -60,7 +60,7 @@ def spec_limits(design):
     whether they are the design file's (True) or, none being set, the
     paper's defaults (False)."""
     from ..verify.paper import SPEC_ROWS
-    keys = list(design.spec_required)
+    keys = [k for k in design.spec_required if k in SPEC_ROWS]   # (not the noise share)
     user = bool(keys)
     if not user:
         keys = list(SPEC_ROWS)
@@ -81,18 +81,13 @@ def requirements(figures, limits):
 
 def as_built_figures(design, circuit, alpha_requested):
     """(realized dict, the figures that follow from the values alone)."""
-    from ..parts import PARTS
-    from ..models import KT4
     from ..synth import realized_figures
     r = realized_figures(design, circuit, alpha_requested)
     s_strain = design.strain.sensitivity_v_per_m * r["g_l"]["realized"]
     s_force = design.force.sensitivity_v_per_m * r["g_h"]["realized"]
     # the strain path's white density at d: as verify's noise.strain_white check
-    ina = PARTS[circuit.by_role("ina.amp").part]
-    rg = design.strain.gauge_ohm
-    e_in = math.sqrt(KT4 * rg + ina.en_in_white_v ** 2 + 2 * (ina.in_a * rg / 2) ** 2
-                     + (ina.en_out_v / r["bridge_gain"]["realized"]) ** 2)
-    white = e_in / abs(design.strain.sensitivity_v_per_m / design.strain.amp_gain)
+    from ..budget import strain_white_input_v
+    white = strain_white_input_v(circuit, design.strain.gauge_ohm) / abs(design.strain.sensitivity_v_per_m / design.strain.amp_gain)
     return r, {"alpha": r["alpha"]["realized"], "fc_hz": r["fc"]["realized"],
                "g_h": r["g_h"]["realized"], "g_l": r["g_l"]["realized"],
                "path_mismatch": s_strain / s_force - 1, "strain_noise_m_per_rthz": white}

@@ -54,7 +54,8 @@ class Spectrum:
     unit: str
     total: float = float("nan")
     contributions: dict = field(default_factory=dict)
-    devices: dict = field(default_factory=dict)     # {bench device: density}
+    #: {bench device or board reference (with per-device output): density}
+    devices: dict = field(default_factory=dict)
 
 
 @dataclass

@@ -326,6 +326,13 @@ def _noise(plots, index, unit, scale=1.0, ref_of=None):
         contrib = {k: float(np.sqrt(v)) for k, v in sorted(contrib.items(), key=lambda kv: -kv[1])}
     devices = {k[len("onoise_"):].upper(): np.real(v) * scale for k, v in sp.items()
                if k.startswith("onoise_") and "." not in k and k != "onoise_spectrum"}
+    if ref_of is not None:          # the board's parts too, each reference's devices summed
+        power = {}
+        for k, v in sp.items():
+            if k.startswith("onoise_") and "." in k and not k.endswith(("_thermal", "_1overf")):
+                ref = ref_of(k[len("onoise_"):])
+                power[ref] = power.get(ref, 0.0) + (np.real(v) * scale) ** 2
+        devices.update({ref: np.sqrt(p) for ref, p in power.items() if ref not in devices})
     return Spectrum(np.real(sp["frequency"]), np.real(sp["onoise_spectrum"]) * scale, unit,
                     float(np.real(tot["onoise_total"][0])) * scale, contrib, devices)
 
@@ -408,7 +415,7 @@ def _extract(name, p, res, board, info, pscale):
         res.add_response("strain_path", f, v["pos"] / UM, "V/m")
         res.add_response("strain_path_bridge", f, v["pos"] / diff, "V/V")
         sg_per_m = np.abs(v["x1.sg"]) / UM
-        sp = _noise(p, 0, "V/√Hz")
+        sp = _noise(p, 0, "V/√Hz", ref_of=device_ref)
         res.spectra["strain_sg"] = sp
         res.spectra["strain"] = Spectrum(sp.f, sp.density / np.interp(np.log(sp.f), np.log(f),
                                                                       sg_per_m), "m/√Hz")

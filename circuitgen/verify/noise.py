@@ -8,13 +8,58 @@ import control
 import numpy as np
 
 from .. import ideal
-from ..budget import clamp_current_noise, pos_noise_densities, rms_of_psd
+from ..budget import clamp_current_noise, pos_noise_densities, rms_of_psd, strain_white_input_v
 from ..models import KT4
 from ..parts import PARTS
 from .loop import as_built
 from .stages import at
 
 __all__ = ["noise_checks"]
+
+
+#: where issue 9's criterion is taken: the white region of the strain path
+SHARE_AT_HZ = 100.0
+
+
+def _circuit_share(board, spd, res):
+    """noise.circuit_adds_pct: how much the board adds, in quadrature, to the
+    strain bridge's own noise (gauges and completion resistors) at
+    SHARE_AT_HZ in the strain path, from ngspice's per-device noise at SG
+    (the in-amps' averaged output; board alone), ``spd``. The strain path,
+    not POS: at 100 Hz the force path adds its circuit's noise to POS as
+    far as f_c lets it (a sensor modelled noiseless), which no bridge
+    amplifier can help. An independent path from budget.py's figure
+    (design.json noise_budget.at_100hz.strain_path_adds_pct)."""
+    d, ckt = board.design, board.circuit
+    refs = {c.ref for c in ckt.components}
+    sensor = {"RGAUGE1", "RGAUGE2"} | {c.ref for c in ckt.components
+                                       if c.role.startswith("bridge.dummy")}
+    lf = np.log(spd.f)
+
+    def power(keys):
+        return sum(float(np.interp(math.log(SHARE_AT_HZ), lf, spd.devices[k])) ** 2
+                   for k in keys)
+    p_s = power(k for k in spd.devices if k in sensor)
+    p_c = power(k for k in spd.devices if k in refs and k not in sensor)
+    pct = 100 * (math.sqrt(1 + p_c / p_s) - 1) if p_s > 0 else float("nan")
+    res.figures["circuit_noise_share"] = {
+        "at_hz": SHARE_AT_HZ, "sensor_v_per_rthz_at_sg": math.sqrt(p_s),
+        "circuit_v_per_rthz_at_sg": math.sqrt(p_c), "circuit_adds_pct": pct}
+    from ..design import StrainBridge
+    lim = d.spec.circuit_noise_adds_pct
+    asked = "circuit_noise_adds_pct" in d.spec_required
+    paper_bridge = d.strain.gauge_ohm == StrainBridge().gauge_ohm
+    why = (f"ngspice .noise at SG (board alone), {SHARE_AT_HZ:g} Hz: bridge "
+           f"{math.sqrt(p_s) * 1e6:.3g} µV/√Hz, the board's parts {math.sqrt(p_c) * 1e6:.3g} "
+           "µV/√Hz; ")
+    why += ("required by the design file's [spec]" if asked else
+            f"issue 9's criterion for the paper's {StrainBridge().gauge_ohm:g} Ω bridge"
+            if paper_bridge else
+            f"INFO: a {d.strain.gauge_ohm:g} Ω bridge was not asked for it (set "
+            "[spec] circuit_noise_adds_pct to require it)")
+    res.add("noise.circuit_adds_pct", "noise",
+            f"strain path: the circuit's noise over the bridge's own at {SHARE_AT_HZ:g} Hz, added",
+            pct, lim, "%", "max" if asked or paper_bridge else "info", reference=lim, why=why)
 
 
 def noise_checks(board, sim, res):
@@ -27,18 +72,16 @@ def noise_checks(board, sim, res):
     corner_idx = np.where(nd > math.sqrt(2) * white)[0]
     corner = float(f[corner_idx[-1]]) if len(corner_idx) else float("nan")
     res.figures["strain_noise"] = {"white_m_per_rthz": white, "corner_hz": corner}
+    _circuit_share(board, sim.spectra["strain_sg"], res)
     # the white density the part figures give: bridge arms and in-amp, referred to d
-    ina = PARTS[board.circuit.by_role("ina.amp").part]
-    r = d.strain.gauge_ohm
     s_b = d.strain.sensitivity_v_per_m / d.strain.amp_gain
-    e_in = math.sqrt(KT4 * r + ina.en_in_white_v ** 2 + 2 * (ina.in_a * r / 2) ** 2
-                     + (ina.en_out_v / board.realized["bridge_gain"]["realized"]) ** 2)
-    expect = e_in / abs(s_b)
+    expect = strain_white_input_v(board.circuit, d.strain.gauge_ohm) / abs(s_b)
     add("noise.strain_white_error_pct", "noise",
         "strain path white density at 1 kHz: ngspice vs the part figures",
         abs(white / expect - 1) * 100, 5.0, "%", reference=expect,
-        why=f"ngspice {white * 1e12:.4g} pm/√Hz; bridge √(4kT·R_g) with the in-amp's e_n, i_n "
-            f"and output noise: {expect * 1e12:.4g} pm/√Hz")
+        why=f"ngspice {white * 1e12:.4g} pm/√Hz; bridge √(4kT·R_g) with the in-amps' e_n, i_n "
+            f"and output noise (averaged: budget.strain_white_input_v): "
+            f"{expect * 1e12:.4g} pm/√Hz")
     add("noise.strain_corner_hz", "noise", "strain path 1/f corner", corner, 10.0, "Hz", "info",
         why="paper Fig. 5: ≈10 Hz")
     # force path: noise at the buffer output against Eq. 10
