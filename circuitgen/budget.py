@@ -10,8 +10,10 @@ Groups:
 * ``bridge``: the Johnson noise of the four 350 Ω arms (two gauges, two
   completion resistors): √(4kTR) across the bridge output; the sensor's own
   noise, which the circuit is to stay small beside;
-* ``strain circuit``: the in-amp (input, output and current noise, and
-  its gain resistor RG: √(4kT·RG)·(G1−1)/G1 at its input), the bridge trim
+* ``strain circuit``: the two in-amps averaged into SG (input, output and
+  current noise, and each one's gain resistor RG: √(4kT·RG)·(G1−1)/G1 at
+  its input; their own noise ÷ √2 in the average, their input currents all
+  in the bridge), the bridge trim
   network (R_bal + the wiper's resistance, divided by the bridge's 175 Ω),
   the g_L stage. The RFI filter is capacitors only: no noise of its own
   (its 92 kHz differential pole is above the budget's band);

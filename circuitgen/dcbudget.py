@@ -309,7 +309,7 @@ def dc_budget(d, ckt, realized, alpha=None):
     from .verify.netlist import path_mismatch, path_refs, worst_case
     res_part = worst_case(lambda c: path_mismatch(d, c, alpha), ckt, path_refs(ckt))
     mism = {
-        "RG (0.1 %), g_L, g_H resistors at their tolerance corners (with the E-series realization)":
+        "both RG (0.1 %), g_L, g_H resistors at their tolerance corners (with the E-series realization)":
             100 * res_part,
         "in-amp gain error": 100 * dc(ina, "gain_error"),
         "reference initial accuracy (bridge sensitivity ∝ V_b)":

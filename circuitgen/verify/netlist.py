@@ -37,8 +37,15 @@ def path_mismatch(design, circuit, alpha):
 
 
 def path_refs(circuit):
+    """The resistors the paths' gains depend on: both in-amps' RG, the g_L and
+    g_H stages', and the averaging resistors where the g_L stage loads SG
+    (an inverting R_in or a divider: the network's R_AVG/2 is in series
+    with it). Into a non-inverting input they only weight the two in-amps'
+    equal gains: no first-order effect, and 2³ fewer corners."""
+    loads = any(c.role in ("gain_l.rin", "gain_l.ra") for c in circuit.components)
+    avg = ("ina.ravg_a", "ina.ravg_b") if loads else ()
     return [c.ref for c in circuit.components if c.kind == "R" and
-            (c.role == "ina.rg" or c.role.startswith(("gain_l.", "gain_h.")))]
+            (c.role in ("ina.rg", "ina.rg_b") + avg or c.role.startswith(("gain_l.", "gain_h.")))]
 
 
 def netlist_checks(board, res):
