@@ -64,6 +64,11 @@ MUTANTS = [
     # R_pin ÷ 10 (100 Ω): 9.3 mA into the buffer's pin on a 40 V step, inside
     # the 10 mA rule but not with the margin of 2 the protection keeps
     ("force.rpin-div10", _scaled("force.rpin", 0.1), "fault_input"),
+    # one averaging resistor open: SG follows the other in-amp alone, the gain
+    # unchanged; only its noise (one AD8429's 11.5 %) gives it away
+    ("ina.ravg_b-open", _open("ina.ravg_b"), "circuit_adds"),
+    # the second in-amp's RG ×10: the averaged bridge gain drops by ≈ 45 %
+    ("ina.rg_b-x10", _scaled("ina.rg_b", 10), "bridge_gain"),
 ]
 
 @pytest.fixture(scope="module")
