@@ -133,6 +133,18 @@ def _scaler(ckt, d, g, src, dst, role, tol, r_src=0.0):
     return rb / (ra + r_src + rb)
 
 
+def _second_inamp(ckt, part_name, rg, rs, tol):
+    """The second in-amp on SGP/SGN with its RG, and the averaging network
+    from both outputs (sga, sgb) into SG; returns the in-amp."""
+    amp_b = ckt.add("U", ("SGP", "SGN", "rg1b", "rg2b", "0", "sgb", "VCC", "VEE"), "bridge_amp",
+                    "ina.amp_b", part=part_name)
+    ckt.add("R", ("rg1b", "rg2b"), "bridge_amp", "ina.rg_b", value=rg, series=rs,
+            tolerance=RG_TOLERANCE)
+    ckt.add("R", ("sga", "SG"), "bridge_amp", "ina.ravg_a", value=R_AVG, series=rs, tolerance=tol)
+    ckt.add("R", ("sgb", "SG"), "bridge_amp", "ina.ravg_b", value=R_AVG, series=rs, tolerance=tol)
+    return amp_b
+
+
 def scaler_realized(g, rs, r_src=0.0):
     """The gain _scaler realizes for a requested ``g`` from series ``rs``
     behind a source resistance ``r_src``."""
@@ -229,9 +241,13 @@ def synthesize(d):
     #    for any R and C.
     wc = 2 * math.pi * d.fc_hz
     from .budget import filter_resistor_max
+    #    (its noise bound against the strain path with both in-amps: the
+    #    second is placed in step 11, so a copy with it is asked)
+    probe = Circuit(ckt.name, ckt.ports, list(ckt.components))
+    _second_inamp(probe, ina.name, rg, rs, tr)
     rc, cc = _rc_pair(1 / wc, d, "crossover", "fc", d.fc_hz, "Hz",
                       lambda tau: 1 / (2 * math.pi * tau),
-                      r_max=filter_resistor_max(d, ckt, d.fc_hz))
+                      r_max=filter_resistor_max(d, probe, d.fc_hz))
     ckt.add("R", ("A", "X"), "filter", "filter.r", value=rc, series=rs, tolerance=tr)
     ckt.add("C", ("B", "X"), "filter", "filter.c", value=cc, series=cs, tolerance=tc)
 
@@ -310,12 +326,7 @@ def synthesize(d):
     #     enough: their mismatch only weights the two gains (which differ by
     #     their RG and gain errors, < 0.4 %) and the two offsets (whose
     #     average stays within the worst of them); see docs/stages.md.
-    amp_b = ckt.add("U", ("SGP", "SGN", "rg1b", "rg2b", "0", "sgb", "VCC", "VEE"), "bridge_amp",
-                    "ina.amp_b", part=ina.name)
-    ckt.add("R", ("rg1b", "rg2b"), "bridge_amp", "ina.rg_b", value=rg, series=rs,
-            tolerance=RG_TOLERANCE)
-    ckt.add("R", ("sga", "SG"), "bridge_amp", "ina.ravg_a", value=R_AVG, series=rs, tolerance=tr)
-    ckt.add("R", ("sgb", "SG"), "bridge_amp", "ina.ravg_b", value=R_AVG, series=rs, tolerance=tr)
+    amp_b = _second_inamp(ckt, ina.name, rg, rs, tr)
     for rail in ("VCC", "VEE"):
         ckt.add("C", (rail, "0"), "supply", f"dec.{amp_b.ref}.{rail.lower()}",
                 value=C_DECOUPLE, series=cs, tolerance=0.1)
