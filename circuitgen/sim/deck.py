@@ -1,7 +1,7 @@
 """A testbench deck: the circuit lines, the analyses, the vectors it keeps.
 
 A deck is plain ngspice: ``ngspice -b NAME.cir`` in its folder runs its
-analyses and writes each plot as a raw file ``NAME.<plot>.raw`` (binary,
+analyses (commands of its ``.control`` block) and writes each plot as a raw file ``NAME.<plot>.raw`` (binary,
 every saved vector; ``.noise`` gives two plots, the spectrum and the
 integrated totals). Files are included by a path relative to the deck's
 folder. ``text()`` without a folder gives the circuit and its analyses
@@ -44,8 +44,9 @@ class Deck:
         out += list(self.lines)
         if self.saves:
             out.append(".save " + " ".join(self.saves))
-        out += list(self.analyses)
-        if base is not None:
+        if base is None:
+            out += list(self.analyses)
+        else:
             out += self._control()
         out += [".end", ""]
         return "\n".join(out)
@@ -64,8 +65,17 @@ class Deck:
         return [f"{self.name}.{p}.raw" for p in self.plots()]
 
     def _control(self):
-        out = [".control", "set filetype=binary", "run"]
-        for plot, raw in zip(self.plots(), self.raw_files()):
-            out += [f"setplot {plot}", f"write {raw}"]
+        """Each analysis as a command, its plots written after it. (Run by
+        ``run`` from the dot lines instead, the same circuits needed gmin
+        and source stepping for their operating points in ngspice 39, and a
+        closed loop with one averaging resistor ×10 took 57 s of them; as
+        commands each operating point converges directly.)"""
+        out = [".control", "set filetype=binary"]
+        plots = iter(zip(self.plots(), self.raw_files()))
+        for an in self.analyses:
+            out.append(an.lstrip("."))
+            for _ in range(2 if _plot_kind(an) == "noise" else 1):
+                plot, raw = next(plots)
+                out += [f"setplot {plot}", f"write {raw}"]
         out += ["quit", ".endc"]
         return out
