@@ -392,6 +392,7 @@ ROLE_FAMILIES = {
     "filter.r": "resistor", "filter.c": "signal_cap",
     "err.": "resistor",
     "int.r": "resistor", "int.c": "signal_cap", "drive.riso": "resistor",
+    "clamp_hi.": "resistor", "clamp_lo.": "resistor",      # DRIVE clamp (limits.py), TNPW
     "exc.cref": "grm_x7r", "exc.cnr": "grm_x7r",
     "dec.": "grm_x7r", "bulk.": "grm_x7r",
 }
@@ -606,6 +607,14 @@ def resistor_dissipation_w(circuit, supply_v, swing_v=0.1):
             # fault: the op-amp's current limit, 65 mA, would give 0.2 W)
             i = (supply_v - swing_v) / (c.value + DRIVE_LOAD_MIN_OHM)
             out[c.ref] = i * i * c.value
+            continue
+        if c.role in ("clamp_hi.rs", "clamp_lo.rs"):
+            # from a clamp amplifier's output to its diode pair's CA, held
+            # within one V_F of ground by a diode (at rest, resting diode;
+            # engaged, the one into int_n): at most the amplifier's full
+            # swing across it (limits.py)
+            v = supply_v - swing_v
+            out[c.ref] = v * v / c.value
             continue
         if c.role == "ina.rg":
             ina = PARTS[circuit.by_role("ina.amp").part]

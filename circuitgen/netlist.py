@@ -126,6 +126,12 @@ def board_text(syn):
                 f"RGAUGE2_{ch} SGEXC_{ch} SGN_{ch} {rg}",
                 f"CFORCE_{ch} FSENSE_{ch} 0 {cf}",
                 f"VREF_{ch} REF_{ch} 0 DC 0"]
+    if any(c.role.startswith("clamp_") for c in syn.circuit.components):
+        out += ["* the DRIVE clamps' resting diodes (circuitgen/limits.py) carry mA beside",
+                "* 25 TOhm leakage resistances and the integrator's open-loop gain: with",
+                "* ngspice's default relative pivot threshold (1e-3) the first Newton solve",
+                "* picks a pivot that fails and falls back to gmin stepping",
+                ".options pivrel=0.1"]
     out += ["* run alone, the deck computes the board's DC operating point",
             ".op", ".end", ""]
     return "\n".join(out)

@@ -449,22 +449,28 @@ class _Drawer:
                   ref=comp.ref)
         return pos
 
-    def diode_pair(self, comp, o, reach=1.6):
+    def diode_pair(self, comp, o, reach=1.6, flip=False):
         """A series diode pair, CA at ``o``: D2 from CA up to K, D1 from A
-        (below) up to CA; the rails' names beside K and A."""
+        (below) up to CA (``flip``: K below, A above); the rails' names
+        beside K and A, or a ground symbol at the lower pin on ground."""
         P = lambda dx, dy: _pt(o[0] + dx, o[1] + dy)  # noqa: E731
         info = PARTS[comp.part]
-        pins = {"CA": P(0, 0), "K": P(0, reach), "A": P(0, -reach)}
-        dirs = {"CA": (0, 0), "K": (0, 1), "A": (0, -1)}
+        up = -1 if flip else 1
+        pins = {"CA": P(0, 0), "K": P(0, up * reach), "A": P(0, -up * reach)}
+        dirs = {"CA": (0, 0), "K": (0, up), "A": (0, -up)}
         self.d.add(elm.Diode().endpoints(pins["CA"], pins["K"]))
         self.d.add(elm.Diode().endpoints(pins["A"], pins["CA"]))
         for i, name in enumerate(info.pins):
             self.terminal(comp, i, pins[name], dirs[name])
-        for name, va, dy in (("K", "bottom", 0.12), ("A", "top", -0.12)):
+        for name in ("K", "A"):
             net = comp.nodes[info.pins.index(name)]
             p = pins[name]
-            self.text(net, (p[0] + 0.15, p[1] + dy), "left", va, _FS_RAIL, "rail", _RAIL,
-                      net=net, anchor=p)
+            below = p[1] < o[1]
+            if net == GROUND and below:
+                self.ground(p)
+                continue
+            self.text(net, (p[0] + 0.15, p[1] + (-0.12 if below else 0.12)), "left",
+                      "top" if below else "bottom", _FS_RAIL, "rail", _RAIL, net=net, anchor=p)
         w, m = 0.3, reach / 2
         for sgn in (1, -1):             # each diode's body, clear of the CA node
             y0, y1 = sorted((sgn * (m - 0.3), sgn * (m + 0.3)))
@@ -818,7 +824,53 @@ def _stage_integrator(dr, o):
         dr.wire(drive, dn, _add(dn, 1.0, 0))
         dr.port(drive, _add(dn, 1.0, 0), "right")
     dr.title(_TITLES["integrator"], (x + 0.2, y + 3.3))
+    _drive_clamp(dr, (x + 1.0, y + 8.0), (x + 1.0, y + 15.0))
     return {err: (x, y)}, {drive: dn}
+
+
+def _drive_clamp(dr, o_hi, o_lo):
+    """The DRIVE clamp above the integrator (limits.py): each clamp
+    amplifier with r3 into its −input and r4 over it, r1 into its +input
+    and r2 from there down; R_s from its output to the CA of its BAV199
+    pair, one diode to int_n (named where it is drawn), the other to
+    ground."""
+    sides = {s: {k: dr.role(f"clamp_{s}.{k}") for k in ("r1", "r2", "r3", "r4", "rs", "amp",
+                                                       "diode")}
+             for s in ("hi", "lo")}
+    if any(None in v.values() for v in sides.values()):
+        return
+    for side, (X, y0) in (("hi", o_hi), ("lo", o_lo)):
+        c = sides[side]
+        amp, p, n = c["amp"], c["r1"].nodes[1], c["r4"].nodes[0]
+        pos = dr.part(amp, (X + 4, y0), top="-")
+        # −input: r3 from the left, r4 above to the output
+        N = (X + 3, y0 + 0.5)
+        r3_far = (X, y0 + 0.5)
+        dr.passive(c["r3"], *((r3_far, N) if c["r3"].nodes[1] == n else (N, r3_far)), "above")
+        dr.wire(n, N, pos["-IN"])
+        out = _add(pos["OUT"], 1.0, 0)
+        dr.passive(c["r4"], (X + 3, y0 + 2.5), (out[0], y0 + 2.5), "above")
+        dr.wire(n, N, (X + 3, y0 + 2.5))
+        dr.wire(c["r4"].nodes[1], pos["OUT"], out, (out[0], y0 + 2.5))
+        if GROUND in c["r3"].nodes:
+            dr.ground(r3_far)
+        # +input: r1 from drv_o, r2 down to ground or vref
+        P = (X + 3, y0 - 0.5)
+        dr.passive(c["r1"], (X, y0 - 0.5), P, "below")
+        dr.wire(p, P, pos["+IN"])
+        bot = (X + 3, y0 - 3.5)
+        dr.passive(c["r2"], *((P, bot) if c["r2"].nodes[0] == p else (bot, P)), "left")
+        if GROUND in c["r2"].nodes:
+            dr.ground(bot)
+        dr.hint(c["r1"].nodes[0], c["r1"], 0, -0.12, -0.12, "left", "top")
+        # R_s to the diode pair: ground below (the resting diode), int_n above
+        end = (out[0] + 3, y0)
+        dr.passive(c["rs"], out, end, "above")
+        diode = c["diode"]
+        info = PARTS[diode.part]
+        ca = (end[0] + 1.0, y0)
+        dr.diode_pair(diode, ca, flip=diode.nodes[info.pins.index("K")] == GROUND)
+        dr.wire(diode.nodes[info.pins.index("CA")], end, ca)
 
 
 def _stage_supply(dr, o):
@@ -1129,7 +1181,7 @@ def draw(circuit, stage=None, design=None, title=None):
 
 def _legend(dr):
     bb = dr.d.get_bbox()
-    x, y = bb.xmax - 17.0, bb.ymax - 1.2
+    x, y = bb.xmax - 17.0, bb.ymax + 2.4          # above the drawing, clear of it
     dr.text("Legend", (x, y + 0.6), "left", "bottom", _FS_NOTE + 1, "note", _TITLE)
     dr.d.add(elm.Dot(open=True, radius=0.12).at(_pt(x + 0.2, y)))
     dr.text("port of the channel subcircuit (netlist name beside it)", (x + 0.6, y), "left",

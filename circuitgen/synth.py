@@ -17,7 +17,7 @@ import math
 from . import dcbudget
 from .circuit import Circuit
 from .errors import ParameterError
-from .limits import design_r_iso, iso_gain
+from .limits import design_clamp, design_r_iso, iso_gain
 from .parts import PARTS, part
 from .series import nearest, ratio_pair, values
 
@@ -234,6 +234,7 @@ def synthesize(d):
     r_iso = design_r_iso(d)
     ri, ci = _rc_pair(1 / alpha, d, "integrator gain", "alpha", alpha, "1/s",
                       lambda tau: 1 / tau)
+    cv = design_clamp(d, ri, ci)
     #    The op-amp drives the cable through R_iso, feedback taken before it
     #    (circuitgen/limits.py).
     ckt.add("R", ("ERR", "int_n"), "integrator", "int.r", value=ri, series=rs, tolerance=tr)
@@ -241,13 +242,36 @@ def synthesize(d):
     ckt.add("U", ("0", "int_n", "drv_o", "VCC", "VEE"), "integrator", "int.amp", part=op)
     ckt.add("R", ("drv_o", "DRIVE"), "integrator", "drive.riso", value=r_iso, series=rs,
             tolerance=tr)
+    #    Two clamp amplifiers hold drv_o inside the HV amplifier's input
+    #    range by currents into int_n, each through R_s and a BAV199 pair
+    #    whose other diode rests the node x at one V_F beyond ground (anti-
+    #    windup: the integrator itself stops; the diode at int_n keeps a fixed
+    #    bias, so α does not change), circuitgen/limits.py.
+    dname = part("diode", d.parts.diode).name
+    for side, p_node, n_node, o_node, x_node in (("hi", "clh_p", "clh_n", "clh_o", "clh_x"),
+                                                  ("lo", "cll_p", "cll_n", "cll_o", "cll_x")):
+        nodes = ({"r1": ("drv_o", p_node), "r2": (p_node, "0"), "r3": ("vref", n_node),
+                  "r4": (n_node, o_node)} if side == "hi" else
+                 {"r1": ("drv_o", p_node), "r2": ("vref", p_node), "r3": (n_node, "0"),
+                  "r4": (n_node, o_node)})
+        for k, nn in nodes.items():
+            ckt.add("R", nn, "integrator", f"clamp_{side}.{k}", value=cv[f"clamp_{side}.{k}"],
+                    series=rs, tolerance=tm)
+        ckt.add("U", (p_node, n_node, o_node, "VCC", "VEE"), "integrator",
+                f"clamp_{side}.amp", part=op)
+        ckt.add("R", (o_node, x_node), "integrator", f"clamp_{side}.rs",
+                value=cv[f"clamp_{side}.rs"], series=rs, tolerance=tr)
+        #    pins A, K, CA: upper D1 0 → clh_x (rest), D2 clh_x → int_n;
+        #    lower D1 int_n → cll_x, D2 cll_x → 0 (rest)
+        ckt.add("U", ("0", "int_n", x_node) if side == "hi" else ("int_n", "0", x_node),
+                "integrator", f"clamp_{side}.diode", part=dname)
 
     # 8. decoupling: 10 µF bulk per rail at the board entry, and 100 nF from
     #    each rail pin of every part to ground.
     for rail in ("VCC", "VEE"):
         ckt.add("C", (rail, "0"), "supply", f"bulk.{rail.lower()}", value=C_BULK,
                 series=cs, tolerance=0.1)
-    for u in [c for c in ckt.components if c.kind == "U"]:
+    for u in [c for c in ckt.components if c.kind == "U" and not c.role.endswith(".diode")]:
         rails = ("VCC",) if u.part == ref.name else ("VCC", "VEE")
         for rail in rails:
             ckt.add("C", (rail, "0"), "supply", f"dec.{u.ref}.{rail.lower()}",
@@ -308,7 +332,8 @@ KEY_ROLES = {
     "err.r3": "difference-amplifier resistor POS–sum_p",
     "err.r4": "difference-amplifier resistor sum_p–0", "err.amp": "difference amplifier",
     "int.r": "integrator resistor", "int.c": "integrator capacitor", "int.amp": "integrator op-amp",
-    "drive.riso": "DRIVE isolation resistor",
+    "drive.riso": "DRIVE isolation resistor", "clamp_hi.amp": "upper DRIVE clamp amplifier",
+    "clamp_lo.amp": "lower DRIVE clamp amplifier",
 }
 
 

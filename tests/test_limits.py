@@ -74,3 +74,30 @@ def test_limits_checks_on_the_reference_design(tmp_path, ngspice):
     fig = rec["figures"]["limits"]
     assert fig["drive_range_v"] == [-1.5, 10.0]
     assert fig["triangle_centre_v"] == pytest.approx(4.25)
+    # the DRIVE clamp (issue 9 point 3), on the traces verify simulated: DRIVE
+    # never leaves [-1.5, 10] V on the full-range step, the full-range
+    # triangle and the recovery run (REF 25 % of the span beyond the top,
+    # 12.875 V, from 2 ms, back to 4.25 V at 4 ms: max(2 ms, 8/α) held; then
+    # as far below the bottom, -4.375 V, from 4 + max(5 ms, 16/α) = 9 ms,
+    # back at 11 ms)
+    from circuitgen.sim.results import Results
+    sim = Results.load(out / "results.npz")
+    for deck in ("full_step", "triangle_full", "recovery"):
+        drv = sim.traces[deck]["drive"]
+        assert -1.5 < drv.min() and drv.max() < 10.0, (deck, drv.min(), drv.max())
+    rec = sim.traces["recovery"]
+    t, drv, d = rec.t, rec["drive"], rec["d"]
+    assert rec["ref"][np.searchsorted(t, 3e-3)] == pytest.approx(10 + 0.25 * 11.5, abs=1e-6)
+    # held: the upper clamp, above the triangle's top and inside 10 V
+    held = drv[(t > 3.5e-3) & (t < 4e-3)]
+    assert 9.0 < held.min() and held.max() < 10.0
+    # no windup: within 2 % of the stroke (0.166 µm) of 4.25 V × 0.72 µm/V
+    # from 2 ms after REF returns (the linear loop's own settling is 1.3 ms
+    # for the full-range step; a wound-up integrator would first unwind)
+    assert rec["ref"][np.searchsorted(t, 10e-3)] == pytest.approx(-1.5 - 0.25 * 11.5, abs=1e-6)
+    held = drv[(t > 10.5e-3) & (t < 11e-3)]
+    assert -1.5 < held.min() and held.max() < -1.0
+    late = ((t > 4e-3 + 2e-3) & (t < 9e-3)) | (t > 11e-3 + 2e-3)
+    assert np.max(np.abs(d[late] - 4.25 * 0.72e-6)) < 0.02 * 8.28e-6
+    assert checks["limits.full_step_drive_peak_v"]["status"] == "PASS"
+    assert checks["limits.recovery_s"]["status"] == "PASS"

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..limits import rests_at_rail
 from ..netlist import CHANNEL, CHANNEL_FILE, DESIGN_FILE, MODELS_FILE, subckt_text
 from ..units import spice_value as sv
 
@@ -118,8 +119,18 @@ def _nominal_op(board, workdir):
     deck = batch_deck(board.folder, board.design, [board.circuit], analyses=(".op",))
     deck.saves = []
     plots = Runner(workdir, jobs=1).run_all([deck])["mc_batch"]["op"][0]
+    # the DRIVE clamps' own nodes are left to Newton: a run whose loop sits
+    # near a clamp threshold has that clamp amplifier linear where the
+    # nominal has it at its rail, and started from the rail state the
+    # operating point of such a run failed (seed 11, run 1: DC offset ≈ 0
+    # for −0.70 µm), started from 0 V it converges (all 25 runs of seed 11)
+    ckt = board.circuit
+    clamp = {c for c in ckt.components if c.role.startswith("clamp_")}
+    own = ({n for c in clamp for n in c.nodes}
+           - {n for c in ckt.components if c not in clamp for n in c.nodes})
+    skip = {f"x{_NODESET_KEY}.{n}".lower() for n in own}
     return {k: float(np.real(x[0])) for k, x in plots.items()
-            if not k.startswith("i(") and "#" not in k
+            if not k.startswith("i(") and "#" not in k and k not in skip
             and (k.startswith((f"x{_NODESET_KEY}.", f"p{_NODESET_KEY}_"))
                  or k.endswith(f"_{_NODESET_KEY}"))}
 
@@ -169,6 +180,6 @@ def evaluate_batch(plan, items):
         figs["dc_displacement_m"] = float(np.real(op[f"p{_key(j)}_d"][0])) * UM
         figs["op_headroom_v"] = min(
             d.board.supply_v - PARTS[ckt[ref].part].swing_v - abs(float(np.real(op[v][0])))
-            for ref, v in amp_outputs(ckt, _key(j)).items())
+            for ref, v in amp_outputs(ckt, _key(j)).items() if not rests_at_rail(ckt[ref]))
         out.append((index, figs))
     return out

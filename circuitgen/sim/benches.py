@@ -63,10 +63,19 @@ def _supplies(design):
 
 
 def _board_alone(design, suffix, ref_ac, strain_d, force_d):
-    """Sources and sensors around one channel whose DRIVE is left open."""
+    """Sources and sensors around one channel whose DRIVE is left open.
+
+    REF is the AC source less DRIVE (``EREF``): a DC servo around the open
+    integrator, so that the operating point is DRIVE ≈ 0 with both DRIVE
+    clamps at rest whatever route ngspice takes to it (with the clamps'
+    diodes on int_n its Newton iteration does not always converge and falls
+    back to the transient op, which an open integrator does not settle).
+    What the decks measure is unchanged: the integrator as DRIVE/(REF − POS)
+    of the node voltages, the sensor paths at POS upstream of it."""
     s = suffix
     sf = design.force.sensitivity_v_per_m * UM
-    lines = [f"VREF{s} REF{s} 0 DC 0 AC {ref_ac:g}"]
+    lines = [f"VREF{s} refac{s} 0 DC 0 AC {ref_ac:g}",
+             f"EREF{s} REF{s} refac{s} DRIVE{s} 0 -1"]
     lines += [f"EFS{s} fsrc{s} 0 {force_d} 0 {sf:.8g}" if force_d != "0"
               else f"VFS{s} fsrc{s} 0 DC 0",
               f"CSENSE{s} fsrc{s} FSENSE{s} {sv(design.force.capacitance_f)}"]

@@ -27,7 +27,7 @@ from .results import Results, Spectrum, Trace
 __all__ = ["simulate", "start", "Pending", "build_decks", "TRI_HZ", "TRI_PERIODS", "TRI_PP_M", "FULL_PP_M",
            "STEP_M", "STEP_T0", "step_end_s", "PROTECTION_T0", "PROTECTION_RUN",
            "protection_nodes", "tri_source", "full_triangle", "full_step", "FULL_STEP_T0",
-           "TRI_STROKE_FRACTION", "amplifier_outputs", "vector_name", "ac_start_hz", "Runner",
+           "TRI_STROKE_FRACTION", "recovery_times", "recovery_under_times", "RECOVERY_OVER", "amplifier_outputs", "vector_name", "ac_start_hz", "Runner",
            "device_ref"]
 
 TRI_HZ = 130.0                          # Fig. 15: 130 Hz triangle
@@ -86,6 +86,37 @@ def full_triangle(d):
     from ..limits import drive_range
     lo, hi = drive_range(d)
     return min(FULL_PP_M, TRI_STROKE_FRACTION * (hi - lo) * d.plant.dc_gain_m_per_v), (lo + hi) / 2
+
+
+#: the recovery run's reference: mid-range, then this fraction of the
+#: stroke beyond its top, then mid-range again; then as far beyond its
+#: bottom, then mid-range again (each clamp engaged and left once)
+RECOVERY_OVER = 0.25
+
+
+def recovery_times(alpha):
+    """(t_over, t_back, t_end, settle limit) of the recovery-from-saturation
+    run: REF beyond the range from FULL_STEP_T0 for max(2 ms, 8/α) (DRIVE
+    reaches the clamp and stays there), back to mid-range at t_back; the
+    position must settle within max(5 ms, 16/α) after it (the loop's slowest
+    pole is ≈ −α, and 16 time constants cover ln(stroke/band) with margin;
+    at high α the lightly damped loop rings after a large step for a few
+    ms, as the full-range step does). Then the same below the range
+    (:func:`recovery_under_times`), and the run ends 1 ms after that
+    second limit."""
+    a = alpha if alpha > 0 else 1.0
+    hold = min(0.2, max(2e-3, 8.0 / a))
+    limit = min(0.5, max(5e-3, 16.0 / a))
+    t_back = FULL_STEP_T0 + hold
+    return FULL_STEP_T0, t_back, t_back + 2 * limit + hold + 1e-3, limit
+
+
+def recovery_under_times(alpha):
+    """(t_under, t_back): REF below the range from t_under (the first
+    excursion's t_back + its settle limit) for as long, back at t_back."""
+    t_over, t_back, _end, limit = recovery_times(alpha)
+    t_under = t_back + limit
+    return t_under, t_under + (t_back - t_over)
 
 
 def full_step(d):
@@ -210,6 +241,22 @@ def build_decks(board):
                      f"{FULL_STEP_T0 * 1e3:g} ms", folder, d, ports,
         [f".tran 5u {end:.6g} 0 5u uic"],
         ref=f"PULSE({bottom:.9g} {top:.9g} {FULL_STEP_T0:g} 1u 1u 1 2)",
+        saves=["v(pd)", "v(ref)", "v(drive)"] + amp_v))
+    from ..limits import drive_range
+    lo, hi = drive_range(d)
+    t_over, t_back, t_end, _lim = recovery_times(board.realized['alpha']['realized'])
+    t_under, t_back2 = recovery_under_times(board.realized['alpha']['realized'])
+    over = hi + RECOVERY_OVER * (hi - lo)
+    under = lo - RECOVERY_OVER * (hi - lo)
+    decks.append(loop_deck(
+        "recovery", f"closed loop: REF {mid:.3g} V, {over:.3g} V (beyond the range) from "
+                    f"{t_over * 1e3:g} ms, back at {t_back * 1e3:.4g} ms, {under:.3g} V from "
+                    f"{t_under * 1e3:.4g} ms, back at {t_back2 * 1e3:.4g} ms", folder, d, ports,
+        [f".tran 5u {t_end:.6g} 0 5u uic"],
+        ref=f"PWL(0 {mid:.9g} {t_over:.9g} {mid:.9g} {t_over + 1e-6:.9g} {over:.9g} "
+            f"{t_back:.9g} {over:.9g} {t_back + 1e-6:.9g} {mid:.9g} "
+            f"{t_under:.9g} {mid:.9g} {t_under + 1e-6:.9g} {under:.9g} "
+            f"{t_back2:.9g} {under:.9g} {t_back2 + 1e-6:.9g} {mid:.9g})",
         saves=["v(pd)", "v(ref)", "v(drive)"] + amp_v))
     from ..synth import FAULT_STEP_V
     pnodes = protection_nodes(ckt)
@@ -473,14 +520,14 @@ def _extract(name, p, res, board, info, pscale):
         if name == "step":
             sig["ref"] = np.real(v["ref"])
             units["ref"] = "V"
-        if name in ("step", "triangle_full", "triangle_closed", "full_step"):
+        if name in ("step", "triangle_full", "triangle_closed", "full_step", "recovery"):
             for ref, vec in vout.items():
                 sig[ref] = np.real(v[vec])
                 units[ref] = "V"
         if "drive" in v:
             sig["drive"] = np.real(v["drive"])
             units["drive"] = "V"
-        if name == "full_step":
+        if name in ("full_step", "recovery"):
             sig["ref"] = np.real(v["ref"])
             units["ref"] = "V"
         res.traces[name] = Trace(np.real(v["time"]), sig, units)

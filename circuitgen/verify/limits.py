@@ -4,15 +4,25 @@ full-range step, the mid-range triangle."""
 
 import numpy as np
 
-from ..limits import CABLE_F, R_ISO_MIN, drive_range
-from ..sim.simulate import FULL_STEP_T0, TRI_STROKE_FRACTION, full_step, full_triangle
+from ..limits import CABLE_F, R_ISO_MIN, clamp_figures, drive_range
+from ..sim.simulate import (FULL_STEP_T0, TRI_STROKE_FRACTION, full_step, full_triangle,
+                            recovery_times, recovery_under_times)
 
 __all__ = ["limits_checks", "DRIVE_DECKS"]
 
-#: closed-loop transients whose DRIVE must stay in range (the full-range
-#: step is reported apart: without a clamp on the board its overshoot
-#: leaves the range, limits.full_step_drive_peak_v)
-DRIVE_DECKS = ("step", "triangle_closed", "triangle_full")
+#: closed-loop transients whose DRIVE must stay in range (the DRIVE clamp
+#: holds it there even with REF beyond the range: full_step, recovery)
+DRIVE_DECKS = ("step", "triangle_closed", "triangle_full", "full_step", "recovery")
+#: the recovery run settles when the position stays within this fraction of
+#: the stroke of its final value (the full-range step's 2 %)
+RECOVERY_BAND = 0.02
+#: the clamp diodes' worst-case leakage may move the stage by at most this
+#: (an ERR of I_leak·R_i, servoed like an offset at the summing node)
+LEAK_POSITION_MAX_M = 1e-9
+#: the engaged clamp: DRIVE within this of its static level for the ERR of
+#: the moment (limits.clamp_hold_error_v) from HOLD_SETTLE_S after it engages
+HOLD_ERROR_MAX_V = 0.03
+HOLD_SETTLE_S = 20e-6
 
 
 def limits_checks(board, sim, res):
@@ -75,10 +85,12 @@ def limits_checks(board, sim, res):
                              "full_step_drive_v": [float(np.min(drv)), float(np.max(drv))]}
     add("limits.full_step_drive_peak_v", "limits",
         "full-range step: how far DRIVE overshoots the HV amplifier's input range", over, 0.0,
-        "V", "info",
-        why=f"DRIVE {np.min(drv):.4g} V … {np.max(drv):.4g} V for [{lo:g}, {hi:g}] V. INFO, not "
-            "a requirement met: the board has no DRIVE clamp yet (issue 9 point 3 open), so "
-            "the loop's overshoot reaches the HV amplifier, whose output clips")
+        "V", "max",
+        why=f"DRIVE {np.min(drv):.4g} V … {np.max(drv):.4g} V for [{lo:g}, {hi:g}] V: the DRIVE "
+            "clamp (circuitgen/limits.py) stops the integrator's overshoot (without it 11.9 V "
+            "on the reference design)")
+    _recovery_checks(board, sim, res, lo, hi)
+    _clamp_checks(board, res)
     add("limits.full_step_final_error_pct", "limits",
         f"full-range step {bottom:.3g} V → {top:.3g} V: ngspice vs python-control over the "
         "last 1 ms", err, 2.0, "%",
@@ -93,3 +105,144 @@ def limits_checks(board, sim, res):
              f"{TRI_STROKE_FRACTION:.0%} of it is tested" if pp < 10e-6 else
              "the 10 µm range of §2 fits in the stroke")
         + "; its headroom is transient.full_range_headroom_v, DRIVE limits.drive_range_v")
+
+
+def _recovery_checks(board, sim, res, lo, hi):
+    """REF beyond the range's top, back to mid-range, then beyond its
+    bottom and back: DRIVE stays clamped and the position settles within
+    the limit of recovery_times after each return."""
+    d = board.design
+    tr = sim.traces.get("recovery")
+    if tr is None:
+        return
+    alpha = board.realized["alpha"]["realized"]
+    t_over, t_back, _end, limit = recovery_times(alpha)
+    t_under, t_back2 = recovery_under_times(alpha)
+    t, x = tr.t, tr["d"]
+    mid = (lo + hi) / 2
+    target = mid * d.plant.dc_gain_m_per_v
+    band = RECOVERY_BAND * (hi - lo) * d.plant.dc_gain_m_per_v
+    recs, helds = [], []
+    for t_ret, t_next in ((t_back, t_under), (t_back2, np.inf)):
+        bad = np.where((np.abs(x - target) > band) & (t >= t_ret) & (t < t_next))[0]
+        recs.append(float(t[bad[-1]] - t_ret) if len(bad) else 0.0)
+        helds.append(float(np.mean(tr["drive"][(t >= t_ret - 0.5e-3) & (t < t_ret)])))
+    t_rec = max(recs)
+    res.figures["limits"] = {**res.figures.get("limits", {}), "recovery_s": t_rec,
+                             "recovery_top_bottom_s": recs, "recovery_limit_s": limit,
+                             "recovery_clamped_drive_v": helds}
+    _hold_check(board, res, tr, ((t_over, t_back), (t_under, t_back2)))
+    res.add("limits.recovery_s", "limits",
+            f"recovery from saturation: REF beyond the range's top, back to {mid:.3g} V at "
+            f"{t_back * 1e3:.4g} ms, beyond its bottom, back at {t_back2 * 1e3:.4g} ms: "
+            f"settling to {RECOVERY_BAND:.0%} of the stroke, the longer of the two", t_rec,
+            limit, "s",
+            why=f"DRIVE held at {helds[0]:.4g} V / {helds[1]:.4g} V by the clamps before REF "
+                f"returns, settled in {recs[0] * 1e3:.3g} ms / {recs[1] * 1e3:.3g} ms "
+                "(anti-windup: the integrator stops at the clamp, so it leaves it at once); "
+                f"limit max(5 ms, 16/α), the loop's slowest pole being ≈ −α (the full-range "
+                f"step settles to 2 % in {res.figures['limits'].get('full_step_settling_s', 0) * 1e3:.3g} "
+                "ms); DRIVE in range is limits.drive_range_v")
+
+
+def _hold_check(board, res, tr, spans):
+    """While the recovery run holds DRIVE at a clamp (``spans``: the upper's
+    and the lower's (start, end) of REF beyond the range), the clamp loop
+    (clamp amplifier → R_s → diode → int_n → integrator → drv_o) must sit
+    at its static level for the ERR of the moment: D_th ± (V_F(I) +
+    I·R_s)/G with I = |ERR|/R_i, the junction's law for V_F. A clamp loop
+    that rang or oscillated would leave it; the plant's own ringing only
+    moves ERR, which the level follows."""
+    from ..limits import clamp_figures, iso_gain
+    from ..models import _VT
+    from ..parts import PARTS
+    ckt = board.circuit
+    cf = clamp_figures(board.design, ckt)
+    err_amp = next((c for c in ckt.components if c.role == "err.amp"), None)
+    if cf is None or err_amp is None or err_amp.ref not in tr.signals:
+        return
+    ri = ckt.by_role("int.r").value
+    t, drive, err = tr.t, tr["drive"], tr[err_amp.ref]
+    iso = iso_gain(board.design, ckt.by_role("drive.riso").value)
+    lo, hi = drive_range(board.design)
+    worst, info, total = 0.0, [], 0
+    for side, sign, (t0, t1) in (("hi", 1, spans[0]), ("lo", -1, spans[1])):
+        c = cf[side]
+        dio = next((k for k in ckt.components if k.role == f"clamp_{side}.diode"), None)
+        dp = PARTS[dio.part] if dio is not None else None
+        # ERR < 0 pushes drv_o up (the upper clamp's current), ERR > 0 down
+        i = np.maximum(-sign * err, 0.0) / ri
+        # engaged: DRIVE beyond the threshold while the ERR current needs the
+        # clamp (the plant's ringing makes ERR reverse now and then: the clamp
+        # lets go and takes over again); each engagement is given HOLD_SETTLE_S
+        on = ((t >= t0) & (t < t1) & (sign * drive >= sign * c["threshold_v"] * iso)
+              & (i > 0))
+        rise = np.flatnonzero(on & ~np.concatenate(([False], on[:-1])))
+        if dp is None or not len(rise):     # never engaged: not the designed levels
+            worst, info = hi - lo, info + [f"{side}: never engaged (the span counted)"]
+            continue
+        vf = dp.n * _VT * np.log1p(i / dp.is_a) + i * dp.rs_ohm
+        level = (c["threshold_v"] + sign * (vf + i * c["rs_ohm"]) / c["gain"]) * iso
+        gap = np.abs(drive - level)
+        # each engagement counts from the first sample at its level (DRIVE
+        # approaches it at the integrator's slope: α·|ERR|, slow at low α)
+        fall = np.flatnonzero(on & ~np.concatenate((on[1:], [False])))
+        win = np.zeros_like(on)
+        for r0, r1 in zip(rise, fall):
+            at = np.flatnonzero(gap[r0:r1 + 1] <= HOLD_ERROR_MAX_V / 3)
+            if len(at):
+                k0 = r0 + at[0]
+                win[k0:r1 + 1] = t[k0:r1 + 1] >= t[k0] + HOLD_SETTLE_S
+        dev = float(np.max(gap[win])) if np.any(win) else hi - lo
+        worst = max(worst, dev)
+        total += len(rise)
+        info.append(f"{side} {dev * 1e3:.3g} mV, first at {t[rise[0]] * 1e3:.4g} ms")
+    res.figures["limits"] = {**res.figures.get("limits", {}), "clamp_hold_error_v": worst}
+    res.add("limits.clamp_hold_error_v", "limits",
+            "recovery run, DRIVE on each clamp: largest deviation from the clamp's static level "
+            "for the ERR of the moment", worst, HOLD_ERROR_MAX_V, "V",
+            why=f"level D_th ± (V_F(I) + I·R_s)/G, I = |ERR|/R_i (junction law), from "
+                f"{HOLD_SETTLE_S * 1e6:g} µs after DRIVE first comes within "
+                f"{HOLD_ERROR_MAX_V / 3 * 1e3:g} mV of it in each engagement ({total} in all; "
+                + "; ".join(info) + ") until REF returns: the engaged clamp loop is stable "
+                "(a ringing or oscillating one leaves its level); the op-amps' finite gain "
+                "and the model's junction at 27 °C make the rest")
+
+
+def _clamp_checks(board, res):
+    """The clamp levels worst case (tolerances, V_F, the largest ERR
+    current) inside the range, its loop's phase margin, and the diodes'
+    leakage as a position error."""
+    cf = clamp_figures(board.design, board.circuit)
+    if cf is None:
+        have = sorted(c.role for c in board.circuit.components if c.role.startswith("clamp_"))
+        if have:                        # a clamp read back without all its parts
+            res.add("limits.clamp_margin_v", "limits",
+                    "DRIVE clamp levels, worst case, inside the HV amplifier's input range: "
+                    "smallest margin", -float(np.diff(drive_range(board.design))[0]), 0.0,
+                    "V", "min",
+                    why="minus the span: the clamp read back lacks some of its resistors (found "
+                        + ", ".join(have) + "): its levels are not the designed ones")
+        return
+    res.figures["limits"] = {**res.figures.get("limits", {}), "clamp": cf}
+    m = min(cf["hi"]["margin_v"], cf["lo"]["margin_v"])
+    res.add("limits.clamp_margin_v", "limits",
+            "DRIVE clamp levels, worst case, inside the HV amplifier's input range: smallest "
+            "margin", m, 0.0, "V", "min",
+            why=f"levels {cf['lo']['level_worst_v']:.4g} V / {cf['hi']['level_worst_v']:.4g} V "
+                "at full overdrive with the reference's and the 0.1 % resistors' tolerance, "
+                "V_F ≤ 1 V and the largest ERR current (limits.clamp_figures); the design "
+                "keeps 1 % of the span (limits.MARGIN_FRACTION)")
+    pm = min(cf["hi"]["phase_margin_deg"], cf["lo"]["phase_margin_deg"])
+    res.add("limits.clamp_phase_margin_deg", "limits",
+            "DRIVE clamp loop: phase margin (analytic, crossover G/(R_s C_i))", pm, 45.0, "°",
+            "min",
+            why=f"crossovers {cf['lo']['crossover_hz']:.3g} Hz / {cf['hi']['crossover_hz']:.3g} "
+                "Hz against the clamp amplifiers' closed-loop poles GBW/G'")
+    if "leak_position_max_m" in cf:
+        res.add("limits.clamp_leak_position_m", "limits",
+                "DRIVE clamp diodes' reverse leakage into int_n, as a position error "
+                "(maximum I_R)", cf["leak_position_max_m"], LEAK_POSITION_MAX_M, "m", "max",
+                why=f"2 × {cf['leak_max_a'] / 2:.3g} A (BAV199 max. at 75 V) × R_i × the "
+                    "plant's m per V at DRIVE: servoed like an offset at the summing node, "
+                    "the stage moves by it")

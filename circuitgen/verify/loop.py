@@ -67,11 +67,13 @@ def response_metrics(ol, cl, f_lo_hz, f_hi_hz):
 
 def _headroom(board, signals):
     """Smallest distance (V) of any amplifier output to its swing limit over
-    ``signals`` ({reference: volts}, arrays), and which amplifier."""
+    ``signals`` ({reference: volts}, arrays), and which amplifier. The DRIVE
+    clamp amplifiers rest at a rail by design (limits.rests_at_rail)."""
+    from ..limits import rests_at_rail
     d = board.design
     worst, who = math.inf, ""
     for c in board.circuit.components:
-        if c.ref not in signals or c.part not in PARTS:
+        if c.ref not in signals or c.part not in PARTS or rests_at_rail(c):
             continue
         x = signals[c.ref]
         margin = d.board.supply_v - PARTS[c.part].swing_v - float(np.max(np.abs(x)))
