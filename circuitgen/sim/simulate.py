@@ -119,11 +119,20 @@ def recovery_under_times(alpha):
     return t_under, t_under + (t_back - t_over)
 
 
-def full_step(d):
-    """(bottom, top) in V at DRIVE of the full-range step."""
-    from ..limits import drive_range
+def full_step(d, ckt=None):
+    """(bottom, top) in V at DRIVE of the full-range step: FULL_STEP_INSET
+    of the range inside each end, and inside the DRIVE clamps' thresholds
+    (their tolerance's inner corner) when ``ckt`` has a clamp whose window
+    is narrower (at high α, where the clamp's gain is small): the loop must
+    be able to settle there without a clamp conducting."""
+    from ..limits import clamp_figures, drive_range
     lo, hi = drive_range(d)
-    return lo + FULL_STEP_INSET * (hi - lo), hi - FULL_STEP_INSET * (hi - lo)
+    bottom, top = lo + FULL_STEP_INSET * (hi - lo), hi - FULL_STEP_INSET * (hi - lo)
+    cf = clamp_figures(d, ckt) if ckt is not None else None
+    if cf is not None:
+        w_lo, w_hi = (v * cf.get("iso_gain", 1.0) for v in cf["window_v"])
+        bottom, top = max(bottom, w_lo), min(top, w_hi)
+    return bottom, top
 
 
 def amplifier_outputs(circuit):
@@ -234,7 +243,7 @@ def build_decks(board):
             [f".tran 2u {TRI_PERIODS[name] * per:g} 0 2u uic"],
             ref=tri_source(pp / 2 / pscale, TRI_HZ, centre), closed=closed,
             saves=["v(pd)"] + (amp_v + ["v(drive)"] if closed else [])))
-    bottom, top = full_step(d)
+    bottom, top = full_step(d, ckt)
     end = FULL_STEP_T0 + step_end_s(board.realized['alpha']['realized']) - STEP_T0
     decks.append(loop_deck(
         "full_step", f"closed loop: full-range step {bottom:.3g} V to {top:.3g} V at "

@@ -52,7 +52,7 @@ def limits_checks(board, sim, res):
                 "under 25 % (circuitgen.limits.R_ISO_MIN, a value read from TI's curves in a "
                 "secondary source); its gain error into the HV input is in the realized α")
     # full-range step: settles inside the range
-    bottom, top = full_step(d)
+    bottom, top = full_step(d, board.circuit)
     st = sim.traces["full_step"]
     t, x = st.t, st["d"]
     target = top * d.plant.dc_gain_m_per_v
@@ -89,12 +89,15 @@ def limits_checks(board, sim, res):
         why=f"DRIVE {np.min(drv):.4g} V … {np.max(drv):.4g} V for [{lo:g}, {hi:g}] V: the DRIVE "
             "clamp (circuitgen/limits.py) stops the integrator's overshoot (without it 11.9 V "
             "on the reference design)")
-    _recovery_checks(board, sim, res, lo, hi)
+    # the loop's own linear tail at the end of the full step (python-control,
+    # as a fraction of the step): f_c near f_hp leaves one (α = 50, f_c = 0.6)
+    tail = abs(float(y[-1]) - target) / size
+    _recovery_checks(board, sim, res, lo, hi, tail)
     _clamp_checks(board, res)
     add("limits.full_step_final_error_pct", "limits",
         f"full-range step {bottom:.3g} V → {top:.3g} V: ngspice vs python-control over the "
         "last 1 ms", err, 2.0, "%",
-        why=f"the stroke less 5 % at each end; the model as built (linear) gives the step's "
+        why=f"the stroke less 5 % at each end (and inside the DRIVE clamps' thresholds); the model as built (linear) gives the step's "
             f"own tail, the limits and any windup the difference; within 2 % of the target "
             f"{t_settle * 1e3:.3g} ms after the step; DRIVE inside the range is "
             "limits.drive_range_v")
@@ -107,7 +110,7 @@ def limits_checks(board, sim, res):
         + "; its headroom is transient.full_range_headroom_v, DRIVE limits.drive_range_v")
 
 
-def _recovery_checks(board, sim, res, lo, hi):
+def _recovery_checks(board, sim, res, lo, hi, tail=0.0):
     """REF beyond the range's top, back to mid-range, then beyond its
     bottom and back: DRIVE stays clamped and the position settles within
     the limit of recovery_times after each return."""
@@ -122,14 +125,20 @@ def _recovery_checks(board, sim, res, lo, hi):
     mid = (lo + hi) / 2
     target = mid * d.plant.dc_gain_m_per_v
     band = RECOVERY_BAND * (hi - lo) * d.plant.dc_gain_m_per_v
-    recs, helds = [], []
+    recs, helds, bands = [], [], []
     for t_ret, t_next in ((t_back, t_under), (t_back2, np.inf)):
-        bad = np.where((np.abs(x - target) > band) & (t >= t_ret) & (t < t_next))[0]
+        held = float(np.mean(tr["drive"][(t >= t_ret - 0.5e-3) & (t < t_ret)]))
+        # the band, widened by the linear tail the full step shows (python-
+        # control) scaled to this return's step from the clamp to mid-range
+        b = band + tail * abs(held - mid) * d.plant.dc_gain_m_per_v
+        bad = np.where((np.abs(x - target) > b) & (t >= t_ret) & (t < t_next))[0]
         recs.append(float(t[bad[-1]] - t_ret) if len(bad) else 0.0)
-        helds.append(float(np.mean(tr["drive"][(t >= t_ret - 0.5e-3) & (t < t_ret)])))
+        helds.append(held)
+        bands.append(b)
     t_rec = max(recs)
     res.figures["limits"] = {**res.figures.get("limits", {}), "recovery_s": t_rec,
                              "recovery_top_bottom_s": recs, "recovery_limit_s": limit,
+                             "recovery_band_m": bands,
                              "recovery_clamped_drive_v": helds}
     _hold_check(board, res, tr, ((t_over, t_back), (t_under, t_back2)))
     res.add("limits.recovery_s", "limits",
@@ -138,7 +147,10 @@ def _recovery_checks(board, sim, res, lo, hi):
             f"settling to {RECOVERY_BAND:.0%} of the stroke, the longer of the two", t_rec,
             limit, "s",
             why=f"DRIVE held at {helds[0]:.4g} V / {helds[1]:.4g} V by the clamps before REF "
-                f"returns, settled in {recs[0] * 1e3:.3g} ms / {recs[1] * 1e3:.3g} ms "
+                f"returns, settled in {recs[0] * 1e3:.3g} ms / {recs[1] * 1e3:.3g} ms to "
+                f"{bands[0] * 1e9:.4g} nm / {bands[1] * 1e9:.4g} nm (2 % of the stroke and the "
+                f"loop's own linear tail, {tail:.2%} of the full step by python-control, "
+                "scaled to the return) "
                 "(anti-windup: the integrator stops at the clamp, so it leaves it at once); "
                 f"limit max(5 ms, 16/α), the loop's slowest pole being ≈ −α (the full-range "
                 f"step settles to 2 % in {res.figures['limits'].get('full_step_settling_s', 0) * 1e3:.3g} "
