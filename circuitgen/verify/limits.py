@@ -245,6 +245,20 @@ def _clamp_checks(board, res):
                 "at full overdrive with the reference's and the 0.1 % resistors' tolerance, "
                 "V_F ≤ 1 V and the largest ERR current (limits.clamp_figures); the design "
                 "keeps 1 % of the span (limits.MARGIN_FRACTION)")
+    # the full-range triangle (80 % of the stroke about mid-range) must fit
+    # between the thresholds (their tolerance's inner corners): the clamp
+    # may not take stroke the loop is asked to use
+    pp, mid = full_triangle(board.design)
+    half = pp / 2 / board.design.plant.dc_gain_m_per_v
+    iso = cf.get("iso_gain", 1.0)
+    w_lo, w_hi = (v * iso for v in cf["window_v"])
+    room = min(w_hi - (mid + half), (mid - half) - w_lo)
+    res.add("limits.clamp_window_v", "limits",
+            "DRIVE clamp thresholds (inner corners) outside the full-range triangle: smallest "
+            "room", room, 0.0, "V", "min",
+            why=f"thresholds {w_lo:.4g} V / {w_hi:.4g} V at DRIVE, triangle {mid - half:.4g} V "
+                f"… {mid + half:.4g} V ({pp * 1e6:.3g} µm p-p about {mid:.3g} V): the clamp "
+                "leaves the loop the stroke it is tested on")
     pm = min(cf["hi"]["phase_margin_deg"], cf["lo"]["phase_margin_deg"])
     res.add("limits.clamp_phase_margin_deg", "limits",
             "DRIVE clamp loop: phase margin (analytic, crossover G/(R_s C_i))", pm, 45.0, "°",
