@@ -63,10 +63,19 @@ def _supplies(design):
 
 
 def _board_alone(design, suffix, ref_ac, strain_d, force_d):
-    """Sources and sensors around one channel whose DRIVE is left open."""
+    """Sources and sensors around one channel whose DRIVE is left open.
+
+    REF is the AC source less DRIVE (``EREF``): a DC servo around the open
+    integrator, so that the operating point is DRIVE ≈ 0 with both DRIVE
+    clamps at rest whatever route ngspice takes to it (with the clamps'
+    diodes on int_n its Newton iteration does not always converge and falls
+    back to the transient op, which an open integrator does not settle).
+    What the decks measure is unchanged: the integrator as DRIVE/(REF − POS)
+    of the node voltages, the sensor paths at POS upstream of it."""
     s = suffix
     sf = design.force.sensitivity_v_per_m * UM
-    lines = [f"VREF{s} REF{s} 0 DC 0 AC {ref_ac:g}"]
+    lines = [f"VREF{s} refac{s} 0 DC 0 AC {ref_ac:g}",
+             f"EREF{s} REF{s} refac{s} DRIVE{s} 0 -1"]
     lines += [f"EFS{s} fsrc{s} 0 {force_d} 0 {sf:.8g}" if force_d != "0"
               else f"VFS{s} fsrc{s} 0 DC 0",
               f"CSENSE{s} fsrc{s} FSENSE{s} {sv(design.force.capacitance_f)}"]
@@ -219,6 +228,20 @@ def _mode_lines(design, a, dn, vf, prefix, k_um, cm, sf):
     return lines
 
 
+#: How the closed loop's operating point is found: by ngspice's transient
+#: operating point alone (``optran``: no Newton from zero, no gmin or source
+#: stepping), 30 ms of start-up from rest in steps of 20 µs. Newton from
+#: all-zero node voltages saturates the integrator (the op-amp's full open-
+#: loop gain at DC) and the stepping that follows failed on every design,
+#: ending on ngspice's default 10 µs transient or, with the DRIVE clamps,
+#: on a latched point (DRIVE at its rail, 44 µm: the identified stage of
+#: tests/test_identify.py), whose .ac is not the loop's. 30 ms from rest
+#: is past the loop's start-up, every amplifier linear, as the transient
+#: decks' start-ups show (``loop.op_headroom_v``); the .ac and .noise are
+#: linearized there.
+CLOSED_LOOP_OP = "optran 0 0 0 20u 30m 0"
+
+
 def loop_deck(name, title, folder, design, ports, analyses, *, ref="DC 0 AC 1", closed=True,
               gauge_probe=False, saves=(), plant=None):
     """The channel closing the loop through the plant (``closed``), or the
@@ -243,7 +266,10 @@ def loop_deck(name, title, folder, design, ports, analyses, *, ref="DC 0 AC 1", 
         g[1] = g[1].replace("RGAUGE1 SGP g1", "RGAUGE1 SGP g1x")
         g.insert(2, "VXG1 g1x g1 DC 0 AC 1")
     lines += g
-    return Deck(name, title, _files(folder), lines, list(analyses), list(saves))
+    deck = Deck(name, title, _files(folder), lines, list(analyses), list(saves))
+    if closed and any(not a.lower().startswith(".tran") for a in analyses):
+        deck.setup = [CLOSED_LOOP_OP]
+    return deck
 
 
 def protection_deck(name, title, folder, design, ports, analyses, *, step_v, t_step,

@@ -32,6 +32,8 @@ class Deck:
     lines: list
     analyses: list
     saves: list = field(default_factory=list)
+    #: .control commands before the analyses (e.g. ``optran …``)
+    setup: list = field(default_factory=list)
 
     def text(self, base=None):
         """The deck for the shared ngspice (``base`` None: absolute includes)
@@ -70,7 +72,7 @@ class Deck:
         and source stepping for their operating points in ngspice 39, and a
         closed loop with one averaging resistor ×10 took 57 s of them; as
         commands each operating point converges directly.)"""
-        out = [".control", "set filetype=binary"]
+        out = [".control", "set filetype=binary", *self.setup]
         plots = iter(zip(self.plots(), self.raw_files()))
         for an in self.analyses:
             out.append(an.lstrip("."))
