@@ -35,6 +35,19 @@ TRI_HZ = 130.0                          # Fig. 15: 130 Hz triangle
 #: closed loop settles within one, so two; the full-range run needs its
 #: first peaks only
 TRI_PERIODS = {"triangle_open": 4, "triangle_closed": 2, "triangle_full": 1.5}
+#: largest time step of each triangle deck: the open loop rings at the
+#: lightly damped resonance (2.4 kHz, 417 µs) and is compared point by point
+#: with python-control, so 2 µs; the closed loop damps it, and 4 µs (100 steps
+#: a resonance period) moves its deviation p-p and RMS by ≤ 0.2 % (measured
+#: on α = 7700 / f_c = 10, 3000 / 2, 30000 / 1, 50 / 0.6 against 2 µs)
+TRI_MAX_STEP_S = {"triangle_open": 2e-6, "triangle_closed": 4e-6, "triangle_full": 4e-6}
+#: largest time step of the step, full-range step and recovery decks (runs of
+#: 20 ms and more, mostly the complementary filters' slow tails; ngspice
+#: shortens its steps by itself where the clamp engages): 10 µs, 40 steps a
+#: resonance period. Against 5 µs, on the same four designs: settling time
+#: and recovery time ≤ 1 %, DRIVE's range 1 %, the clamp's hold error
+#: 7.1 → 5.8 mV (α = 7700) and 8.9 → 11.5 mV (α = 30000) of its 30 mV limit
+STEP_MAX_STEP_S = 10e-6
 TRI_PP_M = 600e-9                       # Fig. 15: 600 nm p-p
 FULL_PP_M = 10e-6                       # §2: the 10 µm range
 STEP_M = 100e-9                         # small-signal step
@@ -44,6 +57,8 @@ DECK_TIMEOUT_S = 120.0                  # a deck of a sane board runs in seconds
 #: the input-protection fault: the sensor's source steps at 0.1 ms, then
 #: 2 ms (≈ 13 R_limit·C_s) are watched
 PROTECTION_T0, PROTECTION_RUN = 1e-4, 2e-3
+#: (its largest time step is 5 µs: ngspice refines at the 1 µs edge itself;
+#: against 2 µs no protection figure moves by 0.2 %)
 
 
 def step_end_s(alpha):
@@ -227,7 +242,8 @@ def build_decks(board):
     step_v = STEP_M / pscale
     decks.append(loop_deck(
         "step", f"closed loop: {STEP_M * 1e9:g} nm step at {STEP_T0 * 1e3:g} ms", folder, d,
-        ports, [f".tran 5u {step_end_s(board.realized['alpha']['realized']):.6g} 0 5u uic"],
+        ports, [f".tran {STEP_MAX_STEP_S:g} {step_end_s(board.realized['alpha']['realized']):.6g} "
+                f"0 {STEP_MAX_STEP_S:g} uic"],
         ref=f"PULSE(0 {step_v:.9g} {STEP_T0:g} 1u 1u 1 2)",
         saves=["v(pd)", "v(ref)"] + amp_v))
     per = 1 / TRI_HZ
@@ -240,7 +256,8 @@ def build_decks(board):
         decks.append(loop_deck(
             name, f"{TRI_HZ:g} Hz triangle, {pp * 1e9:g} nm p-p about {centre:g} V, "
                   f"{'closed' if closed else 'open'} loop", folder, d, ports,
-            [f".tran 2u {TRI_PERIODS[name] * per:g} 0 2u uic"],
+            [f".tran {TRI_MAX_STEP_S[name]:g} {TRI_PERIODS[name] * per:g} 0 "
+             f"{TRI_MAX_STEP_S[name]:g} uic"],
             ref=tri_source(pp / 2 / pscale, TRI_HZ, centre), closed=closed,
             saves=["v(pd)"] + (amp_v + ["v(drive)"] if closed else [])))
     bottom, top = full_step(d, ckt)
@@ -248,7 +265,7 @@ def build_decks(board):
     decks.append(loop_deck(
         "full_step", f"closed loop: full-range step {bottom:.3g} V to {top:.3g} V at "
                      f"{FULL_STEP_T0 * 1e3:g} ms", folder, d, ports,
-        [f".tran 5u {end:.6g} 0 5u uic"],
+        [f".tran {STEP_MAX_STEP_S:g} {end:.6g} 0 {STEP_MAX_STEP_S:g} uic"],
         ref=f"PULSE({bottom:.9g} {top:.9g} {FULL_STEP_T0:g} 1u 1u 1 2)",
         saves=["v(pd)", "v(ref)", "v(drive)"] + amp_v))
     from ..limits import drive_range
@@ -261,7 +278,7 @@ def build_decks(board):
         "recovery", f"closed loop: REF {mid:.3g} V, {over:.3g} V (beyond the range) from "
                     f"{t_over * 1e3:g} ms, back at {t_back * 1e3:.4g} ms, {under:.3g} V from "
                     f"{t_under * 1e3:.4g} ms, back at {t_back2 * 1e3:.4g} ms", folder, d, ports,
-        [f".tran 5u {t_end:.6g} 0 5u uic"],
+        [f".tran {STEP_MAX_STEP_S:g} {t_end:.6g} 0 {STEP_MAX_STEP_S:g} uic"],
         ref=f"PWL(0 {mid:.9g} {t_over:.9g} {mid:.9g} {t_over + 1e-6:.9g} {over:.9g} "
             f"{t_back:.9g} {over:.9g} {t_back + 1e-6:.9g} {mid:.9g} "
             f"{t_under:.9g} {mid:.9g} {t_under + 1e-6:.9g} {under:.9g} "
@@ -272,7 +289,7 @@ def build_decks(board):
     decks.append(protection_deck(
         "protection_step", f"input protection: ±{FAULT_STEP_V:g} V step of the force sensor's "
         "source behind its capacitance", folder, d, ports,
-        [f".tran 1u {PROTECTION_T0 + PROTECTION_RUN:g} 0 2u"], step_v=FAULT_STEP_V,
+        [f".tran 1u {PROTECTION_T0 + PROTECTION_RUN:g} 0 5u"], step_v=FAULT_STEP_V,
         t_step=PROTECTION_T0, nodes=[n for n in pnodes.values() if n.upper() not in ports]))
     # the paper's nonlinear tests (Figs. 16, 17) when the design has the
     # actuator's hysteresis or creep

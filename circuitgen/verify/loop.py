@@ -12,7 +12,8 @@ from scipy.optimize import least_squares
 
 from .. import ideal
 from ..parts import PARTS
-from ..sim.simulate import FULL_PP_M, STEP_M, full_triangle, STEP_T0, TRI_HZ, TRI_PERIODS, TRI_PP_M
+from ..sim.simulate import (FULL_PP_M, STEP_M, STEP_T0, TRI_HZ, TRI_MAX_STEP_S, TRI_PERIODS,
+                            TRI_PP_M, full_triangle)
 
 __all__ = ["loop_checks", "transient_checks", "response_metrics", "triangle_segments",
            "deviation", "tri_wave", "as_built"]
@@ -240,8 +241,8 @@ def transient_checks(board, sim, res):
             f"130 Hz triangle, {tag} loop: deviation p-p, ngspice vs python-control",
             abs(pp / ppi - 1) * 100, 5.0, "%", reference=ppi,
             why=f"ngspice {pp * 1e9:.3g} nm, python-control {ppi * 1e9:.3g} nm; the stimulus is "
-                "the same; time steps differ (ngspice ≤ 2 µs, python-control 3.8 µs, exact for "
-                "a piecewise-linear input)")
+                f"the same; time steps differ (ngspice ≤ {TRI_MAX_STEP_S['triangle_' + tag] * 1e6:g} µs, "
+                "python-control 3.8 µs, exact for a piecewise-linear input)")
     res.figures["triangle_130hz_600nm"] = out
     hw, who = _headroom(board, sim.traces["triangle_full"].signals)
     add("transient.full_range_headroom_v", "transient",
