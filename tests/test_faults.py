@@ -55,21 +55,30 @@ MUTANTS = [
     ("err.r3-x10", _scaled("err.r3", 10), "diff_balance"),
     ("exc.amp-swapped", _swapped("exc.amp"), None),
     ("force.amp-swapped", _swapped("force.amp"), None),
-    ("gain_l.amp-swapped", _swapped("gain_l.amp"), None),
     # C_D ÷ 10 moves the RFI filter's differential corner from 92 kHz to ≈ 0.6 MHz:
     # nothing in-band changes, the filter's own check sees it at 100 kHz
     ("rfi.cd-div10", _scaled("rfi.cd", 0.1), "rfi_filter"),
-    # R_iso ÷ 10 (4.99 Ω) leaves α within its limits: the cable rule sees it
-    ("drive.riso-div10", _scaled("drive.riso", 0.1), "drive_isolation"),
-    # R_pin ÷ 10 (100 Ω): 9.3 mA into the buffer's pin on a 40 V step, inside
-    # the 10 mA rule but not with the margin of 2 the protection keeps
-    ("force.rpin-div10", _scaled("force.rpin", 0.1), "fault_input"),
     # one averaging resistor open: SG follows the other in-amp alone, the gain
     # unchanged; only its noise (one AD8429's 11.5 %) gives it away
     ("ina.ravg_b-open", _open("ina.ravg_b"), "circuit_adds"),
-    # the second in-amp's RG ×10: the averaged bridge gain drops by ≈ 45 %
-    ("ina.rg_b-x10", _scaled("ina.rg_b", 10), "bridge_gain"),
 ]
+# (In the campaign, not here: the g_L amplifier swapped (a swap: the
+# excitation and force amplifiers above), the second RG ×10 (its weighted
+# gain: tests/test_parallel_inamps.py), and the two faults only a rule on a
+# value sees, which test_value_rule_fault_fails below checks without a
+# simulation of their own.)
+
+#: (id, mutation, check id, group function): faults whose simulated figures
+#: barely move, seen by a rule on the value read back. R_iso ÷ 10 (4.99 Ω)
+#: leaves α within its limits; the cable rule (R_iso ≥ 25 Ω) sees it. R_pin
+#: ÷ 10 (100 Ω) leaves the pin where the clamp holds it, 9.3 mA into it on a
+#: 40 V step, inside the 10 mA rule but not with the margin of 2 the
+#: protection keeps.
+RULE_MUTANTS = [
+    ("drive.riso-div10", _scaled("drive.riso", 0.1), "limits.drive_isolation_ohm", "limits"),
+    ("force.rpin-div10", _scaled("force.rpin", 0.1), "protection.fault_input_v", "protection"),
+]
+
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory, ngspice):
@@ -83,12 +92,41 @@ def _verify_mutant(built, tmp_path, name, mutate):
     return verify(faults.write_mutant(built, tmp_path / "mutant", name, mutate))
 
 
-def test_unchanged_folder_passes(built, tmp_path):
+@pytest.fixture(scope="module")
+def unchanged(built, tmp_path_factory):
+    """The reference read back and written again, verified: (folder, result)."""
+    folder = faults.write_mutant(built, tmp_path_factory.mktemp("unchanged") / "mutant",
+                                 "unchanged", None)
+    return folder, verify(folder)
+
+
+def test_unchanged_folder_passes(unchanged):
     """Read back and written again through the Circuit, the board is the same
     board. (A decoupling capacitor ×10, which must pass too, is
     tests/test_verify.py::test_a_harmless_substitution_passes_with_an_info_row.)"""
-    res = _verify_mutant(built, tmp_path, "unchanged", None)
+    res = unchanged[1]
     assert res.passed, [c.id for c in res.failed]
+
+
+@pytest.mark.parametrize("name,mutate,check_id,group",
+                         [pytest.param(*m, id=m[0]) for m in RULE_MUTANTS])
+def test_value_rule_fault_fails(built, unchanged, tmp_path, name, mutate, check_id, group):
+    """The group's checks on the mutant's values read back, with the
+    unchanged board's simulation (what these faults leave as it was): the
+    rule's check fails, where on the unchanged board it passes. (Each one's
+    full verify is in scripts/fault_campaign.py.)"""
+    from importlib import import_module
+    from circuitgen.readback import read_build
+    from circuitgen.sim import Results
+    from circuitgen.verify.checks import VerifyResult
+    folder, nominal = unchanged
+    checks = getattr(import_module(f"circuitgen.verify.{group}"), f"{group}_checks")
+    sim = Results.load(folder / "results.npz")
+    mutant = faults.write_mutant(built, tmp_path / "mutant", name, mutate)
+    res = VerifyResult()
+    checks(read_build(mutant), sim, res)
+    assert nominal[check_id].status == "PASS"
+    assert res[check_id].status == "FAIL", (name, res[check_id].value, res[check_id].limit)
 
 
 @pytest.mark.parametrize("name,mutate,figure",

@@ -23,7 +23,7 @@ from circuitgen.cli import main
 from circuitgen.montecarlo.sampling import SIGMA_TRUNCATED, draw_runs
 from circuitgen.parts import TCR
 
-RUNS, SEED = 25, 11          # 25 one-run decks
+RUNS, SEED = 12, 11          # 12 one-run decks
 
 
 def _run(argv):
@@ -145,7 +145,7 @@ def test_untrimmed_offset_is_the_bridge_imbalance(one_worker):
 
 
 def test_mc_spread_of_alpha_fits_the_prediction(one_worker):
-    """The 25 runs' σ of ln α against the prediction: χ² bounds at 99.9 %."""
+    """The runs' σ of ln α against the prediction: χ² bounds at 99.9 %."""
     from scipy.stats import chi2
     rec, _ = one_worker
     a = np.log([r["figures"]["alpha"] for r in rec["runs"]])

@@ -86,21 +86,6 @@ def test_circuit_noise_share_is_checked(paper_verified):
     assert 7.3 < c["value"] < 8.1
 
 
-def test_circuit_noise_share_is_info_for_another_bridge(tmp_path, ngspice):
-    """A 120 Ω bridge (its own noise √(350/120) below the paper's) was never
-    asked for issue 9's 10 %: the same two in-amps add ≈ 16 % to it, an INFO
-    row, not a FAIL; its value is still the budget's strain-path figure."""
-    cfg = tmp_path / "d.toml"
-    cfg.write_text("[strain]\ngauge_ohm = 120.0\n", encoding="utf-8")
-    out = tmp_path / "build"
-    _run(["build", "--alpha", "7700", "--fc", "10", "--config", str(cfg), "--no-report",
-          "--out", str(out)])
-    c = next(c for c in _rec(out)["checks"] if c["id"] == "noise.circuit_adds_pct")
-    budget = json.loads((out / "design.json").read_text())["noise_budget"]["at_100hz"]
-    assert c["kind"] == "info" and c["value"] > 10.0
-    assert abs(c["value"] - budget["strain_path_adds_pct"]) < 0.2, (c["value"], budget)
-
-
 def test_verify_json_has_ids_limits_and_reasons(verified):
     *_, out, alpha, fc = verified
     rec = _rec(out)
@@ -302,6 +287,13 @@ def test_design_file_stage_with_e24_spec_and_other_scale(tmp_path, ngspice):
     assert "R2 SGEXC SGP 120\n" in (out / "channel.cir").read_text()
     cl = rec["figures"]["closed_loop"]["ngspice"]
     assert abs(cl["resonance_hz"] / 3000 - 1) < 0.02       # the stage's own resonance
+    # the 120 Ω bridge (its own noise √(350/120) below the paper's) was never
+    # asked for issue 9's 10 %: the same two in-amps add ≈ 16 % to it, an INFO
+    # row, not a FAIL; its value is still the budget's strain-path figure
+    c = next(c for c in rec["checks"] if c["id"] == "noise.circuit_adds_pct")
+    budget = json.loads((out / "design.json").read_text())["noise_budget"]["at_100hz"]
+    assert c["kind"] == "info" and c["value"] > 10.0
+    assert abs(c["value"] - budget["strain_path_adds_pct"]) < 0.2, (c["value"], budget)
 
 
 def test_triangle_deviation_hand_values():

@@ -230,7 +230,8 @@ def _mode_lines(design, a, dn, vf, prefix, k_um, cm, sf):
 
 #: How the closed loop's operating point is found: by ngspice's transient
 #: operating point alone (``optran``: no Newton from zero, no gmin or source
-#: stepping), 30 ms of start-up from rest in steps of 20 µs. Newton from
+#: stepping), 30 ms of start-up from rest in steps of 50 µs (20 µs gives the
+#: same .ac to 7 digits at twice the time). Newton from
 #: all-zero node voltages saturates the integrator (the op-amp's full open-
 #: loop gain at DC) and the stepping that follows failed on every design,
 #: ending on ngspice's default 10 µs transient or, with the DRIVE clamps,
@@ -239,7 +240,7 @@ def _mode_lines(design, a, dn, vf, prefix, k_um, cm, sf):
 #: is past the loop's start-up, every amplifier linear, as the transient
 #: decks' start-ups show (``loop.op_headroom_v``); the .ac and .noise are
 #: linearized there.
-CLOSED_LOOP_OP = "optran 0 0 0 20u 30m 0"
+CLOSED_LOOP_OP = "optran 0 0 0 50u 30m 0"
 
 
 def loop_deck(name, title, folder, design, ports, analyses, *, ref="DC 0 AC 1", closed=True,
