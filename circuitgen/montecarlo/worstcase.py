@@ -1,6 +1,7 @@
 """Worst case by sensitivity analysis, beside the Monte Carlo spread.
 
-1. One at a time: each drawn part at the end of its range, value ×
+1. One at a time: each drawn part (but the capacitors across the ideal
+   supplies, :func:`varied_components`) at the end of its range, value ×
    (1 + e), e its tolerance plus its TCR bound times the temperature
    range's largest distance from 25 °C; the change of every figure from the
    nominal board is that part's sensitivity.
@@ -36,6 +37,20 @@ DIRECTION = {"bandwidth_hz": "min", "damping_db": "min", "damping_ratio": "min",
 MOVED_FRACTION = 1e-3
 
 
+#: the supply ports: the benches drive them from ideal sources
+SUPPLY_NETS = {"VCC", "VEE", "0"}
+
+
+def varied_components(circuit):
+    """The drawn parts the sensitivity analysis varies: all but the
+    capacitors across the supply ports (decoupling and bulk), which the
+    benches' ideal supplies leave without effect on any figure (their
+    sensitivity is exactly 0); the Monte Carlo runs still draw them."""
+    from .sampling import drawn_components
+    return [c for c in drawn_components(circuit)
+            if not (c.kind == "C" and set(c.nodes) <= SUPPLY_NETS)]
+
+
 def _moved(delta, largest):
     return math.isfinite(delta) and abs(delta) > MOVED_FRACTION * largest
 
@@ -48,8 +63,8 @@ def worst_case(circuit, figures, temperature_c, evaluate):
     board (its loop figures are not a working board's). ``evaluate(items)``
     returns [(index, figures)] (the same batches the Monte Carlo runs in)."""
     from .figures import OP_HEADROOM_MIN_V
-    from .sampling import drawn_components, extreme_fraction
-    comps = drawn_components(circuit)
+    from .sampling import extreme_fraction
+    comps = varied_components(circuit)
     ext = {c.ref: extreme_fraction(c, temperature_c) for c in comps}
     items = [(0, {})] + [(i + 1, {c.ref: c.value * (1 + ext[c.ref])})
                          for i, c in enumerate(comps)]

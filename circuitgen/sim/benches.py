@@ -293,4 +293,7 @@ def protection_deck(name, title, folder, design, ports, analyses, *, step_v, t_s
         lines += gauge_lines(design, "0", f"SGP{s}", f"SGN{s}", f"SGEXC{s}", tag=s)
         lines.append(instance_line(f"f{tag}", ports, suffix=s))
         saves += [f"v(fsense{s})", f"i(vif{s})"] + [f"v(xf{tag}.{n.lower()})" for n in nodes]
-    return Deck(name, title, _files(folder), lines, list(analyses), saves)
+    # the operating point with DRIVE open: the integrators at their rails
+    # (Newton, gmin and source stepping fail, as in the closed loop)
+    return Deck(name, title, _files(folder), lines, list(analyses), saves,
+                setup=[CLOSED_LOOP_OP])
