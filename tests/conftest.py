@@ -1,4 +1,5 @@
 import os
+from pathlib import Path
 
 # as circuitgen's command line does: one BLAS thread per process (two xdist
 # workers and their ngspice children share 2 cores; spinning BLAS threads
@@ -22,12 +23,23 @@ def _require_ngspice():
         pytest.skip("ngspice not installed (apt-get install ngspice libngspice0)")
 
 
+@pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(config, items):
     """A test that takes the ``ngspice`` fixture needs ngspice: mark it, so
-    that ``-m "not ngspice"`` leaves it out as it leaves out the marked ones."""
+    that ``-m "not ngspice"`` leaves it out as it leaves out the marked ones.
+
+    Each test joins an xdist group (``--dist loadgroup``, pyproject.toml):
+    its file's, so that a file runs on one worker and builds its folders
+    once, or the one its module names in ``XDIST_GROUP``, so that files
+    sharing a session fixture (an expensive verified build) run on the same
+    worker and make it once."""
     for item in items:
         if "ngspice" in getattr(item, "fixturenames", ()) and not item.get_closest_marker("ngspice"):
             item.add_marker(pytest.mark.ngspice)
+        if not item.get_closest_marker("xdist_group"):
+            module = getattr(item, "module", None)
+            group = getattr(module, "XDIST_GROUP", None) or item.nodeid.split("::")[0]
+            item.add_marker(pytest.mark.xdist_group(group))
 
 
 def pytest_runtest_setup(item):
@@ -56,6 +68,27 @@ def ref_build(tmp_path_factory, ref_design):
     out = tmp_path_factory.mktemp("ref") / "build"
     syn, files = build(ref_design, out)
     return out, syn
+
+
+#: the paper's stage with the actuator's hysteresis and creep (docs/nonlinear.md)
+NONLINEAR_STAGE = Path(__file__).with_name("data") / "nonlinear_stage.toml"
+
+
+@pytest.fixture(scope="session")
+def nonlinear_stage_build(tmp_path_factory):
+    """``circuitgen build --config tests/data/nonlinear_stage.toml`` with
+    verify and no report, once per worker: tests/test_nonlinear.py reads its
+    traces, tests/test_report.py draws its report (both in the xdist group
+    ``nonlinear_stage``). Returns the folder."""
+    import io
+    from circuitgen.cli import main
+    _require_ngspice()
+    out = tmp_path_factory.mktemp("nl") / "b"
+    stdout, stderr = io.StringIO(), io.StringIO()
+    code = main(["build", "--config", str(NONLINEAR_STAGE), "--no-report", "--out", str(out)],
+                stdout=stdout, stderr=stderr)
+    assert code == 0, stdout.getvalue()[-3000:] + stderr.getvalue()
+    return out
 
 
 def ac_plot(ngspice, deck):

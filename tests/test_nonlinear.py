@@ -12,7 +12,6 @@ the generated board, against hand computations:
 The stage's parameters are the ones fitted to the paper (docs/nonlinear.md)."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,21 +24,16 @@ CREEP = {"fraction": 0.124, "tau_min_s": 1.0, "tau_max_s": 100.0, "sections": 3}
 K = 0.72e-6 / 20          # m per actuator volt (the default DC gain, HV gain 20)
 
 
-STAGE = Path(__file__).with_name("data") / "nonlinear_stage.toml"
+
+#: with tests/test_report.py, which draws the report of the same build
+XDIST_GROUP = "nonlinear_stage"
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    """One build with verify of the stage with both tables (its report:
-    tests/test_report.py, which draws this stage)."""
-    import io
-    from circuitgen.cli import main
-    out = tmp_path_factory.mktemp("nl") / "b"
-    stdout, stderr = io.StringIO(), io.StringIO()
-    code = main(["build", "--config", str(STAGE), "--no-report", "--out", str(out)],
-                stdout=stdout, stderr=stderr)
-    assert code == 0, stdout.getvalue()[-3000:] + stderr.getvalue()
-    return out
+def built(nonlinear_stage_build):
+    """The stage with both tables, built and verified (its report:
+    tests/test_report.py)."""
+    return nonlinear_stage_build
 
 
 @pytest.fixture(scope="module")

@@ -9,13 +9,11 @@ import re
 import shutil
 import xml.etree.ElementTree as ET
 from html.parser import HTMLParser
-from pathlib import Path
 
 import pytest
 
 from circuitgen import report as rp
-from circuitgen.build import build
-from circuitgen.design import Design, load_design
+from circuitgen.design import Design
 
 
 class _Page(HTMLParser):
@@ -65,20 +63,17 @@ class _Page(HTMLParser):
 
 #: the paper's stage with the actuator's hysteresis and creep (the reference
 #: design's circuit, α = 7700, f_c = 10 Hz), so that one report shows every
-#: section, the nonlinear ones included
-STAGE = Path(__file__).with_name("data") / "nonlinear_stage.toml"
+#: section, the nonlinear ones included; the build is tests/test_nonlinear.py's
+XDIST_GROUP = "nonlinear_stage"
 
 
 @pytest.fixture(scope="module")
-def made(ngspice, tmp_path_factory):
-    """A verified build of the stage and its report, drawn with no process
-    allowed to start: the report runs no simulation (forked PNG workers are
-    not processes started by subprocess)."""
+def made(ngspice, nonlinear_stage_build):
+    """The report of the verified stage, drawn with no process allowed to
+    start: the report runs no simulation (forked PNG workers are not
+    processes started by subprocess)."""
     import subprocess
-    from circuitgen.verify import verify
-    out = tmp_path_factory.mktemp("report") / "build"
-    build(load_design(STAGE), out)
-    verify(out)
+    out = nonlinear_stage_build
     lines = []
 
     def no_process(*a, **k):
