@@ -86,7 +86,10 @@ def sheets(syn):
 
 @pytest.fixture(scope="module", params=list(VARIANTS))
 def any_sheets(request):
-    """Sheets of the reference design and of the other gain topologies."""
+    """Sheets of the reference design (the module's) and of the other gain
+    topologies."""
+    if request.param == "reference":
+        return request.getfixturevalue("syn"), request.getfixturevalue("sheets")
     s = _variant(**VARIANTS[request.param])
     return s, _sheets(s)
 

@@ -230,17 +230,17 @@ def _mode_lines(design, a, dn, vf, prefix, k_um, cm, sf):
 
 #: How the closed loop's operating point is found: by ngspice's transient
 #: operating point alone (``optran``: no Newton from zero, no gmin or source
-#: stepping), 30 ms of start-up from rest in steps of 50 µs (20 µs gives the
-#: same .ac to 7 digits at twice the time). Newton from
+#: stepping), 3 ms of start-up from rest in steps of 20 µs. Newton from
 #: all-zero node voltages saturates the integrator (the op-amp's full open-
 #: loop gain at DC) and the stepping that follows failed on every design,
 #: ending on ngspice's default 10 µs transient or, with the DRIVE clamps,
 #: on a latched point (DRIVE at its rail, 44 µm: the identified stage of
-#: tests/test_identify.py), whose .ac is not the loop's. 30 ms from rest
-#: is past the loop's start-up, every amplifier linear, as the transient
-#: decks' start-ups show (``loop.op_headroom_v``); the .ac and .noise are
-#: linearized there.
-CLOSED_LOOP_OP = "optran 0 0 0 50u 30m 0"
+#: tests/test_identify.py), whose .ac is not the loop's. 3 ms from rest is
+#: past the loop's start-up, every amplifier linear, as the transient decks'
+#: start-ups show (``loop.op_headroom_v``, 1 ms); the .ac and .noise are
+#: linearized there (the same to 3·10⁻⁷ as after 30 ms, on the reference and
+#: the identified stage). The protection step (DRIVE open) uses it too.
+CLOSED_LOOP_OP = "optran 0 0 0 20u 3m 0"
 
 
 def loop_deck(name, title, folder, design, ports, analyses, *, ref="DC 0 AC 1", closed=True,

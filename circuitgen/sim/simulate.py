@@ -225,9 +225,9 @@ def build_decks(board):
         saves=[f"v(pos_{k}{p})" for k, *_ in variants for p in "sf"]
         + [f"v(fsense_{k}f)" for k, *_ in variants]))
     decks.append(loop_deck(
-        "loop_closed", "closed loop through the plant: operating point, REF to d, noise",
+        "loop_closed", "closed loop through the plant: REF to d, noise",
         folder, d, ports,
-        [".op", ac_loop, f".noise v(PD) VREF {nz}"]))
+        [ac_loop, f".noise v(PD) VREF {nz}"]))
     # one .noise per deck: ngspice 39 runs two .noise cards of a deck last first
     decks.append(loop_deck(
         "loop_noise_pos", "closed loop: noise at POS", folder, d, ports,
@@ -509,7 +509,6 @@ def _extract(name, p, res, board, info, pscale):
             res.add_response(f"corner_{key}_force", f, v[f"pos_{key}f"] / v[f"fsense_{key}f"],
                              "V/V")
     elif name == "loop_closed":
-        res.op.update({f"loop.{k}": float(np.real(x[0])) for k, x in p["op"][0].items()})
         v = p["ac"][0]
         f = np.real(v["frequency"])
         res.add_response("loop_closed", f, v["pd"] * UM / v["ref"], "m/V")

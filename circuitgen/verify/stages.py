@@ -98,7 +98,9 @@ def stage_checks(board, sim, res):
     # excitation and bridge
     ports = ckt.ports
     exc_node = vector_name("SGEXC", ports)
-    v_exc = sim.op.get(f"loop.{exc_node}", float("nan"))
+    # the board's own excitation (REF5050 and its buffer) into the bench's
+    # gauges, at the board-alone operating point (channel_ref)
+    v_exc = sim.op.get(f"channel.{exc_node}", float("nan"))
     add("stages.excitation_error_pct", "AC stages", "bridge excitation V(SGEXC) at the operating point",
         abs(v_exc / d.strain.excitation_v - 1) * 100, 0.1, "%", reference=d.strain.excitation_v,
         why=f"{v_exc:.5g} V for {d.strain.excitation_v:g} V: the reference and its buffer")
