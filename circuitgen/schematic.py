@@ -235,6 +235,22 @@ class _Drawer:
         self.offboard_items = []  # points of off-board geometry (for the box)
         self.full = True          # False: a one-stage sheet (no stage titles)
         self.outlines = []        # decoration lines (the off-board box)
+        self._bbox = (0, None)    # (elements counted, their bounding box)
+
+    def bbox(self):
+        """The drawing's bounding box, as ``Drawing.get_bbox`` gives it (the
+        union of every element's), extended by the elements added since the
+        last call instead of recomputed over all of them (placed elements
+        do not move)."""
+        from schemdraw.types import BBox
+        n, bb = self._bbox
+        els = self.d.elements
+        for e in els[n:]:
+            b = e.get_bbox(transform=True)
+            bb = b if bb is None else BBox(min(bb.xmin, b.xmin), min(bb.ymin, b.ymin),
+                                           max(bb.xmax, b.xmax), max(bb.ymax, b.ymax))
+        self._bbox = (len(els), bb)
+        return bb
 
     # -- primitives ------------------------------------------------------
     def _shape(self, *segments, zorder=None):
@@ -1118,7 +1134,7 @@ def _verify(dr, cl, sheet_name, external):
 def _background(dr):
     """A white sheet under everything, wide enough for the texts as a
     browser's sans-serif font sets them (wider than schemdraw estimates)."""
-    bb = dr.d.get_bbox()
+    bb = dr.bbox()
     x0, y0, x1, y1 = bb.xmin, bb.ymin, bb.xmax, bb.ymax
     for t in dr.texts:
         b = text_box(t.xy, t.text, t.fontsize * 1.2, t.halign, t.valign)
@@ -1188,7 +1204,7 @@ def draw(circuit, stage=None, design=None, title=None):
         dots = _dots(dr)
         head = title or ("circuitgen_channel: one channel, every stage" if stage is None
                          else f"circuitgen_channel: {_TITLES[stage]}")
-        bb = dr.d.get_bbox()
+        bb = dr.bbox()
         dr.text(head, (bb.xmin, bb.ymax + 0.6), "left", "bottom", _FS_TITLE + 2, "note", _BLACK)
         if stage is None:
             _legend(dr)
@@ -1206,7 +1222,7 @@ def draw(circuit, stage=None, design=None, title=None):
 
 
 def _legend(dr):
-    bb = dr.d.get_bbox()
+    bb = dr.bbox()
     x, y = bb.xmax - 17.0, bb.ymax + 2.4          # above the drawing, clear of it
     dr.text("Legend", (x, y + 0.6), "left", "bottom", _FS_NOTE + 1, "note", _TITLE)
     dr.d.add(elm.Dot(open=True, radius=0.12).at(_pt(x + 0.2, y)))
