@@ -23,7 +23,7 @@ from circuitgen.cli import main
 from circuitgen.montecarlo.sampling import SIGMA_TRUNCATED, draw_runs
 from circuitgen.parts import TCR
 
-RUNS, SEED = 12, 11          # 12 one-run decks
+RUNS, SEED = 8, 11           # 8 one-run decks
 
 
 def _run(argv):

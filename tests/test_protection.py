@@ -156,8 +156,19 @@ def _without_protection(ckt):
 def test_mutants_fail_the_protection_checks(ref_build, tmp_path):
     """R_limit shorted: the fault current is far over 10 mA; the clamp
     removed (its role is no key role, the board reads back): the +IN goes
-    far beyond the rails; both fail in verify, by id."""
-    from circuitgen.verify import verify
+    far beyond the rails; both fail the protection checks on their own
+    protection-step deck, by id (their full verify: scripts/fault_campaign.py)."""
+    from circuitgen.readback import read_build
+    from circuitgen.sim.simulate import simulate
+    from circuitgen.verify.checks import VerifyResult
+    from circuitgen.verify.protection import protection_checks
+
+    def verify(folder):
+        board = read_build(folder)
+        res = VerifyResult()
+        protection_checks(board, simulate(board, only={"protection_step"}), res)
+        return res
+
     out, syn = ref_build
     rl = syn.circuit.by_role("force.rlimit").ref
     cl = syn.circuit.by_role("force.clamp").ref

@@ -422,10 +422,12 @@ class Pending:
     """Decks running in the background (:func:`start`); ``result()`` waits
     for them and returns the Results."""
 
-    def __init__(self, board, decks_dir, progress, jobs, start_jobs=None):
+    def __init__(self, board, decks_dir, progress, jobs, start_jobs=None, only=None):
         self.board = board
         self.t0 = time.perf_counter()
         self.decks, self.info = build_decks(board)
+        if only is not None:
+            self.decks = [dk for dk in self.decks if dk.name in only]
         (progress or (lambda msg: None))(
             f"simulate: {len(self.decks)} ngspice decks "
             f"({', '.join(dk.name for dk in self.decks)})")
@@ -457,18 +459,19 @@ class Pending:
         return res
 
 
-def start(board, decks_dir=None, progress=None, jobs=None, start_jobs=None):
-    """Start every deck of ``board`` in the background, ``start_jobs`` at a
-    time until ``Pending.widen()`` (default: ``jobs`` from the start);
-    returns a Pending."""
-    return Pending(board, decks_dir, progress, jobs, start_jobs)
+def start(board, decks_dir=None, progress=None, jobs=None, start_jobs=None, only=None):
+    """Start every deck of ``board`` (or those named in ``only``) in the
+    background, ``start_jobs`` at a time until ``Pending.widen()`` (default:
+    ``jobs`` from the start); returns a Pending."""
+    return Pending(board, decks_dir, progress, jobs, start_jobs, only)
 
 
-def simulate(board, decks_dir=None, progress=None, jobs=None):
+def simulate(board, decks_dir=None, progress=None, jobs=None, only=None):
     """Run every deck of ``board`` (a :class:`~circuitgen.readback.Board`)
-    once; return the Results. ``decks_dir``: keep the decks (and the raw
-    files they write) there; otherwise they run in a temporary folder."""
-    return start(board, decks_dir, progress, jobs).result()
+    once, or only the decks named in ``only`` (a group's own bench); return
+    the Results. ``decks_dir``: keep the decks (and the raw files they
+    write) there; otherwise they run in a temporary folder."""
+    return start(board, decks_dir, progress, jobs, only=only).result()
 
 
 def _extract(name, p, res, board, info, pscale):
