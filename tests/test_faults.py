@@ -139,3 +139,25 @@ def test_signal_path_fault_fails(built, tmp_path, name, mutate, figure):
     if figure is not None:
         ids = [c.id for c in fails]
         assert any(figure in i for i in ids), f"{name}: no FAIL check on {figure}: {ids}"
+
+
+def test_noise_substitution_is_held_to_the_design(built, unchanged, tmp_path):
+    """R_pin ×10 (10 kΩ, its √(4kT·R) 2.5× the buffer's e_n): no gain, corner
+    or protection figure moves, only the noise the force path brings to
+    POS, which noise.pos_sigma_vs_design_pct compares with the design's own
+    in ngspice. The designed reference of the unchanged board is its own
+    σ (the same circuit from design.json's records); the mutant's is more
+    than 5 % above it. (Its full verify: scripts/fault_campaign.py.)"""
+    from circuitgen.readback import read_build
+    from circuitgen.sim.simulate import simulate
+    from circuitgen.verify.noise import design_pos_sigma
+    folder, nominal = unchanged
+    base = read_build(folder)
+    assert nominal["noise.pos_sigma_vs_design_pct"].status == "PASS"
+    own = nominal.figures["closed_loop_noise"]["pos_sigma_m"]
+    assert design_pos_sigma(base) == pytest.approx(own, rel=1e-9)
+    m = read_build(faults.write_mutant(built, tmp_path / "mutant", "rpin-x10",
+                                       _scaled("force.rpin", 10)))
+    found = simulate(m, only={"loop_noise_pos"}).spectra["pos"].total
+    assert found / design_pos_sigma(m) - 1 > 0.05
+    assert design_pos_sigma(m) == pytest.approx(own, rel=1e-9)

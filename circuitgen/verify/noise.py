@@ -155,6 +155,22 @@ def noise_checks(board, sim, res):
         why="above 1: the 1/f noise of the strain path and the force path's share")
     sigma_pos = sim.spectra["pos"].total
     res.figures["closed_loop_noise"]["pos_sigma_m"] = sigma_pos
+    # a netlist that differs from the design: its closed-loop noise at POS
+    # against the design's, both in ngspice (python-control's budget misses
+    # POS by up to 15 %: it leaves out the summing stage and integrator)
+    if board.differences:
+        designed = design_pos_sigma(board)
+        change = abs(sigma_pos / designed - 1) * 100
+        why = (f"{sigma_pos * 1e12:.4g} pm as found, {designed * 1e12:.4g} pm as designed "
+               "(design.json's components, generated models, the same loop_noise_pos deck)")
+    else:
+        designed, change = sigma_pos, 0.0
+        why = "the netlist is the design's: nothing to compare"
+    res.figures["closed_loop_noise"]["pos_sigma_designed_m"] = designed
+    add("noise.pos_sigma_vs_design_pct", "noise",
+        "closed-loop σ at POS over the noise band: as found vs as designed (ngspice)",
+        change, 5.0, "%", why=why + "; a substitution that changes the board's output "
+                                  "noise by more than 5 % is a different board")
     add("noise.pos_over_d", "noise", "closed-loop σ at POS / σ at the displacement",
         sigma_pos / sigma, 1.0, "×", "info",
         why="the loop holds the estimate POS at REF, so within its bandwidth the sensor noise "
@@ -180,3 +196,23 @@ def noise_checks(board, sim, res):
         why="python-control with the values read back; the op-amps' finite gain and "
             "bandwidth remain")
     return white, sigma
+
+
+def design_pos_sigma(board):
+    """The closed-loop σ at POS (m, over the noise band) of the board as
+    designed: design.json's components in a channel.cir of their own, the
+    generated models, ngspice's loop_noise_pos deck alone."""
+    import tempfile
+    from dataclasses import replace
+    from pathlib import Path
+    from ..netlist import CHANNEL_FILE, MODELS_FILE, models_text, subckt_text
+    from ..readback import design_circuit
+    from ..sim.simulate import simulate
+    from ..synth import realized_figures
+    ckt = design_circuit(board.record["components"])
+    with tempfile.TemporaryDirectory(prefix="circuitgen-designed-") as tmp:
+        (Path(tmp) / CHANNEL_FILE).write_text(subckt_text(ckt), encoding="utf-8")
+        (Path(tmp) / MODELS_FILE).write_text(models_text(board.design), encoding="utf-8")
+        ref = replace(board, folder=Path(tmp), circuit=ckt, differences=[],
+                      realized=realized_figures(board.design, ckt, board.alpha_requested))
+        return simulate(ref, only={"loop_noise_pos"}).spectra["pos"].total
