@@ -53,7 +53,12 @@ FULL_PP_M = 10e-6                       # §2: the 10 µm range
 STEP_M = 100e-9                         # small-signal step
 STEP_T0, STEP_RUN = 1e-3, 19e-3         # step at 1 ms, then at least 19 ms
 STEP_RUN_MAX = 0.5                      # and at most 0.5 s (α ≥ 16 1/s settles in it)
-DECK_TIMEOUT_S = 120.0                  # a deck of a sane board runs in seconds
+#: a deck of a sane board runs in well under a second; a board that
+#: oscillates makes ngspice resolve the oscillation (the integrator's C
+#: open: 120 000 time points at down to 2 ns in the step deck, 37-65 s a
+#: transient deck on a loaded 2-core machine), and verify must still reach
+#: its checks and fail it by name, so the bound is generous
+DECK_TIMEOUT_S = 300.0
 #: the input-protection fault: the sensor's source steps at 0.1 ms, then
 #: 2 ms (≈ 13 R_limit·C_s) are watched
 PROTECTION_T0, PROTECTION_RUN = 1e-4, 2e-3
