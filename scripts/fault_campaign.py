@@ -125,7 +125,7 @@ def moved(row, base, n=3):
         b = base.get(k)
         if b is None or not all(isinstance(x, (int, float)) for x in (v, b)):
             continue
-        if b != b or v != v:              # NaN
+        if b != b or v != v or b == 0:    # NaN, or no relative change from 0
             continue
         rel = abs(v - b) / max(abs(b), 1e-30) if v != b else 0.0
         out.append((rel, k))
