@@ -17,14 +17,19 @@ from .errors import (BuildFolderError, CircuitgenError, DesignFileError, Paramet
                      SimulatorMissing)
 from .series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series
 
-__all__ = ["main", "ExitStatus", "parser"]
+__all__ = ["main", "ExitStatus", "parser", "one_blas_thread"]
 
-# One BLAS thread (unless the user's environment says otherwise), set before
-# NumPy is first imported: circuitgen's arrays are small, the parallel work is
-# the ngspice processes, and idle OpenBLAS threads spin on the same cores
-# (0.3 s of CPU per verify on a 2-core machine).
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+
+def one_blas_thread():
+    """One BLAS thread (unless the user's environment says otherwise), to be
+    set before NumPy is first imported: circuitgen's arrays are small, the
+    parallel work is the ngspice processes, and idle OpenBLAS threads spin
+    on the same cores (0.3 s of CPU per verify on a 2-core machine)."""
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+
+
+one_blas_thread()            # this module imports no NumPy
 
 
 class ExitStatus(IntEnum):

@@ -1,11 +1,12 @@
 import os
 from pathlib import Path
 
-# as circuitgen's command line does: one BLAS thread per process (two xdist
-# workers and their ngspice children share 2 cores; spinning BLAS threads
-# only take CPU from them). Before NumPy is imported.
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+# one BLAS thread per process, as circuitgen's command line sets it (two
+# xdist workers and their ngspice children share 2 cores; spinning BLAS
+# threads only take CPU from them): before NumPy is imported
+from circuitgen.cli import one_blas_thread  # noqa: E402
+
+one_blas_thread()
 
 import numpy as np  # noqa: E402
 import pytest

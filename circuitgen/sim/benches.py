@@ -228,7 +228,7 @@ def _mode_lines(design, a, dn, vf, prefix, k_um, cm, sf):
     return lines
 
 
-#: How the closed loop's operating point is found: by ngspice's transient
+#: How a deck with an integrator in it finds its operating point: by ngspice's transient
 #: operating point alone (``optran``: no Newton from zero, no gmin or source
 #: stepping), 3 ms of start-up from rest in steps of 20 µs. Newton from
 #: all-zero node voltages saturates the integrator (the op-amp's full open-
@@ -240,7 +240,7 @@ def _mode_lines(design, a, dn, vf, prefix, k_um, cm, sf):
 #: start-ups show (``loop.op_headroom_v``, 1 ms); the .ac and .noise are
 #: linearized there (the same to 3·10⁻⁷ as after 30 ms, on the reference and
 #: the identified stage). The protection step (DRIVE open) uses it too.
-CLOSED_LOOP_OP = "optran 0 0 0 20u 3m 0"
+TRANSIENT_OP = "optran 0 0 0 20u 3m 0"
 
 
 def loop_deck(name, title, folder, design, ports, analyses, *, ref="DC 0 AC 1", closed=True,
@@ -267,10 +267,9 @@ def loop_deck(name, title, folder, design, ports, analyses, *, ref="DC 0 AC 1", 
         g[1] = g[1].replace("RGAUGE1 SGP g1", "RGAUGE1 SGP g1x")
         g.insert(2, "VXG1 g1x g1 DC 0 AC 1")
     lines += g
-    deck = Deck(name, title, _files(folder), lines, list(analyses), list(saves))
-    if closed and any(not a.lower().startswith(".tran") for a in analyses):
-        deck.setup = [CLOSED_LOOP_OP]
-    return deck
+    needs_op = closed and any(not a.lower().startswith(".tran") for a in analyses)
+    return Deck(name, title, _files(folder), lines, list(analyses), list(saves),
+                setup=[TRANSIENT_OP] if needs_op else [])
 
 
 def protection_deck(name, title, folder, design, ports, analyses, *, step_v, t_step,
@@ -296,4 +295,4 @@ def protection_deck(name, title, folder, design, ports, analyses, *, step_v, t_s
     # the operating point with DRIVE open: the integrators at their rails
     # (Newton, gmin and source stepping fail, as in the closed loop)
     return Deck(name, title, _files(folder), lines, list(analyses), saves,
-                setup=[CLOSED_LOOP_OP])
+                setup=[TRANSIENT_OP])

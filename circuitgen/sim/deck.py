@@ -1,8 +1,8 @@
 """A testbench deck: the circuit lines, the analyses, the vectors it keeps.
 
 A deck is plain ngspice: ``ngspice -b NAME.cir`` in its folder runs its
-analyses (commands of its ``.control`` block) and writes each plot as a raw file ``NAME.<plot>.raw`` (binary,
-every saved vector; ``.noise`` gives two plots, the spectrum and the
+analyses (commands of its ``.control`` block) and writes each plot as a raw
+file ``NAME.<plot>.raw`` (binary, every saved vector; ``.noise`` gives two plots, the spectrum and the
 integrated totals). Files are included by a path relative to the deck's
 folder. ``text()`` without a folder gives the circuit and its analyses
 alone, with absolute includes, for the shared ngspice.
@@ -53,31 +53,34 @@ class Deck:
         out += [".end", ""]
         return "\n".join(out)
 
-    def plots(self):
-        """ngspice's names of the plots the analyses make, in order."""
+    def _analysis_plots(self):
+        """[(analysis, [ngspice's names of the plots it makes])], in order
+        (``.noise`` makes two: the spectrum, then the totals)."""
         out, count = [], {}
         for an in self.analyses:
-            kind = _plot_kind(an)
+            kind, names = _plot_kind(an), []
             for _ in range(2 if kind == "noise" else 1):
                 count[kind] = count.get(kind, 0) + 1
-                out.append(f"{kind}{count[kind]}")
+                names.append(f"{kind}{count[kind]}")
+            out.append((an, names))
         return out
+
+    def plots(self):
+        """ngspice's names of the plots the analyses make, in order."""
+        return [p for _, names in self._analysis_plots() for p in names]
 
     def raw_files(self):
         return [f"{self.name}.{p}.raw" for p in self.plots()]
 
     def _control(self):
-        """Each analysis as a command, its plots written after it. (Run by
-        ``run`` from the dot lines instead, the same circuits needed gmin
-        and source stepping for their operating points in ngspice 39, and a
-        closed loop with one averaging resistor ×10 took 57 s of them; as
-        commands each operating point converges directly.)"""
+        """``setup``, then each analysis as a command with its plots written
+        after it. (Run by ``run`` from dot lines instead, each analysis
+        repeated its own operating-point search; a closed loop with one
+        averaging resistor ×10 took 57 s of them.)"""
         out = [".control", "set filetype=binary", *self.setup]
-        plots = iter(zip(self.plots(), self.raw_files()))
-        for an in self.analyses:
+        for an, names in self._analysis_plots():
             out.append(an.lstrip("."))
-            for _ in range(2 if _plot_kind(an) == "noise" else 1):
-                plot, raw = next(plots)
-                out += [f"setplot {plot}", f"write {raw}"]
+            for plot in names:
+                out += [f"setplot {plot}", f"write {self.name}.{plot}.raw"]
         out += ["quit", ".endc"]
         return out

@@ -60,10 +60,10 @@ STEP_RUN_MAX = 0.5                      # and at most 0.5 s (α ≥ 16 1/s settl
 #: its checks and fail it by name, so the bound is generous
 DECK_TIMEOUT_S = 300.0
 #: the input-protection fault: the sensor's source steps at 0.1 ms, then
-#: 2 ms (≈ 13 R_limit·C_s) are watched
+#: 2 ms (≈ 13 R_limit·C_s) are watched, in steps of at most 5 µs (ngspice
+#: refines at the 1 µs edge itself; against 2 µs no protection figure moves
+#: by 0.2 %)
 PROTECTION_T0, PROTECTION_RUN = 1e-4, 2e-3
-#: (its largest time step is 5 µs: ngspice refines at the 1 µs edge itself;
-#: against 2 µs no protection figure moves by 0.2 %)
 
 
 def step_end_s(alpha):
