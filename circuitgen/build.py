@@ -3,16 +3,15 @@
 import dataclasses
 import json
 
-from . import __version__
-from .bom import bom_csv, component_records
-from .budget import _round, budget
-from .dcbudget import dc_budget
-from .design import SOURCES, validate
-from .netlist import (BENCH_FILE, BOARD_FILE, CHANNEL_FILE, DESIGN_FILE, MODELS_FILE,
-                      bench_text, board_text, channel_text, models_text, part_objects)
-from .output import write_atomic
-from .schematic import render_svgs
-from .synth import synthesize
+from circuitgen import __version__
+from circuitgen.io.bom import bom_csv, component_records
+from circuitgen.analysis.noise_budget import _round, budget
+from circuitgen.analysis.dc_budget import dc_budget
+from circuitgen.model.design import SOURCES, validate
+from circuitgen.io.spice import BENCH_FILE, BOARD_FILE, CHANNEL_FILE, DESIGN_FILE, MODELS_FILE, bench_text, board_text, channel_text, models_text, part_objects
+from circuitgen.core.atomic import write_atomic
+from circuitgen.emit.schematic.sheet import render_svgs
+from circuitgen.synth.channel import synthesize
 
 __all__ = ["DESIGN_FILE", "BOM_FILE", "DERIVED", "render", "build"]
 

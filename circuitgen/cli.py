@@ -12,10 +12,9 @@ import sys
 from dataclasses import replace
 from enum import IntEnum
 
-from . import __version__
-from .errors import (BuildFolderError, CircuitgenError, DesignFileError, ParameterError,
-                     SimulatorMissing)
-from .series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series
+from circuitgen import __version__
+from circuitgen.core.errors import BuildFolderError, CircuitgenError, DesignFileError, ParameterError, SimulatorMissing
+from circuitgen.core.series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series
 
 __all__ = ["main", "ExitStatus", "parser", "one_blas_thread"]
 
@@ -208,9 +207,9 @@ def _montecarlo_args(args):
 
 
 def _montecarlo(args, stdout, stderr):
-    from .montecarlo import MONTECARLO_CSV, MONTECARLO_FILE, montecarlo, summary_text, write
-    from .readback import read_build
-    from .sim.ngspice import find_executable
+    from circuitgen.montecarlo import MONTECARLO_CSV, MONTECARLO_FILE, montecarlo, summary_text, write
+    from circuitgen.io.readback import read_build
+    from circuitgen.sim.ngspice import find_executable
     runs, seed, workers, sched, temps, min_yield = _montecarlo_args(args)
     folder = args.dir.rstrip("/")
     read_build(folder)                      # a bad folder: exit 2 before anything runs
@@ -248,8 +247,8 @@ def _montecarlo(args, stdout, stderr):
 
 
 def _report(out, stdout, stderr):
-    from .errors import ReportIncomplete
-    from .report import report
+    from circuitgen.core.errors import ReportIncomplete
+    from circuitgen.report.page import report
     try:
         path = report(out, progress=lambda m: print(m, file=stderr, flush=True))
     except ReportIncomplete as exc:
@@ -261,7 +260,7 @@ def _report(out, stdout, stderr):
 
 
 def _verify(out, stdout, stderr, decks=None):
-    from .verify import table, verify
+    from circuitgen.verify import table, verify
     res = verify(out, progress=lambda m: print(m, file=stderr, flush=True), decks=decks)
     print(table(res), file=stdout)
     noise = res.figures.get("closed_loop_noise", {})
@@ -286,7 +285,7 @@ def _verify(out, stdout, stderr, decks=None):
 
 
 def _design(args):
-    from .design import Design, load_design
+    from circuitgen.model.design import Design, load_design
     d = load_design(args.config) if args.config else Design()
     if args.alpha is not None:
         d = replace(d, alpha=args.alpha)
@@ -320,8 +319,8 @@ def _report_build(syn, files, out, stream):
         print(f"  {label:<12} {v['requested']:>10.5g} {v['unit']:<3} "
               f"{v['realized']:>10.5g} {v['unit']:<3} {v['error_pct']:>+8.3f}%", file=stream)
     import json
-    from .budget import GROUP_OF
-    from .build import DESIGN_FILE
+    from circuitgen.analysis.noise_budget import GROUP_OF
+    from circuitgen.build import DESIGN_FILE
     b = json.loads(files[DESIGN_FILE])["noise_budget"]      # as written, not recomputed
     pm = 1e12 * syn.design.plant.dc_gain_m_per_v
     w = b["at_100hz"]
@@ -350,10 +349,10 @@ def main(argv=None, stdout=None, stderr=None):
         return ExitStatus.BAD_INPUT
     try:
         if args.command == "build":
-            from .build import build
+            from circuitgen.build import build
             design = _design(args)
             if not args.no_verify:            # say so before anything is written
-                from .sim.ngspice import find_executable
+                from circuitgen.sim.ngspice import find_executable
                 find_executable()
             syn, files = build(design, args.out)
             _report_build(syn, files, args.out.rstrip("/"), stdout)
@@ -368,7 +367,7 @@ def main(argv=None, stdout=None, stderr=None):
         elif args.command == "report":
             return _report(args.dir.rstrip("/"), stdout, stderr)
         elif args.command == "identify":
-            from .identify import run_cli
+            from circuitgen.identify.fit import run_cli
             return run_cli(args.frf, args.out, stdout, stderr)
         elif args.command == "montecarlo":
             return _montecarlo(args, stdout, stderr)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from circuitgen.design import SOURCES, Design  # noqa: E402
+from circuitgen.model.design import SOURCES, Design  # noqa: E402
 
 SECTIONS = ("plant", "force", "strain", "board", "tolerances", "limits", "parts", "spec")
 EXTRA = {

@@ -41,9 +41,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from circuitgen.build import build                     # noqa: E402
-from circuitgen.design import Design                    # noqa: E402
-from circuitgen.faults import KINDS, faults as signal_faults, write_mutant  # noqa: E402
-from circuitgen.readback import ReadbackError, read_build  # noqa: E402
+from circuitgen.model.design import Design                    # noqa: E402
+from circuitgen.verify.faults import KINDS, faults as signal_faults, write_mutant  # noqa: E402
+from circuitgen.io.readback import ReadbackError, read_build  # noqa: E402
 from circuitgen.verify import verify                    # noqa: E402
 
 #: Parts in the signal stages that are decoupling-like (reported apart).

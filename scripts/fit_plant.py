@@ -45,8 +45,9 @@ from scipy.optimize import least_squares
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from circuitgen import ideal, metrics  # noqa: E402
-from circuitgen.design import Design  # noqa: E402
+from circuitgen.model import ideal
+from circuitgen.analysis import response as metrics  # noqa: E402
+from circuitgen.model.design import Design  # noqa: E402
 from circuitgen.verify.loop import deviation, tri_wave  # noqa: E402
 
 ALPHA = 7700.0          # 1/s, Fig. 13

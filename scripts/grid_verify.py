@@ -27,8 +27,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from circuitgen.build import build                     # noqa: E402
-from circuitgen.design import Design                    # noqa: E402
-from circuitgen.errors import CircuitgenError           # noqa: E402
+from circuitgen.model.design import Design                    # noqa: E402
+from circuitgen.core.errors import CircuitgenError           # noqa: E402
 from circuitgen.verify import verify                    # noqa: E402
 
 C_MAX_F = 1e-6

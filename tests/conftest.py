@@ -59,7 +59,7 @@ def ngspice():
 
 @pytest.fixture(scope="session")
 def ref_design():
-    from circuitgen.design import Design
+    from circuitgen.model.design import Design
     return Design(alpha=7700.0, fc_hz=10.0)
 
 

@@ -17,8 +17,8 @@ written. The sensors are modelled as the paper describes them:
 
 from pathlib import Path
 
-from circuitgen.netlist import CHANNEL, CHANNEL_FILE, MODELS_FILE
-from circuitgen.units import spice_value as sv
+from circuitgen.io.spice import CHANNEL, CHANNEL_FILE, MODELS_FILE
+from circuitgen.core.units import spice_value as sv
 
 __all__ = ["channel_bench"]
 

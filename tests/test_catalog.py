@@ -13,11 +13,10 @@ import re
 import numpy as np
 import pytest
 
-from circuitgen.bom import ORDER_COLUMNS
-from circuitgen.catalog import (ACTIVE, C0G_MAX_F, FAMILIES, NA, value_code_c, value_code_r,
-                                resistor_dissipation_w)
-from circuitgen.models import library
-from circuitgen.parts import PARTS
+from circuitgen.io.bom import ORDER_COLUMNS
+from circuitgen.model.catalog import ACTIVE, C0G_MAX_F, FAMILIES, NA, value_code_c, value_code_r, resistor_dissipation_w
+from circuitgen.emit.models import library
+from circuitgen.model.parts import PARTS
 
 GRID = [(a, fc) for a in (50.0, 1000.0, 7700.0, 30000.0) for fc in (0.6, 1.0, 3.0, 10.0, 100.0)]
 #: the largest |error| of α and f_c over the grid before issue 9 (α at 30000:
@@ -53,9 +52,9 @@ def _value(text):
 def built():
     """The grid's syntheses and BOMs (bom.csv is bom_csv of the circuit: the
     schematic and the other files of a build are not needed here)."""
-    from circuitgen.bom import bom_csv
-    from circuitgen.design import Design, validate
-    from circuitgen.synth import synthesize
+    from circuitgen.io.bom import bom_csv
+    from circuitgen.model.design import Design, validate
+    from circuitgen.synth.channel import synthesize
     out = {}
     for a, fc in GRID:
         syn = synthesize(validate(Design(alpha=a, fc_hz=fc)))
@@ -179,8 +178,8 @@ def test_a_role_without_a_catalog_entry_is_loud(ref_build):
     """A component a later change adds with a role catalog.ROLE_FAMILIES does
     not know: its BOM line says MISSING (and names the table), the others
     stay orderable."""
-    from circuitgen.bom import bom_csv
-    from circuitgen.circuit import Component
+    from circuitgen.io.bom import bom_csv
+    from circuitgen.model.circuit import Component
     _, syn = ref_build
     extra = Component(ref="R99", kind="R", nodes=("DRIVE", "0"), stage="integrator",
                       role="drive.unknown", value=49.9, series="E96", tolerance=0.01)

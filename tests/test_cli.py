@@ -8,7 +8,7 @@ import math
 import pytest
 
 from circuitgen.cli import main
-from circuitgen.series import SERIES
+from circuitgen.core.series import SERIES
 
 
 def run(argv):
@@ -119,8 +119,8 @@ def test_alpha_omitted_uses_root_locus_optimum(tmp_path):
     assert code == 0
     assert "optimal" in stdout
     rec = json.loads((out / "design.json").read_text())
-    from circuitgen import ideal
-    from circuitgen.design import Design
+    from circuitgen.model import ideal
+    from circuitgen.model.design import Design
     a = rec["realized"]["alpha"]["requested"]
     d = Design(fc_hz=10.0)
     # the chosen α damps at least as well as its neighbours ±10 %
@@ -210,7 +210,7 @@ def test_design_file_overrides(tmp_path):
 
 def test_missing_simulator_message(monkeypatch):
     from circuitgen.sim import ngspice as spice
-    from circuitgen.errors import SimulatorMissing
+    from circuitgen.core.errors import SimulatorMissing
     monkeypatch.setenv("NGSPICE_LIBRARY_PATH", "/nonexistent/libngspice.so")
     monkeypatch.setattr(spice, "_CANDIDATES", ())
     monkeypatch.setattr(spice.ctypes.util, "find_library", lambda name: None)
@@ -416,7 +416,7 @@ def test_series_names_in_the_design_file_are_case_insensitive(tmp_path):
 
 @pytest.mark.parametrize("before", [True, False])
 def test_traceback_before_or_after_the_subcommand(tmp_path, before):
-    from circuitgen.errors import BuildFolderError, ParameterError
+    from circuitgen.core.errors import BuildFolderError, ParameterError
     out = tmp_path / "b"
     build = ["build", "--alpha", "7700", "--fc", "0", "--out", str(out), "--no-verify"]
     verify = ["verify", str(tmp_path)]

@@ -13,12 +13,12 @@ V(SGP) by (x·V_b − V_SGP,open)·R_s/(R_s + R_bal + x(1−x)R_p).
 
 import pytest
 
-from circuitgen import dcbudget
-from circuitgen.circuit import Circuit
-from circuitgen.design import Design, StrainBridge, validate
-from circuitgen.errors import ParameterError
-from circuitgen.netlist import CHANNEL, subckt_text
-from circuitgen.synth import synthesize
+from circuitgen.analysis import dc_budget as dcbudget
+from circuitgen.model.circuit import Circuit
+from circuitgen.model.design import Design, StrainBridge, validate
+from circuitgen.core.errors import ParameterError
+from circuitgen.io.spice import CHANNEL, subckt_text
+from circuitgen.synth.channel import synthesize
 
 VB = 5.0
 RG_OHM = 350.0
@@ -40,8 +40,8 @@ def _front_end(ckt):
 def _op(ngspice, tmp_path, ckt, g1_gauge=RG_OHM, g2_gauge=RG_OHM):
     """.op of the front end with gauges g1 (SGP–0) and g2 (SGEXC–SGN):
     (V(SGP) − V(SGN), V(SG))."""
-    from circuitgen.netlist import MODELS_FILE, models_text
-    from circuitgen.design import default_design
+    from circuitgen.io.spice import MODELS_FILE, models_text
+    from circuitgen.model.design import default_design
     lib = tmp_path / MODELS_FILE
     if not lib.exists():
         lib.write_text(models_text(default_design()))

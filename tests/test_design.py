@@ -7,9 +7,8 @@ from dataclasses import asdict, fields, replace
 import pytest
 
 from circuitgen.cli import main
-from circuitgen.design import (SOURCES, SPEC_SETTINGS, Design, Spec, design_from_dict,
-                               load_design, validate)
-from circuitgen.errors import DesignFileError, ParameterError
+from circuitgen.model.design import SOURCES, SPEC_SETTINGS, Design, Spec, design_from_dict, load_design, validate
+from circuitgen.core.errors import DesignFileError, ParameterError
 
 PAPER = {"noise_band_min_hz": 0.1, "noise_band_max_hz": 100e3,
          "strain_noise_m_per_rthz": 20e-12, "noise_6sigma_m": 0.67e-9,

@@ -15,11 +15,11 @@ import math
 import numpy as np
 import pytest
 
-from circuitgen.circuit import Circuit
-from circuitgen.faults import write_mutant
-from circuitgen.netlist import CHANNEL
-from circuitgen.parts import PARTS
-from circuitgen.readback import read_build
+from circuitgen.model.circuit import Circuit
+from circuitgen.verify.faults import write_mutant
+from circuitgen.io.spice import CHANNEL
+from circuitgen.model.parts import PARTS
+from circuitgen.io.readback import read_build
 
 VT = 1.380649e-23 * 300.15 / 1.602176634e-19
 T1, T2, T_END = 3e-3, 6e-3, 7e-3        # REF +1 V, then −1 V from T1, +1 V from T2

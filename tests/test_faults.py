@@ -14,9 +14,9 @@ again with subckt_text.
 
 import pytest
 
-from circuitgen import faults
+from circuitgen.verify import faults
 from circuitgen.build import build
-from circuitgen.design import Design
+from circuitgen.model.design import Design
 from circuitgen.verify import verify
 
 pytestmark = pytest.mark.ngspice
@@ -116,7 +116,7 @@ def test_value_rule_fault_fails(built, unchanged, tmp_path, name, mutate, check_
     rule's check fails, where on the unchanged board it passes. (Each one's
     full verify is in scripts/fault_campaign.py.)"""
     from importlib import import_module
-    from circuitgen.readback import read_build
+    from circuitgen.io.readback import read_build
     from circuitgen.sim import Results
     from circuitgen.verify.checks import VerifyResult
     folder, nominal = unchanged
@@ -148,7 +148,7 @@ def test_noise_substitution_is_held_to_the_design(built, unchanged, tmp_path):
     in ngspice. The designed reference of the unchanged board is its own
     σ (the same circuit from design.json's records); the mutant's is more
     than 5 % above it. (Its full verify: scripts/fault_campaign.py.)"""
-    from circuitgen.readback import read_build
+    from circuitgen.io.readback import read_build
     from circuitgen.sim.simulate import simulate
     from circuitgen.verify.noise import design_pos_sigma
     folder, nominal = unchanged

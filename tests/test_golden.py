@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from circuitgen.build import render
-from circuitgen.design import Design
+from circuitgen.model.design import Design
 from circuitgen.sim.ngspice import run_batch
 
 GOLDEN = Path(__file__).resolve().parent.parent / "netlists"

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from circuitgen.cli import main
-from circuitgen.design import Design, Plant
+from circuitgen.model.design import Design, Plant
 from circuitgen.sim.benches import plant_lines
 
 

@@ -8,8 +8,9 @@ import control
 import numpy as np
 import pytest
 
-from circuitgen import ideal, metrics
-from circuitgen.design import Design
+from circuitgen.model import ideal
+from circuitgen.analysis import response as metrics
+from circuitgen.model.design import Design
 
 TWO_PI = 2 * math.pi
 

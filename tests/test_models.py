@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from circuitgen.models import KT4, library
-from circuitgen.parts import PARTS
+from circuitgen.emit.models import KT4, library
+from circuitgen.model.parts import PARTS
 
 OPAMPS = ["OPA140", "OPA192"]
 

@@ -14,10 +14,10 @@ import control
 import numpy as np
 import pytest
 
-from circuitgen import ideal
+from circuitgen.model import ideal
 from circuitgen.cli import main
-from circuitgen.design import Design, design_from_dict, load_design, validate
-from circuitgen.errors import DesignFileError, ParameterError
+from circuitgen.model.design import Design, design_from_dict, load_design, validate
+from circuitgen.core.errors import DesignFileError, ParameterError
 
 #: the second mode of the tests: 9 kHz, its zero at 7.5 kHz, 10 % of the DC gain
 MODE2 = {"resonance_hz": 9000.0, "zero_hz": 7500.0, "damping_ratio": 0.01, "dc_share": 0.1}

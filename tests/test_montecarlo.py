@@ -21,7 +21,7 @@ import pytest
 
 from circuitgen.cli import main
 from circuitgen.montecarlo.sampling import SIGMA_TRUNCATED, draw_runs
-from circuitgen.parts import TCR
+from circuitgen.model.parts import TCR
 
 RUNS, SEED = 8, 11           # 8 one-run decks
 
@@ -35,7 +35,7 @@ def _run(argv):
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
     from circuitgen.build import build
-    from circuitgen.design import Design
+    from circuitgen.model.design import Design
     out = tmp_path_factory.mktemp("mc") / "build"
     build(Design(alpha=7700.0, fc_hz=10.0), out)
     return out
@@ -96,7 +96,7 @@ def test_alpha_spread_is_the_stated_distribution(built):
     uniform ±10 K add (b/√3·10/√3)² each. 4000 draws: the sample σ within
     5 % (its standard error is ≈ 1/√(2N) = 1.1 %); a uniform distribution
     of the tolerance would be 73 % off."""
-    from circuitgen.readback import read_build
+    from circuitgen.io.readback import read_build
     ckt = read_build(built).circuit
     n = 4000
     draws = draw_runs(ckt, n, 123)
@@ -160,8 +160,8 @@ def test_mc_spread_of_alpha_fits_the_prediction(one_worker):
 def test_a_run_equals_a_full_verify_of_its_netlist(one_worker, built, tmp_path):
     """Run 7's values written as channel.cir (subckt_text of with_values)
     into a copy of the folder and verified from scratch."""
-    from circuitgen.netlist import CHANNEL, subckt_text
-    from circuitgen.readback import read_build
+    from circuitgen.io.spice import CHANNEL, subckt_text
+    from circuitgen.io.readback import read_build
     from circuitgen.verify import verify
     rec, _ = one_worker
     run = rec["runs"][7]
@@ -196,7 +196,7 @@ def test_a_run_equals_a_full_verify_of_its_netlist(one_worker, built, tmp_path):
     # bridge offset's settling: no figure of theirs to compare a step with)
     # the step's 2 % settling: python-control's own step response
     import control
-    from circuitgen import ideal
+    from circuitgen.model import ideal
     gcl, _ = ideal.closed_loop(d, back["alpha"]["realized"], g_l=back["g_l"]["realized"],
                                g_h=back["g_h"]["realized"], fc_hz=back["fc"]["realized"])
     ts = np.arange(0.0, 19e-3, 5e-6)
@@ -224,7 +224,7 @@ def test_two_processes_and_worst_case(one_worker, built, tmp_path):
     rec2 = json.loads((dst / "montecarlo.json").read_text())
     assert rec2["runs"] == rec1["runs"]
     assert rec2["statistics"] == rec1["statistics"]
-    from circuitgen.readback import read_build
+    from circuitgen.io.readback import read_build
     ckt = read_build(built).circuit
     e_r = 0.01 + TCR["thin_film_1pct"][0] * 10
     e_c = 0.05 + TCR["c0g"][0] * 10
@@ -328,8 +328,8 @@ def test_report_section_from_montecarlo_json(one_worker, built):
     """The report's Monte Carlo section: the yield and one row per
     requirement with its failing runs counted from the runs, and the
     histograms as a PNG."""
-    from circuitgen.readback import read_build
-    from circuitgen.report import montecarlo_section
+    from circuitgen.io.readback import read_build
+    from circuitgen.report.page import montecarlo_section
     rec, _ = one_worker
     html_text, pngs = montecarlo_section(built, read_build(built).digest)
     assert f"yield {rec['yield']:.1%}" in html_text

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from circuitgen.cli import main
-from circuitgen.design import Design
+from circuitgen.model.design import Design
 from circuitgen.sim.benches import UM, gauge_lines
 
 CASES = {"force": "[force]\nsensitivity_v_per_m = -684210.5\n",

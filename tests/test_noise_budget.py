@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from injection_bench import channel_bench
-from circuitgen.budget import budget, pos_noise_densities
-from circuitgen.models import KT4
+from circuitgen.analysis.noise_budget import budget, pos_noise_densities
+from circuitgen.emit.models import KT4
 
 
 def _device_ref(dev):
@@ -189,7 +189,7 @@ def test_filter_and_integrator_resistor_noise_shares(noise_run):
     power over 0.1 Hz–10 kHz from ngspice's totals matches the budget's and
     is under 1 %; the integrator resistor's √(4kT R_i) over the band against
     ngspice's total at POS, likewise."""
-    from circuitgen.budget import NOISE_SHARE_MAX, SHARE_BAND_HZ, resistor_noise_shares
+    from circuitgen.analysis.noise_budget import NOISE_SHARE_MAX, SHARE_BAND_HZ, resistor_noise_shares
     syn, spectra, totals = noise_run
     assert SHARE_BAND_HZ == (0.1, 10e3)                 # the band of noise_run's .noise
     ckt = syn.circuit

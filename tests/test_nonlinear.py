@@ -16,8 +16,8 @@ import math
 import numpy as np
 import pytest
 
-from circuitgen.design import design_from_dict, validate
-from circuitgen.errors import DesignFileError, ParameterError
+from circuitgen.model.design import design_from_dict, validate
+from circuitgen.core.errors import DesignFileError, ParameterError
 
 HYST = {"a": 0.41, "beta_per_v": 0.01, "gamma_per_v": 0.01}
 CREEP = {"fraction": 0.124, "tau_min_s": 1.0, "tau_max_s": 100.0, "sections": 3}
@@ -50,7 +50,7 @@ def traces(built):
 @pytest.mark.ngspice
 def test_verify_carries_the_four_figures(built, traces):
     import json
-    from circuitgen.sim.nonlinear import creep_pct, hysteresis_pct
+    from circuitgen.sim.actuator import creep_pct, hysteresis_pct
     vj = json.loads((built / "verify.json").read_text())
     checks = {c["id"]: c for c in vj["checks"]}
     t, d, u = traces["hysteresis_open"]
@@ -76,7 +76,7 @@ def _bouc_wen_last(v, sel, a=HYST["a"], b=HYST["beta_per_v"], g=HYST["gamma_per_
 
 @pytest.mark.ngspice
 def test_open_loop_hysteresis(traces):
-    from circuitgen.sim.nonlinear import hysteresis_pct
+    from circuitgen.sim.actuator import hysteresis_pct
     t, d, u = traces["hysteresis_open"]
     ng = hysteresis_pct(t, d, u)
     # the same input, finely resampled, through the Bouc–Wen equation by hand
@@ -89,7 +89,7 @@ def test_open_loop_hysteresis(traces):
 
 @pytest.mark.ngspice
 def test_open_loop_creep(traces):
-    from circuitgen.sim.nonlinear import creep_pct
+    from circuitgen.sim.actuator import creep_pct
     t, d, _ = traces["creep_open"]
     v = 196.0
     taus = [1.0, 10.0, 100.0]
@@ -110,7 +110,7 @@ def test_closed_loop_hysteresis_against_the_loop_gain(traces):
     φ that alone reads as 50·sin φ % of hysteresis; the actuator's own
     hysteresis is left at |S| ≈ ω/α times its open-loop figure at the
     fundamental, more at its harmonics (here up to 5×)."""
-    from circuitgen.sim.nonlinear import hysteresis_pct
+    from circuitgen.sim.actuator import hysteresis_pct
     t, d, u = traces["hysteresis_closed"]
     cl = hysteresis_pct(t, d, u)
     ol = hysteresis_pct(*traces["hysteresis_open"])
@@ -128,7 +128,7 @@ def test_closed_loop_drift_is_the_force_high_pass(traces):
     """The loop removes the creep; what is left is the force path's error
     F_H·(HP − 1)·d of the step: (ω_hp/(ω_c − ω_hp))·(e^{−ω_hp t} − e^{−ω_c t}),
     0.50 % at 50 ms, gone after 50 s."""
-    from circuitgen.sim.nonlinear import creep_pct
+    from circuitgen.sim.actuator import creep_pct
     t, d, _ = traces["creep_closed"]
     wc, whp = 2 * math.pi * 10.0, 1 / (100e6 * 30e-9)
 
@@ -141,7 +141,7 @@ def test_closed_loop_drift_is_the_force_high_pass(traces):
 
 
 def test_default_design_has_no_nonlinear_checks(ref_build):
-    from circuitgen.readback import read_build
+    from circuitgen.io.readback import read_build
     from circuitgen.verify.checks import VerifyResult
     from circuitgen.verify.nonlinear import nonlinear_checks
     res = VerifyResult()

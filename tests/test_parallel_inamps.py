@@ -11,9 +11,9 @@ from dataclasses import replace
 import pytest
 
 from injection_bench import channel_bench
-from circuitgen.design import Design, StrainBridge
-from circuitgen.netlist import subckt_text
-from circuitgen.synth import realized_figures, scaler_gain, synthesize
+from circuitgen.model.design import Design, StrainBridge
+from circuitgen.io.spice import subckt_text
+from circuitgen.synth.channel import realized_figures, scaler_gain, synthesize
 
 
 def test_two_inamps_on_the_bridge_averaged_into_sg(ref_build):

@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from circuitgen.circuit import Circuit
-from circuitgen.faults import shorted, write_mutant
-from circuitgen.models import KT4
-from circuitgen.netlist import CHANNEL, subckt_text
-from circuitgen.parts import INPUT_RATINGS, PARTS
+from circuitgen.model.circuit import Circuit
+from circuitgen.verify.faults import shorted, write_mutant
+from circuitgen.emit.models import KT4
+from circuitgen.io.spice import CHANNEL, subckt_text
+from circuitgen.model.parts import INPUT_RATINGS, PARTS
 from injection_bench import channel_bench
 
 VT = 1.380649e-23 * 300.15 / 1.602176634e-19
@@ -158,7 +158,7 @@ def test_mutants_fail_the_protection_checks(ref_build, tmp_path):
     removed (its role is no key role, the board reads back): the +IN goes
     far beyond the rails; both fail the protection checks on their own
     protection-step deck, by id (their full verify: scripts/fault_campaign.py)."""
-    from circuitgen.readback import read_build
+    from circuitgen.io.readback import read_build
     from circuitgen.sim.simulate import simulate
     from circuitgen.verify.checks import VerifyResult
     from circuitgen.verify.protection import protection_checks

@@ -12,8 +12,8 @@ from html.parser import HTMLParser
 
 import pytest
 
-from circuitgen import report as rp
-from circuitgen.design import Design
+from circuitgen.report import page as rp
+from circuitgen.model.design import Design
 
 
 class _Page(HTMLParser):
@@ -268,7 +268,7 @@ def test_second_report_keeps_verify_json_and_flags_a_failed_schematic(made, tmp_
     """`circuitgen report` again, on a copy of the build, with the schematic
     drawer broken: verify is not run again, the report is written with the
     schematic as a failed section, and the command says so and exits 4."""
-    from circuitgen import schematic
+    from circuitgen.emit.schematic import sheet as schematic
     from circuitgen.cli import main
 
     def broken(syn):
@@ -301,9 +301,9 @@ def test_fmt():
 
 
 def test_schematic_failure_is_a_failed_section(monkeypatch):
-    from circuitgen import schematic
-    from circuitgen.synth import synthesize
-    from circuitgen.design import validate
+    from circuitgen.emit.schematic import sheet as schematic
+    from circuitgen.synth.channel import synthesize
+    from circuitgen.model.design import validate
 
     def broken(syn):
         raise RuntimeError("not ready")

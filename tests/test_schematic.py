@@ -13,11 +13,11 @@ from pathlib import Path
 
 import pytest
 
-from circuitgen.circuit import PORTS, STAGES
-from circuitgen.design import Design, ForceSensor, Plant, StrainBridge, validate
-from circuitgen.netlist import channel_text
-from circuitgen.schematic import PT_PER_UNIT, draw, render_svgs
-from circuitgen.synth import synthesize
+from circuitgen.model.circuit import PORTS, STAGES
+from circuitgen.model.design import Design, ForceSensor, Plant, StrainBridge, validate
+from circuitgen.io.spice import channel_text
+from circuitgen.emit.schematic.sheet import PT_PER_UNIT, draw, render_svgs
+from circuitgen.synth.channel import synthesize
 
 NS = "{http://www.w3.org/2000/svg}"
 ROOT = Path(__file__).resolve().parents[1]
@@ -341,9 +341,9 @@ def test_deterministic_across_processes(svgs):
     import json
     import os
     code = ("import sys, json\n"
-            "from circuitgen.design import Design, validate\n"
-            "from circuitgen.synth import synthesize\n"
-            "from circuitgen.schematic import render_svgs\n"
+            "from circuitgen.model.design import Design, validate\n"
+            "from circuitgen.synth.channel import synthesize\n"
+            "from circuitgen.emit.schematic.sheet import render_svgs\n"
             "syn = synthesize(validate(Design(alpha=7700, fc_hz=10)))\n"
             "sys.stdout.write(json.dumps(render_svgs(syn)))\n")
     env = dict(os.environ, PYTHONHASHSEED="12345")
@@ -360,7 +360,7 @@ def test_needs_no_matplotlib(syn, svgs, tmp_path):
     import pickle
     (tmp_path / "syn.pkl").write_bytes(pickle.dumps((syn.circuit, syn.design)))
     code = ("import sys, pickle; sys.modules['matplotlib'] = None; "
-            "from circuitgen.schematic import draw; "
+            "from circuitgen.emit.schematic.sheet import draw; "
             f"ckt, d = pickle.loads(open({str(tmp_path / 'syn.pkl')!r}, 'rb').read()); "
             "sys.stdout.write(draw(ckt, design=d).svg); "
             "assert 'matplotlib' not in sys.modules or sys.modules['matplotlib'] is None; "
@@ -368,8 +368,8 @@ def test_needs_no_matplotlib(syn, svgs, tmp_path):
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
                          text=True, check=True)
     assert out.stdout == svgs["schematic.svg"]
-    src = (ROOT / "circuitgen" / "schematic.py").read_text()
-    assert not re.search(r"^\s*(import|from)\s+matplotlib", src, re.M)
+    for path in (ROOT / "circuitgen" / "emit" / "schematic").glob("*.py"):
+        assert not re.search(r"^\s*(import|from)\s+matplotlib", path.read_text(), re.M), path
 
 
 def test_svgs_render_to_png(svgs, tmp_path):
@@ -637,7 +637,7 @@ def test_gain_topologies_covered():
 
 
 def test_unknown_roles_are_still_drawn(syn):
-    from circuitgen.circuit import Circuit
+    from circuitgen.model.circuit import Circuit
     ckt = Circuit(syn.circuit.name, components=list(syn.circuit.components))
     new = ckt.add("R", ("X", "0"), "filter", "filter.extra", value=1e3, series="E96",
                   tolerance=0.01)

@@ -7,7 +7,7 @@ import control
 import numpy as np
 import pytest
 
-from circuitgen import ideal
+from circuitgen.model import ideal
 from injection_bench import channel_bench
 from conftest import ac_plot, interp_log
 
@@ -118,7 +118,7 @@ def test_complementary_sum_flat_at_tolerance_limits(ngspice, ref_build, ref_desi
     rf = syn.circuit.by_role("filter.r")
     cf = syn.circuit.by_role("filter.c")
     text = (out / "channel.cir").read_text()
-    from circuitgen.units import spice_value
+    from circuitgen.core.units import spice_value
     lines = []
     for ln in text.splitlines():
         tok = ln.split()

@@ -6,8 +6,8 @@ import doctest
 import numpy as np
 import pytest
 
-from circuitgen import units
-from circuitgen.units import eng, parse_value, short, spice_value
+from circuitgen.core import units
+from circuitgen.core.units import eng, parse_value, short, spice_value
 
 # (text, value): the value worked out by hand from the SPICE scale factors
 HAND = [

@@ -14,7 +14,7 @@ import pytest
 
 from circuitgen.build import build
 from circuitgen.cli import main
-from circuitgen.design import Design
+from circuitgen.model.design import Design
 
 pytestmark = pytest.mark.ngspice
 

@@ -19,8 +19,8 @@ import time
 
 import numpy as np
 
-from .figures import FIGURES, requirements, spec_limits
-from .sampling import DEFAULT_TEMPERATURE_C, SIGMA_TRUNCATED, draw_runs
+from circuitgen.montecarlo.run_figures import FIGURES, requirements, spec_limits
+from circuitgen.montecarlo.sampling import DEFAULT_TEMPERATURE_C, SIGMA_TRUNCATED, draw_runs
 
 __all__ = ["montecarlo", "write", "summary_text", "MONTECARLO_FILE", "MONTECARLO_CSV",
            "FIGURES", "DEFAULT_TEMPERATURE_C", "SIGMA_TRUNCATED"]
@@ -56,16 +56,16 @@ def montecarlo(folder, runs, seed, workers=1, scheduler=None,
     ``progress(n)`` is called with the number of runs each finished batch
     held (a progress bar); ``worst`` adds the worst-case corners; ``say``
     is told when the worst case starts."""
-    from .scale import BatchRunner
+    from circuitgen.montecarlo.scale import BatchRunner
     with BatchRunner(None, workers, scheduler) as runner:
         return _montecarlo(runner, folder, runs, seed, temperature_c, progress, worst,
                            say or (lambda msg: None))
 
 
 def _montecarlo(runner, folder, runs, seed, temperature_c, progress, worst, say):
-    from ..readback import read_build
-    from .batch import BATCH_SIZE, make_plan
-    from .worstcase import worst_case
+    from circuitgen.io.readback import read_build
+    from circuitgen.montecarlo.batch import BATCH_SIZE, make_plan
+    from circuitgen.montecarlo.worstcase import worst_case
     t0 = time.perf_counter()
     board = read_build(folder)
     d = board.design
@@ -157,7 +157,7 @@ def csv_text(rec):
 
 def write(folder, rec):
     """montecarlo.json and montecarlo.csv into ``folder``, atomically."""
-    from ..output import write_atomic
+    from circuitgen.core.atomic import write_atomic
     write_atomic(folder, {MONTECARLO_FILE: json_text(rec), MONTECARLO_CSV: csv_text(rec)})
 
 

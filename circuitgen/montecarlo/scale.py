@@ -45,7 +45,7 @@ class BatchRunner:
         return False
 
     def __call__(self, batches, done=None):
-        from .batch import evaluate_batch
+        from circuitgen.montecarlo.batch import evaluate_batch
         done = done or (lambda n: None)
         out = []
         if self._client is not None:

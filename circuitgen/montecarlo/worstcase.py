@@ -46,7 +46,7 @@ def varied_components(circuit):
     capacitors across the supply ports (decoupling and bulk), which the
     benches' ideal supplies leave without effect on any figure (their
     sensitivity is exactly 0); the Monte Carlo runs still draw them."""
-    from .sampling import drawn_components
+    from circuitgen.montecarlo.sampling import drawn_components
     return [c for c in drawn_components(circuit)
             if not (c.kind == "C" and set(c.nodes) <= SUPPLY_NETS)]
 
@@ -62,8 +62,8 @@ def worst_case(circuit, figures, temperature_c, evaluate):
     end}; a corner whose operating-point headroom is below 1 V is a latched
     board (its loop figures are not a working board's). ``evaluate(items)``
     returns [(index, figures)] (the same batches the Monte Carlo runs in)."""
-    from .figures import OP_HEADROOM_MIN_V
-    from .sampling import extreme_fraction
+    from circuitgen.montecarlo.run_figures import OP_HEADROOM_MIN_V
+    from circuitgen.montecarlo.sampling import extreme_fraction
     comps = varied_components(circuit)
     ext = {c.ref: extreme_fraction(c, temperature_c) for c in comps}
     items = [(0, {})] + [(i + 1, {c.ref: c.value * (1 + ext[c.ref])})

@@ -19,9 +19,9 @@ sensors are modelled as the paper describes them:
 
 import math
 
-from ..netlist import CHANNEL
-from ..units import spice_value as sv
-from .deck import Deck
+from circuitgen.io.spice import CHANNEL
+from circuitgen.core.units import spice_value as sv
+from circuitgen.sim.deck import Deck
 
 __all__ = ["gauge_lines", "plant_lines", "input_lines", "hv_current_limit", "channel_deck",
            "corners_deck", "loop_deck", "instance_line", "protection_deck", "UM"]
@@ -31,7 +31,7 @@ UM = 1e-6
 
 
 def _files(folder, channel=True):
-    from ..netlist import CHANNEL_FILE, MODELS_FILE
+    from circuitgen.io.spice import CHANNEL_FILE, MODELS_FILE
     return [folder / MODELS_FILE] + ([folder / CHANNEL_FILE] if channel else [])
 
 
@@ -196,7 +196,7 @@ def input_lines(design, drive="DRIVE", prefix="P", cable=False):
     ``cable`` the 1 nF cable (in the board-alone decks, where the
     integrator's stability into it is measured; the loop transients leave
     its 50 ns pole with R_iso out, which would only slow their time steps)."""
-    from ..limits import CABLE_F
+    from circuitgen.synth.drive_limits import CABLE_F
     return [f"R{prefix}HVIN {drive} 0 {design.plant.hv_input_ohm:.6g} noisy=0"] + (
         [f"C{prefix}CABLE {drive} 0 {CABLE_F:.6g}"] if cable else [])
 

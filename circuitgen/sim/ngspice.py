@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SimulationError, SimulatorMissing
+from circuitgen.core.errors import SimulationError, SimulatorMissing
 
 __all__ = ["FATAL", "INSTALL_HINT", "find_library", "find_executable", "Ngspice", "run_batch",
            "have_ngspice"]

@@ -17,12 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..netlist import CHANNEL, subckt_text
-from ..errors import SimulationError
-from ..output import write_atomic
-from .rawfile import read_raw
-from .benches import UM, channel_deck, corners_deck, loop_deck, protection_deck
-from .results import Results, Spectrum, Trace
+from circuitgen.io.spice import CHANNEL, subckt_text
+from circuitgen.core.errors import SimulationError
+from circuitgen.core.atomic import write_atomic
+from circuitgen.sim.rawfile import read_raw
+from circuitgen.sim.benches import UM, channel_deck, corners_deck, loop_deck, protection_deck
+from circuitgen.sim.results import Results, Spectrum, Trace
 
 __all__ = ["simulate", "start", "Pending", "build_decks", "TRI_HZ", "TRI_PERIODS", "TRI_PP_M", "FULL_PP_M",
            "STEP_M", "STEP_T0", "step_end_s", "PROTECTION_T0", "PROTECTION_RUN",
@@ -103,7 +103,7 @@ def full_triangle(d):
     """(p-p in m, centre in V at DRIVE) of the full-range triangle: 10 µm
     (§2) about the middle of the stroke, or TRI_STROKE_FRACTION of the
     stroke when that is shorter."""
-    from ..limits import drive_range
+    from circuitgen.synth.drive_limits import drive_range
     lo, hi = drive_range(d)
     return min(FULL_PP_M, TRI_STROKE_FRACTION * (hi - lo) * d.plant.dc_gain_m_per_v), (lo + hi) / 2
 
@@ -145,7 +145,7 @@ def full_step(d, ckt=None):
     (their tolerance's inner corner) when ``ckt`` has a clamp whose window
     is narrower (at high α, where the clamp's gain is small): the loop must
     be able to settle there without a clamp conducting."""
-    from ..limits import clamp_figures, drive_range
+    from circuitgen.synth.drive_limits import clamp_figures, drive_range
     lo, hi = drive_range(d)
     bottom, top = lo + FULL_STEP_INSET * (hi - lo), hi - FULL_STEP_INSET * (hi - lo)
     cf = clamp_figures(d, ckt) if ckt is not None else None
@@ -157,7 +157,7 @@ def full_step(d, ckt=None):
 
 def amplifier_outputs(circuit):
     """{reference: output node} of every amplifier with an OUT pin."""
-    from ..parts import PARTS
+    from circuitgen.model.parts import PARTS
     out = {}
     for c in circuit.components:
         if c.kind == "U" and c.part in PARTS and hasattr(PARTS[c.part], "swing_v"):
@@ -173,7 +173,7 @@ def vector_name(node, ports, inst="1"):
 def protection_nodes(circuit):
     """{name: node} of the force input: ``pin`` (the buffer's +IN),
     ``clamp`` (the clamp's CA, when there is one), ``vf`` (the output)."""
-    from ..parts import PARTS
+    from circuitgen.model.parts import PARTS
     out = {}
     for role, key, pin in (("force.amp", "pin", "+IN"), ("force.amp", "vf", "OUT"),
                            ("force.clamp", "clamp", "CA")):
@@ -273,7 +273,7 @@ def build_decks(board):
         [f".tran {STEP_MAX_STEP_S:g} {end:.6g} 0 {STEP_MAX_STEP_S:g} uic"],
         ref=f"PULSE({bottom:.9g} {top:.9g} {FULL_STEP_T0:g} 1u 1u 1 2)",
         saves=["v(pd)", "v(ref)", "v(drive)"] + amp_v))
-    from ..limits import drive_range
+    from circuitgen.synth.drive_limits import drive_range
     lo, hi = drive_range(d)
     t_over, t_back, t_end, _lim = recovery_times(board.realized['alpha']['realized'])
     t_under, t_back2 = recovery_under_times(board.realized['alpha']['realized'])
@@ -289,7 +289,7 @@ def build_decks(board):
             f"{t_under:.9g} {mid:.9g} {t_under + 1e-6:.9g} {under:.9g} "
             f"{t_back2:.9g} {under:.9g} {t_back2 + 1e-6:.9g} {mid:.9g})",
         saves=["v(pd)", "v(ref)", "v(drive)"] + amp_v))
-    from ..synth import FAULT_STEP_V
+    from circuitgen.synth.channel import FAULT_STEP_V
     pnodes = protection_nodes(ckt)
     decks.append(protection_deck(
         "protection_step", f"input protection: ±{FAULT_STEP_V:g} V step of the force sensor's "
@@ -298,7 +298,7 @@ def build_decks(board):
         t_step=PROTECTION_T0, nodes=[n for n in pnodes.values() if n.upper() not in ports]))
     # the paper's nonlinear tests (Figs. 16, 17) when the design has the
     # actuator's hysteresis or creep
-    from .nonlinear import nonlinear_decks
+    from circuitgen.sim.actuator import nonlinear_decks
     nl = nonlinear_decks(board)
     decks += nl
     return decks, {"vout": vout, "variants": variants, "nonlinear": {dk.name for dk in nl},
@@ -330,7 +330,7 @@ class Runner:
             return self._run(deck)
 
     def _run(self, deck):
-        from .ngspice import FATAL, find_executable
+        from circuitgen.sim.ngspice import FATAL, find_executable
         path = self.workdir / f"{deck.name}.cir"
         try:
             proc = subprocess.run([find_executable(), "-b", path.name], cwd=self.workdir,

@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..output import write_atomic
-from ..readback import read_build
-from ..sim.results import RESULTS_FILE
-from .checks import Check, VerifyResult
+from circuitgen.core.atomic import write_atomic
+from circuitgen.io.readback import read_build
+from circuitgen.sim.results import RESULTS_FILE
+from circuitgen.verify.checks import Check, VerifyResult
 
 __all__ = ["Check", "VerifyResult", "verify", "check_results", "groups", "table",
            "VERIFY_FILE", "PAPER"]
@@ -30,15 +30,15 @@ def groups():
 
     Imported when called: they need python-control and scipy, whose import
     verify overlaps with the simulation."""
-    from .loop import loop_checks, transient_checks
-    from .netlist import netlist_checks
-    from .noise import noise_checks
-    from .paper import paper_checks, spec_checks
-    from .stages import stage_checks
-    from .nonlinear import nonlinear_checks
-    from .protection import protection_checks
-    from .dc import dc_checks
-    from .limits import limits_checks
+    from circuitgen.verify.loop import loop_checks, transient_checks
+    from circuitgen.verify.netlist import netlist_checks
+    from circuitgen.verify.noise import noise_checks
+    from circuitgen.verify.paper import paper_checks, spec_checks
+    from circuitgen.verify.stages import stage_checks
+    from circuitgen.verify.nonlinear import nonlinear_checks
+    from circuitgen.verify.protection import protection_checks
+    from circuitgen.verify.dc import dc_checks
+    from circuitgen.verify.limits import limits_checks
     return (("netlist", lambda b, s, r: netlist_checks(b, r)),
             ("DC", lambda b, s, r: dc_checks(b, r)),
             ("AC stages", stage_checks), ("closed loop", loop_checks),
@@ -51,7 +51,7 @@ def groups():
 
 def __getattr__(name):
     if name == "PAPER":
-        from .paper import PAPER
+        from circuitgen.verify.paper import PAPER
         return PAPER
     raise AttributeError(name)
 
@@ -83,7 +83,7 @@ def verify(build_dir, progress=None, decks=None):
     board = read_build(build_dir)
     say(f"verify: {Path(build_dir) / 'channel.cir'} read back ({len(board.circuit.components)} "
         f"components, {len(board.differences)} differ from the design)")
-    from ..sim.simulate import start
+    from circuitgen.sim.simulate import start
     # one deck at a time while the other core imports python-control, then two
     pending = start(board, decks_dir=decks, progress=say, start_jobs=1)
     groups()                            # the heavy imports, while ngspice runs

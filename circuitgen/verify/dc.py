@@ -3,7 +3,7 @@ its resolution, the board's zero drift, the paths' worst-case gain mismatch
 and the in-amp's linearity before the trim (circuitgen.dcbudget, from the
 values read back and the part library's DC figures)."""
 
-from ..dcbudget import dc_budget
+from circuitgen.analysis.dc_budget import dc_budget
 
 __all__ = ["dc_checks"]
 

@@ -4,9 +4,8 @@ full-range step, the mid-range triangle."""
 
 import numpy as np
 
-from ..limits import CABLE_F, R_ISO_MIN, clamp_figures, drive_range
-from ..sim.simulate import (FULL_STEP_T0, TRI_STROKE_FRACTION, full_step, full_triangle,
-                            recovery_times, recovery_under_times)
+from circuitgen.synth.drive_limits import CABLE_F, R_ISO_MIN, clamp_figures, drive_range
+from circuitgen.sim.simulate import FULL_STEP_T0, TRI_STROKE_FRACTION, full_step, full_triangle, recovery_times, recovery_under_times
 
 __all__ = ["limits_checks", "DRIVE_DECKS"]
 
@@ -63,8 +62,8 @@ def limits_checks(board, sim, res):
     # linear tail (f_c near f_hp) is the design's, not a limit's; what the
     # limits and a wound-up integrator add shows as the difference
     import control
-    from .. import ideal
-    from .loop import as_built
+    from circuitgen.model import ideal
+    from circuitgen.verify.loop import as_built
     a_b, est = as_built(board)
     gcl, _ = ideal.closed_loop(d, a_b, **est)
     tu = np.linspace(0.0, float(t[-1]), 8001)
@@ -165,9 +164,9 @@ def _hold_check(board, res, tr, spans):
     I·R_s)/G with I = |ERR|/R_i, the junction's law for V_F. A clamp loop
     that rang or oscillated would leave it; the plant's own ringing only
     moves ERR, which the level follows."""
-    from ..limits import clamp_figures, iso_gain
-    from ..models import _VT
-    from ..parts import PARTS
+    from circuitgen.synth.drive_limits import clamp_figures, iso_gain
+    from circuitgen.emit.models import _VT
+    from circuitgen.model.parts import PARTS
     ckt = board.circuit
     cf = clamp_figures(board.design, ckt)
     err_amp = next((c for c in ckt.components if c.role == "err.amp"), None)

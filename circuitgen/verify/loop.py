@@ -10,10 +10,9 @@ import numpy as np
 from scipy.integrate import trapezoid
 from scipy.optimize import least_squares
 
-from .. import ideal
-from ..parts import PARTS
-from ..sim.simulate import (FULL_PP_M, STEP_M, STEP_T0, TRI_HZ, TRI_MAX_STEP_S, TRI_PERIODS,
-                            TRI_PP_M, full_triangle)
+from circuitgen.model import ideal
+from circuitgen.model.parts import PARTS
+from circuitgen.sim.simulate import FULL_PP_M, STEP_M, STEP_T0, TRI_HZ, TRI_MAX_STEP_S, TRI_PERIODS, TRI_PP_M, full_triangle
 
 __all__ = ["loop_checks", "transient_checks", "response_metrics", "triangle_segments",
            "deviation", "tri_wave", "as_built"]
@@ -57,7 +56,7 @@ def response_metrics(ol, cl, f_lo_hz, f_hi_hz):
     "Damped by 33 dB" (§6) is read as the open-loop peak over the closed-
     loop peak, both relative to DC (docs/plant-fit.md); the level at the
     resonance frequency is kept too."""
-    from ..metrics import bandwidth_hz, frequency_magnitude, peak_response
+    from circuitgen.analysis.response import bandwidth_hz, frequency_magnitude, peak_response
     fpk, ol_pk = peak_response(ol, f_lo_hz, f_hi_hz)
     _, cl_pk = peak_response(cl, f_lo_hz, f_hi_hz)
     cl_at = 20 * math.log10(frequency_magnitude(cl, fpk)[0])
@@ -71,7 +70,7 @@ def _headroom(board, signals):
     """Smallest distance (V) of any amplifier output to its swing limit over
     ``signals`` ({reference: volts}, arrays), and which amplifier. The DRIVE
     clamp amplifiers rest at a rail by design (limits.rests_at_rail)."""
-    from ..limits import rests_at_rail
+    from circuitgen.synth.drive_limits import rests_at_rail
     d = board.design
     worst, who = math.inf, ""
     for c in board.circuit.components:

@@ -3,9 +3,9 @@ realize against the request, and what differs from what build wrote."""
 
 import itertools
 
-from ..readback import design_circuit
-from ..synth import realized_figures
-from .checks import realization_limit_pct
+from circuitgen.io.readback import design_circuit
+from circuitgen.synth.channel import realized_figures
+from circuitgen.verify.checks import realization_limit_pct
 
 __all__ = ["netlist_checks", "worst_case"]
 
@@ -68,7 +68,7 @@ def netlist_checks(board, res):
                 f"corners give up to {bal_lim:.3g} %; beyond it the loop holds POS at a scaled REF")
     # the reference's output capacitor: its range is a datasheet rule for
     # stability, which the macro-model (an ideal regulator) cannot show
-    from ..parts import PARTS
+    from circuitgen.model.parts import PARTS
     ref_u = board.circuit.by_role("exc.ref")
     part = PARTS[ref_u.part]
     caps = [c for c in board.circuit.components if c.kind == "C" and c.value is not None
@@ -101,9 +101,8 @@ def _order_checks(board, res):
     half their rating; the capacitors' rated voltage covers the rails' span
     with margin; the filter and integrator capacitors are at most 1 µF and
     their resistors' noise stays under 1 % of their path's power."""
-    from ..budget import NOISE_SHARE_MAX, SHARE_BAND_HZ, resistor_noise_shares
-    from ..catalog import (FILM_MAX_F, RAIL_SPAN_MARGIN, CatalogError, bom_fields, family_of,
-                           resistor_dissipation_w)
+    from circuitgen.analysis.noise_budget import NOISE_SHARE_MAX, SHARE_BAND_HZ, resistor_noise_shares
+    from circuitgen.model.catalog import FILM_MAX_F, RAIL_SPAN_MARGIN, CatalogError, bom_fields, family_of, resistor_dissipation_w
     ckt, d = board.circuit, board.design
     missing = []
     for c in ckt.components:

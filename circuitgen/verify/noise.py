@@ -7,12 +7,12 @@ import math
 import control
 import numpy as np
 
-from .. import ideal
-from ..budget import clamp_current_noise, pos_noise_densities, rms_of_psd, strain_white_input_v
-from ..models import KT4
-from ..parts import PARTS
-from .loop import as_built
-from .stages import at
+from circuitgen.model import ideal
+from circuitgen.analysis.noise_budget import clamp_current_noise, pos_noise_densities, rms_of_psd, strain_white_input_v
+from circuitgen.emit.models import KT4
+from circuitgen.model.parts import PARTS
+from circuitgen.verify.loop import as_built
+from circuitgen.verify.stages import at
 
 __all__ = ["noise_checks"]
 
@@ -45,7 +45,7 @@ def _circuit_share(board, spd, res):
     res.figures["circuit_noise_share"] = {
         "at_hz": SHARE_AT_HZ, "sensor_v_per_rthz_at_sg": math.sqrt(p_s),
         "circuit_v_per_rthz_at_sg": math.sqrt(p_c), "circuit_adds_pct": pct}
-    from ..design import StrainBridge
+    from circuitgen.model.design import StrainBridge
     lim = d.spec.circuit_noise_adds_pct
     asked = "circuit_noise_adds_pct" in d.spec_required
     paper_bridge = d.strain.gauge_ohm == StrainBridge().gauge_ohm
@@ -88,7 +88,7 @@ def noise_checks(board, sim, res):
     spf = sim.spectra["force_vf"]
     ff, sim_f = spf.f, spf.density
     buf = PARTS[board.circuit.by_role("force.amp").part]
-    from ..synth import force_bias_ohm, protection_series_ohm
+    from circuitgen.synth.channel import force_bias_ohm, protection_series_ohm
     rb = board.circuit.by_role("force.rbias").value
     r_eff = force_bias_ohm(board.circuit)
     r_ser = protection_series_ohm(board.circuit)
@@ -205,10 +205,10 @@ def design_pos_sigma(board):
     import tempfile
     from dataclasses import replace
     from pathlib import Path
-    from ..netlist import CHANNEL_FILE, MODELS_FILE, models_text, subckt_text
-    from ..readback import design_circuit
-    from ..sim.simulate import simulate
-    from ..synth import realized_figures
+    from circuitgen.io.spice import CHANNEL_FILE, MODELS_FILE, models_text, subckt_text
+    from circuitgen.io.readback import design_circuit
+    from circuitgen.sim.simulate import simulate
+    from circuitgen.synth.channel import realized_figures
     ckt = design_circuit(board.record["components"])
     with tempfile.TemporaryDirectory(prefix="circuitgen-designed-") as tmp:
         (Path(tmp) / CHANNEL_FILE).write_text(subckt_text(ckt), encoding="utf-8")

@@ -30,7 +30,7 @@ def nonlinear_checks(board, res, sim=None):
     the tests the design asks for; nothing when it has neither table. The
     traces are those ``simulate`` put in ``sim`` as ``nonlinear_<deck>``
     (signals ``d`` in m and ``u``, the input in V)."""
-    from ..sim.nonlinear import creep_pct, hysteresis_pct
+    from circuitgen.sim.actuator import creep_pct, hysteresis_pct
     p = board.design.plant
     if p.hysteresis is None and p.creep is None:
         return

@@ -15,9 +15,9 @@ import math
 
 import numpy as np
 
-from ..budget import pos_noise_densities
-from ..parts import INPUT_RATINGS, PARTS
-from ..synth import FAULT_CURRENT_MAX_A, FAULT_MARGIN, FAULT_STEP_V
+from circuitgen.analysis.noise_budget import pos_noise_densities
+from circuitgen.model.parts import INPUT_RATINGS, PARTS
+from circuitgen.synth.channel import FAULT_CURRENT_MAX_A, FAULT_MARGIN, FAULT_STEP_V
 
 __all__ = ["protection_checks", "PROTECTION_SOURCES"]
 

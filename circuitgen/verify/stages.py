@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 
-from .. import ideal
-from ..parts import PARTS
-from ..sim.simulate import ac_start_hz, vector_name
-from .checks import realization_limit_pct
+from circuitgen.model import ideal
+from circuitgen.model.parts import PARTS
+from circuitgen.sim.simulate import ac_start_hz, vector_name
+from circuitgen.verify.checks import realization_limit_pct
 
 __all__ = ["stage_checks", "at", "path_errors"]
 
@@ -80,7 +80,7 @@ def stage_checks(board, sim, res):
     # DRIVE is R_iso away from the op-amp into the bench's HV-amplifier input
     # and 1 nF of cable: that divider's phase at f_top is the board's too
     # (the design's R_iso, so that a wrong one does not widen the limit)
-    from ..limits import CABLE_F, design_r_iso
+    from circuitgen.synth.drive_limits import CABLE_F, design_r_iso
     iso = design_r_iso(d) if any(c.role == "drive.riso" for c in ckt.components) else 0.0
     z_load = 1 / (1 / d.plant.hv_input_ohm + 1j * 2 * math.pi * f_top * CABLE_F)
     ph_iso = abs(np.angle(z_load / (z_load + iso)))
@@ -113,7 +113,7 @@ def stage_checks(board, sim, res):
     # the in-amp's RFI filter on the bridge's own source resistance: the
     # differential corner 1/(2π R_s (2 C_D + C_C)) of the design's values
     # (AD8429 data sheet, RFI suppression), seen at the top of the sweep
-    from ..synth import C_RFI_CM, C_RFI_DIFF
+    from circuitgen.synth.channel import C_RFI_CM, C_RFI_DIFF
     if any(c.role == "rfi.cd" for c in ckt.components):
         r_s = d.strain.gauge_ohm / 2
         f_d = 1 / (2 * math.pi * r_s * (2 * C_RFI_DIFF + C_RFI_CM))

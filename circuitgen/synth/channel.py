@@ -14,12 +14,12 @@ Ranges held to (outside them a ParameterError says which value needs what):
 
 import math
 
-from . import dcbudget
-from .circuit import Circuit
-from .errors import ParameterError
-from .limits import design_clamp, design_r_iso, iso_gain
-from .parts import PARTS, part
-from .series import nearest, ratio_pair, values
+from circuitgen.analysis import dc_budget as dcbudget
+from circuitgen.model.circuit import Circuit
+from circuitgen.core.errors import ParameterError
+from circuitgen.synth.drive_limits import design_clamp, design_r_iso, iso_gain
+from circuitgen.model.parts import PARTS, part
+from circuitgen.core.series import nearest, ratio_pair, values
 
 __all__ = ["R_SIGNAL", "R_GAIN", "C_SIGNAL", "R_BIAS", "R_RG", "synthesize",
            "Synthesis", "scaler_gain", "realized_figures", "KEY_ROLES", "FAULT_STEP_V",
@@ -163,7 +163,7 @@ def scaler_realized(g, rs, r_src=0.0):
 def synthesize(d):
     """Build the channel for a validated design."""
     if d.alpha is None:
-        from . import ideal                 # python-control: only for the optimum
+        from circuitgen.model import ideal                 # python-control: only for the optimum
         alpha, zeta = ideal.optimal_alpha(d)
         alpha_source = (f"optimal IFF gain from the plant's root locus: α = {alpha:.4g} 1/s "
                         f"maximises the smallest closed-loop damping ratio ({zeta:.3f})")
@@ -240,7 +240,7 @@ def synthesize(d):
     # 5. complementary filter: X = (A + sRC·B)/(1 + sRC), so F_L + F_H = 1
     #    for any R and C.
     wc = 2 * math.pi * d.fc_hz
-    from .budget import filter_resistor_max
+    from circuitgen.analysis.noise_budget import filter_resistor_max
     #    (its noise bound against the strain path with both in-amps: the
     #    second is placed in step 11, so a copy with it is asked)
     probe = Circuit(ckt.name, ckt.ports, list(ckt.components))

@@ -36,10 +36,11 @@ from pathlib import Path
 import control
 import numpy as np
 
-from . import __version__, ideal
-from .build import BOM_FILE
-from .errors import BuildFolderError, ReportIncomplete
-from .output import write_atomic
+from circuitgen import __version__
+from circuitgen.model import ideal
+from circuitgen.build import BOM_FILE
+from circuitgen.core.errors import BuildFolderError, ReportIncomplete
+from circuitgen.core.atomic import write_atomic
 
 __all__ = ["report", "REPORT_FILE", "REPORT_DIR", "FIGURES", "OPTIONAL_FIGURES", "comparison_rows",
            "fmt", "montecarlo_section"]
@@ -114,7 +115,7 @@ def comparison_rows(vj):
     paper (printed unit), paper_source, design (SI, straight from
     verify.json), design_source and path (the check id).
     """
-    from .verify import PAPER
+    from circuitgen.verify import PAPER
     out = []
     for key, q, unit, scale, dsrc in _COMPARE:
         c = check_by_id(vj, f"paper.{key}")
@@ -122,7 +123,7 @@ def comparison_rows(vj):
         out.append({"key": key, "quantity": q, "unit": unit, "scale": scale,
                     "paper": pv * scale, "paper_source": psrc, "design": float(c["value"]),
                     "design_source": dsrc + f" (verify.json check {c['id']})", "path": c["id"]})
-    from .verify.nonlinear import NONLINEAR_PAPER
+    from circuitgen.verify.nonlinear import NONLINEAR_PAPER
     for c in vj["checks"]:
         key = c["id"].removeprefix("paper.")
         if key in NONLINEAR_PAPER:
@@ -264,7 +265,7 @@ def _stages(res, board):
 
 
 def _loop_response(res, board):
-    from .verify.loop import as_built
+    from circuitgen.verify.loop import as_built
     d = board.design
     f, cl_d = res.response("loop_closed")
     _, ol_d = res.response("loop_open")
@@ -385,7 +386,7 @@ def _noise(res, board, vj):
 
 def _nonlinear(res, vj):
     """The Fig. 16 and Fig. 17 counterparts, when verify ran them."""
-    from .sim.nonlinear import SINE_HZ, SINE_PERIODS
+    from circuitgen.sim.actuator import SINE_HZ, SINE_PERIODS
     figs = {}
     nl = vj["figures"].get("nonlinear", {})
     if "nonlinear_hysteresis_open" in res.traces:
@@ -424,8 +425,8 @@ def _nonlinear(res, vj):
 
 
 def _triangle(res, board, vj):
-    from .sim.simulate import TRI_HZ
-    from .verify.loop import triangle_segments
+    from circuitgen.sim.simulate import TRI_HZ
+    from circuitgen.verify.loop import triangle_segments
     per = 1 / TRI_HZ
     traces = {}
     for tag in ("open", "closed"):
@@ -572,7 +573,7 @@ def _bom_html(build_dir, failed):
 
 def _schematic_html(syn, failed):
     try:
-        from . import schematic
+        from circuitgen.emit.schematic import sheet as schematic
         svg = schematic.render_svgs(syn)["schematic.svg"]
     except Exception as exc:   # the rest of the report is still worth writing, flagged
         return _failed_html("schematic", "the schematic did not draw", exc, failed)
@@ -605,7 +606,7 @@ def _html(build_dir, syn, vj, rec, pngs, opt, failed):
     # the schematic of the board as designed (an edited netlist's parts are
     # in the verification's netlist rows)
     from types import SimpleNamespace
-    from .readback import design_circuit
+    from circuitgen.io.readback import design_circuit
     schematic_html = _schematic_html(
         SimpleNamespace(circuit=design_circuit(rec["components"]), design=syn.design), failed)
     bom_html = _bom_html(build_dir, failed)
@@ -745,9 +746,9 @@ def report(build_dir, progress=None):
     then :class:`~circuitgen.errors.ReportIncomplete` is raised naming the
     failed sections.
     """
-    from .readback import read_build
-    from .sim import RESULTS_FILE, Results
-    from .verify import VERIFY_FILE
+    from circuitgen.io.readback import read_build
+    from circuitgen.sim import RESULTS_FILE, Results
+    from circuitgen.verify import VERIFY_FILE
     say = progress or (lambda msg: None)
     out = Path(build_dir)
     board = read_build(out)

@@ -4,9 +4,9 @@ import csv
 import dataclasses
 import io
 
-from .catalog import CatalogError, bom_fields, family_of
-from .parts import PARTS
-from .units import eng, short
+from circuitgen.model.catalog import CatalogError, bom_fields, family_of
+from circuitgen.model.parts import PARTS
+from circuitgen.core.units import eng, short
 
 __all__ = ["component_records", "bom_csv", "CHANNELS", "ORDER_COLUMNS"]
 

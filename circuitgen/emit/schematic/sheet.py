@@ -30,9 +30,9 @@ import schemdraw
 import schemdraw.elements as elm
 from schemdraw.segments import Segment, SegmentPoly, SegmentText
 
-from .circuit import PORTS, STAGES
-from .parts import PARTS, InAmp, OpAmp, Reference
-from .units import eng
+from circuitgen.model.circuit import PORTS, STAGES
+from circuitgen.model.parts import PARTS, InAmp, OpAmp, Reference
+from circuitgen.core.units import eng
 
 __all__ = ["PT_PER_UNIT", "CHAR_EM", "GROUND", "Terminal", "Wire", "Text", "Body",
            "Sheet", "draw", "render_svgs", "text_box"]

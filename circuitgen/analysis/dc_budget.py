@@ -29,9 +29,9 @@ with V_b) and zero at mid-travel.
 import functools
 import math
 
-from .errors import ParameterError
-from .models import KT4
-from .parts import PARTS, dc, PASSIVES
+from circuitgen.core.errors import ParameterError
+from circuitgen.emit.models import KT4
+from circuitgen.model.parts import PARTS, dc, PASSIVES
 
 __all__ = ["first_stage_gain", "design_offset_v", "balance_resistor", "trim_shift_v",
            "trim_setting", "load_factor", "dc_budget", "TRIM_MARGIN", "TRIM_OHM",
@@ -96,7 +96,7 @@ def first_stage_gain(d):
     1 + K/RG with RG a value of the design's series from K/(G1 − 1) (and at
     least 10 Ω) up to three times that, chosen so that the g_L and g_H stages'
     E-series realizations match (the paths' gain mismatch)."""
-    from .series import values
+    from circuitgen.core.series import values
     p = PARTS[d.parts.bridge_amp]
     swing = d.board.supply_v - p.swing_v
     g_fit = (SWING_MARGIN * swing - dc(p.name, "vos_out_v")) / design_offset_v(d)
@@ -114,7 +114,7 @@ def first_stage_gain(d):
     # the smallest (least noise) with which the g_L stage's E-series ratio
     # matches the g_H stage's own realization within 0.01 % (the paths'
     # mismatch); failing that, the best match
-    from .synth import AVG_SOURCE_OHM, scaler_realized
+    from circuitgen.synth.channel import AVG_SOURCE_OHM, scaler_realized
     series = d.board.resistor_series
     k_load = load_factor(d.strain.gauge_ohm, balance_resistor(d, series), TRIM_OHM)
     gh_err = math.log(scaler_realized(d.g_h, series) / d.g_h) if 0.01 <= abs(d.g_h) <= 100 else 0.0
@@ -134,7 +134,7 @@ def first_stage_gain(d):
 def balance_resistor(d, series):
     """R_bal for a trim range of TRIM_MARGIN × the untrimmed worst case: the
     largest series value with (V_b/2)·R_s/(R_s + R_bal) ≥ that range."""
-    from .series import values
+    from circuitgen.core.series import values
     need = TRIM_MARGIN * design_offset_v(d)
     rs = _bridge_half_ohm(d)
     r_ideal = rs * (d.strain.excitation_v / 2 / need - 1)
@@ -202,7 +202,7 @@ def trim_setting(d, ckt, v_p0, v_n, r_s=None):
 def _stage_offset_gain(ckt, prefix):
     """Noise gain (1 + Rf/Rg or 1 + Rf/Rin) of a scaler stage: how its op-amp's
     offset reaches the stage output."""
-    from .synth import stage_resistors
+    from circuitgen.synth.channel import stage_resistors
     roles = stage_resistors(ckt, prefix)
     if "rf" in roles and "rg" in roles:
         return 1 + roles["rf"] / roles["rg"]
@@ -219,7 +219,7 @@ def dc_budget(d, ckt, realized, alpha=None):
     """The DC budget of a circuit (read back or synthesized): a dict of figures
     (SI), each term itemised, for verify.json's ``figures.dc_budget`` and
     design.json's ``dc_budget``."""
-    from .synth import bridge_amps, difference_gains, scaler_gain
+    from circuitgen.synth.channel import bridge_amps, difference_gains, scaler_gain
     ina = ckt.by_role("ina.amp").part
     n_ina = len(bridge_amps(ckt)[0])                  # their currents add in the bridge
     op = ckt.by_role("gain_l.amp").part
@@ -306,7 +306,7 @@ def dc_budget(d, ckt, realized, alpha=None):
     dt_self = p_dummy * PASSIVES["Z-foil"]["theta_k_per_w"][0]
     warmup = vb * 2 * tcr_foil * dt_self / 4 * to_m_in
     # ---- gain mismatch of the two paths -----------------------------------
-    from .verify.netlist import path_mismatch, path_refs, worst_case
+    from circuitgen.verify.netlist import path_mismatch, path_refs, worst_case
     res_part = worst_case(lambda c: path_mismatch(d, c, alpha), ckt, path_refs(ckt))
     mism = {
         "both RG (0.1 %), g_L, g_H resistors at their tolerance corners (with the E-series realization)":

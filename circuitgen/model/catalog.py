@@ -32,7 +32,7 @@ import math
 import re
 from dataclasses import dataclass, field
 
-from .errors import CircuitgenError
+from circuitgen.core.errors import CircuitgenError
 
 __all__ = ["Family", "FAMILIES", "ACTIVE", "ROLE_FAMILIES", "family_of", "bom_fields", "CatalogError",
            "C0G_MAX_F", "FILM_MAX_F", "RAIL_SPAN_MARGIN", "NA", "resistor_dissipation_w",
@@ -220,7 +220,7 @@ def _grm_x7r(v, t):
 
 
 def _in_series(value, names):
-    from .series import SERIES
+    from circuitgen.core.series import SERIES
     exp = math.floor(math.log10(value) + 1e-12)
     m = value / 10 ** exp
     return any(abs(m / x - 1) < 1e-6 for n in names for x in SERIES[n] + (10.0,))
@@ -447,14 +447,14 @@ def bom_fields(c, dissipation_w=None):
     if c.kind == "U":
         if c.part not in ACTIVE:
             raise CatalogError(f"{c.ref}: part {c.part} has no orderable MPN in catalog.ACTIVE")
-        from .parts import PARTS
+        from circuitgen.model.parts import PARTS
         mpn, pkg, _src = ACTIVE[c.part]
         return {"manufacturer": PARTS[c.part].maker, "mpn": mpn, "package": pkg,
                 "tcr_ppm_per_k": NA, "power_w": NA, "voltage_v": NA, "dielectric": NA}
     if c.role in ("trim.upper", "trim.lower") and c.tolerance is None:
         # a half of the bridge trimmer (its split is the setting): the part
         # ordered is the trimmer of the design's value (dcbudget.TRIM_OHM)
-        from .dcbudget import TRIM_OHM
+        from circuitgen.analysis.dc_budget import TRIM_OHM
         c = dataclasses.replace(c, value=TRIM_OHM, tolerance=0.1)
     fam = family_of(c)
     if not fam.covers(c.value, c.tolerance):
@@ -494,7 +494,7 @@ def _dead_ends(circuit):
     capacitors: that resistor carries an input's bias current only. An
     op-amp's inputs take no current, but an inverting input with feedback is
     a virtual ground that can (the integrator's int_n)."""
-    from .parts import PARTS, OpAmp
+    from circuitgen.model.parts import PARTS, OpAmp
     dc_paths = {}
     for c in circuit.components:
         if c.kind == "R":
@@ -519,7 +519,7 @@ def _node_ranges(circuit, supply_v, swing_v):
     one; a net joined only by resistors (and amplifier inputs) the
     conductance-weighted mean of its neighbours' ranges (a divider);
     every other net the op-amps' output range ±(V_s − swing)."""
-    from .parts import PARTS, DiodePair, OpAmp
+    from circuitgen.model.parts import PARTS, DiodePair, OpAmp
     vmax = supply_v - swing_v
     wide = (-vmax, vmax)
     fixed = {"0": (0.0, 0.0), "VCC": (supply_v, supply_v), "VEE": (-supply_v, -supply_v)}
@@ -592,9 +592,9 @@ def _averaging_dissipation_w(circuit, c, supply_v):
     the outputs, at most 2(VOSI·G1 + VOSO) + 2·V_swing·(RG tolerance + gain
     error), over 2·R_avg, and half of what the g_L stage's input draws from
     SG (an inverting stage's R_in or a divider at the full swing)."""
-    from .dcbudget import dc
-    from .parts import PARTS
-    from .synth import bridge_amps, ina_gain, stage_resistors
+    from circuitgen.analysis.dc_budget import dc
+    from circuitgen.model.parts import PARTS
+    from circuitgen.synth.channel import bridge_amps, ina_gain, stage_resistors
     amps = bridge_amps(circuit)[0]
     if len(amps) < 2:
         return 0.0
@@ -617,7 +617,7 @@ def resistor_dissipation_w(circuit, supply_v, swing_v=0.1):
     over R. The in-amp's RG carries at most the current of its two internal
     feedback resistors with the input amplifiers at the rails:
     I ≤ 2(V_s − swing)/(K + RG)."""
-    from .parts import PARTS
+    from circuitgen.model.parts import PARTS
     rng = _node_ranges(circuit, supply_v, swing_v)
     dead_end = _dead_ends(circuit)
     out = {}

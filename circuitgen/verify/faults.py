@@ -12,9 +12,9 @@ sample.
 import shutil
 from pathlib import Path
 
-from .circuit import Component
-from .netlist import CHANNEL_FILE, subckt_text
-from .parts import PARTS, InAmp, OpAmp
+from circuitgen.model.circuit import Component
+from circuitgen.io.spice import CHANNEL_FILE, subckt_text
+from circuitgen.model.parts import PARTS, InAmp, OpAmp
 
 __all__ = ["SIGNAL_STAGES", "OPEN", "KINDS", "is_amplifier", "scaled", "opened", "shorted",
            "swapped", "faults", "write_mutant"]
@@ -81,7 +81,7 @@ def write_mutant(built, dst, name, mutate):
     """Copy the build folder ``built`` to ``dst`` and write its channel.cir
     from ``mutate`` (Circuit → Circuit) of the circuit read back; ``mutate``
     None leaves it as it is (written again through the Circuit)."""
-    from .readback import read_build
+    from circuitgen.io.readback import read_build
     dst = Path(dst)
     if dst.exists():
         shutil.rmtree(dst)

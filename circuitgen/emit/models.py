@@ -20,7 +20,7 @@ ngspice 39.
 
 import math
 
-from .parts import DiodePair, InAmp, OpAmp, Reference
+from circuitgen.model.parts import DiodePair, InAmp, OpAmp, Reference
 
 __all__ = ["KT4", "opamp_model", "inamp_model", "reference_model", "diode_pair_model",
            "library"]

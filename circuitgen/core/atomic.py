@@ -7,7 +7,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from .errors import BuildFolderError
+from circuitgen.core.errors import BuildFolderError
 
 __all__ = ["write_atomic"]
 

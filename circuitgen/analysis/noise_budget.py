@@ -29,9 +29,9 @@ import math
 
 import numpy as np
 
-from .models import KT4
-from .parts import PARTS
-from .synth import bridge_amps, force_bias_ohm, protection_series_ohm, scaler_gain, stage_resistors
+from circuitgen.emit.models import KT4
+from circuitgen.model.parts import PARTS
+from circuitgen.synth.channel import bridge_amps, force_bias_ohm, protection_series_ohm, scaler_gain, stage_resistors
 
 #: the elementary charge, C (shot noise 2qI of the clamp's reverse current)
 Q_E = 1.602176634e-19
@@ -98,7 +98,7 @@ def strain_path_densities(d, ckt, f):
     the other's and enters as √Σ(w_i·x_i)²; their input currents all flow in
     the same bridge, so the current noise at the inputs is √n·i_n·R_s per
     side, whatever the weights."""
-    from .dcbudget import load_factor
+    from circuitgen.analysis.dc_budget import load_factor
     f = np.asarray(f, dtype=float)
     one = np.ones_like(f)
     op = PARTS[d.parts.opamp]
@@ -174,7 +174,7 @@ def resistor_noise_shares(syn):
     * ``int.r``: √(4kTR_i)/k_pos, white (its noise adds to ERR = k_pos·POS −
       REF, so closed loop it is POS noise), against the total POS noise of
       the budget plus itself."""
-    from .synth import difference_gains
+    from circuitgen.synth.channel import difference_gains
     f = _band()
     dens = pos_noise_densities(syn, f)
     strain = sum(v ** 2 for k, v in dens.items()

@@ -40,8 +40,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .design import Design
-from .errors import CircuitgenError
+from circuitgen.model.design import Design
+from circuitgen.core.errors import CircuitgenError
 
 __all__ = ["IdentifyError", "FRF", "Identified", "read_frf", "model_response", "fit_frf",
            "design_toml", "plot_png", "identify", "run_cli", "NAMES", "MIN_POINTS", "MAX_RESIDUAL"]
@@ -423,9 +423,9 @@ def identify(csv_path, out_toml):
     """
     import tomllib
 
-    from .design import design_from_dict, validate
-    from .errors import DesignFileError, ParameterError
-    from .output import write_atomic
+    from circuitgen.model.design import design_from_dict, validate
+    from circuitgen.core.errors import DesignFileError, ParameterError
+    from circuitgen.core.atomic import write_atomic
 
     out = Path(out_toml)
     if out.suffix.lower() != ".toml":

@@ -19,12 +19,12 @@ import re
 from pathlib import Path
 from dataclasses import dataclass
 
-from .circuit import PORTS, Circuit, Component
-from .errors import BuildFolderError
-from .netlist import CHANNEL
-from .parts import PARTS
-from .synth import KEY_ROLES
-from .units import parse_value
+from circuitgen.model.circuit import PORTS, Circuit, Component
+from circuitgen.core.errors import BuildFolderError
+from circuitgen.io.spice import CHANNEL
+from circuitgen.model.parts import PARTS
+from circuitgen.synth.channel import KEY_ROLES
+from circuitgen.core.units import parse_value
 
 __all__ = ["ReadbackError", "parse_channel", "model_names", "differences", "Difference",
            "Board", "read_build", "digest_of", "design_circuit"]
@@ -164,7 +164,7 @@ class Difference:
 
 def differences(circuit, records):
     """The components of ``circuit`` that differ from design.json's records."""
-    from .units import short
+    from circuitgen.core.units import short
     out = []
     have = {c.ref: c for c in circuit.components}
     for rec in records:
@@ -210,7 +210,7 @@ class Board:
 def digest_of(folder):
     """SHA-256 over design.json, channel.cir and models.lib of ``folder``."""
     import hashlib
-    from .netlist import CHANNEL_FILE, DESIGN_FILE, MODELS_FILE
+    from circuitgen.io.spice import CHANNEL_FILE, DESIGN_FILE, MODELS_FILE
     h = hashlib.sha256()
     for name in (DESIGN_FILE, CHANNEL_FILE, MODELS_FILE):
         h.update(name.encode())
@@ -223,9 +223,9 @@ def read_build(folder):
     or its files are missing or are not this board."""
     import json
     from dataclasses import replace
-    from .design import design_from_dict, validate
-    from .netlist import CHANNEL_FILE, DESIGN_FILE, MODELS_FILE
-    from .synth import realized_figures
+    from circuitgen.model.design import design_from_dict, validate
+    from circuitgen.io.spice import CHANNEL_FILE, DESIGN_FILE, MODELS_FILE
+    from circuitgen.synth.channel import realized_figures
     d = Path(folder)
     path = d / DESIGN_FILE
     if not d.is_dir():

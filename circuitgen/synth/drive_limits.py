@@ -40,9 +40,9 @@ every α, which sets G (docs/stages.md, "Limits").
 
 import math
 
-from .errors import ParameterError
-from .parts import part
-from .series import nearest, ratio_pair, values
+from circuitgen.core.errors import ParameterError
+from circuitgen.model.parts import part
+from circuitgen.core.series import nearest, ratio_pair, values
 
 __all__ = ["R_ISO", "R_ISO_MIN", "CABLE_F", "RHO", "VF_MAX_V", "VREF_TOL", "MARGIN_FRACTION",
            "R_S_MIN", "DIODE_ROLES", "rests_at_rail", "drive_range", "design_r_iso", "design_clamp", "clamp_figures",
@@ -77,7 +77,7 @@ def drive_range(d):
 def design_r_iso(d):
     """The isolation resistor the design places: R_ISO's nearest value of its
     resistor series."""
-    from .series import nearest
+    from circuitgen.core.series import nearest
     return nearest(R_ISO, d.board.resistor_series, 10.0, 1e3)
 
 

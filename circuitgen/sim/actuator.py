@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from .benches import loop_deck, plant_lines
+from circuitgen.sim.benches import loop_deck, plant_lines
 
 __all__ = ["effective_lines", "nonlinear_plant_lines", "nonlinear_decks",
            "hysteresis_pct", "creep_pct", "SINE_HZ", "SINE_PP_V", "SINE_PERIODS",

@@ -6,7 +6,7 @@ board is described twice.
 
 from dataclasses import dataclass, field, replace
 
-from .units import short
+from circuitgen.core.units import short
 
 __all__ = ["Component", "Circuit", "PORTS", "STAGES"]
 

@@ -59,7 +59,7 @@ def spec_limits(design):
     """The requirements the runs are held to: {spec key: (kind, limit)} and
     whether they are the design file's (True) or, none being set, the
     paper's defaults (False)."""
-    from ..verify.paper import SPEC_ROWS
+    from circuitgen.verify.paper import SPEC_ROWS
     keys = [k for k in design.spec_required if k in SPEC_ROWS]   # (not the noise share)
     user = bool(keys)
     if not user:
@@ -81,12 +81,12 @@ def requirements(figures, limits):
 
 def as_built_figures(design, circuit, alpha_requested):
     """(realized dict, the figures that follow from the values alone)."""
-    from ..synth import realized_figures
+    from circuitgen.synth.channel import realized_figures
     r = realized_figures(design, circuit, alpha_requested)
     s_strain = design.strain.sensitivity_v_per_m * r["g_l"]["realized"]
     s_force = design.force.sensitivity_v_per_m * r["g_h"]["realized"]
     # the strain path's white density at d: as verify's noise.strain_white check
-    from ..budget import strain_white_input_v
+    from circuitgen.analysis.noise_budget import strain_white_input_v
     white = strain_white_input_v(circuit, design.strain.gauge_ohm) / abs(design.strain.sensitivity_v_per_m / design.strain.amp_gain)
     return r, {"alpha": r["alpha"]["realized"], "fc_hz": r["fc"]["realized"],
                "g_h": r["g_h"]["realized"], "g_l": r["g_l"]["realized"],
@@ -102,9 +102,9 @@ def loop_figures(design, circuit, realized, f, h_cl, ol_frd):
     """Loop figures of one run: ``f`` (Hz) and ``h_cl`` (REF→d, m/V) from
     ngspice, ``ol_frd`` the plant's DRIVE→d (FrequencyResponseData)."""
     import control
-    from ..budget import pos_noise_densities, rms_of_psd
-    from ..sim.simulate import STEP_T0, TRI_HZ, TRI_PERIODS, TRI_PP_M, step_end_s
-    from ..verify.loop import deviation, dominant_fit, response_metrics, tri_wave
+    from circuitgen.analysis.noise_budget import pos_noise_densities, rms_of_psd
+    from circuitgen.sim.simulate import STEP_T0, TRI_HZ, TRI_PERIODS, TRI_PP_M, step_end_s
+    from circuitgen.verify.loop import deviation, dominant_fit, response_metrics, tri_wave
     a = realized["alpha"]["realized"]
     est = {"g_l": realized["g_l"]["realized"], "g_h": realized["g_h"]["realized"],
            "fc_hz": realized["fc"]["realized"]}

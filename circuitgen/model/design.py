@@ -13,9 +13,9 @@ import math
 import sys
 from dataclasses import asdict, dataclass, field, fields, replace
 
-from .errors import DesignFileError, ParameterError
-from .parts import ROLES, part
-from .series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series
+from circuitgen.core.errors import DesignFileError, ParameterError
+from circuitgen.model.parts import ROLES, part
+from circuitgen.core.series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -1,10 +1,10 @@
 """SPICE emitters: the channel subcircuit, the two-channel board and the
 model library, as text that plain ``ngspice -b`` reads."""
 
-from .circuit import PORTS, STAGES
-from .models import library
-from .parts import ROLES, part
-from .units import parse_value, spice_value
+from circuitgen.model.circuit import PORTS, STAGES
+from circuitgen.emit.models import library
+from circuitgen.model.parts import ROLES, part
+from circuitgen.core.units import parse_value, spice_value
 
 __all__ = ["subckt_text", "channel_text", "board_text", "bench_text", "models_text", "CHANNEL",
            "MODELS_FILE", "CHANNEL_FILE", "DESIGN_FILE", "BOARD_FILE", "BENCH_FILE", "part_objects"]

@@ -27,7 +27,7 @@ import control
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
-from . import ideal
+from circuitgen.model import ideal
 
 __all__ = ["LoopMetrics", "frequency_magnitude", "peak_response",
            "bandwidth_hz", "open_loop_resonance", "damping_db",

@@ -10,7 +10,7 @@ computed from one that is; the derivation is given beside them.
 import math
 from dataclasses import dataclass, field
 
-from .errors import ParameterError
+from circuitgen.core.errors import ParameterError
 
 __all__ = ["OpAmp", "InAmp", "Reference", "DiodePair", "InputRating", "INPUT_RATINGS", "PARTS",
            "part", "ROLES", "TCR", "TCR_REFERENCE_C", "tcr_class", "DC", "dc", "PASSIVES"]
