@@ -1,29 +1,55 @@
-"""The build step: design → synthesis → every output file, written atomically."""
+"""The build step: design → synthesis → every output file, written
+atomically into a build folder (:mod:`circuitgen.io.folder`), the old
+design's files and results removed in the same step.
+
+What is derived from what::
+
+    Design ──validate──> Design ──synthesize──> Synthesis (Circuit, realized)
+      │                                            │
+      │            ┌───────────────────────────────┼──────────────────────┐
+      │            v                               v                      v
+      │   io.spice: board.cir, channel.cir,   emit.models:       emit.schematic:
+      │             bench.cir                 models.lib         schematic*.svg
+      │   io.bom: bom.csv (and design.json's components)
+      └─> design.json: inputs, realized, analysis.noise_budget, analysis.dc_budget
+"""
+
+from __future__ import annotations
 
 import dataclasses
 import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 from circuitgen import __version__
-from circuitgen.io.bom import bom_csv, component_records
-from circuitgen.analysis.noise_budget import _round, budget
 from circuitgen.analysis.dc_budget import dc_budget
-from circuitgen.model.design import SOURCES, validate
-from circuitgen.io.spice import BENCH_FILE, BOARD_FILE, CHANNEL_FILE, DESIGN_FILE, MODELS_FILE, bench_text, board_text, channel_text, models_text, part_objects
-from circuitgen.core.atomic import write_atomic
-from circuitgen.emit.schematic.sheet import render_svgs
-from circuitgen.synth.channel import synthesize
+from circuitgen.analysis.noise_budget import budget, round_figures
+from circuitgen.emit.models import models_text
+from circuitgen.emit.schematic import render_svgs
+from circuitgen.io.bom import bom_csv, component_records
+from circuitgen.io.folder import (BENCH_FILE, BOARD_FILE, BOM_FILE, CHANNEL_FILE, DESIGN_FILE,
+                                  MODELS_FILE, stale, write_build)
+from circuitgen.io.spice import bench_text, board_text, channel_text
+from circuitgen.model.design import SOURCES, Design, placed_parts, validate
+from circuitgen.synth.channel import Synthesis, synthesize
 
-__all__ = ["DESIGN_FILE", "BOM_FILE", "DERIVED", "render", "build"]
-
-BOM_FILE = "bom.csv"
-
-#: What verify and report derive from a build folder's design (files, and
-#: the folder ``report/``). A build removes them together with writing the
-#: new design, so a folder never shows the results of another design.
-DERIVED = ("verify.json", "results.npz", "report.html", "report")
+__all__ = ["design_record", "render", "build", "BuildOutput"]
 
 
-def design_record(syn):
+@dataclass(frozen=True)
+class BuildOutput:
+    """What a build made: the synthesis, every file's text (name → text) and
+    design.json's record (the object its text was written from)."""
+
+    syn: Synthesis
+    files: dict[str, str]
+    record: dict[str, Any]
+
+
+def design_record(syn: Synthesis) -> dict[str, Any]:
+    """design.json of a synthesis: the inputs, the realized figures, the noise
+    and DC budgets, the parts and every component."""
     d = syn.design
     inputs = d.to_dict()
     return {
@@ -39,10 +65,9 @@ def design_record(syn):
         },
         "realized": syn.realized,
         "noise_budget": budget(syn),
-        "dc_budget": _round(dc_budget(d, syn.circuit, syn.realized,
-                                      syn.realized["alpha"]["requested"])),
+        "dc_budget": round_figures(dc_budget(d, syn.circuit, syn.realized)),
         "parts": {p.name: {k: v for k, v in dataclasses.asdict(p).items()}
-                  for p in part_objects(d)},
+                  for p in placed_parts(d)},
         "components": component_records(syn.circuit),
         "ports": list(syn.circuit.ports),
         "files": {"board": BOARD_FILE, "channel": CHANNEL_FILE, "models": MODELS_FILE,
@@ -54,11 +79,11 @@ def design_record(syn):
 #: (channel.cir and design.json): drawing is 90 % of a build's time and is a
 #: pure function of that text, so a second build of the same design (a test
 #: suite, a rebuild with other outputs) reuses them. A few entries only.
-_SVG_CACHE = {}
+_SVG_CACHE: dict[tuple[str, str], dict[str, str]] = {}
 _SVG_CACHE_SIZE = 8
 
 
-def _svgs(syn, key):
+def _svgs(syn: Synthesis, key: tuple[str, str]) -> dict[str, str]:
     if key not in _SVG_CACHE:
         if len(_SVG_CACHE) >= _SVG_CACHE_SIZE:
             _SVG_CACHE.pop(next(iter(_SVG_CACHE)))
@@ -66,24 +91,29 @@ def _svgs(syn, key):
     return dict(_SVG_CACHE[key])
 
 
-def render(design):
-    """Validate, synthesise and return (synthesis, {file name: text})."""
+def render(design: Design, schematics: bool = True) -> BuildOutput:
+    """Validate, synthesise and make every file (in memory); ``schematics``
+    False leaves the SVGs out (a caller that reads none)."""
     syn = synthesize(validate(design))
+    record = design_record(syn)
     files = {
         BOARD_FILE: board_text(syn),
         CHANNEL_FILE: channel_text(syn),
         BENCH_FILE: bench_text(syn),
         MODELS_FILE: models_text(syn.design),
-        DESIGN_FILE: json.dumps(design_record(syn), indent=2, ensure_ascii=False) + "\n",
+        DESIGN_FILE: json.dumps(record, indent=2, ensure_ascii=False) + "\n",
         BOM_FILE: bom_csv(syn.circuit),
     }
-    files.update(_svgs(syn, (files[CHANNEL_FILE], files[DESIGN_FILE])))
-    return syn, files
+    if schematics:
+        files.update(_svgs(syn, (files[CHANNEL_FILE], files[DESIGN_FILE])))
+    return BuildOutput(syn, files, record)
 
 
-def build(design, out_dir):
-    """Render ``design`` and write it into ``out_dir``, removing the old
-    design's DERIVED results in the same all-or-nothing step."""
-    syn, files = render(design)
-    write_atomic(out_dir, files, remove=DERIVED)
-    return syn, files
+def build(design: Design, out_dir: str | Path, schematics: bool = True) -> BuildOutput:
+    """Render ``design`` and write it into ``out_dir``; every other
+    registered file of the folder (the old design's results, a stage's
+    schematic that is gone, Monte Carlo runs) is removed in the same
+    all-or-nothing step."""
+    out = render(design, schematics)
+    write_build(out_dir, out.files, remove=stale(out_dir, out.files))
+    return out

@@ -1,25 +1,25 @@
-"""Command line: ``circuitgen build``, ``verify``, ``report``, ``montecarlo``.
+"""Command line: ``circuitgen build``, ``verify``, ``report``, ``identify``,
+``montecarlo``: argparse and exit statuses, nothing else; every step is the
+library's.
 
 Expected errors print one line ``circuitgen: error: ...`` on stderr and exit
-with status 2 (bad input), 3 (simulator missing or failing) or 4 (report.html
-written with a failed section); a traceback only with ``--traceback``.
+with the status of their class (:class:`~circuitgen.core.errors.ExitStatus`:
+2 bad input, 3 simulator missing or failing, 4 report.html written with a
+failed section); a traceback only with ``--traceback``.
 """
+
+from __future__ import annotations
 
 import argparse
 import math
 import os
 import sys
+from collections.abc import Callable, Sequence
 from dataclasses import replace
-from enum import IntEnum
-
-from circuitgen import __version__
-from circuitgen.core.errors import BuildFolderError, CircuitgenError, DesignFileError, ParameterError, SimulatorMissing
-from circuitgen.core.series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series
-
-__all__ = ["main", "ExitStatus", "parser", "one_blas_thread"]
+from typing import TextIO
 
 
-def one_blas_thread():
+def one_blas_thread() -> None:
     """One BLAS thread (unless the user's environment says otherwise), to be
     set before NumPy is first imported: circuitgen's arrays are small, the
     parallel work is the ngspice processes, and idle OpenBLAS threads spin
@@ -28,19 +28,29 @@ def one_blas_thread():
         os.environ.setdefault(var, "1")
 
 
-one_blas_thread()            # this module imports no NumPy
+one_blas_thread()            # before the modules below import NumPy
+
+from circuitgen import __version__  # noqa: E402
+from circuitgen.analysis.noise_budget import GROUP_OF  # noqa: E402
+from circuitgen.build import BuildOutput, build  # noqa: E402
+from circuitgen.core.errors import CircuitgenError, ExitStatus, ParameterError  # noqa: E402
+from circuitgen.core.errors import ReportIncomplete  # noqa: E402
+from circuitgen.core.series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series  # noqa: E402
+from circuitgen.identify.fit import identify, summary_lines  # noqa: E402
+from circuitgen.io.design_file import load_design  # noqa: E402
+from circuitgen.io.folder import MONTECARLO_CSV, MONTECARLO_FILE  # noqa: E402
+from circuitgen.io.readback import read_build  # noqa: E402
+from circuitgen.model.design import Design  # noqa: E402
+from circuitgen.montecarlo import montecarlo, summary_text, write  # noqa: E402
+from circuitgen.report.page import report  # noqa: E402
+from circuitgen.sim.ngspice import find_executable  # noqa: E402
+from circuitgen.verify import table, verify  # noqa: E402
+
+__all__ = ["main", "ExitStatus", "parser", "one_blas_thread"]
 
 
-class ExitStatus(IntEnum):
-    OK = 0
-    CHECK_FAILED = 1
-    BAD_INPUT = 2
-    SIMULATOR = 3
-    REPORT_INCOMPLETE = 4
-
-
-def _float(name):
-    def conv(text):
+def _float(name: str) -> Callable[[str], float]:
+    def conv(text: str) -> float:
         try:
             v = float(text)
         except ValueError:
@@ -52,11 +62,12 @@ def _float(name):
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message):
+    def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(ExitStatus.BAD_INPUT, f"circuitgen: error: {message}\n")
 
 
-def parser():
+def parser() -> argparse.ArgumentParser:
+    """The command line's definition."""
     p = _Parser(prog="circuitgen",
                 description="Synthesise the two-channel strain + force feedback controller "
                             "board of a piezoelectric nanopositioner (Fleming & Leang 2010) "
@@ -164,7 +175,7 @@ def parser():
     return p
 
 
-def _int_arg(name, text, lo, hi=None):
+def _int_arg(name: str, text: str, lo: int, hi: int | None = None) -> int:
     try:
         v = int(text)
     except (TypeError, ValueError):
@@ -175,10 +186,10 @@ def _int_arg(name, text, lo, hi=None):
     return v
 
 
-def _montecarlo_args(args):
+def _montecarlo_args(args: argparse.Namespace) -> tuple[int, int, int, str | None,
+                                                         tuple[float, float], float | None]:
     """The checked arguments of montecarlo: (runs, seed, workers, scheduler,
     (tmin, tmax), min_yield); ParameterError naming the first bad one."""
-    import os
     runs = _int_arg("--runs", args.runs, 1, 10_000_000)
     seed = _int_arg("--seed", args.seed, 0)
     workers = _int_arg("--workers", args.workers, 1, max(64, 4 * (os.cpu_count() or 1)))
@@ -206,17 +217,14 @@ def _montecarlo_args(args):
     return runs, seed, workers, sched, (tmin, tmax), min_yield
 
 
-def _montecarlo(args, stdout, stderr):
-    from circuitgen.montecarlo import MONTECARLO_CSV, MONTECARLO_FILE, montecarlo, summary_text, write
-    from circuitgen.io.readback import read_build
-    from circuitgen.sim.ngspice import find_executable
+def _montecarlo(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> ExitStatus:
     runs, seed, workers, sched, temps, min_yield = _montecarlo_args(args)
     folder = args.dir.rstrip("/")
     read_build(folder)                      # a bad folder: exit 2 before anything runs
     find_executable()
     bar = None
     if runs >= 100:
-        from tqdm import tqdm
+        from tqdm import tqdm               # the progress bar: only for long runs
         bar = tqdm(total=runs, unit="run", file=stderr, desc="montecarlo", leave=True)
     try:
         rec = montecarlo(folder, runs, seed, workers=workers, scheduler=sched,
@@ -246,9 +254,7 @@ def _montecarlo(args, stdout, stderr):
     return ExitStatus.OK
 
 
-def _report(out, stdout, stderr):
-    from circuitgen.core.errors import ReportIncomplete
-    from circuitgen.report.page import report
+def _report(out: str, stdout: TextIO, stderr: TextIO) -> ExitStatus:
     try:
         path = report(out, progress=lambda m: print(m, file=stderr, flush=True))
     except ReportIncomplete as exc:
@@ -259,8 +265,7 @@ def _report(out, stdout, stderr):
     return ExitStatus.OK
 
 
-def _verify(out, stdout, stderr, decks=None):
-    from circuitgen.verify import table, verify
+def _verify(out: str, stdout: TextIO, stderr: TextIO, decks: str | None = None) -> ExitStatus:
     res = verify(out, progress=lambda m: print(m, file=stderr, flush=True), decks=decks)
     print(table(res), file=stdout)
     noise = res.figures.get("closed_loop_noise", {})
@@ -284,8 +289,7 @@ def _verify(out, stdout, stderr, decks=None):
     return ExitStatus.OK if res.passed else ExitStatus.CHECK_FAILED
 
 
-def _design(args):
-    from circuitgen.model.design import Design, load_design
+def _design(args: argparse.Namespace) -> Design:
     d = load_design(args.config) if args.config else Design()
     if args.alpha is not None:
         d = replace(d, alpha=args.alpha)
@@ -307,7 +311,8 @@ def _design(args):
     return replace(d, board=board)
 
 
-def _report_build(syn, files, out, stream):
+def _report_build(built: BuildOutput, out: str, stream: TextIO) -> None:
+    syn, files = built.syn, built.files
     r = syn.realized
     print(f"circuitgen {__version__}: board written to {out}/", file=stream)
     if syn.design.alpha is None:
@@ -318,10 +323,7 @@ def _report_build(syn, files, out, stream):
         v = r[key]
         print(f"  {label:<12} {v['requested']:>10.5g} {v['unit']:<3} "
               f"{v['realized']:>10.5g} {v['unit']:<3} {v['error_pct']:>+8.3f}%", file=stream)
-    import json
-    from circuitgen.analysis.noise_budget import GROUP_OF
-    from circuitgen.build import DESIGN_FILE
-    b = json.loads(files[DESIGN_FILE])["noise_budget"]      # as written, not recomputed
+    b = built.record["noise_budget"]
     pm = 1e12 * syn.design.plant.dc_gain_m_per_v
     w = b["at_100hz"]
     top = next(k for k in b["sources_rms_v"] if GROUP_OF[k] != "bridge")
@@ -336,7 +338,9 @@ def _report_build(syn, files, out, stream):
     print(f"  {n} components per channel; files: {' '.join(files)}", file=stream)
 
 
-def main(argv=None, stdout=None, stderr=None):
+def main(argv: Sequence[str] | None = None, stdout: TextIO | None = None,
+         stderr: TextIO | None = None) -> int:
+    """Run the command line; returns the exit status."""
     stdout = stdout or sys.stdout
     stderr = stderr or sys.stderr
     p = parser()
@@ -349,13 +353,10 @@ def main(argv=None, stdout=None, stderr=None):
         return ExitStatus.BAD_INPUT
     try:
         if args.command == "build":
-            from circuitgen.build import build
             design = _design(args)
             if not args.no_verify:            # say so before anything is written
-                from circuitgen.sim.ngspice import find_executable
                 find_executable()
-            syn, files = build(design, args.out)
-            _report_build(syn, files, args.out.rstrip("/"), stdout)
+            _report_build(build(design, args.out), args.out.rstrip("/"), stdout)
             if not args.no_verify:
                 status = _verify(args.out.rstrip("/"), stdout, stderr)
                 if not args.no_report:
@@ -367,23 +368,13 @@ def main(argv=None, stdout=None, stderr=None):
         elif args.command == "report":
             return _report(args.dir.rstrip("/"), stdout, stderr)
         elif args.command == "identify":
-            from circuitgen.identify.fit import run_cli
-            return run_cli(args.frf, args.out, stdout, stderr)
+            ident = identify(args.frf, args.out)
+            print("\n".join(summary_lines(ident, args.frf, args.out)), file=stdout)
         elif args.command == "montecarlo":
             return _montecarlo(args, stdout, stderr)
         return ExitStatus.OK
-    except (ParameterError, DesignFileError, BuildFolderError) as exc:
-        if args.traceback:
-            raise
-        print(f"circuitgen: error: {exc}", file=stderr)
-        return ExitStatus.BAD_INPUT
-    except SimulatorMissing as exc:
-        if args.traceback:
-            raise
-        print(f"circuitgen: error: {exc}", file=stderr)
-        return ExitStatus.SIMULATOR
     except CircuitgenError as exc:
         if args.traceback:
             raise
         print(f"circuitgen: error: {exc}", file=stderr)
-        return ExitStatus.SIMULATOR
+        return exc.exit_status

@@ -54,7 +54,7 @@ def bom_gaps(path):
 
 def check_design(alpha, fc, tmp):
     out = Path(tmp) / f"a{alpha:g}-f{fc:g}"
-    syn, _ = build(Design(alpha=alpha, fc_hz=fc), out)
+    syn = build(Design(alpha=alpha, fc_hz=fc), out).syn
     res = verify(out)
     ckt = syn.circuit
     caps = [c.value for c in ckt.components

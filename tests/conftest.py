@@ -67,8 +67,7 @@ def ref_design():
 def ref_build(tmp_path_factory, ref_design):
     from circuitgen.build import build
     out = tmp_path_factory.mktemp("ref") / "build"
-    syn, files = build(ref_design, out)
-    return out, syn
+    return out, build(ref_design, out).syn
 
 
 #: the paper's stage with the actuator's hysteresis and creep (docs/nonlinear.md)

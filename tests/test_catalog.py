@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from circuitgen.io.bom import ORDER_COLUMNS
-from circuitgen.model.catalog import ACTIVE, C0G_MAX_F, FAMILIES, NA, value_code_c, value_code_r, resistor_dissipation_w
+from circuitgen.analysis.dissipation import resistor_dissipation_w
+from circuitgen.model.catalog import ACTIVE, C0G_MAX_F, FAMILIES, NA, value_code_c, value_code_r
 from circuitgen.emit.models import library
 from circuitgen.model.parts import PARTS
 

@@ -316,36 +316,46 @@ def test_out_folder_and_files_have_the_umask_permissions(tmp_path):
         assert stat.S_IMODE(p.stat().st_mode) == 0o666 & ~0o027, p
 
 
+#: what verify, report and montecarlo write into a build folder (the README's
+#: table and docs/montecarlo.md), and a schematic of a stage a new design has not
+OLD_RESULTS = ("verify.json", "results.npz", "report.html", "report/noise.png",
+               "montecarlo.json", "montecarlo.csv", "schematic_gone.svg")
+
+
+def _old_results(out):
+    for name in OLD_RESULTS:
+        (out / name).parent.mkdir(exist_ok=True)
+        (out / name).write_text("old\n")
+
+
 def test_rebuild_removes_the_old_designs_results(tmp_path):
-    from circuitgen.build import DERIVED
     out = tmp_path / "b"
-    assert run(["build", "--alpha", "7700", "--out", str(out)])[0] == 0
-    for name in DERIVED:
-        if "." in name:
-            (out / name).write_text("old\n")
-        else:
-            (out / name).mkdir()
-            (out / name / "plot.png").write_bytes(b"old")
+    assert run(["build", "--alpha", "7700", "--no-verify", "--out", str(out)])[0] == 0
+    _old_results(out)
     (out / "notes.txt").write_text("mine\n")
-    code, _, err = run(["build", "--alpha", "9000", "--out", str(out)])
+    code, _, err = run(["build", "--alpha", "9000", "--no-verify", "--out", str(out)])
     assert code == 0, err
-    names = {p.name for p in out.iterdir()}
-    assert not names & set(DERIVED), names
+    left = [n for n in OLD_RESULTS if (out / n.split("/")[0]).exists()]
+    assert not left, left
     assert (out / "notes.txt").read_text() == "mine\n"      # not circuitgen's to remove
     assert json.loads((out / "design.json").read_text())["inputs"]["alpha"] == 9000.0
     assert not [p for p in out.iterdir() if p.name.startswith(".")]
-    assert {"verify.json", "results.npz", "report.html", "report"} <= set(DERIVED)
+
+
+def test_a_build_folder_takes_only_registered_files(tmp_path):
+    """Every writer of a build folder goes through io.folder.write_build,
+    which refuses a file no entry of the registry covers (so a rebuild
+    cannot forget to remove it)."""
+    from circuitgen.io.folder import write_build
+    with pytest.raises(ValueError, match="notes.txt"):
+        write_build(tmp_path / "b", {"design.json": "{}", "notes.txt": "x"})
+    assert not (tmp_path / "b").exists()
 
 
 def test_failed_rebuild_keeps_the_old_folder_and_its_results(tmp_path):
-    from circuitgen.build import DERIVED
     out = tmp_path / "b"
-    assert run(["build", "--alpha", "7700", "--out", str(out)])[0] == 0
-    for name in DERIVED:
-        if "." in name:
-            (out / name).write_text("old\n")
-        else:
-            (out / name).mkdir()
+    assert run(["build", "--alpha", "7700", "--no-verify", "--out", str(out)])[0] == 0
+    _old_results(out)
     before = _tree(tmp_path)
     code, _, err = run(["build", "--alpha", "7700", "--series", "E48", "--out", str(out)])
     assert code == 2

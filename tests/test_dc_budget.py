@@ -1,4 +1,4 @@
-"""The DC budget (circuitgen.dcbudget) and the bridge-zero trim against an
+"""The DC budget (circuitgen.analysis.dc_budget) and the bridge-zero trim against an
 ngspice .op bench of the bridge and the in-amp, and against hand arithmetic.
 
 The bench: the channel's bridge and bridge-amplifier stages (the real
@@ -13,7 +13,8 @@ V(SGP) by (x·V_b − V_SGP,open)·R_s/(R_s + R_bal + x(1−x)R_p).
 
 import pytest
 
-from circuitgen.analysis import dc_budget as dcbudget
+from circuitgen.analysis.bridge import load_factor, trim_setting
+from circuitgen.analysis.dc_budget import dc_budget
 from circuitgen.model.circuit import Circuit
 from circuitgen.model.design import Design, StrainBridge, validate
 from circuitgen.core.errors import ParameterError
@@ -27,7 +28,7 @@ RG_OHM = 350.0
 @pytest.fixture(scope="module")
 def ref():
     syn = synthesize(validate(Design(alpha=7700.0, fc_hz=10.0)))
-    b = dcbudget.dc_budget(syn.design, syn.circuit, syn.realized, 7700.0)
+    b = dc_budget(syn.design, syn.circuit, syn.realized)
     return syn, b
 
 
@@ -40,7 +41,8 @@ def _front_end(ckt):
 def _op(ngspice, tmp_path, ckt, g1_gauge=RG_OHM, g2_gauge=RG_OHM):
     """.op of the front end with gauges g1 (SGP–0) and g2 (SGEXC–SGN):
     (V(SGP) − V(SGN), V(SG))."""
-    from circuitgen.io.spice import MODELS_FILE, models_text
+    from circuitgen.emit.models import models_text
+    from circuitgen.io.folder import MODELS_FILE
     from circuitgen.model.design import default_design
     lib = tmp_path / MODELS_FILE
     if not lib.exists():
@@ -84,7 +86,7 @@ def test_rg_at_least_10_ohm_and_gain_split(ref):
     hand_in = VB * (2 * 0.003 + 2 * 0.0001) / 4 + 50e-6
     assert b["untrimmed_offset_m"] >= hand_in / s_b
     assert g1 * hand_in <= (15 - 1.2) / 2
-    k = dcbudget.load_factor(RG_OHM, ckt.by_role("trim.rbal").value, 10e3)
+    k = load_factor(RG_OHM, ckt.by_role("trim.rbal").value, 10e3)
     g_l = 1 / (0.3633e6 * syn.design.plant.dc_gain_m_per_v)
     assert g1 * (1 + rf / rgl) * k == pytest.approx(2000 * g_l, rel=0.01)
 
@@ -111,7 +113,7 @@ def test_completion_corner_offset_and_its_trim(ngspice, tmp_path, ref):
     v_p0 = VB * rgg / (rd + rgg)
     v_n = VB * rd / (rgg + rd)
     r_s = 1 / (1 / rd + 1 / rgg)
-    x = dcbudget.trim_setting(syn.design, corner, v_p0, v_n, r_s)
+    x = trim_setting(syn.design, corner, v_p0, v_n, r_s)
     assert x < 0.5                  # SGP high: the wiper goes down towards 0
     rp = 10e3
     trimmed = corner.with_values({r["trim.upper"]: (1 - x) * rp, r["trim.lower"]: x * rp})

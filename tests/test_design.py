@@ -7,7 +7,8 @@ from dataclasses import asdict, fields, replace
 import pytest
 
 from circuitgen.cli import main
-from circuitgen.model.design import SOURCES, SPEC_SETTINGS, Design, Spec, design_from_dict, load_design, validate
+from circuitgen.io.design_file import design_from_dict, load_design
+from circuitgen.model.design import SOURCES, SPEC_SETTINGS, Design, Spec, validate
 from circuitgen.core.errors import DesignFileError, ParameterError
 
 PAPER = {"noise_band_min_hz": 0.1, "noise_band_max_hz": 100e3,

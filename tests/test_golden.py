@@ -24,7 +24,7 @@ def test_golden_netlists_unchanged_byte_for_byte():
     """A change detector: any change to the reference build's files shows
     here, to be reviewed and the files regenerated. Not a proof that they
     are right."""
-    _, files = render(Design(alpha=7700.0, fc_hz=10.0))
+    files = render(Design(alpha=7700.0, fc_hz=10.0)).files
     # verify.json and report.html are simulation results (with timings), checked
     # by tolerance in their own tests, and not kept in netlists/
     on_disk = {p.name for p in GOLDEN.iterdir() if p.is_file()} - {"verify.json", "report.html"}
@@ -110,7 +110,7 @@ def test_docs_schematic_is_the_current_drawing():
     """docs/schematic.svg (shown by the README and docs) is the reference
     design's schematic as the build draws it today: a staleness check, not a
     check of the drawing (test_schematic.py does that)."""
-    _, files = render(Design(alpha=7700.0, fc_hz=10.0))
+    files = render(Design(alpha=7700.0, fc_hz=10.0)).files
     docs = GOLDEN.parent / "docs" / "schematic.svg"
     assert docs.read_text(encoding="utf-8") == files["schematic.svg"], (
         "docs/schematic.svg is stale: copy netlists/schematic.svg over it")

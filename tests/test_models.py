@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from circuitgen.emit.models import KT4, library
+from circuitgen.core.constants import KT4
+from circuitgen.emit.models import library
 from circuitgen.model.parts import PARTS
 
 OPAMPS = ["OPA140", "OPA192"]

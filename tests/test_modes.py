@@ -16,7 +16,8 @@ import pytest
 
 from circuitgen.model import ideal
 from circuitgen.cli import main
-from circuitgen.model.design import Design, design_from_dict, load_design, validate
+from circuitgen.io.design_file import design_from_dict, load_design
+from circuitgen.model.design import Design, validate
 from circuitgen.core.errors import DesignFileError, ParameterError
 
 #: the second mode of the tests: 9 kHz, its zero at 7.5 kHz, 10 % of the DC gain

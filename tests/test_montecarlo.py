@@ -21,7 +21,7 @@ import pytest
 
 from circuitgen.cli import main
 from circuitgen.montecarlo.sampling import SIGMA_TRUNCATED, draw_runs
-from circuitgen.model.parts import TCR
+from circuitgen.model.passives import TCR
 
 RUNS, SEED = 8, 11           # 8 one-run decks
 

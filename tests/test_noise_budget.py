@@ -8,7 +8,7 @@ import pytest
 
 from injection_bench import channel_bench
 from circuitgen.analysis.noise_budget import budget, pos_noise_densities
-from circuitgen.emit.models import KT4
+from circuitgen.core.constants import KT4
 
 
 def _device_ref(dev):

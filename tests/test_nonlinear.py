@@ -16,7 +16,8 @@ import math
 import numpy as np
 import pytest
 
-from circuitgen.model.design import design_from_dict, validate
+from circuitgen.io.design_file import design_from_dict
+from circuitgen.model.design import validate
 from circuitgen.core.errors import DesignFileError, ParameterError
 
 HYST = {"a": 0.41, "beta_per_v": 0.01, "gamma_per_v": 0.01}

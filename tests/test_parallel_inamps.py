@@ -13,7 +13,8 @@ import pytest
 from injection_bench import channel_bench
 from circuitgen.model.design import Design, StrainBridge
 from circuitgen.io.spice import subckt_text
-from circuitgen.synth.channel import realized_figures, scaler_gain, synthesize
+from circuitgen.model.roles import gain_stage
+from circuitgen.synth.channel import realized_as_designed, synthesize
 
 
 def test_two_inamps_on_the_bridge_averaged_into_sg(ref_build):
@@ -50,7 +51,7 @@ def test_bridge_gain_is_the_weighted_mean(ref_build):
     rg = var.by_role("ina.rg").value
     g_a, g_b = 1 + 6000.0 / rg, 1 + 6000.0 / (2 * rg)
     hand = 0.75 * g_a + 0.25 * g_b
-    got = realized_figures(syn.design, var, syn.design.alpha)["bridge_gain"]["realized"]
+    got = realized_as_designed(syn.design, var, syn.design.alpha)["bridge_gain"]["realized"]
     assert got == pytest.approx(hand, rel=1e-12)
 
 
@@ -88,7 +89,7 @@ def test_inverting_gl_stage_designed_with_the_network_source():
     r_src = 1 / (1 / ckt.by_role("ina.ravg_a").value + 1 / ckt.by_role("ina.ravg_b").value)
     assert r_src == pytest.approx(50.0)
     hand = -rf / (rin + r_src)
-    assert scaler_gain(ckt, "gain_l") == pytest.approx(hand, rel=1e-12)
+    assert gain_stage(ckt, "gain_l").gain == pytest.approx(hand, rel=1e-12)
     g1 = syn.realized["bridge_gain"]["realized"]
     up, lo = ckt.by_role("trim.upper").value, ckt.by_role("trim.lower").value
     r_l = ckt.by_role("trim.rbal").value + up * lo / (up + lo)

@@ -12,7 +12,7 @@ import pytest
 
 from circuitgen.model.circuit import Circuit
 from circuitgen.verify.faults import shorted, write_mutant
-from circuitgen.emit.models import KT4
+from circuitgen.core.constants import KT4
 from circuitgen.io.spice import CHANNEL, subckt_text
 from circuitgen.model.parts import INPUT_RATINGS, PARTS
 from injection_bench import channel_bench

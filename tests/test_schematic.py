@@ -16,7 +16,7 @@ import pytest
 from circuitgen.model.circuit import PORTS, STAGES
 from circuitgen.model.design import Design, ForceSensor, Plant, StrainBridge, validate
 from circuitgen.io.spice import channel_text
-from circuitgen.emit.schematic.sheet import PT_PER_UNIT, draw, render_svgs
+from circuitgen.emit.schematic import PT_PER_UNIT, draw, render_svgs
 from circuitgen.synth.channel import synthesize
 
 NS = "{http://www.w3.org/2000/svg}"
@@ -343,7 +343,7 @@ def test_deterministic_across_processes(svgs):
     code = ("import sys, json\n"
             "from circuitgen.model.design import Design, validate\n"
             "from circuitgen.synth.channel import synthesize\n"
-            "from circuitgen.emit.schematic.sheet import render_svgs\n"
+            "from circuitgen.emit.schematic import render_svgs\n"
             "syn = synthesize(validate(Design(alpha=7700, fc_hz=10)))\n"
             "sys.stdout.write(json.dumps(render_svgs(syn)))\n")
     env = dict(os.environ, PYTHONHASHSEED="12345")
@@ -360,7 +360,7 @@ def test_needs_no_matplotlib(syn, svgs, tmp_path):
     import pickle
     (tmp_path / "syn.pkl").write_bytes(pickle.dumps((syn.circuit, syn.design)))
     code = ("import sys, pickle; sys.modules['matplotlib'] = None; "
-            "from circuitgen.emit.schematic.sheet import draw; "
+            "from circuitgen.emit.schematic import draw; "
             f"ckt, d = pickle.loads(open({str(tmp_path / 'syn.pkl')!r}, 'rb').read()); "
             "sys.stdout.write(draw(ckt, design=d).svg); "
             "assert 'matplotlib' not in sys.modules or sys.modules['matplotlib'] is None; "

@@ -25,20 +25,36 @@ Groups:
 * ``filter and POS``: the filter resistor and the POS buffer.
 """
 
+from __future__ import annotations
+
 import math
+from typing import Any, Protocol
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-from circuitgen.emit.models import KT4
-from circuitgen.model.parts import PARTS
-from circuitgen.synth.channel import bridge_amps, force_bias_ohm, protection_series_ohm, scaler_gain, stage_resistors
+from circuitgen.analysis.bridge import load_factor
+from circuitgen.analysis.realized import Realized
+from circuitgen.core.constants import KT4, Q_E
+from circuitgen.model.circuit import Circuit
+from circuitgen.model.design import Design
+from circuitgen.model.parts import PARTS, DiodePair, InAmp, OpAmp
+from circuitgen.model.roles import (bridge_amps, difference_gains, force_bias_ohm, gain_stage,
+                                    protection_series_ohm)
 
-#: the elementary charge, C (shot noise 2qI of the clamp's reverse current)
-Q_E = 1.602176634e-19
+__all__ = ["pos_noise_densities", "budget", "rms_of_psd", "GROUPS", "GROUP_OF", "BoardLike",
+           "clamp_current_noise", "strain_path_densities", "strain_white_input_v",
+           "filter_resistor_max", "resistor_noise_shares", "round_figures", "NOISE_SHARE_MAX",
+           "SHARE_BAND_HZ"]
 
-__all__ = ["pos_noise_densities", "budget", "rms_of_psd", "GROUPS", "GROUP_OF",
-           "clamp_current_noise", "strain_path_densities", "strain_white_input_v", "filter_resistor_max",
-           "resistor_noise_shares", "NOISE_SHARE_MAX", "SHARE_BAND_HZ"]
+
+class BoardLike(Protocol):
+    """What the budget reads of a board: a synthesis, or a board read back."""
+
+    design: Design
+    circuit: Circuit
+    realized: Realized
+
 
 #: Largest share of its path's noise power a filter or integrator resistor
 #: may have (issue 9: "under 1 % of the path's"): its noise power over the
@@ -50,44 +66,44 @@ SHARE_BAND_HZ = (0.1, 10e3)
 GROUPS = ("bridge", "strain circuit", "force circuit", "filter and POS")
 
 
-def _en(p, f):
+def _en(p: OpAmp, f: NDArray[np.float64]) -> NDArray[np.float64]:
     return p.en_white_v * np.sqrt(1 + p.fnc_hz / f)
 
 
-def _stage_noise(ckt, prefix, f, op):
-    """Output noise density of a scaler stage (op-amp and resistors; the
+def _stage_noise(ckt: Circuit, prefix: str, f: NDArray[np.float64],
+                 op: OpAmp) -> NDArray[np.float64]:
+    """Output noise density of a path-gain stage (op-amp and resistors; the
     source resistance of its input, the in-amps' averaging network, folded
-    into its input resistor or, ``rsrc``, in series with its + input)."""
-    roles = stage_resistors(ckt, prefix)
-    if "rf" in roles and "rg" in roles:            # non-inverting
-        rf, rg = roles["rf"], roles["rg"]
-        ng = 1 + rf / rg
-        res = KT4 * rf + KT4 * rg * (rf / rg) ** 2 + KT4 * roles.get("rsrc", 0.0) * ng ** 2
-    elif "rf" in roles and "rin" in roles:         # inverting
-        rf, ri = roles["rf"], roles["rin"]
-        ng = 1 + rf / ri
+    into its input resistor or in series with its + input)."""
+    st = gain_stage(ckt, prefix)
+    r, r_src, ng = st.r, st.r_src, st.noise_gain
+    if st.topology == "non-inverting":
+        rf, rg = r["rf"], r["rg"]
+        res = KT4 * rf + KT4 * rg * (rf / rg) ** 2 + KT4 * r_src * ng ** 2
+    elif st.topology == "inverting":
+        rf, ri = r["rf"], r["rin"] + r_src
         res = KT4 * rf + KT4 * ri * (rf / ri) ** 2
-    elif "ra" in roles:                            # divider + follower
-        ra, rb = roles["ra"], roles["rb"]
-        ng = 1.0
+    elif st.topology == "divider":                 # divider + follower
+        ra, rb = r["ra"] + r_src, r["rb"]
         res = KT4 * ra * rb / (ra + rb)
     else:                                          # follower
-        ng, res = 1.0, KT4 * roles.get("rsrc", 0.0)
+        res = KT4 * r_src
     return np.sqrt((_en(op, f) * ng) ** 2 + res)
 
 
-def clamp_current_noise(ckt):
+def clamp_current_noise(ckt: Circuit) -> float:
     """Current noise density of the FSENSE clamp, A/√Hz: the shot noise
     2q·I_R of each diode's typical reverse current (BAV199: 3 pA) and the
     thermal noise of the model's two leakage resistances; 0 without one."""
-    c = next((c for c in ckt.components if c.role == "force.clamp"), None)
-    p = PARTS.get(c.part) if c is not None else None
-    if p is None or not hasattr(p, "ir_typ_a"):
+    c = ckt.find("force.clamp")
+    p = PARTS.get(str(c.part)) if c is not None else None
+    if not isinstance(p, DiodePair):
         return 0.0
     return math.sqrt(2 * 2 * Q_E * p.ir_typ_a + 2 * KT4 / p.r_leak_ohm)
 
 
-def strain_path_densities(d, ckt, f):
+def strain_path_densities(d: Design, ckt: Circuit,
+                          f: ArrayLike) -> dict[str, NDArray[np.float64]]:
     """{source: density at A, the g_L stage's output (V/√Hz)} of the strain
     path up to the filter resistor, from the values in ``ckt`` (its bridge
     amplifiers and g_L stage must be placed): the bridge arms, the in-amps,
@@ -98,24 +114,24 @@ def strain_path_densities(d, ckt, f):
     the other's and enters as √Σ(w_i·x_i)²; their input currents all flow in
     the same bridge, so the current noise at the inputs is √n·i_n·R_s per
     side, whatever the weights."""
-    from circuitgen.analysis.dc_budget import load_factor
     f = np.asarray(f, dtype=float)
     one = np.ones_like(f)
-    op = PARTS[d.parts.opamp]
+    op = _opamp(d.parts.opamp)
     amps, _r_src = bridge_amps(ckt)
-    ina = PARTS[amps[0][0].part]
-    gains = [(1 + PARTS[a.part].gain_k_ohm / g.value, g.value, w) for a, g, w in amps]
+    ina = _inamp(amps[0][0].part)
+    gains = [(1 + _inamp(a.part).gain_k_ohm / g.ohms_or_farads, g.ohms_or_farads, w)
+             for a, g, w in amps]
     g_ina = sum(w * g for g, _rg, w in gains)
     # per unit of the in-amps' input noise: √Σ(w_i·G_i)²/G (1/√2 for two equal)
     k_en = math.sqrt(sum((w * g) ** 2 for g, _rg, w in gains)) / g_ina
     rg_in = math.sqrt(sum((w * math.sqrt(KT4 * rg) * (g - 1)) ** 2 for g, rg, w in gains)) / g_ina
     k_out = math.sqrt(sum(w ** 2 for *_x, w in gains))
-    g_l_stage = scaler_gain(ckt, "gain_l")
+    g_l_stage = gain_stage(ckt, "gain_l").gain
     r = d.strain.gauge_ohm
     h = abs(g_ina * g_l_stage)                    # from the in-amp's input
     try:                                          # the trim is placed after the filter
-        up, lo = ckt.by_role("trim.upper").value, ckt.by_role("trim.lower").value
-        r_bal = ckt.by_role("trim.rbal").value
+        up, lo = ckt.value("trim.upper"), ckt.value("trim.lower")
+        r_bal = ckt.value("trim.rbal")
     except KeyError:                              # (synthesis asks before): no loading
         up = lo = 0.5
         r_bal = math.inf
@@ -135,26 +151,26 @@ def strain_path_densities(d, ckt, f):
     }
 
 
-def strain_white_input_v(ckt, gauge_ohm):
+def strain_white_input_v(ckt: Circuit, gauge_ohm: float) -> float:
     """White noise density at the in-amps' input (V/√Hz) of the bridge arms
     √(4kT·R_g) and the in-amps averaged into SG: e_n·√Σw_i², the current
     noise of all n of them in the 175 Ω per side, √(2n)·i_n·R_g/2, and the
     output stages' e_out·√Σw_i²/G1 (RG's own noise left out: the figure
     verify's noise.strain_white check and the Monte Carlo compare with)."""
     amps, _r = bridge_amps(ckt)
-    ina = PARTS[amps[0][0].part]
+    ina = _inamp(amps[0][0].part)
     w2 = sum(w ** 2 for *_x, w in amps)
-    g1 = sum(w * (1 + PARTS[a.part].gain_k_ohm / g.value) for a, g, w in amps)
+    g1 = sum(w * (1 + _inamp(a.part).gain_k_ohm / g.ohms_or_farads) for a, g, w in amps)
     return math.sqrt(KT4 * gauge_ohm + w2 * ina.en_in_white_v ** 2
                      + 2 * len(amps) * (ina.in_a * gauge_ohm / 2) ** 2
                      + w2 * (ina.en_out_v / g1) ** 2)
 
 
-def _band(points=2000):
+def _band(points: int = 2000) -> NDArray[np.float64]:
     return np.logspace(math.log10(SHARE_BAND_HZ[0]), math.log10(SHARE_BAND_HZ[1]), points)
 
 
-def filter_resistor_max(d, ckt, fc):
+def filter_resistor_max(d: Design, ckt: Circuit, fc: float) -> float:
     """Largest filter resistor whose noise power at POS is at most
     NOISE_SHARE_MAX of the strain path's (the path it sits in: bridge,
     in-amp, g_L stage and itself), both through F_L of crossover ``fc`` and
@@ -166,7 +182,7 @@ def filter_resistor_max(d, ckt, fc):
     return path * NOISE_SHARE_MAX / (1 - NOISE_SHARE_MAX) / unit
 
 
-def resistor_noise_shares(syn):
+def resistor_noise_shares(syn: BoardLike) -> dict[str, float]:
     """{role: share} of noise power at POS over SHARE_BAND_HZ:
 
     * ``filter.r``: √(4kTR)·|F_L| against the strain path's total at POS
@@ -174,21 +190,20 @@ def resistor_noise_shares(syn):
     * ``int.r``: √(4kTR_i)/k_pos, white (its noise adds to ERR = k_pos·POS −
       REF, so closed loop it is POS noise), against the total POS noise of
       the budget plus itself."""
-    from circuitgen.synth.channel import difference_gains
     f = _band()
     dens = pos_noise_densities(syn, f)
     strain = sum(v ** 2 for k, v in dens.items()
                  if GROUP_OF[k] in ("bridge", "strain circuit") or k == "filter resistor")
     total = sum(v ** 2 for v in dens.values())
     _k_ref, k_pos = difference_gains(syn.circuit)
-    ri = syn.circuit.by_role("int.r").value
+    ri = syn.circuit.value("int.r")
     p_int = rms_of_psd(f, KT4 * ri / k_pos ** 2 * np.ones_like(f)) ** 2
     p_filt = rms_of_psd(f, dens["filter resistor"] ** 2) ** 2
     return {"filter.r": p_filt / rms_of_psd(f, strain) ** 2,
             "int.r": p_int / (rms_of_psd(f, total) ** 2 + p_int)}
 
 
-def pos_noise_densities(syn, f):
+def pos_noise_densities(syn: BoardLike, f: ArrayLike) -> dict[str, NDArray[np.float64]]:
     """{source: density at POS (V/√Hz) over the frequencies ``f``}."""
     d, ckt = syn.design, syn.circuit
     f = np.asarray(f, dtype=float)
@@ -196,15 +211,15 @@ def pos_noise_densities(syn, f):
     fc = syn.realized["fc"]["realized"]
     fl = 1 / np.abs(1 + 1j * f / fc)
     fh = (f / fc) / np.abs(1 + 1j * f / fc)
-    buf = PARTS[d.parts.force_buffer]
-    op = PARTS[d.parts.opamp]
+    buf = _opamp(d.parts.force_buffer)
+    op = _opamp(d.parts.opamp)
     g_h = syn.realized["g_h"]["realized"]
     h_h = g_h * fh
-    rb = ckt.by_role("force.rbias").value
+    rb = ckt.value("force.rbias")
     cs = d.force.capacitance_f
     r_eff = force_bias_ohm(ckt)                 # R_b ∥ the clamp's leakage resistance
     zs = r_eff / np.abs(1 + 1j * w * r_eff * cs)
-    rc = ckt.by_role("filter.r").value
+    rc = ckt.value("filter.r")
     out = {k: v * fl for k, v in strain_path_densities(d, ckt, f).items()}
     out.update({
         "force buffer voltage noise": _en(buf, f) * h_h,
@@ -231,24 +246,32 @@ GROUP_OF = {
 }
 
 
-def rms_of_psd(f, psd):
-    """√∫ psd df on a log grid (trapezoids in ln f)."""
+def rms_of_psd(f: ArrayLike, psd: ArrayLike) -> float:
+    """√∫ psd df on a log grid (trapezoids in ln f).
+
+    >>> f = np.logspace(0, 4, 4001)             # 1 Hz to 10 kHz: √9999 nV for 1 nV/√Hz
+    >>> print(f"{rms_of_psd(f, np.full_like(f, 1e-18)):.4e}")
+    9.9995e-08
+    """
+    f = np.asarray(f, dtype=float)
+    psd = np.asarray(psd, dtype=float)
     y, lf = psd * f, np.log(f)
     return float(np.sqrt(np.sum((y[1:] + y[:-1]) * np.diff(lf)) / 2))
 
 
-def _round(x, digits=4):
+def round_figures(x: Any, digits: int = 4) -> Any:
     """Figures for design.json: 4 significant digits, stable across NumPy builds."""
     if isinstance(x, dict):
-        return {k: _round(v, digits) for k, v in x.items()}
+        return {k: round_figures(v, digits) for k, v in x.items()}
     if isinstance(x, list):
-        return [_round(v, digits) for v in x]
+        return [round_figures(v, digits) for v in x]
     if isinstance(x, float):
         return float(f"{x:.{digits}g}")
     return x
 
 
-def budget(syn, fmin=0.1, fmax=10e3, points=2000):
+def budget(syn: BoardLike, fmin: float = 0.1, fmax: float = 10e3,
+           points: int = 2000) -> dict[str, Any]:
     """RMS at POS over [fmin, fmax] of each source and group, and how much
     the circuit adds to the bridge's own noise."""
     f = np.logspace(math.log10(fmin), math.log10(fmax), points)
@@ -264,7 +287,7 @@ def budget(syn, fmin=0.1, fmax=10e3, points=2000):
     w_circuit = math.sqrt(sum(v[0] ** 2 for k, v in white.items() if GROUP_OF[k] != "bridge"))
     w_strain = math.sqrt(sum(v[0] ** 2 for k, v in white.items()
                              if GROUP_OF[k] == "strain circuit"))
-    return _round({
+    return round_figures({
         "band_hz": [fmin, fmax],
         "pos_rms_v": {"bridge (sensor)": sensor, "circuit": circuit, "total": total},
         "displacement_rms_m": {"bridge (sensor)": sensor * scale, "circuit": circuit * scale,
@@ -288,3 +311,17 @@ def budget(syn, fmin=0.1, fmax=10e3, points=2000):
         "note": "board alone, loop open, sensors at rest; POS is 1 V per "
                 f"{scale * 1e6:g} µm of displacement",
     })
+
+
+def _opamp(name: str | None) -> OpAmp:
+    p = PARTS[str(name)]
+    if not isinstance(p, OpAmp):
+        raise TypeError(f"{name} is not an op-amp")
+    return p
+
+
+def _inamp(name: str | None) -> InAmp:
+    p = PARTS[str(name)]
+    if not isinstance(p, InAmp):
+        raise TypeError(f"{name} is not an instrumentation amplifier")
+    return p

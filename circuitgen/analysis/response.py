@@ -20,18 +20,25 @@ and :func:`scipy.optimize.brentq` on log-frequency, so the results are
 accurate well below the grid spacing.
 """
 
+from __future__ import annotations
+
 import math
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import control
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import trapezoid
+from scipy.optimize import brentq, least_squares, minimize_scalar
 
 from circuitgen.model import ideal
+from circuitgen.model.design import Design
 
 __all__ = ["LoopMetrics", "frequency_magnitude", "peak_response",
            "bandwidth_hz", "open_loop_resonance", "damping_db",
-           "closed_loop_bandwidth", "loop_metrics", "HALF_POWER"]
+           "closed_loop_bandwidth", "loop_metrics", "HALF_POWER", "response_metrics",
+           "dominant_fit", "triangle_segments", "deviation", "tri_wave"]
 
 #: Level of the "−3 dB" bandwidth: the half-power point, 1/√2 (−3.0103 dB).
 HALF_POWER = 1.0 / math.sqrt(2.0)
@@ -329,3 +336,75 @@ def loop_metrics(d, alpha=None):
         bandwidth_hz=bandwidth_hz(t),
         min_damping_ratio=ideal.min_damping(d, a),
     )
+
+
+def response_metrics(ol: Any, cl: Any, f_lo_hz: float, f_hi_hz: float) -> dict[str, float]:
+    """Open-loop resonance (peak of DRIVE→d), damping (dB), −3 dB bandwidth
+    of an open-loop and a closed-loop response, each a python-control
+    system or FrequencyResponseData (ngspice), by the definitions of
+    :mod:`circuitgen.metrics` over [f_lo_hz, f_hi_hz].
+
+    "Damped by 33 dB" (§6) is read as the open-loop peak over the closed-
+    loop peak, both relative to DC (docs/plant-fit.md); the level at the
+    resonance frequency is kept too."""
+    fpk, ol_pk = peak_response(ol, f_lo_hz, f_hi_hz)
+    _, cl_pk = peak_response(cl, f_lo_hz, f_hi_hz)
+    cl_at = 20 * math.log10(frequency_magnitude(cl, fpk)[0])
+    return {"resonance_hz": fpk, "open_loop_peak_db": ol_pk, "closed_loop_at_resonance_db": cl_at,
+            "closed_loop_peak_db": cl_pk, "damping_db": ol_pk - cl_pk,
+            "damping_at_resonance_db": ol_pk - cl_at,
+            "bandwidth_hz": bandwidth_hz(cl, f_lo_hz=f_lo_hz, f_hi_hz=f_hi_hz)}
+
+
+def dominant_fit(f: NDArray[np.float64], h_sim: NDArray[np.complex128],
+                 cl_tf: Any) -> tuple[float, float, float, float]:
+    """ζ and ω_n of the closed loop's least-damped pole pair as seen by
+    ngspice: the python-control closed loop with that pair's (ω_n, ζ) freed,
+    fitted to the ngspice response by least squares near the resonance."""
+    poles = control.poles(cl_tf)
+    cplx = poles[np.abs(poles.imag) > 1e-6 * np.abs(poles)]
+    p0 = cplx[np.argmin(-cplx.real / np.abs(cplx))]
+    wn0, z0 = abs(p0), -p0.real / abs(p0)
+    base = ideal.response(cl_tf, f)
+    s = 1j * 2 * np.pi * f
+    sel = (f > wn0 / (2 * np.pi) / 5) & (f < wn0 / (2 * np.pi) * 5)
+
+    def resid(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        wn, z = x
+        model = base * (s ** 2 + 2 * z0 * wn0 * s + wn0 ** 2) / (s ** 2 + 2 * z * wn * s + wn ** 2)
+        e = np.log(h_sim[sel] / model[sel])
+        return np.concatenate([e.real, e.imag])
+
+    sol = least_squares(resid, [wn0, z0], x_scale=[wn0, 0.1])
+    return float(sol.x[1]), float(sol.x[0]), float(z0), float(wn0)
+
+
+def triangle_segments(t: NDArray[np.float64], x: NDArray[np.float64], period: float,
+                      lag: float = 0.0) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    """The two linear segments of the last full period of a triangle
+    response, shifted by the response's lag (the paper leaves the tracking
+    lag out), each over the central 90 % of its half period, as (time,
+    deviation from the best-fit line)."""
+    t0 = t[-1] - period - period / 4 + lag
+    segs = []
+    for k in range(2):
+        a = t0 + k * period / 2
+        sel = (t >= a + 0.05 * period / 2) & (t <= a + 0.95 * period / 2)
+        c = np.polyfit(t[sel], x[sel], 1)
+        segs.append((t[sel], x[sel] - np.polyval(c, t[sel])))
+    return segs
+
+
+def deviation(t: NDArray[np.float64], x: NDArray[np.float64], period: float,
+              lag: float = 0.0) -> tuple[float, float]:
+    """Deviation from linear (p-p, RMS), the worse of the two half periods.
+    The RMS is over time (trapezoids), not over samples: ngspice's steps are
+    not uniform (it refines them at the triangle's corners)."""
+    segs = triangle_segments(t, x, period, lag)
+    return (max(r.max() - r.min() for _, r in segs),
+            max(math.sqrt(trapezoid(r ** 2, ts) / (ts[-1] - ts[0])) for ts, r in segs))
+
+
+def tri_wave(t: ArrayLike, amp: float, f0: float) -> NDArray[np.float64]:
+    ph = (np.asarray(t) * f0 + 0.25) % 1.0
+    return amp * (1 - 4 * np.abs(ph - 0.5))

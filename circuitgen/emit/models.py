@@ -18,15 +18,18 @@ Only the noise resistors make noise in ``.noise``; every other resistor is
 ngspice 39.
 """
 
+from __future__ import annotations
+
 import math
+from collections.abc import Sequence
 
-from circuitgen.model.parts import DiodePair, InAmp, OpAmp, Reference
+from circuitgen.core.constants import KT4, VT
+from circuitgen.model.design import Design
+from circuitgen.model.design import placed_parts
+from circuitgen.model.parts import DiodePair, InAmp, OpAmp, Part, Reference
 
-__all__ = ["KT4", "opamp_model", "inamp_model", "reference_model", "diode_pair_model",
-           "library"]
-
-#: 4kT at ngspice's default temperature, 27 °C.
-KT4 = 4 * 1.380649e-23 * 300.15
+__all__ = ["opamp_model", "inamp_model", "reference_model", "diode_pair_model", "library",
+           "models_text"]
 
 _R_GAIN = 1e6          # gain-node resistance, Ω
 _I_NOISE = 1e-3        # DC current through the voltage-noise resistor, A
@@ -34,11 +37,12 @@ _R_INOISE = 1e3        # current-noise generator resistance, Ω
 _G_CLAMP = 100.0       # swing clamp conductance, S
 
 
-def _g(x):
+def _g(x: float) -> str:
     return f"{x:.6g}"
 
 
-def _core(name, *, aol, gbw, sr, swing, en, fnc, i_n, rout, comment):
+def _core(name: str, *, aol: float, gbw: float, sr: float, swing: float, en: float, fnc: float,
+          i_n: float, rout: float, comment: str) -> list[str]:
     gm = aol / _R_GAIN
     c1 = gm / (2 * math.pi * gbw)
     imax = sr * c1
@@ -74,13 +78,14 @@ def _core(name, *, aol, gbw, sr, swing, en, fnc, i_n, rout, comment):
     return lines
 
 
-def opamp_model(p: OpAmp):
+def opamp_model(p: OpAmp) -> list[str]:
+    """The lines of an op-amp's macro-model subcircuit ``<name> inp inn out vcc vee``."""
     return _core(p.name, aol=10 ** (p.aol_db / 20), gbw=p.gbw_hz, sr=p.slew_v_per_s,
                  swing=p.swing_v, en=p.en_white_v, fnc=p.fnc_hz, i_n=p.in_a,
                  rout=p.rout_ohm, comment=f"{p.name} ({p.maker}): {p.kind}. {p.datasheet}")
 
 
-def inamp_model(p: InAmp):
+def inamp_model(p: InAmp) -> list[str]:
     """Three-op-amp structure: two input amplifiers whose internal feedback
     resistors (gain_k/2 each) and the external RG set G = 1 + gain_k/RG, and a
     unity difference amplifier. The input amplifiers' GBW is G·BW at G = 100,
@@ -88,7 +93,7 @@ def inamp_model(p: InAmp):
     the pair is e_n referred to input; the difference amplifier (noise gain 2)
     carries e_n,out/2."""
     rf = p.gain_k_ohm / 2
-    lines = []
+    lines: list[str] = []
     lines += _core(f"{p.name}_in", aol=1e6, gbw=100 * p.bw_hz_g100, sr=p.slew_v_per_s,
                    swing=p.swing_v, en=p.en_in_white_v / math.sqrt(2), fnc=p.fnc_hz,
                    i_n=p.in_a, rout=1.0, comment=f"{p.name} input amplifier")
@@ -110,7 +115,7 @@ def inamp_model(p: InAmp):
     return lines
 
 
-def reference_model(p: Reference):
+def reference_model(p: Reference) -> list[str]:
     """Regulator (an ideal source within the dropout) with two white noise
     sources referred to the output: the bandgap's (en_bg_v) through the
     internal R_NR to the TRIM/NR pin, where an external capacitor low-passes
@@ -141,13 +146,12 @@ def reference_model(p: Reference):
 #: forward voltage above which a B-source junction continues as a straight
 #: line (its slope there): e^(V/nV_T) stays finite in Newton's steps
 _V_JUNCTION_MAX = 1.1
-_VT = 1.380649e-23 * 300.15 / 1.602176634e-19
 
 
-def _junction(name, a, c, p):
+def _junction(name: str, a: str, c: str, p: DiodePair) -> list[str]:
     """A junction a → c as a B current source (is, n) with its series
     resistance and zero-bias capacitance; returns lines."""
-    nvt = p.n * _VT
+    nvt = p.n * VT
     vm = _V_JUNCTION_MAX
     i = name.lower()
     v = f"V({a},{i}j)"
@@ -157,7 +161,7 @@ def _junction(name, a, c, p):
             f"C{name} {a} {c} {_g(p.cj0_f)}"]
 
 
-def diode_pair_model(p: DiodePair):
+def diode_pair_model(p: DiodePair) -> list[str]:
     """Two junctions in series, each with its leakage resistance (the
     typical reverse current at ``ir_at_v``; its thermal noise stands for the
     leakage's noise). Each junction is a B current source
@@ -177,7 +181,7 @@ def diode_pair_model(p: DiodePair):
     return lines
 
 
-def library(parts):
+def library(parts: Sequence[Part]) -> str:
     """Text of the model library for the given part objects."""
     lines = ["* circuitgen model library: macro-models from datasheet figures",
              "* (see circuitgen/parts.py for each figure and its source).",
@@ -192,3 +196,8 @@ def library(parts):
         elif isinstance(p, DiodePair):
             lines += diode_pair_model(p)
     return "\n".join(lines)
+
+
+def models_text(d: Design) -> str:
+    """models.lib of a design: the model of every part it places."""
+    return library(placed_parts(d))

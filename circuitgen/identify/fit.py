@@ -27,141 +27,40 @@ every response weighted alike, over the logarithms of the parameters. The
 residual is the RMS of those terms (0.02 is 2 % in magnitude or 20 mrad in
 phase); each parameter's 1σ uncertainty comes from the Jacobian,
 cov = s² (JᵀJ)⁻¹ with s² the residual variance. Data that cannot be fitted
-is refused with :class:`IdentifyError`: missing or malformed columns, fewer
-than :data:`MIN_POINTS` frequencies, frequencies not increasing, values
-that are not finite, a fit that does not converge, a zero not below the
-resonance, or a residual over :data:`MAX_RESIDUAL`.
+is refused with :class:`~circuitgen.core.errors.IdentifyError`: a file
+:mod:`circuitgen.io.frf_csv` cannot read, a fit that does not converge, a
+zero not below the resonance, or a residual over :data:`MAX_RESIDUAL`.
 """
 
-import csv
+from __future__ import annotations
+
+import io
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-from circuitgen.model.design import Design
-from circuitgen.core.errors import CircuitgenError
+from circuitgen.core.atomic import write_atomic
+from circuitgen.core.errors import DesignFileError, IdentifyError, ParameterError
+from circuitgen.io.design_file import design_from_toml
+from circuitgen.io.frf_csv import FRF, NAMES, read_frf
+from circuitgen.model import ideal
+from circuitgen.model.design import Design, validate
 
-__all__ = ["IdentifyError", "FRF", "Identified", "read_frf", "model_response", "fit_frf",
-           "design_toml", "plot_png", "identify", "run_cli", "NAMES", "MIN_POINTS", "MAX_RESIDUAL"]
+__all__ = ["Identified", "model_response", "fit_frf", "design_toml", "plot_png", "identify",
+           "summary_lines", "MAX_RESIDUAL"]
 
-#: measured responses, in the order of the table above
-NAMES = ("force", "strain", "displacement")
-#: fewest frequencies accepted
-MIN_POINTS = 20
 #: largest accepted RMS residual of the complex log-response (≈ 10 % or 0.1 rad)
 MAX_RESIDUAL = 0.1
 
 
-class IdentifyError(CircuitgenError, ValueError):
-    """The FRF cannot be read or fitted; the message says why, in one line."""
-
-
-@dataclass(frozen=True)
-class FRF:
-    """A measured frequency response: ``f_hz`` and {name: complex array}."""
-
-    f_hz: np.ndarray
-    responses: dict
-
-
-def _float(text, where):
-    try:
-        v = float(text)
-    except ValueError:
-        raise IdentifyError(f"{where}: {text!r} is not a number") from None
-    if not math.isfinite(v):
-        raise IdentifyError(f"{where}: {text!r} is not a finite number")
-    return v
-
-
-def read_frf(path):
-    """Read a measured FRF from a CSV file (format: module docstring).
-
-    Parameters
-    ----------
-    path : str or pathlib.Path
-
-    Returns
-    -------
-    FRF
-
-    Raises
-    ------
-    IdentifyError
-        Naming the file and the first problem found.
-    """
-    path = Path(path)
-    try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise IdentifyError(f"{path}: cannot be read ({exc})") from None
-    if not rows:
-        raise IdentifyError(f"{path}: empty, a header row is needed")
-    head = [h.strip().lower() for h in rows[0]]
-    if "frequency_hz" not in head:
-        raise IdentifyError(f"{path}: no frequency_hz column in the header")
-    if len(set(head)) != len(head):
-        raise IdentifyError(f"{path}: a column is named twice in the header")
-    known = {"frequency_hz"} | {f"{n}_{p}" for n in NAMES for p in ("re", "im", "db", "deg")}
-    for h in head:
-        if h not in known:
-            raise IdentifyError(f"{path}: unknown column {h!r}; expected frequency_hz and "
-                                "<name>_re,<name>_im or <name>_db,<name>_deg for "
-                                f"{', '.join(NAMES)}")
-    forms = {}
-    for n in NAMES:
-        ri = {f"{n}_re", f"{n}_im"} & set(head)
-        dd = {f"{n}_db", f"{n}_deg"} & set(head)
-        if ri and dd:
-            raise IdentifyError(f"{path}: {n} is given both as re/im and as dB/deg")
-        for got, pair in ((ri, ("re", "im")), (dd, ("db", "deg"))):
-            if got and len(got) == 1:
-                have = next(iter(got))
-                raise IdentifyError(f"{path}: {have} without {n}_"
-                                    f"{pair[1] if have.endswith(pair[0]) else pair[0]}")
-            if got:
-                forms[n] = pair
-    if "force" not in forms:
-        raise IdentifyError(f"{path}: the force response is required (force_re,force_im or "
-                            "force_db,force_deg)")
-    if not {"strain", "displacement"} & set(forms):
-        raise IdentifyError(f"{path}: strain or displacement is required beside force")
-    data = rows[1:]
-    if len(data) < MIN_POINTS:
-        raise IdentifyError(f"{path}: {len(data)} frequencies, at least {MIN_POINTS} needed")
-    col = {h: i for i, h in enumerate(head)}
-    vals = np.empty((len(data), len(head)))
-    for k, r in enumerate(data, start=2):
-        if len(r) != len(head):
-            raise IdentifyError(f"{path}: line {k} has {len(r)} fields, the header {len(head)}")
-        for j, h in enumerate(head):
-            vals[k - 2, j] = _float(r[j].strip(), f"{path}: line {k}, {h}")
-    f = vals[:, col["frequency_hz"]]
-    if not np.all(f > 0):
-        raise IdentifyError(f"{path}: frequency_hz must be > 0")
-    bad = np.nonzero(np.diff(f) <= 0)[0]
-    if bad.size:
-        raise IdentifyError(f"{path}: frequency_hz is not increasing at line {bad[0] + 3} "
-                            f"({f[bad[0] + 1]:g} Hz after {f[bad[0]]:g} Hz)")
-    resp = {}
-    for n, (a, b) in forms.items():
-        x, y = vals[:, col[f"{n}_{a}"]], vals[:, col[f"{n}_{b}"]]
-        h = x + 1j * y if a == "re" else 10 ** (x / 20) * np.exp(1j * np.radians(y))
-        if np.any(h == 0):
-            raise IdentifyError(f"{path}: {n} is zero at a frequency; its logarithm is needed")
-        resp[n] = h
-    return FRF(f, resp)
-
-
-def _w(f):
-    return 2 * math.pi * f
-
-
-def model_response(f_hz, name, p, f_hp_hz):
-    """One response of the model at ``f_hz``.
+def model_response(f_hz: ArrayLike, name: str, p: dict[str, float],
+                   f_hp_hz: float) -> NDArray[np.complex128]:
+    """One response of the model at ``f_hz``: the single-mode stage of
+    :func:`circuitgen.model.ideal.mode_polynomials` with the parameters ``p``.
 
     Parameters
     ----------
@@ -180,16 +79,16 @@ def model_response(f_hz, name, p, f_hp_hz):
     numpy.ndarray
         Complex response (V/V for the sensors, m/V for the displacement).
     """
-    s = 1j * _w(np.asarray(f_hz, dtype=float))
-    wp, wz, z = _w(p["resonance_hz"]), _w(p["zero_hz"]), p["damping_ratio"]
-    g = wp ** 2 / (s ** 2 + 2 * z * wp * s + wp ** 2)
-    g = g * p["dc_gain_m_per_v"] / (1 + s / _w(p["hv_bandwidth_hz"]))
+    s = 2j * math.pi * np.asarray(f_hz, dtype=float)
+    nd, nf, den = ideal.mode_polynomials(
+        [(p["resonance_hz"], p["zero_hz"], p["damping_ratio"], 1.0)], p["hv_bandwidth_hz"],
+        p["dc_gain_m_per_v"])
+    dd = np.polyval(den, s)
     if name == "displacement":
-        return g
+        return np.polyval(nd, s) / dd
     if name == "strain":
-        return p["strain_v_per_m"] * g
-    n = (s ** 2 + 2 * z * wp * s + wz ** 2) / wz ** 2
-    return p["force_v_per_m"] * n * g * s / (s + _w(f_hp_hz))
+        return p["strain_v_per_m"] * np.polyval(nd, s) / dd
+    return p["force_v_per_m"] * np.polyval(nf, s) / dd * s / (s + 2 * math.pi * f_hp_hz)
 
 
 @dataclass(frozen=True)
@@ -216,10 +115,10 @@ class Identified:
         The force buffer's high-pass used, Hz.
     """
 
-    params: dict
-    rel_sigma: dict
+    params: dict[str, float]
+    rel_sigma: dict[str, float]
     residual: float
-    residuals: dict
+    residuals: dict[str, float]
     frf: FRF = field(repr=False)
     f_hp_hz: float = 0.0
 
@@ -228,7 +127,7 @@ _ORDER = ("resonance_hz", "zero_hz", "damping_ratio", "hv_bandwidth_hz", "force_
           "strain_v_per_m", "dc_gain_m_per_v")
 
 
-def _start(frf, base):
+def _start(frf: FRF, base: Design) -> dict[str, float]:
     """Starting values read off the data: the peak, the force's notch, the
     low-frequency levels."""
     f = frf.f_hz
@@ -263,7 +162,7 @@ def _start(frf, base):
     return p
 
 
-def fit_frf(frf, base=None):
+def fit_frf(frf: FRF, base: Design | None = None) -> Identified:
     """Fit the model to a measured FRF.
 
     Parameters
@@ -295,12 +194,12 @@ def fit_frf(frf, base=None):
     p0 = _start(frf, base)
     data = {n: frf.responses[n] for n in names}
 
-    def unpack(x):
+    def unpack(x: NDArray[np.float64]) -> dict[str, float]:
         p = dict(p0)
         p.update({k: math.exp(v) for k, v in zip(free, x)})
         return p
 
-    def resid(x):
+    def resid(x: NDArray[np.float64]) -> NDArray[np.float64]:
         p = unpack(x)
         out = []
         for n in names:
@@ -343,13 +242,13 @@ def fit_frf(frf, base=None):
     return Identified(p, sig, rms, per, frf, base.f_hp_hz)
 
 
-def design_toml(ident, source=""):
+def design_toml(ident: Identified, source: str = "") -> str:
     """The design file of an identified stage: only keys that
     :func:`circuitgen.design.design_from_dict` accepts (no ``alpha``: the
     build computes the root-locus optimum of this plant)."""
     p, sg = ident.params, ident.rel_sigma
 
-    def unc(key):
+    def unc(key: str) -> str:
         return f"± {100 * sg[key]:.2g} % (1σ)" if key in sg else "not fitted: the default"
     lines = [f"# circuitgen identify{' ' + source if source else ''}: fitted to "
              f"{', '.join(ident.frf.responses)} at {ident.frf.f_hz.size} frequencies "
@@ -369,10 +268,9 @@ def design_toml(ident, source=""):
     return "\n".join(lines) + "\n"
 
 
-def plot_png(ident):
+def plot_png(ident: Identified) -> bytes:
     """PNG bytes: magnitude and phase of each response, data against fit."""
-    import io
-
+    # matplotlib: a heavy dependency, imported when a plot is made
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -404,7 +302,7 @@ def plot_png(ident):
     return buf.getvalue()
 
 
-def identify(csv_path, out_toml):
+def identify(csv_path: str | Path, out_toml: str | Path) -> Identified:
     """Read, fit, and write the design file and its PNG (``stage.toml``,
     ``stage.png`` beside it), both or neither.
 
@@ -421,19 +319,13 @@ def identify(csv_path, out_toml):
     IdentifyError
         Data that cannot be read or fitted; nothing is written.
     """
-    import tomllib
-
-    from circuitgen.model.design import design_from_dict, validate
-    from circuitgen.core.errors import DesignFileError, ParameterError
-    from circuitgen.core.atomic import write_atomic
-
     out = Path(out_toml)
     if out.suffix.lower() != ".toml":
         raise IdentifyError(f"--out {out}: the design file's name must end in .toml")
     ident = fit_frf(read_frf(csv_path))
     text = design_toml(ident, source=Path(csv_path).name)
     try:                                    # the file must build: check before writing
-        validate(design_from_dict(tomllib.loads(text), origin=str(out)))
+        validate(design_from_toml(text, origin=str(out)))
     except (DesignFileError, ParameterError) as exc:
         raise IdentifyError(f"the identified stage is not a valid design: {exc}") from None
     png = plot_png(ident)
@@ -448,16 +340,12 @@ _LABELS = {"resonance_hz": ("resonance", "Hz"), "zero_hz": ("zero", "Hz"),
            "strain_v_per_m": ("strain sensitivity", "V/m")}
 
 
-def run_cli(csv_path, out_toml, stdout, stderr):
-    """``circuitgen identify``: 0 written, 2 refused (one line on stderr)."""
-    try:
-        ident = identify(csv_path, out_toml)
-    except IdentifyError as exc:
-        print(f"circuitgen: error: {exc}", file=stderr)
-        return 2
-    print(f"identify: {csv_path}: {', '.join(ident.frf.responses)} at "
-          f"{ident.frf.f_hz.size} frequencies; residual {ident.residual:.3g} RMS "
-          "(complex log-response)", file=stdout)
+def summary_lines(ident: Identified, csv_path: str | Path, out_toml: str | Path) -> list[str]:
+    """What ``circuitgen identify`` prints: the data, each parameter with its
+    uncertainty, and the files written."""
+    lines = [f"identify: {csv_path}: {', '.join(ident.frf.responses)} at "
+             f"{ident.frf.f_hz.size} frequencies; residual {ident.residual:.3g} RMS "
+             "(complex log-response)"]
     for key in _ORDER:
         name, unit = _LABELS[key]
         v = ident.params[key]
@@ -467,8 +355,8 @@ def run_cli(csv_path, out_toml, stdout, stderr):
             unc = "(not fitted without displacement data: the default)"
         else:
             unc = "(not fitted without strain data: the default)"
-        print(f"  {name:<26} {v:12.6g} {unit:<4} {unc}", file=stdout)
+        lines.append(f"  {name:<26} {v:12.6g} {unit:<4} {unc}")
     out = Path(out_toml)
-    print(f"wrote {out} and {out.with_suffix('.png')}; build with: circuitgen build "
-          f"--config {out}", file=stdout)
-    return 0
+    lines.append(f"wrote {out} and {out.with_suffix('.png')}; build with: circuitgen build "
+                 f"--config {out}")
+    return lines

@@ -12,31 +12,42 @@ part differ from the design.
 
 A file that is not this board (no ``circuitgen_channel`` subcircuit, a port
 missing, a key part of a stage absent, an element line that cannot be read,
-a model that ``models.lib`` does not define) is a :class:`ReadbackError`.
+a model that ``models.lib`` does not define) is a
+:class:`~circuitgen.core.errors.ReadbackError`.
 """
 
+from __future__ import annotations
+
+import hashlib
+import json
 import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
-from dataclasses import dataclass
+from typing import Any
 
-from circuitgen.model.circuit import PORTS, Circuit, Component
-from circuitgen.core.errors import BuildFolderError
+from circuitgen.analysis.realized import Realized
+from circuitgen.core.errors import BuildFolderError, ReadbackError
+from circuitgen.core.units import parse_value, short
+from circuitgen.io.design_file import design_from_dict
+from circuitgen.io.folder import CHANNEL_FILE, DESIGN_FILE, MODELS_FILE
 from circuitgen.io.spice import CHANNEL
+from circuitgen.model.circuit import PORTS, Circuit, Component
+from circuitgen.model.design import Design, validate
 from circuitgen.model.parts import PARTS
-from circuitgen.synth.channel import KEY_ROLES
-from circuitgen.core.units import parse_value
+from circuitgen.model.roles import KEY_ROLES
+from circuitgen.synth.channel import realized_as_designed
 
-__all__ = ["ReadbackError", "parse_channel", "model_names", "differences", "Difference",
-           "Board", "read_build", "digest_of", "design_circuit"]
+__all__ = ["parse_channel", "model_names", "differences", "Difference", "BuiltBoard",
+           "read_build", "digest_of", "design_circuit"]
+
+#: a component record of design.json
+Record = Mapping[str, Any]
 
 
-class ReadbackError(BuildFolderError):
-    """channel.cir or models.lib cannot be read as this board."""
-
-
-def _logical_lines(text):
+def _logical_lines(text: str) -> list[str]:
     """Lines with '+' continuations joined and comments removed."""
-    out = []
+    out: list[str] = []
     for raw in text.splitlines():
         line = re.split(r"\s;|\s\$\s|^;", raw, maxsplit=1)[0].rstrip()
         s = line.strip()
@@ -49,13 +60,13 @@ def _logical_lines(text):
     return out
 
 
-def model_names(models_text):
+def model_names(models_text: str) -> set[str]:
     """Names of the subcircuits a model library defines (lower case)."""
     return {ln.split()[1].lower() for ln in _logical_lines(models_text)
             if ln.lower().startswith(".subckt") and len(ln.split()) > 1}
 
 
-def _subckt(lines, path):
+def _subckt(lines: list[str], path: str) -> tuple[tuple[str, ...], list[str]]:
     start = next((i for i, ln in enumerate(lines) if ln.lower().startswith(".subckt")
                   and len(ln.split()) > 1 and ln.split()[1].lower() == CHANNEL), None)
     if start is None:
@@ -73,7 +84,7 @@ def _subckt(lines, path):
     return tuple(PORTS[PORTS.index(p)] for p in upper if p in PORTS), lines[start + 1:end]
 
 
-def _value(tok, name, path):
+def _value(tok: str, name: str, path: str) -> float:
     text = tok.split("=", 1)[1] if "=" in tok else tok
     try:
         return parse_value(text)
@@ -81,13 +92,14 @@ def _value(tok, name, path):
         raise ReadbackError(f"{path}: {name}: value {tok!r} is not a number") from None
 
 
-def _canon(node, ports):
+def _canon(node: str, ports: Sequence[str]) -> str:
     """Port names as the circuit spells them (SPICE is case-insensitive)."""
     up = node.upper()
     return up if up in ports else node
 
 
-def parse_channel(text, records, models=None, path="channel.cir"):
+def parse_channel(text: str, records: Sequence[Record], models: set[str] | None = None,
+                  path: str = "channel.cir") -> Circuit:
     """The Circuit of the ``circuitgen_channel`` subcircuit in ``text``.
 
     ``records`` are design.json's component records; ``models`` the set of
@@ -95,13 +107,16 @@ def parse_channel(text, records, models=None, path="channel.cir"):
     """
     ports, body = _subckt(_logical_lines(text), path)
     by_ref = {r["ref"].upper(): r for r in records}
-    comps, seen = [], set()
+    comps: list[Component] = []
+    seen: set[str] = set()
     for ln in body:
         tok = ln.split()
         name = tok[0]
         letter = name[0].upper()
         if letter == ".":
             continue
+        value: float | None
+        part: str | None
         if letter in "RC":
             if len(tok) < 4:
                 raise ReadbackError(f"{path}: {name}: expected '{name} node node value'")
@@ -158,14 +173,13 @@ class Difference:
     found: str
 
     @property
-    def text(self):
+    def text(self) -> str:
         return f"{self.ref} {self.what}: generated {self.generated}, found {self.found}"
 
 
-def differences(circuit, records):
+def differences(circuit: Circuit, records: Sequence[Record]) -> list[Difference]:
     """The components of ``circuit`` that differ from design.json's records."""
-    from circuitgen.core.units import short
-    out = []
+    out: list[Difference] = []
     have = {c.ref: c for c in circuit.components}
     for rec in records:
         c = have.get(rec["ref"])
@@ -173,10 +187,10 @@ def differences(circuit, records):
             out.append(Difference(rec["ref"], "missing", rec["label"], "absent"))
             continue
         if rec["kind"] == "U":
-            if c.part.lower() != rec["part"].lower():
+            if str(c.part).lower() != rec["part"].lower():
                 out.append(Difference(c.ref, "part", rec["part"], c.part))
-        elif abs(c.value / rec["value_si"] - 1) > 1e-9:
-            out.append(Difference(c.ref, "value", short(rec["value_si"]), short(c.value)))
+        elif abs(c.ohms_or_farads / rec["value_si"] - 1) > 1e-9:
+            out.append(Difference(c.ref, "value", short(rec["value_si"]), short(c.ohms_or_farads)))
         if [n.lower() for n in c.nodes] != [n.lower() for n in rec["nodes"]]:
             out.append(Difference(c.ref, "nodes", " ".join(rec["nodes"]), " ".join(c.nodes)))
     known = {r["ref"] for r in records}
@@ -189,28 +203,27 @@ def differences(circuit, records):
 
 
 @dataclass
-class Board:
+class BuiltBoard:
     """A build folder read back: the design it was built for, the circuit
     its channel.cir holds, what that circuit realizes, how it differs from
     what build would write, and the digest of the files."""
 
-    folder: object
-    record: dict
-    design: object
+    folder: Path
+    record: dict[str, Any]
+    design: Design
     circuit: Circuit
-    realized: dict
-    differences: list
+    realized: Realized
+    differences: list[Difference]
     digest: str
 
     @property
-    def alpha_requested(self):
+    def alpha_requested(self) -> float:
+        """The α the design asked for (its realized α is ``realized``'s)."""
         return self.realized["alpha"]["requested"]
 
 
-def digest_of(folder):
+def digest_of(folder: str | Path) -> str:
     """SHA-256 over design.json, channel.cir and models.lib of ``folder``."""
-    import hashlib
-    from circuitgen.io.spice import CHANNEL_FILE, DESIGN_FILE, MODELS_FILE
     h = hashlib.sha256()
     for name in (DESIGN_FILE, CHANNEL_FILE, MODELS_FILE):
         h.update(name.encode())
@@ -218,14 +231,9 @@ def digest_of(folder):
     return h.hexdigest()
 
 
-def read_build(folder):
-    """The Board of a build folder; BuildFolderError (exit 2) when the folder
-    or its files are missing or are not this board."""
-    import json
-    from dataclasses import replace
-    from circuitgen.model.design import design_from_dict, validate
-    from circuitgen.io.spice import CHANNEL_FILE, DESIGN_FILE, MODELS_FILE
-    from circuitgen.synth.channel import realized_figures
+def read_build(folder: str | Path) -> BuiltBoard:
+    """The BuiltBoard of a build folder; BuildFolderError (exit 2) when the
+    folder or its files are missing or are not this board."""
     d = Path(folder)
     path = d / DESIGN_FILE
     if not d.is_dir():
@@ -247,14 +255,14 @@ def read_build(folder):
     ckt = parse_channel((d / CHANNEL_FILE).read_text(encoding="utf-8"), records, models,
                         path=str(d / CHANNEL_FILE))
     try:
-        realized = realized_figures(design, ckt, alpha)
+        realized = realized_as_designed(design, ckt, alpha)
     except (KeyError, ValueError, ZeroDivisionError) as exc:
         raise ReadbackError(f"{d / CHANNEL_FILE}: cannot compute the realized figures "
                             f"({exc})") from None
-    return Board(d, rec, design, ckt, realized, differences(ckt, records), digest_of(d))
+    return BuiltBoard(d, rec, design, ckt, realized, differences(ckt, records), digest_of(d))
 
 
-def design_circuit(records):
+def design_circuit(records: Sequence[Record]) -> Circuit:
     """The circuit as build wrote it, from design.json's component records."""
     comps = [Component(ref=r["ref"], kind=r["kind"], nodes=tuple(r["nodes"]), stage=r["stage"],
                        role=r["role"], value=r.get("value_si"), part=r.get("part"),

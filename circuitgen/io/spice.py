@@ -1,37 +1,46 @@
-"""SPICE emitters: the channel subcircuit, the two-channel board and the
-model library, as text that plain ``ngspice -b`` reads."""
+"""SPICE writers: the channel subcircuit, the two-channel board and the
+stand-alone bench, as text that plain ``ngspice -b`` reads (the model
+library is :mod:`circuitgen.emit.models`).
 
-from circuitgen.model.circuit import PORTS, STAGES
-from circuitgen.emit.models import library
-from circuitgen.model.parts import ROLES, part
+>>> from circuitgen.model.circuit import Circuit
+>>> c = Circuit(CHANNEL)
+>>> _ = c.add("R", ("A", "X"), "filter", "filter.r", value=15.8e3)
+>>> print(subckt_text(c).splitlines()[2])
+R1 A X 15.8k
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 from circuitgen.core.units import parse_value, spice_value
+from circuitgen.io.folder import CHANNEL_FILE, MODELS_FILE
+from circuitgen.model.circuit import PORTS, STAGES, Circuit, Component
 
-__all__ = ["subckt_text", "channel_text", "board_text", "bench_text", "models_text", "CHANNEL",
-           "MODELS_FILE", "CHANNEL_FILE", "DESIGN_FILE", "BOARD_FILE", "BENCH_FILE", "part_objects"]
+if TYPE_CHECKING:
+    from circuitgen.synth.channel import Synthesis
+
+__all__ = ["subckt_text", "channel_text", "board_text", "bench_text", "exact_value", "CHANNEL"]
 
 CHANNEL = "circuitgen_channel"
-MODELS_FILE = "models.lib"
-CHANNEL_FILE = "channel.cir"
-BOARD_FILE = "board.cir"
-BENCH_FILE = "bench.cir"
-DESIGN_FILE = "design.json"
 
 
-def _line(c):
+def _line(c: Component) -> str:
     nodes = " ".join(c.nodes)
     if c.kind == "U":
         return f"X{c.ref} {nodes} {c.part}"
     extra = "" if c.noisy else " noisy=0"
-    return f"{c.ref} {nodes} {_exact(c.value)}{extra}"
+    return f"{c.ref} {nodes} {exact_value(c.ohms_or_farads)}{extra}"
 
 
-def _exact(x):
+def exact_value(x: float) -> str:
     """The shortest SPICE text (4 digits at least, 16 at most) that gives
     back ``x``. Bisected on the digits: a value that d digits give back,
     d + 1 give back too (the d-digit text is a (d + 1)-digit one), so the
     shortest is found in four tries, not up to thirteen (Monte Carlo emits
     thousands of variants)."""
-    def back(digits):
+    def back(digits: int) -> bool:
         return abs(parse_value(spice_value(x, digits)) - x) <= 1e-12 * abs(x)
 
     lo, hi = 4, 16
@@ -44,13 +53,13 @@ def _exact(x):
 
 
 #: Comment lines under a stage's heading when the stage holds the role.
-_NOTES = {("force_buffer", "force.clamp"): [
+_NOTES: dict[tuple[str, str], list[str]] = {("force_buffer", "force.clamp"): [
     "* layout: FSENSE, fclamp and fin are high-impedance nodes (100 MOhm): surround them",
     "* (their traces and the pads of R_bias, R_limit, the clamp, R_pin and +IN) by a guard",
     "* ring on both layers driven by the buffer output VF; clean the board of flux"]}
 
 
-def subckt_text(circuit, name=CHANNEL, header=()):
+def subckt_text(circuit: Circuit, name: str = CHANNEL, header: Sequence[str] = ()) -> str:
     """A Circuit as a ``.subckt`` (its ports in order), grouped by stage;
     components of no known stage (added by hand) come last."""
     out = list(header) + [f".subckt {name} {' '.join(circuit.ports)}"]
@@ -69,7 +78,7 @@ def subckt_text(circuit, name=CHANNEL, header=()):
     return "\n".join(out)
 
 
-def channel_text(syn):
+def channel_text(syn: Synthesis) -> str:
     """The ``circuitgen_channel`` subcircuit, grouped by stage. It includes
     nothing: the file that instantiates it includes the model library."""
     r = syn.realized
@@ -82,21 +91,7 @@ def channel_text(syn):
         f"* needs the models of {MODELS_FILE}"])
 
 
-def part_objects(d):
-    names = []
-    for role in ROLES:
-        n = getattr(d.parts, role)
-        if n not in names:
-            names.append(n)
-    roles = {getattr(d.parts, r): r for r in ROLES}
-    return [part(roles[n], n) for n in names]
-
-
-def models_text(d):
-    return library(part_objects(d))
-
-
-def board_text(syn):
+def board_text(syn: Synthesis) -> str:
     """Both channels with the ± supplies, the models and, on each channel's
     input ports, the sensors at rest; no stimulus."""
     d = syn.design
@@ -137,7 +132,7 @@ def board_text(syn):
     return "\n".join(out)
 
 
-def bench_text(syn):
+def bench_text(syn: Synthesis) -> str:
     """A stand-alone AC check of one channel for plain ngspice: it prints
     the measured α, bridge gain, crossover fc and the two path gains."""
     d = syn.design

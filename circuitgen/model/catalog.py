@@ -27,16 +27,23 @@ for decoupling and the reference), Panasonic ECW-F polypropylene film above
 220 nF.
 """
 
+from __future__ import annotations
+
 import dataclasses
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from circuitgen.core.errors import CircuitgenError
+from circuitgen.core.errors import CatalogError
+from circuitgen.core.series import SERIES
+from circuitgen.model.circuit import Component
+from circuitgen.model.dc_figures import TRIM_OHM
+from circuitgen.model.parts import PARTS
 
-__all__ = ["Family", "FAMILIES", "ACTIVE", "ROLE_FAMILIES", "family_of", "bom_fields", "CatalogError",
-           "C0G_MAX_F", "FILM_MAX_F", "RAIL_SPAN_MARGIN", "NA", "resistor_dissipation_w",
-           "value_code_r", "value_code_c"]
+__all__ = ["Family", "FAMILIES", "ACTIVE", "ROLE_FAMILIES", "family_of", "bom_fields",
+           "tcr_ppm", "C0G_MAX_F", "FILM_MAX_F", "RAIL_SPAN_MARGIN", "NA", "value_code_r",
+           "value_code_c", "decode_r", "decode_c"]
 
 #: Largest C0G value the signal capacitors use, F: Murata GRM31 (1206) C0G
 #: 50 V reaches 220 nF (GRM31C5C1H224JE02L, orderable); above it, film.
@@ -48,10 +55,6 @@ FILM_MAX_F = 1e-6
 RAIL_SPAN_MARGIN = 1.25
 #: A BOM cell whose column does not apply to the line's kind.
 NA = "n/a"
-
-
-class CatalogError(CircuitgenError):
-    """A component with no orderable family (or an active part with no MPN)."""
 
 
 # --------------------------------------------------------------- value codes
@@ -219,8 +222,7 @@ def _grm_x7r(v, t):
     raise CatalogError(f"Murata GRM X7R 50 V: no part in the catalog table for {v:g} F")
 
 
-def _in_series(value, names):
-    from circuitgen.core.series import SERIES
+def _in_series(value: float, names: tuple[str, ...]) -> bool:
     exp = math.floor(math.log10(value) + 1e-12)
     m = value / 10 ** exp
     return any(abs(m / x - 1) < 1e-6 for n in names for x in SERIES[n] + (10.0,))
@@ -447,14 +449,12 @@ def bom_fields(c, dissipation_w=None):
     if c.kind == "U":
         if c.part not in ACTIVE:
             raise CatalogError(f"{c.ref}: part {c.part} has no orderable MPN in catalog.ACTIVE")
-        from circuitgen.model.parts import PARTS
         mpn, pkg, _src = ACTIVE[c.part]
         return {"manufacturer": PARTS[c.part].maker, "mpn": mpn, "package": pkg,
                 "tcr_ppm_per_k": NA, "power_w": NA, "voltage_v": NA, "dielectric": NA}
     if c.role in ("trim.upper", "trim.lower") and c.tolerance is None:
         # a half of the bridge trimmer (its split is the setting): the part
-        # ordered is the trimmer of the design's value (dcbudget.TRIM_OHM)
-        from circuitgen.analysis.dc_budget import TRIM_OHM
+        # ordered is the trimmer of the design's value (dc_figures.TRIM_OHM)
         c = dataclasses.replace(c, value=TRIM_OHM, tolerance=0.1)
     fam = family_of(c)
     if not fam.covers(c.value, c.tolerance):
@@ -475,182 +475,4 @@ def bom_fields(c, dissipation_w=None):
         out.update(tcr_ppm_per_k=f"{tcr_ppm(c, fam):g}", power_w=f"{fam.power_w:g}")
     else:
         out.update(voltage_v=f"{fam.voltage_v:g}", dielectric=fam.dielectric)
-    return out
-
-
-# --------------------------------------------------------------- dissipation
-
-#: Ports whose outside is a capacitance (the piezoelectric force sensor):
-#: no DC comes in, the bias resistor holds them at ground (its ±40 V fault
-#: steps are pulses, see circuitgen/verify/protection.py).
-AC_COUPLED_PORTS = frozenset({"FSENSE"})
-#: The smallest load DRIVE sees in operation, Ω: the HV amplifier's input
-#: (plant.hv_input_ohm, 10 kΩ by default; 1 kΩ taken for the bound).
-DRIVE_LOAD_MIN_OHM = 1e3
-
-
-def _dead_ends(circuit):
-    """Nets whose only DC path is one resistor, the rest amplifier inputs and
-    capacitors: that resistor carries an input's bias current only. An
-    op-amp's inputs take no current, but an inverting input with feedback is
-    a virtual ground that can (the integrator's int_n)."""
-    from circuitgen.model.parts import PARTS, OpAmp
-    dc_paths = {}
-    for c in circuit.components:
-        if c.kind == "R":
-            nodes = c.nodes
-        elif c.kind == "U":
-            sense = set()
-            if isinstance(PARTS.get(c.part), OpAmp):
-                sense = {c.nodes[0]} | ({c.nodes[1]} if c.nodes[1] == c.nodes[2] else set())
-            nodes = set(c.nodes) - sense
-        else:
-            continue
-        for n in nodes:
-            dc_paths[n] = dc_paths.get(n, 0) + 1
-    return {n for n, k in dc_paths.items()
-            if k == 1 and n not in circuit.ports and n not in ("0", "VCC", "VEE")}
-
-
-def _node_ranges(circuit, supply_v, swing_v):
-    """Each net's voltage range [lo, hi] for the dissipation bound: ground 0;
-    the reference and excitation nets their 5 V; the bridge nets V_b/2; an
-    op-amp's inverting input with feedback the range of its non-inverting
-    one; a net joined only by resistors (and amplifier inputs) the
-    conductance-weighted mean of its neighbours' ranges (a divider);
-    every other net the op-amps' output range ±(V_s − swing)."""
-    from circuitgen.model.parts import PARTS, DiodePair, OpAmp
-    vmax = supply_v - swing_v
-    wide = (-vmax, vmax)
-    fixed = {"0": (0.0, 0.0), "VCC": (supply_v, supply_v), "VEE": (-supply_v, -supply_v)}
-    ref = next((c for c in circuit.components if c.role == "exc.ref"), None)
-    if ref is not None:
-        v = PARTS[ref.part].vout_v
-        fixed[ref.nodes[1]] = (v, v)
-        exc = next((c for c in circuit.components if c.role == "exc.amp"), None)
-        if exc is not None:
-            fixed[exc.nodes[2]] = (v, v)
-            # the bridge in operation: SGP and SGN at V_b/2 (the in-amp leaves
-            # them a few mV; a shorted gauge, 5 V across a dummy, is a fault)
-            for n in ("SGP", "SGN", "rg1", "rg2"):
-                fixed[n] = (v / 2, v / 2)
-    for n in AC_COUPLED_PORTS & set(circuit.ports):
-        fixed[n] = (0.0, 0.0)                      # held by the bias resistor to 0
-    virtual = {}                                   # -IN net -> +IN net
-    inputs = set()                                 # nets that only sense
-    driven = set()                                 # nets an amplifier drives
-    for c in circuit.components:
-        if c.kind != "U":
-            continue
-        part = PARTS.get(c.part)
-        if isinstance(part, OpAmp):
-            inputs.update(c.nodes[:2])
-            driven.add(c.nodes[2])
-            if c.nodes[1] != c.nodes[2]:
-                virtual[c.nodes[1]] = c.nodes[0]
-        elif isinstance(part, DiodePair):
-            # a clamp conducts only in a fault: its rails are fixed already
-            # and its middle node is not driven in operation
-            pass
-        else:
-            driven.update(n for n in c.nodes)
-    caps = {n for c in circuit.components if c.kind == "C" for n in c.nodes}
-    dead = _dead_ends(circuit)
-    res_of = {}
-    for c in circuit.components:
-        if c.kind == "R":
-            for a, b in ((0, 1), (1, 0)):
-                # a dead end carries no current: it takes its neighbour's
-                # range and is no part of the neighbour's divider
-                if c.nodes[b] not in dead or c.nodes[a] in dead:
-                    res_of.setdefault(c.nodes[a], []).append((c.nodes[b], 1 / c.value))
-    rng = {}
-
-    def get(n):
-        return fixed.get(n, rng.get(n, wide))
-
-    for _ in range(6):                             # to a fixed point (a few nets deep)
-        for n in res_of:
-            if n in fixed:
-                continue
-            cands = []
-            if n in virtual:
-                cands.append(get(virtual[n]))
-            if n not in driven and n not in caps and n not in circuit.ports:
-                w = sum(g for _m, g in res_of[n])
-                cands.append((sum(g * get(m)[0] for m, g in res_of[n]) / w,
-                              sum(g * get(m)[1] for m, g in res_of[n]) / w))
-            if cands:                              # both rules hold: their intersection
-                lo, hi = max(c[0] for c in cands), min(c[1] for c in cands)
-                rng[n] = (lo, hi) if lo <= hi else cands[0]
-    return get
-
-
-def _averaging_dissipation_w(circuit, c, supply_v):
-    """An averaging resistor of the two in-amps (synth.INA_ROLES) joins two
-    outputs that follow the same input: it carries half the difference of
-    the outputs, at most 2(VOSI·G1 + VOSO) + 2·V_swing·(RG tolerance + gain
-    error), over 2·R_avg, and half of what the g_L stage's input draws from
-    SG (an inverting stage's R_in or a divider at the full swing)."""
-    from circuitgen.analysis.dc_budget import dc
-    from circuitgen.model.parts import PARTS
-    from circuitgen.synth.channel import bridge_amps, ina_gain, stage_resistors
-    amps = bridge_amps(circuit)[0]
-    if len(amps) < 2:
-        return 0.0
-    ina = PARTS[amps[0][0].part]
-    v_sw = supply_v - ina.swing_v
-    g1 = ina_gain(circuit)
-    tol = max(g.tolerance or 0.0 for _a, g, _w in amps)
-    dv = (2 * (dc(ina.name, "vos_in_v") * g1 + dc(ina.name, "vos_out_v"))
-          + 2 * v_sw * (tol + dc(ina.name, "gain_error")))
-    r_sum = sum(r.value for r in (circuit.by_role("ina.ravg_a"), circuit.by_role("ina.ravg_b")))
-    roles = stage_resistors(circuit, "gain_l")
-    r_in = roles.get("rin", roles.get("ra", 0.0) + roles.get("rb", 0.0)) or math.inf
-    i = dv / r_sum + v_sw / r_in / 2
-    return i * i * c.value
-
-
-def resistor_dissipation_w(circuit, supply_v, swing_v=0.1):
-    """Worst-case DC dissipation of each resistor, {ref: W}: the largest
-    voltage its two nets can have between them (``_node_ranges``) squared
-    over R. The in-amp's RG carries at most the current of its two internal
-    feedback resistors with the input amplifiers at the rails:
-    I ≤ 2(V_s − swing)/(K + RG)."""
-    from circuitgen.model.parts import PARTS
-    rng = _node_ranges(circuit, supply_v, swing_v)
-    dead_end = _dead_ends(circuit)
-    out = {}
-    for c in circuit.components:
-        if c.kind != "R":
-            continue
-        if dead_end & set(c.nodes):
-            out[c.ref] = 0.0
-            continue
-        if c.role == "drive.riso":
-            # in series with the HV amplifier's input (≥ DRIVE_LOAD_MIN_OHM):
-            # the integrator's full swing across both (a shorted cable is a
-            # fault: the op-amp's current limit, 65 mA, would give 0.2 W)
-            i = (supply_v - swing_v) / (c.value + DRIVE_LOAD_MIN_OHM)
-            out[c.ref] = i * i * c.value
-            continue
-        if c.role in ("clamp_hi.rs", "clamp_lo.rs"):
-            # from a clamp amplifier's output to its diode pair's CA, held
-            # within one V_F of ground by a diode (at rest, resting diode;
-            # engaged, the one into int_n): at most the amplifier's full
-            # swing across it (limits.py)
-            v = supply_v - swing_v
-            out[c.ref] = v * v / c.value
-            continue
-        if c.role in ("ina.rg", "ina.rg_b"):
-            ina = PARTS[circuit.by_role("ina.amp" + c.role[6:]).part]
-            i = 2 * (supply_v - ina.swing_v) / (ina.gain_k_ohm + c.value)
-            out[c.ref] = i * i * c.value
-            continue
-        if c.role in ("ina.ravg_a", "ina.ravg_b"):
-            out[c.ref] = _averaging_dissipation_w(circuit, c, supply_v)
-            continue
-        (alo, ahi), (blo, bhi) = rng(c.nodes[0]), rng(c.nodes[1])
-        v = max(abs(ahi - blo), abs(bhi - alo))
-        out[c.ref] = v * v / c.value
     return out

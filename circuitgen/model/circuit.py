@@ -2,8 +2,16 @@
 
 One Circuit feeds every emitter (netlist, BOM, schematic); nothing about the
 board is described twice.
+
+>>> c = Circuit("demo")
+>>> r = c.add("R", ("A", "0"), "filter", "filter.r", value=10e3)
+>>> r.ref, r.label, c.find("filter.r") is r, c.find("filter.c")
+('R1', 'R1 10k', True, None)
 """
 
+from __future__ import annotations
+
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
 from circuitgen.core.units import short
@@ -37,21 +45,28 @@ class Component:
 
     ref: str
     kind: str
-    nodes: tuple
+    nodes: tuple[str, ...]
     stage: str
     role: str
-    value: float = None
-    part: str = None
-    series: str = None
-    tolerance: float = None
+    value: float | None = None
+    part: str | None = None
+    series: str | None = None
+    tolerance: float | None = None
     noisy: bool = True
 
     @property
-    def label(self):
+    def label(self) -> str:
         """``R7 12.7k`` for passives, ``U2 AD8429`` for parts."""
         if self.kind == "U":
             return f"{self.ref} {self.part}"
-        return f"{self.ref} {short(self.value)}"
+        return f"{self.ref} {short(self.ohms_or_farads)}"
+
+    @property
+    def ohms_or_farads(self) -> float:
+        """The value of a passive (Ω or F); a TypeError for an active part."""
+        if self.value is None:
+            raise TypeError(f"{self.ref} ({self.role}) has no value")
+        return self.value
 
 
 @dataclass
@@ -59,33 +74,46 @@ class Circuit:
     """A channel: its components in signal order and the nets they join."""
 
     name: str
-    ports: tuple = PORTS
-    components: list = field(default_factory=list)
+    ports: tuple[str, ...] = PORTS
+    components: list[Component] = field(default_factory=list)
 
-    def add(self, kind, nodes, stage, role, **kw):
+    def add(self, kind: str, nodes: tuple[str, ...] | list[str], stage: str, role: str,
+            **kw: object) -> Component:
+        """Place a component, its reference the next of its kind (``R7``)."""
         n = 1 + sum(1 for c in self.components if c.kind == kind)
         comp = Component(ref=f"{kind}{n}", kind=kind, nodes=tuple(nodes),
-                         stage=stage, role=role, **kw)
+                         stage=stage, role=role, **kw)  # type: ignore[arg-type]
         self.components.append(comp)
         return comp
 
-    def __getitem__(self, ref):
+    def __getitem__(self, ref: str) -> Component:
         for c in self.components:
             if c.ref == ref:
                 return c
         raise KeyError(ref)
 
-    def by_role(self, role):
-        """The one component whose role is ``role``."""
+    def by_role(self, role: str) -> Component:
+        """The one component whose role is ``role`` (KeyError if none or several)."""
         found = [c for c in self.components if c.role == role]
         if len(found) != 1:
             raise KeyError(role)
         return found[0]
 
-    def stage(self, key):
+    def find(self, role: str) -> Component | None:
+        """The one component whose role is ``role``, or None when the circuit
+        has none (a board read back without, say, its input protection)."""
+        found = [c for c in self.components if c.role == role]
+        return found[0] if len(found) == 1 else None
+
+    def value(self, role: str) -> float:
+        """The value (Ω, F) of the component of ``role``."""
+        return self.by_role(role).ohms_or_farads
+
+    def stage(self, key: str) -> list[Component]:
+        """The components of stage ``key``, in circuit order."""
         return [c for c in self.components if c.stage == key]
 
-    def with_values(self, values):
+    def with_values(self, values: Mapping[str, float]) -> Circuit:
         """A copy with the values ``{ref: value}`` (SI) changed.
 
         The one way a variant of a board is made (tolerance corners, Monte
@@ -99,21 +127,21 @@ class Circuit:
                  for c in self.components]
         return Circuit(self.name, self.ports, comps)
 
-    def replaced(self, ref, **changes):
+    def replaced(self, ref: str, **changes: object) -> Circuit:
         """A copy with component ``ref`` changed (e.g. its ``nodes``)."""
         self[ref]
-        comps = [replace(c, **changes) if c.ref == ref else c for c in self.components]
+        comps = [replace(c, **changes) if c.ref == ref else c  # type: ignore[arg-type]
+                 for c in self.components]
         return Circuit(self.name, self.ports, comps)
 
-    def added(self, comp):
+    def added(self, comp: Component) -> Circuit:
         """A copy with one more component."""
         return Circuit(self.name, self.ports, list(self.components) + [comp])
 
-    def nets(self):
+    def nets(self) -> dict[str, list[tuple[str, int]]]:
         """Net name -> list of (ref, terminal index)."""
-        out = {}
+        out: dict[str, list[tuple[str, int]]] = {}
         for c in self.components:
             for i, n in enumerate(c.nodes):
                 out.setdefault(n, []).append((c.ref, i))
         return out
-

@@ -9,22 +9,20 @@ cites its section of the paper. A TOML design file overrides any of them::
 Every quantity is in SI; the unit is in the key's name.
 """
 
+from __future__ import annotations
+
 import math
-import sys
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
 
-from circuitgen.core.errors import DesignFileError, ParameterError
-from circuitgen.model.parts import ROLES, part
+from circuitgen.core.errors import ParameterError
 from circuitgen.core.series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series
+from circuitgen.model.parts import ROLES, Part, part
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
-
-__all__ = ["Plant", "Mode", "Hysteresis", "Creep", "ForceSensor", "StrainBridge", "Board", "Tolerances",
-           "Limits", "Spec", "SPEC_SETTINGS", "MAX_TOLERANCE", "Design", "load_design",
-           "design_from_dict", "default_design", "validate", "SOURCES"]
+__all__ = ["Plant", "Mode", "Hysteresis", "Creep", "ForceSensor", "StrainBridge", "Board",
+           "Tolerances", "Limits", "Spec", "Parts", "SPEC_SETTINGS", "MAX_TOLERANCE", "Design",
+           "MODE_KEYS", "PLANT_TABLES", "default_design", "placed_parts", "spec_keys", "validate",
+           "SOURCES"]
 
 
 @dataclass(frozen=True)
@@ -72,7 +70,7 @@ class Creep:
 
 
 #: the optional sub-tables of [plant]: key -> dataclass (None = off)
-PLANT_TABLES = {"hysteresis": Hysteresis, "creep": Creep}
+PLANT_TABLES: dict[str, type] = {"hysteresis": Hysteresis, "creep": Creep}
 
 
 @dataclass(frozen=True)
@@ -94,11 +92,11 @@ class Plant:
     hv_current_limit_a: float = 0.9         # PD200-class amplifier, 0.9 A RMS: SOURCES
     hv_slew_v_per_us: float = 150.0         # PD200-class amplifier, 150 V/µs: SOURCES
     hv_input_ohm: float = 10e3              # HV amplifier input resistance (not confirmed): SOURCES
-    modes: tuple = ()                       # higher modes, [[plant.modes]]: Mode
-    hysteresis: object = None               # [plant.hysteresis]: Hysteresis; None = off
-    creep: object = None                    # [plant.creep]: Creep; None = off
+    modes: tuple[Mode, ...] = ()            # higher modes, [[plant.modes]]
+    hysteresis: Hysteresis | None = None    # [plant.hysteresis]; None = off
+    creep: Creep | None = None              # [plant.creep]; None = off
 
-    def all_modes(self):
+    def all_modes(self) -> tuple[tuple[float, float, float, float], ...]:
         """Every mode as (resonance_hz, zero_hz, damping_ratio, dc_share),
         the first one the ``[plant]`` keys with the rest of the DC gain."""
         rest = 1.0 - sum(m.dc_share for m in self.modes)
@@ -128,7 +126,7 @@ class Board:
     resistor_series: str = "E96"            # any case: "e96" is E96
     capacitor_series: str = "E12"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         # series names are case-insensitive: store the canonical spelling
         for name in ("resistor_series", "capacitor_series"):
             object.__setattr__(self, name, canonical_series(getattr(self, name)))
@@ -190,7 +188,7 @@ class Parts:
 
 @dataclass(frozen=True)
 class Design:
-    alpha: float = None                     # integrator gain, 1/s; None = optimum
+    alpha: float | None = None              # integrator gain, 1/s; None = optimum
     fc_hz: float = 10.0                     # §5: crossover 10 Hz
     plant: Plant = field(default_factory=Plant)
     force: ForceSensor = field(default_factory=ForceSensor)
@@ -200,25 +198,25 @@ class Design:
     limits: Limits = field(default_factory=Limits)
     parts: Parts = field(default_factory=Parts)
     spec: Spec = field(default_factory=Spec)
-    spec_required: tuple = ()               # sorted [spec] keys the user set (not the band)
+    spec_required: tuple[str, ...] = ()     # sorted [spec] keys the user set (not the band)
 
     # derived quantities ------------------------------------------------
     @property
-    def f_hp_hz(self):
+    def f_hp_hz(self) -> float:
         """Force-sensor high-pass, Eq. 11: 1/(2π R C)."""
         return 1.0 / (2 * math.pi * self.force.bias_resistor_ohm * self.force.capacitance_f)
 
     @property
-    def g_l(self):
+    def g_l(self) -> float:
         """Strain-path gain: unity sensitivity from DRIVE to the path (Eq. 26)."""
         return 1.0 / (self.strain.sensitivity_v_per_m * self.plant.dc_gain_m_per_v)
 
     @property
-    def g_h(self):
+    def g_h(self) -> float:
         """Force-path gain: unity sensitivity from DRIVE to the path (Eq. 26)."""
         return 1.0 / (self.force.sensitivity_v_per_m * self.plant.dc_gain_m_per_v)
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """The design as nested dicts (design.json's inputs); ``plant.modes``
         only when there are higher modes."""
         out = asdict(self)
@@ -300,137 +298,33 @@ SOURCES = {
                                    "unless set here (verify's noise.circuit_adds_pct)",
 }
 
-_SECTIONS = {"plant": Plant, "force": ForceSensor, "strain": StrainBridge,
-             "board": Board, "tolerances": Tolerances, "limits": Limits,
-             "parts": Parts, "spec": Spec}
-_TOP = {"alpha", "fc_hz"}
-_RECORD = "spec_required"       # in design.json's inputs, not in a design file
-
-
-def default_design():
+def default_design() -> Design:
+    """The paper's system (every default)."""
     return Design()
 
 
-def _number(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(name, repr(value), "must be a number")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ParameterError(name, value, "must be a finite number")
-    return value
+def placed_parts(d: Design) -> list[Part]:
+    """The library parts a design places, one each, in the order of ROLES."""
+    names: list[str] = []
+    for role in ROLES:
+        n = getattr(d.parts, role)
+        if n not in names:
+            names.append(n)
+    roles = {getattr(d.parts, r): r for r in ROLES}
+    return [part(roles[n], n) for n in names]
 
 
-def load_design(path):
-    """Read a TOML design file over the defaults; DesignFileError if it is
-    malformed or names an unknown key."""
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise DesignFileError(f"--config {path}: no such file") from None
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise DesignFileError(f"--config {path}: not a valid TOML file ({exc})") from None
-    if _RECORD in data:
-        raise DesignFileError(f"{path}: unknown key {_RECORD!r}: a requirement is a key "
-                              "set in [spec]")
-    return design_from_dict(data, origin=str(path))
-
-
-def design_from_dict(data, origin="design"):
-    """Apply a nested mapping (as read from TOML or design.json) to the defaults.
-
-    ``spec_required`` is the sorted keys given in ``[spec]`` (less the noise
-    band), unless the mapping has its own ``spec_required`` (design.json's
-    inputs, where ``spec`` holds every key): then that list is kept, so that
-    ``design_from_dict(Design.to_dict())`` is the same design.
-    """
-    d = Design()
-    top = {}
-    required = None
-    for key, val in data.items():
-        if key == _RECORD:
-            if not isinstance(val, (list, tuple)) or not all(
-                    isinstance(k, str) and k in _spec_keys() for k in val):
-                raise DesignFileError(f"{origin}: {_RECORD} must be a list of [spec] keys: "
-                                      f"{', '.join(_spec_keys())}")
-            required = tuple(sorted(set(val)))
-        elif key in _TOP:
-            top[key] = None if val is None else _number(key, val)
-        elif key in _SECTIONS:
-            if not isinstance(val, dict):
-                raise DesignFileError(f"{origin}: [{key}] must be a table")
-            cls = _SECTIONS[key]
-            names = {f.name: f for f in fields(cls)}
-            kw = {}
-            for k, v in val.items():
-                if key == "plant" and k == "modes":
-                    kw[k] = _modes(v, origin)
-                    continue
-                if key == "plant" and k in PLANT_TABLES:
-                    kw[k] = _table(k, PLANT_TABLES[k], v, origin)
-                    continue
-                if k not in names:
-                    raise DesignFileError(
-                        f"{origin}: unknown key {key}.{k}; accepted: {', '.join(names)}")
-                if isinstance(names[k].default, str):
-                    if not isinstance(v, str):
-                        raise ParameterError(f"{key}.{k}", repr(v), "must be a string")
-                    kw[k] = v
-                else:
-                    kw[k] = _number(f"{key}.{k}", v)
-            d = replace(d, **{key: replace(getattr(d, key), **kw)})
-            if key == "spec" and required is None:
-                top[_RECORD] = tuple(sorted(k for k in kw if k not in SPEC_SETTINGS))
-        else:
-            raise DesignFileError(
-                f"{origin}: unknown key {key!r}; accepted: {', '.join(sorted(_TOP | set(_SECTIONS)))}")
-    if required is not None:
-        top[_RECORD] = required
-    return replace(d, **top)
-
-
-def _modes(val, origin):
-    """[[plant.modes]] (a list of tables, or of dicts from design.json) → Mode tuple."""
-    if not isinstance(val, (list, tuple)) or not all(isinstance(m, dict) for m in val):
-        raise DesignFileError(f"{origin}: plant.modes must be a list of tables "
-                              "([[plant.modes]])")
-    out = []
-    for i, m in enumerate(val, start=2):
-        unknown = sorted(set(m) - set(MODE_KEYS))
-        missing = [k for k in MODE_KEYS if k not in m]
-        if unknown or missing:
-            raise DesignFileError(
-                f"{origin}: [[plant.modes]] (mode {i}): "
-                + (f"unknown key {unknown[0]}" if unknown else f"missing key {missing[0]}")
-                + f"; keys: {', '.join(MODE_KEYS)}")
-        out.append(Mode(**{k: _number(f"plant.modes[{i}].{k}", m[k]) for k in MODE_KEYS}))
-    return tuple(out)
-
-
-def _table(name, cls, val, origin):
-    """[plant.hysteresis] / [plant.creep]: every key required."""
-    keys = tuple(cls.__dataclass_fields__)
-    if not isinstance(val, dict):
-        raise DesignFileError(f"{origin}: [plant.{name}] must be a table")
-    unknown = sorted(set(val) - set(keys))
-    missing = [k for k in keys if k not in val]
-    if unknown or missing:
-        raise DesignFileError(f"{origin}: [plant.{name}]: "
-                              + (f"unknown key {unknown[0]}" if unknown
-                                 else f"missing key {missing[0]}") + f"; keys: {', '.join(keys)}")
-    return cls(**{k: _number(f"plant.{name}.{k}", val[k]) for k in keys})
-
-
-def _spec_keys():
+def spec_keys() -> tuple[str, ...]:
+    """The [spec] keys that are requirements (not the noise band's settings)."""
     return tuple(f.name for f in fields(Spec) if f.name not in SPEC_SETTINGS)
 
 
-def _positive(name, value, unit=""):
+def _positive(name: str, value: float, unit: str = "") -> None:
     if not value > 0:
         raise ParameterError(name, value, f"must be > 0{unit}")
 
 
-def validate(d):
+def validate(d: Design) -> Design:
     """Check a design; raise ParameterError naming the first bad parameter."""
     if d.alpha is not None:
         _positive("alpha", d.alpha, " (integrator gain, 1/s)")
@@ -457,9 +351,9 @@ def validate(d):
         raise ParameterError("spec.noise_band_min_hz", sp.noise_band_min_hz,
                              f"must be below spec.noise_band_max_hz = {sp.noise_band_max_hz:g} Hz")
     for k in d.spec_required:
-        if k not in _spec_keys():
+        if k not in spec_keys():
             raise ParameterError("spec_required", repr(k),
-                                 f"must name [spec] keys: {', '.join(_spec_keys())}")
+                                 f"must name [spec] keys: {', '.join(spec_keys())}")
     p = d.plant
     if not p.zero_hz < p.resonance_hz:
         raise ParameterError("plant.zero_hz", p.zero_hz,

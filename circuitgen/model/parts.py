@@ -1,19 +1,22 @@
 """The part library: the active parts circuitgen may place, each described by
 its datasheet figures (typical values at 25 °C, ±15 V) and where each comes
-from. models.py turns these figures into ngspice macro-models; no vendor
+from. circuitgen.emit.models turns these figures into ngspice macro-models; no vendor
 model file is used.
 
 Figures marked "derived" are not printed as such in the datasheet and are
 computed from one that is; the derivation is given beside them.
 """
 
+from __future__ import annotations
+
 import math
 from dataclasses import dataclass, field
+from typing import Union
 
 from circuitgen.core.errors import ParameterError
 
-__all__ = ["OpAmp", "InAmp", "Reference", "DiodePair", "InputRating", "INPUT_RATINGS", "PARTS",
-           "part", "ROLES", "TCR", "TCR_REFERENCE_C", "tcr_class", "DC", "dc", "PASSIVES"]
+__all__ = ["OpAmp", "InAmp", "Reference", "DiodePair", "Part", "InputRating", "INPUT_RATINGS",
+           "PARTS", "part", "ROLES"]
 
 
 @dataclass(frozen=True)
@@ -33,12 +36,12 @@ class OpAmp:
     rout_ohm: float        # open-loop output resistance, Ω
     iout_a: float          # output current capability, A
     datasheet: str
-    sources: dict = field(default_factory=dict)
-    pins: tuple = ("+IN", "-IN", "OUT", "V+", "V-")
+    sources: dict[str, str] = field(default_factory=dict)
+    pins: tuple[str, ...] = ("+IN", "-IN", "OUT", "V+", "V-")
     en_at_hz: float = 1e3  # frequency at which the datasheet gives en_v, Hz
 
     @property
-    def en_white_v(self):
+    def en_white_v(self) -> float:
         """White voltage noise: the datasheet's density at en_at_hz with the
         1/f part taken out, e_n/√(1 + f_nc/f)."""
         return self.en_v / (1 + self.fnc_hz / self.en_at_hz) ** 0.5
@@ -61,11 +64,11 @@ class InAmp:
     slew_v_per_s: float
     swing_v: float
     datasheet: str
-    sources: dict = field(default_factory=dict)
-    pins: tuple = ("+IN", "-IN", "RG1", "RG2", "REF", "OUT", "V+", "V-")
+    sources: dict[str, str] = field(default_factory=dict)
+    pins: tuple[str, ...] = ("+IN", "-IN", "RG1", "RG2", "REF", "OUT", "V+", "V-")
 
     @property
-    def en_in_white_v(self):
+    def en_in_white_v(self) -> float:
         """White input noise: the 1 kHz figure with the 1/f part taken out."""
         return self.en_in_v / (1 + self.fnc_hz / 1e3) ** 0.5
 
@@ -82,23 +85,23 @@ class Reference:
     en_v: float            # output noise density, V/√Hz (white, derived)
     iout_a: float
     datasheet: str
-    sources: dict = field(default_factory=dict)
-    pins: tuple = ("VIN", "OUT", "GND", "TRIM/NR")
+    sources: dict[str, str] = field(default_factory=dict)
+    pins: tuple[str, ...] = ("VIN", "OUT", "GND", "TRIM/NR")
     cout_min_f: float = 0.0        # output capacitance for stability, F
     cout_max_f: float = float("inf")
     c_nr_f: float = 1e-6           # noise-reduction capacitor at TRIM/NR, F
     r_nr_ohm: float = 1e3          # internal resistance the NR capacitor filters with, Ω
     nr_noise_ratio: float = 1.0    # output noise without C_NR over with it, in nr_band_hz
-    nr_band_hz: tuple = (0.1, 10e3)
+    nr_band_hz: tuple[float, float] = (0.1, 10e3)
 
-    def _nr_integral(self):
+    def _nr_integral(self) -> float:
         """∫|1/(1 + jf/f_nr)|² df over nr_band_hz, f_nr = 1/(2π R_NR C_NR)."""
         f_nr = 1 / (2 * math.pi * self.r_nr_ohm * self.c_nr_f)
         f1, f2 = self.nr_band_hz
         return f_nr * (math.atan(f2 / f_nr) - math.atan(f1 / f_nr))
 
     @property
-    def en_amp_v(self):
+    def en_amp_v(self) -> float:
         """White noise of the output amplifier (not filtered by C_NR), derived
         so that with C_NR the band's noise is en_v's over nr_noise_ratio: the
         rest, en_bg_v, is the bandgap's, low-passed by R_NR·C_NR."""
@@ -108,7 +111,7 @@ class Reference:
         return math.sqrt(max(x2, 0.0))
 
     @property
-    def en_bg_v(self):
+    def en_bg_v(self) -> float:
         """White bandgap noise referred to the output (filtered by C_NR)."""
         return math.sqrt(self.en_v ** 2 - self.en_amp_v ** 2)
 
@@ -140,16 +143,19 @@ class DiodePair:
     ir_max_a: float        # reverse current, maximum, A at ir_at_v
     ir_at_v: float         # reverse voltage of the leakage figures, V
     datasheet: str
-    sources: dict = field(default_factory=dict)
-    pins: tuple = ("A", "K", "CA")
+    sources: dict[str, str] = field(default_factory=dict)
+    pins: tuple[str, ...] = ("A", "K", "CA")
 
     @property
-    def r_leak_ohm(self):
+    def r_leak_ohm(self) -> float:
         """Leakage resistance of one diode from the typical reverse current."""
         return self.ir_at_v / self.ir_typ_a
 
 
-PARTS = {
+#: Any part of the library.
+Part = Union["OpAmp", "InAmp", "Reference", "DiodePair"]
+
+PARTS: dict[str, Part] = {
     "OPA140": OpAmp(
         name="OPA140", maker="Texas Instruments",
         kind="JFET-input precision op-amp (electrometer-grade bias and current noise)",
@@ -264,13 +270,21 @@ ROLES = {
     "diode": "BAV199",
 }
 
-_KINDS = {"force_buffer": OpAmp, "bridge_amp": InAmp, "opamp": OpAmp,
+_KINDS: dict[str, type] = {"force_buffer": OpAmp, "bridge_amp": InAmp, "opamp": OpAmp,
           "reference": Reference, "diode": DiodePair}
 
 
-def part(role, name):
+def part(role: str, name: str) -> Part:
     """The library part ``name`` for ``role``; a ParameterError for an unknown
-    part or one of the wrong kind."""
+    part or one of the wrong kind.
+
+    >>> part("bridge_amp", "AD8429").gain_k_ohm
+    6000.0
+    >>> part("bridge_amp", "OPA140")
+    Traceback (most recent call last):
+        ...
+    circuitgen.core.errors.ParameterError: parts.bridge_amp = 'OPA140': must be one of AD8429
+    """
     p = PARTS.get(name)
     want = _KINDS[role]
     if p is None or not isinstance(p, want):
@@ -278,56 +292,6 @@ def part(role, name):
         raise ParameterError(f"parts.{role}", repr(name),
                              f"must be one of {', '.join(ok)}")
     return p
-
-
-#: Temperature at which tolerances and temperature coefficients are stated,
-#: °C: the 25 °C of the datasheets above (IEC 60115-1 states resistor TCRs
-#: from a 20 °C reference; 5 K × 25 ppm/K = 0.0125 %, beside a 1 % tolerance).
-TCR_REFERENCE_C = 25.0
-
-#: Temperature coefficient classes of the passive parts: class -> (bound in
-#: 1/K, the part's coefficient lying anywhere within ±bound; source). Used by
-#: circuitgen.montecarlo; the values are class limits, not measured parts.
-TCR = {
-    "thin_film_1pct": (25e-6, "thin-film chip resistor, 1 %, TCR ±25 ppm/K class (e.g. "
-                              "Vishay TNPW e3 and Panasonic ERA-xA datasheets offer ±25 ppm/K "
-                              "at 1 %; ±50 ppm/K parts exist: check the BOM's part)"),
-    "thin_film_0p1pct": (10e-6, "thin-film chip resistor, 0.1 %, TCR ±10 ppm/K class (Vishay "
-                                "TNPW e3 datasheet: 0.1 % with ±10 ppm/K; not sure which TCR "
-                                "grade the BOM will order: ±25 ppm/K is common too)"),
-    "thick_film_high_value": (100e-6, "high-value thick-film resistor (≥ 100 MΩ class, the "
-                                      "force-sensor bias): ±100 ppm/K assumed, typical of "
-                                      "such series; not sure: check the ordered part"),
-    "bulk_metal_foil": (0.2e-6, "bulk-metal-foil resistor, Vishay Foil Resistors Z series (Z-foil), "
-                                "data sheet 63187: TCR ±0.2 ppm/°C typical (−55…+125 °C, +25 °C ref.), "
-                                "±0.05 ppm/°C typical (0…+60 °C)"),
-    "cermet_trimmer": (100e-6, "multi-turn cermet trimmer, Bourns 3296 data sheet: temperature "
-                               "coefficient ±100 ppm/°C (of the element; the two halves of one "
-                               "element track far better, which the data sheet does not state)"),
-    "c0g": (30e-6, "class 1 ceramic C0G (NP0): 0 ± 30 ppm/K, EIA-198 / IEC 60384-8 "
-                   "temperature characteristic"),
-    "none": (0.0, "not modelled: X7R decoupling and reference capacitors (±15 % over "
-                  "−55…125 °C, EIA-198 class 2, not a linear coefficient); they do not set "
-                  "any figure of the loop"),
-}
-
-
-def tcr_class(component):
-    """The TCR class of a placed R or C (``circuit.Component``): resistors by
-    their tolerance (the force-sensor bias resistor thick film), signal capacitors C0G, decoupling and the reference's
-    output capacitor (tolerance above 5 %) none."""
-    if component.kind == "R" and component.role == "force.rbias":
-        return "thick_film_high_value"
-    if component.kind == "R" and (component.series == "bridge completion"
-                                  or component.role == "trim.rbal"):
-        return "bulk_metal_foil"
-    if component.kind == "R" and component.role.startswith("trim.") and component.role != "trim.rbal":
-        return "cermet_trimmer"
-    if component.kind == "R":
-        return "thin_film_0p1pct" if (component.tolerance or 1) <= 0.001 else "thin_film_1pct"
-    if component.kind == "C":
-        return "c0g" if (component.tolerance or 1) <= 0.05 else "none"
-    return "none"
 
 
 @dataclass(frozen=True)
@@ -342,11 +306,11 @@ class InputRating:
     cm_below_pos_v: float      # common-mode range up to (V+) − this, V
     cm_below_neg_v: float      # common-mode range down to (V−) − this, V
     ib_max_a: float            # input bias current, max. at 25 °C, A
-    sources: dict = field(default_factory=dict)
+    sources: dict[str, str] = field(default_factory=dict)
 
 
 #: Input ratings of the force-sensor buffer parts (input protection, issue 9).
-INPUT_RATINGS = {
+INPUT_RATINGS: dict[str, InputRating] = {
     "OPA140": InputRating(
         beyond_rail_v=0.5, current_max_a=10e-3, cm_below_pos_v=3.5, cm_below_neg_v=0.1,
         ib_max_a=10e-12,
@@ -369,90 +333,4 @@ INPUT_RATINGS = {
 }
 
 
-#: DC figures of the active parts for the DC budget (circuitgen.dcbudget):
-#: part -> figure -> (value in SI, "typ" or "max", source). Offsets in V,
-#: drifts in V/K, currents in A, current drifts in A/K, gain figures as
-#: fractions and fractions per kelvin. "max" figures are the data sheet's
-#: guaranteed limits at 25 °C (drifts: over its temperature range); a figure
-#: marked "not confirmed" was not found in the stored data-sheet text and is
-#: from the data sheet as remembered: check it against the current revision.
-DC = {
-    "AD8429": {
-        "grade": (None, "", "AD8429BRZ (B grade): the features list gives its DC figures"),
-        "vos_in_v": (50e-6, "max", "features (AD8429BRZ): 50 µV maximum input offset voltage"),
-        "vos_out_v": (500e-6, "max", "specifications, output offset VOSO, B grade, 500 µV "
-                                     "maximum (not confirmed)"),
-        "vos_in_drift_v_per_k": (0.3e-6, "max", "specifications, VOSI average TC, B grade "
-                                                "0.3 µV/°C maximum (not confirmed)"),
-        "vos_out_drift_v_per_k": (5e-6, "max", "specifications, VOSO average TC, B grade "
-                                               "5 µV/°C maximum (not confirmed)"),
-        "ib_a": (150e-9, "max", "specifications, input bias current 150 nA maximum "
-                                "(not confirmed)"),
-        "ios_a": (15e-9, "max", "specifications, input offset current 15 nA maximum "
-                                "(not confirmed)"),
-        "ios_drift_a_per_k": (0.1e-9, "typ", "input offset current temperature coefficient "
-                                             "≈ 0.1 nA/°C (not confirmed)"),
-        "gain_error": (0.001, "max", "features: 0.02 % maximum gain accuracy at G = 1; for "
-                                     "G > 1 (RG excluded) 0.1 % maximum taken (not confirmed)"),
-        "gain_drift_per_k": (10e-6, "max", "gain vs temperature, G > 1, RG excluded: 10 ppm/°C "
-                                           "taken (not confirmed)"),
-    },
-    "OPA192": {
-        "grade": (None, "", "OPA192ID (one grade)"),
-        "vos_v": (25e-6, "max", "SBOS620 Electrical Characteristics ±15 V: VOS ±5 µV typical "
-                                "(features), ±25 µV maximum (maximum not confirmed)"),
-        "vos_drift_v_per_k": (0.5e-6, "max", "SBOS620: dVOS/dT ±0.2 µV/°C typical (features), "
-                                             "±0.5 µV/°C maximum (maximum not confirmed)"),
-        "ib_a": (20e-12, "max", "SBOS620: input bias current ±5 pA typical (OPA192-Q1 "
-                                "features), ±20 pA maximum (maximum not confirmed)"),
-    },
-    "OPA140": {
-        "grade": (None, "", "OPA140AID (one grade)"),
-        "vos_v": (120e-6, "max", "SBOS498 Electrical Characteristics: offset ±30 µV typical, "
-                                 "±120 µV maximum (not confirmed)"),
-        "vos_drift_v_per_k": (1e-6, "max", "SBOS498: drift ±0.35 µV/°C typical, ±1 µV/°C "
-                                           "maximum (not confirmed)"),
-        "ib_a": (10e-12, "max", "TI E2E thread 741628 (OPA140 IBias vs temperature): ±10 pA "
-                                "maximum at 25 °C, ±3 nA maximum −40…125 °C"),
-    },
-    "REF5050": {
-        "grade": (None, "", "REF5050ID, high grade"),
-        "accuracy": (0.0005, "max", "SBOS410 features: initial accuracy, high grade 0.05 % "
-                                    "maximum (standard grade 0.1 %)"),
-        "tempco_per_k": (3e-6, "max", "SBOS410 features: temperature drift, high grade "
-                                      "3 ppm/°C maximum (standard grade 8 ppm/°C)"),
-    },
-}
 
-#: The passive parts of the DC budget: name -> figure -> (value, kind, source).
-PASSIVES = {
-    "Z-foil": {
-        "part": (None, "", "Vishay Foil Resistors Z201 (Y1453 series), 350 Ω ±0.01 %, "
-                           "through hole (data sheet 63187, Z Series)"),
-        "tcr_per_k": (0.05e-6, "typ", "data sheet 63187: TCR ±0.05 ppm/°C typical over the "
-                                      "instrument range 0…+60 °C (the board's, a lab "
-                                      "instrument); ±0.2 ppm/°C typical −55…+125 °C, +25 °C ref."),
-        "tcr_wide_per_k": (0.2e-6, "typ", "data sheet 63187: TCR ±0.2 ppm/°C typical, "
-                                          "−55…+125 °C, +25 °C ref."),
-        "theta_k_per_w": (50.0, "typ", "assumed: leaded part on a copper island, ≈ 50 K/W "
-                                       "(not a data-sheet figure)"),
-    },
-    "3296W": {
-        "part": (None, "", "Bourns 3296W-1-103LF, 10 kΩ, 25 turns, cermet"),
-        "adjustability": (0.0001, "typ", "Bourns 3296 data sheet: adjustability, voltage "
-                                         "±0.01 % (resistance ±0.05 %), resolution infinite, "
-                                         "effective travel 25 turns nom."),
-        "tcr_per_k": (100e-6, "max", "Bourns 3296 data sheet: temperature coefficient "
-                                     "±100 ppm/°C"),
-        "turns": (25.0, "typ", "Bourns 3296 data sheet: effective travel 25 turns nom."),
-    },
-    "thin_film_0p1pct": {
-        "tcr_per_k": (10e-6, "max", "Vishay TNPW e3 data sheet: 0.1 % with ±10 ppm/K"),
-    },
-}
-
-
-def dc(name, figure):
-    """The value of DC figure ``figure`` of part (or passive) ``name``."""
-    table = DC.get(name) or PASSIVES[name]
-    return table[figure][0]

@@ -11,6 +11,8 @@ statistics. :func:`write` puts ``montecarlo.json`` and ``montecarlo.csv``
 into the folder, atomically. See docs/montecarlo.md.
 """
 
+from __future__ import annotations
+
 import csv
 import io
 import json
@@ -19,14 +21,16 @@ import time
 
 import numpy as np
 
+from circuitgen.io.folder import MONTECARLO_CSV, MONTECARLO_FILE, write_build
+from circuitgen.io.readback import read_build
+from circuitgen.montecarlo.batch import BATCH_SIZE, make_plan
 from circuitgen.montecarlo.run_figures import FIGURES, requirements, spec_limits
 from circuitgen.montecarlo.sampling import DEFAULT_TEMPERATURE_C, SIGMA_TRUNCATED, draw_runs
+from circuitgen.montecarlo.scale import BatchRunner
+from circuitgen.montecarlo.worstcase import sensitivity_worst_case
 
 __all__ = ["montecarlo", "write", "summary_text", "MONTECARLO_FILE", "MONTECARLO_CSV",
            "FIGURES", "DEFAULT_TEMPERATURE_C", "SIGMA_TRUNCATED"]
-
-MONTECARLO_FILE = "montecarlo.json"
-MONTECARLO_CSV = "montecarlo.csv"
 QUANTILES = (0.001, 0.999)
 #: runs per deck of the worst case: one. Its corners can latch the board
 #: (an amplifier at its rail), and a latched run's operating point must not
@@ -56,16 +60,12 @@ def montecarlo(folder, runs, seed, workers=1, scheduler=None,
     ``progress(n)`` is called with the number of runs each finished batch
     held (a progress bar); ``worst`` adds the worst-case corners; ``say``
     is told when the worst case starts."""
-    from circuitgen.montecarlo.scale import BatchRunner
     with BatchRunner(None, workers, scheduler) as runner:
         return _montecarlo(runner, folder, runs, seed, temperature_c, progress, worst,
                            say or (lambda msg: None))
 
 
 def _montecarlo(runner, folder, runs, seed, temperature_c, progress, worst, say):
-    from circuitgen.io.readback import read_build
-    from circuitgen.montecarlo.batch import BATCH_SIZE, make_plan
-    from circuitgen.montecarlo.worstcase import worst_case
     t0 = time.perf_counter()
     board = read_build(folder)
     d = board.design
@@ -110,7 +110,7 @@ def _montecarlo(runner, folder, runs, seed, temperature_c, progress, worst, say)
     }
     if worst:
         say("montecarlo: worst case: each part at its ends, then the corners")
-        rec["worst_case"] = worst_case(board.circuit, list(FIGURES), temperature_c,
+        rec["worst_case"] = sensitivity_worst_case(board.circuit, list(FIGURES), temperature_c,
                                        lambda its: runner(_batches(its, WORST_BATCH_SIZE)))
     rec["timing"] = {"runs_s": t_runs, "total_s": time.perf_counter() - t0,
                      "workers": runner.workers, "scheduler": runner.scheduler}
@@ -157,8 +157,7 @@ def csv_text(rec):
 
 def write(folder, rec):
     """montecarlo.json and montecarlo.csv into ``folder``, atomically."""
-    from circuitgen.core.atomic import write_atomic
-    write_atomic(folder, {MONTECARLO_FILE: json_text(rec), MONTECARLO_CSV: csv_text(rec)})
+    write_build(folder, {MONTECARLO_FILE: json_text(rec), MONTECARLO_CSV: csv_text(rec)})
 
 
 def summary_text(rec):

@@ -18,16 +18,31 @@ A :class:`Plan` carries the build's files as text, so a worker on another
 machine (Dask) needs nothing but the plan.
 """
 
+from __future__ import annotations
+
 import re
 import tempfile
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
+import control
 import numpy as np
 
-from circuitgen.synth.drive_limits import rests_at_rail
-from circuitgen.io.spice import CHANNEL, CHANNEL_FILE, DESIGN_FILE, MODELS_FILE, subckt_text
+from circuitgen.analysis.clamp import rests_at_rail
 from circuitgen.core.units import spice_value as sv
+from circuitgen.io.folder import CHANNEL_FILE, DESIGN_FILE, MODELS_FILE
+from circuitgen.io.readback import BuiltBoard, read_build
+from circuitgen.io.spice import CHANNEL, subckt_text
+from circuitgen.model.circuit import Circuit
+from circuitgen.model.design import Design
+from circuitgen.model.parts import PARTS
+from circuitgen.montecarlo.run_figures import as_built_figures, loop_figures
+from circuitgen.sim.benches import UM, gauge_lines, plant_lines
+from circuitgen.sim.deck import Deck
+from circuitgen.sim.runner import Runner
+from circuitgen.sim.verification_decks import amplifier_outputs, vector_name
 
 __all__ = ["Plan", "make_plan", "batch_deck", "evaluate_batch", "AC_LOOP", "BATCH_SIZE"]
 
@@ -58,7 +73,6 @@ def _key(j):
 
 
 def _variant_lines(design, circuit, key):
-    from circuitgen.sim.benches import gauge_lines, plant_lines
     name = f"{CHANNEL}_{key}"
     s = f"_{key}"
     lines = subckt_text(circuit, name, [f"* run {key}"]).rstrip("\n").splitlines()
@@ -81,7 +95,6 @@ def _rename(vec, key):
 
 def amp_outputs(circuit, key):
     """{reference: vector} of every amplifier output of run ``key``."""
-    from circuitgen.sim.simulate import amplifier_outputs, vector_name
     return {ref: f"{n.lower()}_{key}" if n.upper() in circuit.ports
             else vector_name(n, circuit.ports, inst=key)
             for ref, n in amplifier_outputs(circuit).items()}
@@ -91,8 +104,6 @@ def batch_deck(folder, design, circuits, nodeset=None, analyses=ANALYSES):
     """The deck of one batch: ``circuits`` (one per run) each in its loop,
     and the plant alone; REF (AC 1) is shared. Saved: each run's
     displacement and amplifier outputs (the operating point's headroom)."""
-    from circuitgen.sim.benches import plant_lines
-    from circuitgen.sim.deck import Deck
     v = design.board.supply_v
     # the .op of twenty loops needs more than ngspice's 100 Newton iterations;
     # past them it falls back to gmin and source stepping, which here ended
@@ -115,7 +126,6 @@ def batch_deck(folder, design, circuits, nodeset=None, analyses=ANALYSES):
 
 
 def _nominal_op(board, workdir):
-    from circuitgen.sim.simulate import Runner
     deck = batch_deck(board.folder, board.design, [board.circuit], analyses=(".op",))
     deck.saves = []
     plots = Runner(workdir, jobs=1).run_all([deck])["mc_batch"]["op"][0]
@@ -147,7 +157,6 @@ def make_plan(board):
 
 
 def _board_of(plan, tmp):
-    from circuitgen.io.readback import read_build
     for name, text in plan.files.items():
         (Path(tmp) / name).write_text(text, encoding="utf-8")
     return read_build(tmp)
@@ -156,11 +165,6 @@ def _board_of(plan, tmp):
 def evaluate_batch(plan, items):
     """Figures of the runs ``items`` [(index, {ref: value})] of a Plan, in
     one ngspice run: a list of (index, figures)."""
-    import control
-    from circuitgen.model.parts import PARTS
-    from circuitgen.sim.benches import UM
-    from circuitgen.sim.simulate import Runner
-    from circuitgen.montecarlo.run_figures import as_built_figures, loop_figures
     with tempfile.TemporaryDirectory(prefix="circuitgen-mc-") as tmp:
         board = _board_of(plan, tmp)
         d, alpha_req = board.design, board.alpha_requested

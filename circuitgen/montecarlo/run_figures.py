@@ -3,23 +3,41 @@ the [spec] requirements they are held to.
 
 From ngspice (the run's closed loop REF→d, the plant's DRIVE→d): the
 closed-loop −3 dB bandwidth and the damping of the resonance
-(:func:`circuitgen.verify.loop.response_metrics`) and the smallest damping
-ratio (:func:`circuitgen.verify.loop.dominant_fit`). From the run's values:
-α, f_c, g_H, g_L (:func:`circuitgen.synth.realized_figures`) and the path
-mismatch. From the python-control model of the board as built (its α, f_c,
-g_L, g_H): the closed-loop poles (stability), the 6σ position noise (the
-part figures of :mod:`circuitgen.budget` through the loop, which verify
+(:func:`circuitgen.analysis.response.response_metrics`) and the smallest
+damping ratio (:func:`circuitgen.analysis.response.dominant_fit`). From the
+run's values: α, f_c, g_H, g_L (:func:`circuitgen.analysis.realized.realized_figures`)
+and the path mismatch. From the model of the board as built (its α, f_c,
+g_L, g_H; :func:`circuitgen.model.ideal.closed_loop_polynomials`): the
+closed-loop poles (stability), the 6σ position noise (the part figures of
+:mod:`circuitgen.analysis.noise_budget` through the loop, which verify
 checks against ngspice ``.noise`` within 5 %), the 130 Hz triangle's
 tracking error and the step's 2 % settling time (verify checks the model's
 triangle against ngspice within 5 %).
 """
 
-import math
+from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import control
 import numpy as np
+from numpy.typing import NDArray
+from scipy.signal import lfilter
+
+from circuitgen.analysis.noise_budget import pos_noise_densities, rms_of_psd, strain_white_input_v
+from circuitgen.analysis.realized import Realized
+from circuitgen.analysis.response import deviation, dominant_fit, response_metrics, tri_wave
+from circuitgen.model import ideal
+from circuitgen.model.circuit import Circuit
+from circuitgen.model.design import Design
+from circuitgen.sim.verification_decks import STEP_T0, TRI_HZ, TRI_PERIODS, TRI_PP_M, step_end_s
+from circuitgen.synth.channel import realized_as_designed
+from circuitgen.verify.paper import SPEC_ROWS
 
 __all__ = ["FIGURES", "requirements", "spec_limits", "as_built_figures", "loop_figures",
-           "closed_loop_polynomials"]
+           "OP_HEADROOM_MIN_V"]
 
 #: figure key: (unit, what, the [spec] key that limits it or None)
 FIGURES = {
@@ -55,11 +73,10 @@ FIGURES = {
 OP_HEADROOM_MIN_V = 1.0
 
 
-def spec_limits(design):
+def spec_limits(design: Design) -> tuple[dict[str, tuple[str, float]], bool]:
     """The requirements the runs are held to: {spec key: (kind, limit)} and
     whether they are the design file's (True) or, none being set, the
     paper's defaults (False)."""
-    from circuitgen.verify.paper import SPEC_ROWS
     keys = [k for k in design.spec_required if k in SPEC_ROWS]   # (not the noise share)
     user = bool(keys)
     if not user:
@@ -67,7 +84,8 @@ def spec_limits(design):
     return {k: (SPEC_ROWS[k][2], float(getattr(design.spec, k))) for k in keys}, user
 
 
-def requirements(figures, limits):
+def requirements(figures: dict[str, float],
+                 limits: dict[str, tuple[str, float]]) -> dict[str, bool]:
     """{spec key: held} for one run's figures, 'stable' (closed-loop poles
     in the left half plane) and 'op_headroom' (no amplifier latched at the
     operating point, verify's limit)."""
@@ -79,43 +97,42 @@ def requirements(figures, limits):
     return out
 
 
-def as_built_figures(design, circuit, alpha_requested):
+def as_built_figures(design: Design, circuit: Circuit,
+                     alpha_requested: float) -> tuple[Realized, dict[str, float]]:
     """(realized dict, the figures that follow from the values alone)."""
-    from circuitgen.synth.channel import realized_figures
-    r = realized_figures(design, circuit, alpha_requested)
+    r = realized_as_designed(design, circuit, alpha_requested)
     s_strain = design.strain.sensitivity_v_per_m * r["g_l"]["realized"]
     s_force = design.force.sensitivity_v_per_m * r["g_h"]["realized"]
     # the strain path's white density at d: as verify's noise.strain_white check
-    from circuitgen.analysis.noise_budget import strain_white_input_v
-    white = strain_white_input_v(circuit, design.strain.gauge_ohm) / abs(design.strain.sensitivity_v_per_m / design.strain.amp_gain)
+    white = strain_white_input_v(circuit, design.strain.gauge_ohm) / abs(
+        design.strain.sensitivity_v_per_m / design.strain.amp_gain)
     return r, {"alpha": r["alpha"]["realized"], "fc_hz": r["fc"]["realized"],
                "g_h": r["g_h"]["realized"], "g_l": r["g_l"]["realized"],
                "path_mismatch": s_strain / s_force - 1, "strain_noise_m_per_rthz": white}
 
 
-class _BoardLike:
-    def __init__(self, design, circuit, realized):
-        self.design, self.circuit, self.realized = design, circuit, realized
+@dataclass(frozen=True)
+class _Run:
+    """One run's board as the noise budget reads it."""
+
+    design: Design
+    circuit: Circuit
+    realized: Realized
 
 
-def loop_figures(design, circuit, realized, f, h_cl, ol_frd):
+def loop_figures(design: Design, circuit: Circuit, realized: Realized, f: NDArray[np.float64],
+                 h_cl: NDArray[np.complex128], ol_frd: Any) -> dict[str, float]:
     """Loop figures of one run: ``f`` (Hz) and ``h_cl`` (REF→d, m/V) from
     ngspice, ``ol_frd`` the plant's DRIVE→d (FrequencyResponseData)."""
-    import control
-    from circuitgen.analysis.noise_budget import pos_noise_densities, rms_of_psd
-    from circuitgen.sim.simulate import STEP_T0, TRI_HZ, TRI_PERIODS, TRI_PP_M, step_end_s
-    from circuitgen.verify.loop import deviation, dominant_fit, response_metrics, tri_wave
-    a = realized["alpha"]["realized"]
-    est = {"g_l": realized["g_l"]["realized"], "g_h": realized["g_h"]["realized"],
-           "fc_hz": realized["fc"]["realized"]}
-    out = {}
+    a, est = ideal.as_built(realized)
+    out: dict[str, float] = {}
     w = 2 * np.pi * f
     m = response_metrics(ol_frd, control.frd(h_cl, w), float(f[0]), float(f[-1]))
     out["bandwidth_hz"] = float(m["bandwidth_hz"])
     out["damping_db"] = float(m["damping_db"])
-    # the model as built (ideal.closed_loop's, in polynomials: the same
-    # rational function without python-control's generic algebra)
-    num, den = closed_loop_polynomials(design, a, **est)
+    # the model as built: ideal.closed_loop's polynomials (python-control's
+    # systems are only made for the fit)
+    num, _n_pos, den = ideal.closed_loop_polynomials(design, a, **est)
     gcl = control.tf(num, den)
     poles = np.roots(den)
     out["max_pole_real"] = float(poles.real.max())
@@ -127,7 +144,7 @@ def loop_figures(design, circuit, realized, f, h_cl, ol_frd):
     fg = np.logspace(math.log10(sp.noise_band_min_hz), math.log10(sp.noise_band_max_hz), 4000)
     jw = 2j * np.pi * fg
     t_d = np.abs(np.polyval(num, jw) / np.polyval(den, jw))
-    psd = sum(v ** 2 for v in pos_noise_densities(_BoardLike(design, circuit, realized),
+    psd = sum(v ** 2 for v in pos_noise_densities(_Run(design, circuit, realized),
                                                    fg).values()) * t_d ** 2
     out["noise_6sigma_m"] = 6 * rms_of_psd(fg, psd)
     # triangle and step on the model (as verify's python-control figures)
@@ -147,40 +164,19 @@ def loop_figures(design, circuit, realized, f, h_cl, ol_frd):
     return out
 
 
-def closed_loop_polynomials(design, alpha, g_l, g_h, fc_hz):
-    """(numerator, denominator) coefficients of REF → d (m/V) of the board
-    as built: :func:`circuitgen.ideal.closed_loop` written out. With the
-    plant G_d = N_g/D_g, the estimate P = G_d·N_p/D_p,
-    N_p = g_L S_s ω_c (s + ω_hp) ω_z² + g_H S_f s² (s² + 2ζω_p s + ω_z²),
-    D_p = (s + ω_c)(s + ω_hp) ω_z², and C = α/s:
-    d/REF = α N_g D_p / (s D_g D_p + α N_g N_p)."""
-    p, fs, st = design.plant, design.force, design.strain
-    wp, wz, wa = (2 * math.pi * x for x in (p.resonance_hz, p.zero_hz, p.hv_bandwidth_hz))
-    whp = 1.0 / (fs.bias_resistor_ohm * fs.capacitance_f)
-    wc = 2 * math.pi * fc_hz
-    ng = np.array([p.dc_gain_m_per_v * wp ** 2 * wa])
-    dg = np.polymul([1.0, 2 * p.damping_ratio * wp, wp ** 2], [1.0, wa])
-    n_p = np.polyadd(g_l * st.sensitivity_v_per_m * wc * wz ** 2 * np.array([1.0, whp]),
-                     g_h * fs.sensitivity_v_per_m * np.array([1.0, 2 * p.damping_ratio * wp,
-                                                              wz ** 2, 0.0, 0.0]))
-    d_p = wz ** 2 * np.polymul([1.0, wc], [1.0, whp])
-    num = alpha * np.polymul(ng, d_p)
-    den = np.polyadd(np.polymul([1.0, 0.0], np.polymul(dg, d_p)), alpha * np.polymul(ng, n_p))
-    return num, den
-
-
-def _modes(num, den, poles):
+def _modes(num: NDArray[np.float64], den: NDArray[np.float64],
+           poles: NDArray[np.complex128]) -> tuple[NDArray[np.complex128], NDArray[np.complex128], float]:
     """(λ, residues, D) of a strictly proper SISO system with simple poles:
     y = Σ r_i z_i with z_i' = λ_i z_i + u, r_i = N(λ_i)/D'(λ_i)."""
     r = np.polyval(num, poles) / np.polyval(np.polyder(den), poles)
     return poles, r, 0.0
 
 
-def _forced_foh(modes, t, u):
+def _forced_foh(modes: tuple[NDArray[np.complex128], NDArray[np.complex128], float],
+                t: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
     """Response from rest to ``u`` taken as linear between the samples of the
     uniform grid ``t`` (as python-control's forced_response), mode by mode:
     z[k+1] = e^{λh} z[k] + (g0 − g1) u[k] + g1 u[k+1], exact for that input."""
-    from scipy.signal import lfilter
     lam, r, dd = modes
     h = float(t[1] - t[0])
     x = lam * h

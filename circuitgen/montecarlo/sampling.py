@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from circuitgen.model.parts import TCR, TCR_REFERENCE_C, tcr_class
+from circuitgen.model.passives import TCR, TCR_REFERENCE_C, tcr_class
 
 __all__ = ["Draw", "draw_runs", "draw_run", "drawn_components", "SIGMA_TRUNCATED",
            "TRUNCATE_Z", "extreme_fraction", "ZERO_C_K", "DEFAULT_TEMPERATURE_C"]

@@ -4,7 +4,11 @@ running Dask distributed cluster. The batches are the same in every case
 too.
 """
 
+from __future__ import annotations
+
 from concurrent.futures import ProcessPoolExecutor, as_completed
+
+from circuitgen.montecarlo.batch import evaluate_batch
 
 __all__ = ["BatchRunner", "SCHEDULER_TIMEOUT_S"]
 
@@ -29,7 +33,7 @@ class BatchRunner:
 
     def __enter__(self):
         if self.scheduler is not None:
-            from distributed import Client
+            from distributed import Client          # dask: a heavy optional import
             self._client = Client(self.scheduler, timeout=SCHEDULER_TIMEOUT_S)
             if self.plan is not None:
                 self.set_plan(self.plan)
@@ -45,11 +49,10 @@ class BatchRunner:
         return False
 
     def __call__(self, batches, done=None):
-        from circuitgen.montecarlo.batch import evaluate_batch
         done = done or (lambda n: None)
         out = []
         if self._client is not None:
-            from distributed import as_completed as dask_completed
+            from distributed import as_completed as dask_completed  # dask, as above
             futures = self._client.map(evaluate_batch, [self._plan_f] * len(batches), batches,
                                        pure=False)
             sizes = {f.key: len(b) for f, b in zip(futures, batches)}

@@ -20,9 +20,17 @@ within its tolerance can have a worse point inside the box than its corner;
 the Monte Carlo spread beside it shows whether that matters.
 """
 
-import math
+from __future__ import annotations
 
-__all__ = ["worst_case", "DIRECTION"]
+import math
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from circuitgen.model.circuit import Circuit, Component
+from circuitgen.montecarlo.run_figures import OP_HEADROOM_MIN_V
+from circuitgen.montecarlo.sampling import drawn_components, extreme_fraction
+
+__all__ = ["sensitivity_worst_case", "varied_components", "DIRECTION"]
 
 #: figure: which corner hurts ('max': high, 'min': low, 'abs': larger |x|, None: both)
 DIRECTION = {"bandwidth_hz": "min", "damping_db": "min", "damping_ratio": "min",
@@ -46,7 +54,6 @@ def varied_components(circuit):
     capacitors across the supply ports (decoupling and bulk), which the
     benches' ideal supplies leave without effect on any figure (their
     sensitivity is exactly 0); the Monte Carlo runs still draw them."""
-    from circuitgen.montecarlo.sampling import drawn_components
     return [c for c in drawn_components(circuit)
             if not (c.kind == "C" and set(c.nodes) <= SUPPLY_NETS)]
 
@@ -55,15 +62,17 @@ def _moved(delta, largest):
     return math.isfinite(delta) and abs(delta) > MOVED_FRACTION * largest
 
 
-def worst_case(circuit, figures, temperature_c, evaluate):
+def sensitivity_worst_case(circuit: Circuit, figures: Sequence[str],
+                           temperature_c: tuple[float, float],
+                           evaluate: Callable[[list[tuple[int, dict[str, float]]]],
+                                              list[tuple[int, dict[str, float]]]]
+                           ) -> dict[str, dict[str, Any]]:
     """{figure: {nominal, low, high, worst, worst_latched, direction, low_values,
     high_values, low_op_headroom_v, high_op_headroom_v, sensitivity}};
     ``sensitivity`` {ref: change of the figure with that part at its upper
     end}; a corner whose operating-point headroom is below 1 V is a latched
     board (its loop figures are not a working board's). ``evaluate(items)``
     returns [(index, figures)] (the same batches the Monte Carlo runs in)."""
-    from circuitgen.montecarlo.run_figures import OP_HEADROOM_MIN_V
-    from circuitgen.montecarlo.sampling import extreme_fraction
     comps = varied_components(circuit)
     ext = {c.ref: extreme_fraction(c, temperature_c) for c in comps}
     items = [(0, {})] + [(i + 1, {c.ref: c.value * (1 + ext[c.ref])})

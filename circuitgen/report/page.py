@@ -37,16 +37,23 @@ import control
 import numpy as np
 
 from circuitgen import __version__
-from circuitgen.model import ideal
-from circuitgen.build import BOM_FILE
+from circuitgen.analysis.response import triangle_segments
 from circuitgen.core.errors import BuildFolderError, ReportIncomplete
-from circuitgen.core.atomic import write_atomic
+from circuitgen.emit.schematic import sheet as schematic_sheet
+from circuitgen.io.folder import (BOM_FILE, MONTECARLO_FILE, REPORT_DIR, REPORT_FILE, RESULTS_FILE,
+                                  VERIFY_FILE,
+                                  write_build)
+from circuitgen.io.readback import design_circuit, read_build
+from circuitgen.model import ideal
+from circuitgen.sim.actuator import SINE_HZ, SINE_PERIODS
+from circuitgen.sim.results import Results
+from circuitgen.sim.verification_decks import TRI_HZ
+from circuitgen.verify.nonlinear import NONLINEAR_PAPER
+from circuitgen.verify.paper import PAPER
 
 __all__ = ["report", "REPORT_FILE", "REPORT_DIR", "FIGURES", "OPTIONAL_FIGURES", "comparison_rows",
            "fmt", "montecarlo_section"]
 
-REPORT_FILE = "report.html"
-REPORT_DIR = "report"
 
 #: Every figure of the report: id of its <img> (also the PNG's file name) and caption.
 FIGURES = {
@@ -115,7 +122,6 @@ def comparison_rows(vj):
     paper (printed unit), paper_source, design (SI, straight from
     verify.json), design_source and path (the check id).
     """
-    from circuitgen.verify import PAPER
     out = []
     for key, q, unit, scale, dsrc in _COMPARE:
         c = check_by_id(vj, f"paper.{key}")
@@ -123,7 +129,6 @@ def comparison_rows(vj):
         out.append({"key": key, "quantity": q, "unit": unit, "scale": scale,
                     "paper": pv * scale, "paper_source": psrc, "design": float(c["value"]),
                     "design_source": dsrc + f" (verify.json check {c['id']})", "path": c["id"]})
-    from circuitgen.verify.nonlinear import NONLINEAR_PAPER
     for c in vj["checks"]:
         key = c["id"].removeprefix("paper.")
         if key in NONLINEAR_PAPER:
@@ -265,13 +270,12 @@ def _stages(res, board):
 
 
 def _loop_response(res, board):
-    from circuitgen.verify.loop import as_built
     d = board.design
     f, cl_d = res.response("loop_closed")
     _, ol_d = res.response("loop_open")
     _, cl_f = res.response("loop_closed_force")
     _, ol_f = res.response("loop_open_force")
-    a_b, est = as_built(board)
+    a_b, est = ideal.as_built(board.realized)
     c = a_b / control.tf("s")
     p = ideal.position_estimate(d, **est)
     gf = ideal.plant_force(d, high_pass=False)
@@ -386,7 +390,6 @@ def _noise(res, board, vj):
 
 def _nonlinear(res, vj):
     """The Fig. 16 and Fig. 17 counterparts, when verify ran them."""
-    from circuitgen.sim.actuator import SINE_HZ, SINE_PERIODS
     figs = {}
     nl = vj["figures"].get("nonlinear", {})
     if "nonlinear_hysteresis_open" in res.traces:
@@ -425,8 +428,6 @@ def _nonlinear(res, vj):
 
 
 def _triangle(res, board, vj):
-    from circuitgen.sim.simulate import TRI_HZ
-    from circuitgen.verify.loop import triangle_segments
     per = 1 / TRI_HZ
     traces = {}
     for tag in ("open", "closed"):
@@ -573,8 +574,7 @@ def _bom_html(build_dir, failed):
 
 def _schematic_html(syn, failed):
     try:
-        from circuitgen.emit.schematic import sheet as schematic
-        svg = schematic.render_svgs(syn)["schematic.svg"]
+        svg = schematic_sheet.render_svgs(syn)["schematic.svg"]
     except Exception as exc:   # the rest of the report is still worth writing, flagged
         return _failed_html("schematic", "the schematic did not draw", exc, failed)
     svg = re.sub(r"<\?xml[^>]*\?>\s*", "", svg)
@@ -606,7 +606,6 @@ def _html(build_dir, syn, vj, rec, pngs, opt, failed):
     # the schematic of the board as designed (an edited netlist's parts are
     # in the verification's netlist rows)
     from types import SimpleNamespace
-    from circuitgen.io.readback import design_circuit
     schematic_html = _schematic_html(
         SimpleNamespace(circuit=design_circuit(rec["components"]), design=syn.design), failed)
     bom_html = _bom_html(build_dir, failed)
@@ -681,7 +680,7 @@ def montecarlo_section(build_dir, digest):
     of each figure against its [spec] limit and its worst-case corners, and
     the yield table; ("", {}) without it. A record of other netlists than
     the folder's (``digest``) is named, not drawn."""
-    path = Path(build_dir) / "montecarlo.json"
+    path = Path(build_dir) / MONTECARLO_FILE
     if not path.exists():
         return "", {}
     mc = json.loads(path.read_text(encoding="utf-8"))
@@ -746,9 +745,6 @@ def report(build_dir, progress=None):
     then :class:`~circuitgen.errors.ReportIncomplete` is raised naming the
     failed sections.
     """
-    from circuitgen.io.readback import read_build
-    from circuitgen.sim import RESULTS_FILE, Results
-    from circuitgen.verify import VERIFY_FILE
     say = progress or (lambda msg: None)
     out = Path(build_dir)
     board = read_build(out)
@@ -799,7 +795,7 @@ def report(build_dir, progress=None):
         pngs = {**pngs, **mc_pngs}
     files = {REPORT_FILE: text}
     files.update({f"{REPORT_DIR}/{k_}.png": v for k_, v in pngs.items()})
-    write_atomic(out, files)
+    write_build(out, files)
     say(f"      report written in {time.perf_counter() - t0:.1f} s: {out / REPORT_FILE}")
     if failed:
         raise ReportIncomplete(out / REPORT_FILE, failed)

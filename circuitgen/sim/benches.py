@@ -17,10 +17,17 @@ sensors are modelled as the paper describes them:
   a source (the board alone) or by the plant (the loop).
 """
 
-import math
+from __future__ import annotations
 
-from circuitgen.io.spice import CHANNEL
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+from circuitgen.analysis.clamp import CABLE_F
 from circuitgen.core.units import spice_value as sv
+from circuitgen.io.folder import CHANNEL_FILE, MODELS_FILE
+from circuitgen.io.spice import CHANNEL
+from circuitgen.model.design import Design
 from circuitgen.sim.deck import Deck
 
 __all__ = ["gauge_lines", "plant_lines", "input_lines", "hv_current_limit", "channel_deck",
@@ -30,8 +37,7 @@ __all__ = ["gauge_lines", "plant_lines", "input_lines", "hv_current_limit", "cha
 UM = 1e-6
 
 
-def _files(folder, channel=True):
-    from circuitgen.io.spice import CHANNEL_FILE, MODELS_FILE
+def _files(folder: Path, channel: bool = True) -> list[Path]:
     return [folder / MODELS_FILE] + ([folder / CHANNEL_FILE] if channel else [])
 
 
@@ -196,7 +202,6 @@ def input_lines(design, drive="DRIVE", prefix="P", cable=False):
     ``cable`` the 1 nF cable (in the board-alone decks, where the
     integrator's stability into it is measured; the loop transients leave
     its 50 ns pole with R_iso out, which would only slow their time steps)."""
-    from circuitgen.synth.drive_limits import CABLE_F
     return [f"R{prefix}HVIN {drive} 0 {design.plant.hv_input_ohm:.6g} noisy=0"] + (
         [f"C{prefix}CABLE {drive} 0 {CABLE_F:.6g}"] if cable else [])
 

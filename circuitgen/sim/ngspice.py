@@ -1,25 +1,29 @@
-"""The ngspice driver: PySpice's shared-library mode (ngspice 39, libngspice0)
-for simulations from Python, and ``ngspice -b`` for the stand-alone check
-that a netlist runs without Python.
+"""The one place circuitgen talks to ngspice: ``ngspice -b`` on a deck file
+(:func:`run_batch`, every simulation of verify, the Monte Carlo and the
+tests' plain-ngspice checks) and PySpice's shared-library mode (ngspice 39,
+libngspice0) for the tests' own small decks (:class:`Ngspice`).
 
 PySpice 1.5 does not know ngspice 39 by name (it logs "Unsupported Ngspice
 version") and raises simulator failures as NameError; both are handled here.
 """
 
+from __future__ import annotations
+
 import ctypes.util
 import logging
 import os
-import shutil
 import re
+import shutil
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from circuitgen.core.errors import SimulationError, SimulatorMissing
 
 __all__ = ["FATAL", "INSTALL_HINT", "find_library", "find_executable", "Ngspice", "run_batch",
-           "have_ngspice"]
+           "fatal_lines", "have_ngspice"]
 
 INSTALL_HINT = ("install ngspice 39 and its shared library: "
                 "sudo apt-get install ngspice libngspice0 (Debian/Ubuntu), "
@@ -34,7 +38,7 @@ _CANDIDATES = ("/usr/lib/x86_64-linux-gnu/libngspice.so.0",
                "/usr/lib64/libngspice.so.0", "/usr/local/lib/libngspice.so")
 
 
-def find_library():
+def find_library() -> str:
     """Path of libngspice, or SimulatorMissing."""
     env = os.environ.get("NGSPICE_LIBRARY_PATH")
     if env and Path(env).exists():
@@ -51,14 +55,16 @@ def find_library():
     raise SimulatorMissing(f"libngspice (the ngspice shared library) not found; {INSTALL_HINT}")
 
 
-def find_executable():
+def find_executable() -> str:
+    """Path of the ngspice program, or SimulatorMissing."""
     exe = shutil.which("ngspice")
     if not exe:
         raise SimulatorMissing(f"the ngspice program is not on PATH; {INSTALL_HINT}")
     return exe
 
 
-def have_ngspice():
+def have_ngspice() -> bool:
+    """Whether ngspice and its shared library are both installed."""
     try:
         find_library()
         find_executable()
@@ -70,9 +76,9 @@ def have_ngspice():
 class Ngspice:
     """One ngspice shared instance (a process holds one)."""
 
-    _instance = None
+    _instance: Ngspice | None = None
 
-    def __init__(self):
+    def __init__(self) -> None:
         os.environ["NGSPICE_LIBRARY_PATH"] = find_library()
         for name in ("PySpice", "PySpice.Spice.NgSpice.Shared"):
             logging.getLogger(name).setLevel(logging.CRITICAL)
@@ -80,12 +86,13 @@ class Ngspice:
         self._ng = NgSpiceShared.new_instance()
 
     @classmethod
-    def get(cls):
+    def get(cls) -> Ngspice:
+        """The process's one instance (made on first use)."""
         if cls._instance is None:
             cls._instance = cls()
         return cls._instance
 
-    def run(self, netlist):
+    def run(self, netlist: str) -> list[tuple[str, dict[str, Any]]]:
         """Load ``netlist`` (with its analysis lines) and run it.
 
         Returns the plots it made, in order: a list of (plot name, {vector
@@ -118,7 +125,7 @@ class Ngspice:
                 ng.remove_circuit()
             except Exception:
                 pass
-        bad = [ln.strip() for ln in log if FATAL.search(ln)]
+        bad = fatal_lines(log)
         if bad or (failed is not None and not plots):
             why = bad[0] if bad else f"{type(failed).__name__}: {failed}"
             raise SimulationError(f"ngspice failed: {why}")
@@ -127,12 +134,21 @@ class Ngspice:
         return plots
 
 
-def run_batch(path, timeout=600):
+def fatal_lines(log: list[str]) -> list[str]:
+    """The lines of an ngspice log that say it failed (:data:`FATAL`)."""
+    return [ln.strip() for ln in log if FATAL.search(ln)]
+
+
+def run_batch(path: str | Path, timeout: float = 600.0) -> tuple[int, str]:
     """Run ``ngspice -b path`` in the file's folder, as a user would.
 
-    Returns (exit status, combined output)."""
+    Returns (exit status, combined output); a SimulationError naming the
+    file when it runs over ``timeout`` seconds."""
     exe = find_executable()
     p = Path(path)
-    proc = subprocess.run([exe, "-b", p.name], cwd=p.parent, capture_output=True,
-                          text=True, timeout=timeout)
+    try:
+        proc = subprocess.run([exe, "-b", p.name], cwd=p.parent, capture_output=True,
+                              text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        raise SimulationError(f"ngspice: {p} ran over {timeout:g} s") from None
     return proc.returncode, proc.stdout + proc.stderr

@@ -12,14 +12,20 @@
 (names, units, the digest of the netlists); ``Results.load`` reads it back.
 """
 
+from __future__ import annotations
+
+import io
 import json
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from circuitgen.io.folder import RESULTS_FILE
+
 __all__ = ["Trace", "Spectrum", "Results", "RESULTS_FILE", "response_hz", "response_complex"]
 
-RESULTS_FILE = "results.npz"
 
 
 def response_hz(frd):
@@ -77,8 +83,8 @@ class Results:
                                            2 * np.pi * np.asarray(f_hz, dtype=float))
         self.units[name] = unit
 
-    def save(self, path):
-        """Write ``path`` (.npz); the header is JSON inside it."""
+    def to_bytes(self) -> bytes:
+        """results.npz's bytes (arrays; the header is JSON inside it)."""
         arrays, head = {}, {"digest": self.digest, "decks": self.decks, "timing": self.timing,
                             "units": self.units, "op": self.op, "responses": [],
                             "traces": {}, "spectra": {}}
@@ -99,15 +105,21 @@ class Results:
             head["spectra"][k] = {"unit": sp.unit, "total": sp.total,
                                   "contributions": sp.contributions, "devices": list(sp.devices)}
         arrays["header"] = np.frombuffer(json.dumps(head).encode("utf-8"), dtype=np.uint8)
-        import io
         buf = io.BytesIO()
         # not compressed: deflate saves a fifth of the 2.6 MB (mostly noise
         # floats) for 0.1–0.2 s, a tenth of a verify
         np.savez(buf, **arrays)
-        return buf.getvalue() if path is None else _write(path, buf.getvalue())
+        return buf.getvalue()
+
+    def save(self, path: str | Path) -> Path:
+        """Write ``path`` (.npz)."""
+        p = Path(path)
+        p.write_bytes(self.to_bytes())
+        return p
 
     @classmethod
-    def load(cls, path):
+    def load(cls, path: str | Path) -> Results:
+        """Read a results.npz."""
         with np.load(path, allow_pickle=False) as z:
             head = json.loads(bytes(z["header"]).decode("utf-8"))
             res = cls(op=head["op"], digest=head["digest"], decks=head["decks"],
@@ -128,8 +140,3 @@ class Results:
         frd = self.responses[name]
         return response_hz(frd), response_complex(frd)
 
-
-def _write(path, data):
-    with open(path, "wb") as fh:
-        fh.write(data)
-    return path

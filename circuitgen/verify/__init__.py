@@ -8,59 +8,49 @@ figures, the user's [spec] and the paper. ``verify.json`` and
 ``results.npz`` carry the digest of the files they came from.
 """
 
-import json
+from __future__ import annotations
+
 import time
+import warnings
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from circuitgen.core.atomic import write_atomic
-from circuitgen.io.readback import read_build
-from circuitgen.sim.results import RESULTS_FILE
+from circuitgen.io.folder import RESULTS_FILE, VERIFY_FILE, write_build
+from circuitgen.io.readback import BuiltBoard, read_build
+from circuitgen.sim.results import Results
+from circuitgen.sim.simulate import start
 from circuitgen.verify.checks import Check, VerifyResult
+from circuitgen.verify.dc import dc_checks
+from circuitgen.verify.limits import limits_checks
+from circuitgen.verify.loop import loop_checks, transient_checks
+from circuitgen.verify.netlist import netlist_checks
+from circuitgen.verify.noise import noise_checks
+from circuitgen.verify.nonlinear import nonlinear_checks
+from circuitgen.verify.paper import PAPER, paper_checks, spec_checks
+from circuitgen.verify.protection import protection_checks
+from circuitgen.verify.stages import stage_checks
 
-__all__ = ["Check", "VerifyResult", "verify", "check_results", "groups", "table",
+__all__ = ["Check", "VerifyResult", "verify", "check_results", "GROUPS", "table",
            "VERIFY_FILE", "PAPER"]
 
-VERIFY_FILE = "verify.json"
+#: The check groups in order: (name, function(board, sim, res)).
+GROUPS: tuple[tuple[str, Callable[[BuiltBoard, Results, VerifyResult], None]], ...] = (
+    ("netlist", lambda b, s, r: netlist_checks(b, r)),
+    ("DC", lambda b, s, r: dc_checks(b, r)),
+    ("AC stages", stage_checks), ("closed loop", loop_checks),
+    ("transient", transient_checks), ("limits", limits_checks),
+    ("noise", noise_checks), ("protection", protection_checks),
+    ("spec", lambda b, s, r: spec_checks(b, r)),
+    ("paper", lambda b, s, r: paper_checks(b, r)),
+    ("nonlinear", lambda b, s, r: nonlinear_checks(b, r, sim=s)))
 
 
-def groups():
-    """The check groups in order: (name, function(board, sim, res)).
-
-    Imported when called: they need python-control and scipy, whose import
-    verify overlaps with the simulation."""
-    from circuitgen.verify.loop import loop_checks, transient_checks
-    from circuitgen.verify.netlist import netlist_checks
-    from circuitgen.verify.noise import noise_checks
-    from circuitgen.verify.paper import paper_checks, spec_checks
-    from circuitgen.verify.stages import stage_checks
-    from circuitgen.verify.nonlinear import nonlinear_checks
-    from circuitgen.verify.protection import protection_checks
-    from circuitgen.verify.dc import dc_checks
-    from circuitgen.verify.limits import limits_checks
-    return (("netlist", lambda b, s, r: netlist_checks(b, r)),
-            ("DC", lambda b, s, r: dc_checks(b, r)),
-            ("AC stages", stage_checks), ("closed loop", loop_checks),
-            ("transient", transient_checks), ("limits", limits_checks),
-            ("noise", noise_checks), ("protection", protection_checks),
-            ("spec", lambda b, s, r: spec_checks(b, r)),
-            ("paper", lambda b, s, r: paper_checks(b, r)),
-            ("nonlinear", lambda b, s, r: nonlinear_checks(b, r, sim=s)))
-
-
-def __getattr__(name):
-    if name == "PAPER":
-        from circuitgen.verify.paper import PAPER
-        return PAPER
-    raise AttributeError(name)
-
-
-def check_results(board, sim):
+def check_results(board: BuiltBoard, sim: Results) -> VerifyResult:
     """Every check on simulation results ``sim`` of ``board``."""
-    import warnings
-    res = VerifyResult(digest=board.digest)
-    for name, fn in groups():
+    res = VerifyResult(digest=board.digest, design=str(Path(board.folder) / "design.json"))
+    for name, fn in GROUPS:
         try:
             # a broken board's figures overflow or come out empty: they are
             # NaN or inf and fail their checks; numpy's warnings say nothing more
@@ -75,7 +65,8 @@ def check_results(board, sim):
     return res
 
 
-def verify(build_dir, progress=None, decks=None):
+def verify(build_dir: str | Path, progress: Callable[[str], None] | None = None,
+           decks: str | Path | None = None) -> VerifyResult:
     """Verify a build folder; write verify.json and results.npz; return the
     result. ``decks``: also keep every deck run there (``ngspice -b``)."""
     say = progress or (lambda msg: None)
@@ -83,31 +74,16 @@ def verify(build_dir, progress=None, decks=None):
     board = read_build(build_dir)
     say(f"verify: {Path(build_dir) / 'channel.cir'} read back ({len(board.circuit.components)} "
         f"components, {len(board.differences)} differ from the design)")
-    from circuitgen.sim.simulate import start
-    # one deck at a time while the other core imports python-control, then two
-    pending = start(board, decks_dir=decks, progress=say, start_jobs=1)
-    groups()                            # the heavy imports, while ngspice runs
-    pending.widen()
-    sim = pending.result()
+    sim = start(board, decks_dir=decks, progress=say).result()
     say(f"      simulated in {sim.timing['simulate_s']:.1f} s ({sim.timing['runs']} decks, "
         f"up to {sim.timing['jobs']} at a time)")
     res = check_results(board, sim)
     res.timing = {"total_s": time.perf_counter() - t0, **sim.timing}
-    record = {"design": str(Path(build_dir) / "design.json"), "digest": board.digest,
-              "passed": res.passed, "checks": [c.as_dict() for c in res.checks],
-              "figures": res.figures, "timing": res.timing}
-    write_atomic(build_dir, {
-        VERIFY_FILE: json.dumps(record, indent=2, ensure_ascii=False, default=_jsonable) + "\n",
-        RESULTS_FILE: sim.save(None)})
+    write_build(build_dir, {VERIFY_FILE: res.to_json(), RESULTS_FILE: sim.to_bytes()})
     return res
 
 
-def _jsonable(o):
-    a = np.asarray(o)
-    return float(np.real(a)) if a.ndim == 0 else np.real(a).tolist()
-
-
-def table(res):
+def table(res: VerifyResult) -> str:
     """The verification table as text: every check, its value and limit."""
     w = max(len(c.name) for c in res.checks)
     rows = [f"{'group':<12} {'check':<{w}} {'value':>12} {'limit':>12}  status"]

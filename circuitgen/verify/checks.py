@@ -1,9 +1,24 @@
-"""A check and the result of a verification."""
+"""A check and the result of a verification, which saves and loads itself
+(``verify.json``) so that the report draws the object verify made.
 
+>>> res = VerifyResult(digest="d")
+>>> _ = res.add("loop.bandwidth_hz", "closed loop", "bandwidth", 2095.0, 1800.0, "Hz", "min")
+>>> again = VerifyResult.from_json(res.to_json())
+>>> again["loop.bandwidth_hz"].status, again.passed, again.digest
+('PASS', True, 'd')
+"""
+
+from __future__ import annotations
+
+import json
 import math
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
 
 import numpy as np
+
+from circuitgen.model.design import Design
 
 __all__ = ["Check", "VerifyResult", "realization_limit_pct"]
 
@@ -21,17 +36,19 @@ class Check:
     limit: float
     unit: str
     kind: str = "max"
-    reference: float = None
+    reference: float | None = None
     why: str = ""
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self.value = float(np.real(self.value))
         self.limit = float(self.limit)
         if self.reference is not None:
             self.reference = float(np.real(self.reference))
 
     @property
-    def passed(self):
+    def passed(self) -> bool:
+        """True for an INFO row; otherwise whether the value keeps its limit
+        (a value that is not finite never does)."""
         if self.kind == "info":
             return True
         if not math.isfinite(self.value):
@@ -39,45 +56,95 @@ class Check:
         return self.value <= self.limit if self.kind == "max" else self.value >= self.limit
 
     @property
-    def status(self):
+    def status(self) -> str:
+        """``PASS``, ``FAIL`` or ``INFO``."""
         return "INFO" if self.kind == "info" else ("PASS" if self.passed else "FAIL")
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
+        """The check as verify.json holds it (with its status)."""
         d = asdict(self)
         d["status"] = self.status
         return d
 
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Check:
+        """A check back from :meth:`as_dict` (its status is derived again)."""
+        keys = ("id", "group", "name", "value", "limit", "unit", "kind", "reference", "why")
+        return cls(**{k: (math.nan if k in ("value", "limit") and d.get(k) is None else d.get(k))
+                      for k in keys if k in d})
+
 
 @dataclass
 class VerifyResult:
-    checks: list = field(default_factory=list)
-    figures: dict = field(default_factory=dict)
-    timing: dict = field(default_factory=dict)
+    """Every check of a verification, its figures, its timing, and the
+    digest of the netlists it proved."""
+
+    checks: list[Check] = field(default_factory=list)
+    figures: dict[str, Any] = field(default_factory=dict)
+    timing: dict[str, Any] = field(default_factory=dict)
     digest: str = ""
+    design: str = ""
 
     @property
-    def passed(self):
+    def passed(self) -> bool:
+        """Whether every check passes."""
         return all(c.passed for c in self.checks)
 
-    def add(self, *args, **kw):
+    def add(self, *args: Any, **kw: Any) -> Check:
+        """Add a :class:`Check` (its arguments); a ValueError for an id twice."""
         c = Check(*args, **kw)
         if any(x.id == c.id for x in self.checks):
             raise ValueError(f"duplicate check id {c.id}")
         self.checks.append(c)
         return c
 
-    def __getitem__(self, check_id):
+    def __getitem__(self, check_id: str) -> Check:
         for c in self.checks:
             if c.id == check_id:
                 return c
         raise KeyError(check_id)
 
+    def __contains__(self, check_id: object) -> bool:
+        return any(c.id == check_id for c in self.checks)
+
     @property
-    def failed(self):
+    def failed(self) -> list[Check]:
+        """The checks that fail."""
         return [c for c in self.checks if not c.passed]
 
+    def to_json(self) -> str:
+        """verify.json's text."""
+        record = {"design": self.design, "digest": self.digest, "passed": self.passed,
+                  "checks": [c.as_dict() for c in self.checks], "figures": self.figures,
+                  "timing": self.timing}
+        return json.dumps(record, indent=2, ensure_ascii=False, default=_jsonable) + "\n"
 
-def realization_limit_pct(design):
+    @classmethod
+    def from_json(cls, text: str) -> VerifyResult:
+        """A result back from verify.json's text."""
+        rec = json.loads(text)
+        return cls([Check.from_dict(c) for c in rec["checks"]], rec.get("figures", {}),
+                   rec.get("timing", {}), rec.get("digest", ""), rec.get("design", ""))
+
+    def save(self, path: str | Path) -> Path:
+        """Write verify.json to ``path`` (a build folder's writer uses
+        :meth:`to_json` with its other files, all or nothing)."""
+        p = Path(path)
+        p.write_text(self.to_json(), encoding="utf-8")
+        return p
+
+    @classmethod
+    def load(cls, path: str | Path) -> VerifyResult:
+        """Read a verify.json."""
+        return cls.from_json(Path(path).read_text(encoding="utf-8"))
+
+
+def _jsonable(o: Any) -> Any:
+    a = np.asarray(o)
+    return float(np.real(a)) if a.ndim == 0 else np.real(a).tolist()
+
+
+def realization_limit_pct(design: Design) -> float:
     """% within which α, f_c and the gains are realized: 1 % with E96 (the
     build's promise), 3 % with E24 (its steps are four times coarser)."""
     return 1.0 if design.board.resistor_series.upper() == "E96" else 3.0

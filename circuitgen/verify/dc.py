@@ -3,14 +3,19 @@ its resolution, the board's zero drift, the paths' worst-case gain mismatch
 and the in-amp's linearity before the trim (circuitgen.dcbudget, from the
 values read back and the part library's DC figures)."""
 
+from __future__ import annotations
+
 from circuitgen.analysis.dc_budget import dc_budget
+from circuitgen.io.readback import BuiltBoard
+from circuitgen.verify.checks import VerifyResult
 
 __all__ = ["dc_checks"]
 
 
-def dc_checks(board, res):
+def dc_checks(board: BuiltBoard, res: VerifyResult) -> None:
+    """The dc.* checks (module text), and figures.dc_budget."""
     d = board.design
-    b = dc_budget(d, board.circuit, board.realized, board.alpha_requested)
+    b = dc_budget(d, board.circuit, board.realized)
     res.figures["dc_budget"] = b
     lim = b["limits"]
     add = res.add

@@ -9,11 +9,16 @@ folder. ``scripts/fault_campaign.py`` runs them all; tests/test_faults.py a
 sample.
 """
 
+from __future__ import annotations
+
 import shutil
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from circuitgen.model.circuit import Component
-from circuitgen.io.spice import CHANNEL_FILE, subckt_text
+from circuitgen.io.folder import CHANNEL_FILE
+from circuitgen.io.readback import read_build
+from circuitgen.io.spice import subckt_text
+from circuitgen.model.circuit import Circuit, Component
 from circuitgen.model.parts import PARTS, InAmp, OpAmp
 
 __all__ = ["SIGNAL_STAGES", "OPEN", "KINDS", "is_amplifier", "scaled", "opened", "shorted",
@@ -81,7 +86,6 @@ def write_mutant(built, dst, name, mutate):
     """Copy the build folder ``built`` to ``dst`` and write its channel.cir
     from ``mutate`` (Circuit → Circuit) of the circuit read back; ``mutate``
     None leaves it as it is (written again through the Circuit)."""
-    from circuitgen.io.readback import read_build
     dst = Path(dst)
     if dst.exists():
         shutil.rmtree(dst)

@@ -2,10 +2,21 @@
 inside the HV amplifier's input range in every closed-loop transient, the
 full-range step, the mid-range triangle."""
 
+from __future__ import annotations
+
+import control
 import numpy as np
 
-from circuitgen.synth.drive_limits import CABLE_F, R_ISO_MIN, clamp_figures, drive_range
-from circuitgen.sim.simulate import FULL_STEP_T0, TRI_STROKE_FRACTION, full_step, full_triangle, recovery_times, recovery_under_times
+from circuitgen.analysis.clamp import CABLE_F, R_ISO_MIN, clamp_figures, drive_range, iso_gain
+from circuitgen.core.constants import VT
+from circuitgen.io.readback import BuiltBoard
+from circuitgen.model import ideal
+from circuitgen.model.parts import PARTS, DiodePair
+from circuitgen.sim.results import Results, Trace
+from circuitgen.sim.verification_decks import (FULL_STEP_T0, TRI_STROKE_FRACTION, full_step,
+                                               full_triangle, recovery_times,
+                                               recovery_under_times)
+from circuitgen.verify.checks import VerifyResult
 
 __all__ = ["limits_checks", "DRIVE_DECKS"]
 
@@ -24,7 +35,7 @@ HOLD_ERROR_MAX_V = 0.03
 HOLD_SETTLE_S = 20e-6
 
 
-def limits_checks(board, sim, res):
+def limits_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     d = board.design
     add = res.add
     lo, hi = drive_range(d)
@@ -61,10 +72,7 @@ def limits_checks(board, sim, res):
     # (from rest: the deck starts with uic at REF = bottom): a slow design's
     # linear tail (f_c near f_hp) is the design's, not a limit's; what the
     # limits and a wound-up integrator add shows as the difference
-    import control
-    from circuitgen.model import ideal
-    from circuitgen.verify.loop import as_built
-    a_b, est = as_built(board)
+    a_b, est = ideal.as_built(board.realized)
     gcl, _ = ideal.closed_loop(d, a_b, **est)
     tu = np.linspace(0.0, float(t[-1]), 8001)
     u = np.where(tu >= FULL_STEP_T0, top, bottom)
@@ -86,7 +94,7 @@ def limits_checks(board, sim, res):
         "full-range step: how far DRIVE overshoots the HV amplifier's input range", over, 0.0,
         "V", "max",
         why=f"DRIVE {np.min(drv):.4g} V … {np.max(drv):.4g} V for [{lo:g}, {hi:g}] V: the DRIVE "
-            "clamp (circuitgen/limits.py) stops the integrator's overshoot (without it 11.9 V "
+            "clamp (circuitgen.analysis.clamp) stops the integrator's overshoot (without it 11.9 V "
             "on the reference design)")
     # the loop's own linear tail at the end of the full step (python-control,
     # as a fraction of the step): f_c near f_hp leaves one (α = 50, f_c = 0.6)
@@ -109,7 +117,8 @@ def limits_checks(board, sim, res):
         + "; its headroom is transient.full_range_headroom_v, DRIVE limits.drive_range_v")
 
 
-def _recovery_checks(board, sim, res, lo, hi, tail=0.0):
+def _recovery_checks(board: BuiltBoard, sim: Results, res: VerifyResult, lo: float, hi: float,
+                     tail: float = 0.0) -> None:
     """REF beyond the range's top, back to mid-range, then beyond its
     bottom and back: DRIVE stays clamped and the position settles within
     the limit of recovery_times after each return."""
@@ -156,7 +165,8 @@ def _recovery_checks(board, sim, res, lo, hi, tail=0.0):
                 "ms); DRIVE in range is limits.drive_range_v")
 
 
-def _hold_check(board, res, tr, spans):
+def _hold_check(board: BuiltBoard, res: VerifyResult, tr: Trace,
+                spans: tuple[tuple[float, float], tuple[float, float]]) -> None:
     """While the recovery run holds DRIVE at a clamp (``spans``: the upper's
     and the lower's (start, end) of REF beyond the range), the clamp loop
     (clamp amplifier → R_s → diode → int_n → integrator → drv_o) must sit
@@ -164,23 +174,21 @@ def _hold_check(board, res, tr, spans):
     I·R_s)/G with I = |ERR|/R_i, the junction's law for V_F. A clamp loop
     that rang or oscillated would leave it; the plant's own ringing only
     moves ERR, which the level follows."""
-    from circuitgen.synth.drive_limits import clamp_figures, iso_gain
-    from circuitgen.emit.models import _VT
-    from circuitgen.model.parts import PARTS
     ckt = board.circuit
     cf = clamp_figures(board.design, ckt)
     err_amp = next((c for c in ckt.components if c.role == "err.amp"), None)
     if cf is None or err_amp is None or err_amp.ref not in tr.signals:
         return
-    ri = ckt.by_role("int.r").value
+    ri = ckt.value("int.r")
     t, drive, err = tr.t, tr["drive"], tr[err_amp.ref]
-    iso = iso_gain(board.design, ckt.by_role("drive.riso").value)
+    iso = iso_gain(board.design, ckt.value("drive.riso"))
     lo, hi = drive_range(board.design)
     worst, info, total = 0.0, [], 0
     for side, sign, (t0, t1) in (("hi", 1, spans[0]), ("lo", -1, spans[1])):
         c = cf[side]
         dio = next((k for k in ckt.components if k.role == f"clamp_{side}.diode"), None)
-        dp = PARTS[dio.part] if dio is not None else None
+        found = PARTS.get(str(dio.part)) if dio is not None else None
+        dp = found if isinstance(found, DiodePair) else None
         # ERR < 0 pushes drv_o up (the upper clamp's current), ERR > 0 down
         i = np.maximum(-sign * err, 0.0) / ri
         # engaged: DRIVE beyond the threshold while the ERR current needs the
@@ -192,7 +200,7 @@ def _hold_check(board, res, tr, spans):
         if dp is None or not len(rise):     # never engaged: not the designed levels
             worst, info = hi - lo, info + [f"{side}: never engaged (the span counted)"]
             continue
-        vf = dp.n * _VT * np.log1p(i / dp.is_a) + i * dp.rs_ohm
+        vf = dp.n * VT * np.log1p(i / dp.is_a) + i * dp.rs_ohm
         level = (c["threshold_v"] + sign * (vf + i * c["rs_ohm"]) / c["gain"]) * iso
         gap = np.abs(drive - level)
         # each engagement counts from the first sample at its level (DRIVE
@@ -220,7 +228,7 @@ def _hold_check(board, res, tr, spans):
                 "and the model's junction at 27 °C make the rest")
 
 
-def _clamp_checks(board, res):
+def _clamp_checks(board: BuiltBoard, res: VerifyResult) -> None:
     """The clamp levels worst case (tolerances, V_F, the largest ERR
     current) inside the range, its loop's phase margin, and the diodes'
     leakage as a position error."""

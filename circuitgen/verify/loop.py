@@ -3,74 +3,30 @@ python-control model of the board as built, stability (a step and every
 amplifier's output inside its swing), the operating point, the triangle
 tracking and the full-range headroom."""
 
+from __future__ import annotations
+
 import math
 
 import control
 import numpy as np
-from scipy.integrate import trapezoid
-from scipy.optimize import least_squares
 
+from circuitgen.analysis.clamp import rests_at_rail
+from circuitgen.analysis.response import deviation, dominant_fit, response_metrics, tri_wave
+from circuitgen.io.readback import BuiltBoard
 from circuitgen.model import ideal
 from circuitgen.model.parts import PARTS
-from circuitgen.sim.simulate import FULL_PP_M, STEP_M, STEP_T0, TRI_HZ, TRI_MAX_STEP_S, TRI_PERIODS, TRI_PP_M, full_triangle
+from circuitgen.sim.results import Results
+from circuitgen.sim.verification_decks import (FULL_PP_M, STEP_M, STEP_T0, TRI_HZ, TRI_MAX_STEP_S,
+                                               TRI_PERIODS, TRI_PP_M, full_triangle)
+from circuitgen.verify.checks import VerifyResult
 
-__all__ = ["loop_checks", "transient_checks", "response_metrics", "triangle_segments",
-           "deviation", "tri_wave", "as_built"]
-
-
-def as_built(board):
-    """(α, estimate keywords) of the ideal model of the board read back."""
-    r = board.realized
-    return r["alpha"]["realized"], {"g_l": r["g_l"]["realized"], "g_h": r["g_h"]["realized"],
-                                     "fc_hz": r["fc"]["realized"]}
+__all__ = ["loop_checks", "transient_checks", "triangle_system", "headroom"]
 
 
-def dominant_fit(f, h_sim, cl_tf):
-    """ζ and ω_n of the closed loop's least-damped pole pair as seen by
-    ngspice: the python-control closed loop with that pair's (ω_n, ζ) freed,
-    fitted to the ngspice response by least squares near the resonance."""
-    poles = control.poles(cl_tf)
-    cplx = poles[np.abs(poles.imag) > 1e-6 * np.abs(poles)]
-    p0 = cplx[np.argmin(-cplx.real / np.abs(cplx))]
-    wn0, z0 = abs(p0), -p0.real / abs(p0)
-    base = ideal.response(cl_tf, f)
-    s = 1j * 2 * np.pi * f
-    sel = (f > wn0 / (2 * np.pi) / 5) & (f < wn0 / (2 * np.pi) * 5)
-
-    def resid(x):
-        wn, z = x
-        model = base * (s ** 2 + 2 * z0 * wn0 * s + wn0 ** 2) / (s ** 2 + 2 * z * wn * s + wn ** 2)
-        e = np.log(h_sim[sel] / model[sel])
-        return np.concatenate([e.real, e.imag])
-
-    sol = least_squares(resid, [wn0, z0], x_scale=[wn0, 0.1])
-    return float(sol.x[1]), float(sol.x[0]), float(z0), float(wn0)
-
-
-def response_metrics(ol, cl, f_lo_hz, f_hi_hz):
-    """Open-loop resonance (peak of DRIVE→d), damping (dB), −3 dB bandwidth
-    of an open-loop and a closed-loop response, each a python-control
-    system or FrequencyResponseData (ngspice), by the definitions of
-    :mod:`circuitgen.metrics` over [f_lo_hz, f_hi_hz].
-
-    "Damped by 33 dB" (§6) is read as the open-loop peak over the closed-
-    loop peak, both relative to DC (docs/plant-fit.md); the level at the
-    resonance frequency is kept too."""
-    from circuitgen.analysis.response import bandwidth_hz, frequency_magnitude, peak_response
-    fpk, ol_pk = peak_response(ol, f_lo_hz, f_hi_hz)
-    _, cl_pk = peak_response(cl, f_lo_hz, f_hi_hz)
-    cl_at = 20 * math.log10(frequency_magnitude(cl, fpk)[0])
-    return {"resonance_hz": fpk, "open_loop_peak_db": ol_pk, "closed_loop_at_resonance_db": cl_at,
-            "closed_loop_peak_db": cl_pk, "damping_db": ol_pk - cl_pk,
-            "damping_at_resonance_db": ol_pk - cl_at,
-            "bandwidth_hz": bandwidth_hz(cl, f_lo_hz=f_lo_hz, f_hi_hz=f_hi_hz)}
-
-
-def _headroom(board, signals):
+def headroom(board: BuiltBoard, signals: dict[str, np.ndarray]) -> tuple[float, str]:
     """Smallest distance (V) of any amplifier output to its swing limit over
     ``signals`` ({reference: volts}, arrays), and which amplifier. The DRIVE
     clamp amplifiers rest at a rail by design (limits.rests_at_rail)."""
-    from circuitgen.synth.drive_limits import rests_at_rail
     d = board.design
     worst, who = math.inf, ""
     for c in board.circuit.components:
@@ -83,12 +39,12 @@ def _headroom(board, signals):
     return worst, who
 
 
-def loop_checks(board, sim, res):
+def loop_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     d = board.design
     add = res.add
     f, h_cl = sim.response("loop_closed")
     _, h_ol = sim.response("loop_open")
-    a_b, est = as_built(board)
+    a_b, est = ideal.as_built(board.realized)
     gcl, _ = ideal.closed_loop(d, a_b, **est)
     gol = ideal.plant_displacement(d)
     i_cl = ideal.response(gcl, f)
@@ -135,7 +91,7 @@ def loop_checks(board, sim, res):
     st = sim.traces["step"]
     i_op = int(np.searchsorted(st.t, STEP_T0)) - 1
     op = {ref: float(v[i_op]) for ref, v in st.signals.items() if ref not in ("d", "ref")}
-    worst, who = _headroom(board, {ref: np.array([v]) for ref, v in op.items()})
+    worst, who = headroom(board, {ref: np.array([v]) for ref, v in op.items()})
     add("loop.op_headroom_v", "closed loop",
         f"operating point {STEP_T0 * 1e3:g} ms after start-up, REF = 0: smallest amplifier "
         "headroom to its swing limit", worst, 1.0, "V", "min",
@@ -172,52 +128,22 @@ def loop_checks(board, sim, res):
     t_settle = float(t[idx[-1]] - STEP_T0) if len(idx) else 0.0
     res.figures["step"] = {"overshoot_pct": float((x.max() / STEP_M - 1) * 100),
                            "settling_s": t_settle}
-    hw, who = _headroom(board, st.signals)
+    hw, who = headroom(board, st.signals)
     add("loop.step_headroom_v", "closed loop",
         "step: smallest amplifier headroom to its swing limit", hw, 0.5, "V", "min",
         why=f"tightest: {who}; a stage with positive feedback runs to a rail when disturbed")
-    return m_sim, z_sim
 
 
-def triangle_segments(t, x, period, lag=0.0):
-    """The two linear segments of the last full period of a triangle
-    response, shifted by the response's lag (the paper leaves the tracking
-    lag out), each over the central 90 % of its half period, as (time,
-    deviation from the best-fit line)."""
-    t0 = t[-1] - period - period / 4 + lag
-    segs = []
-    for k in range(2):
-        a = t0 + k * period / 2
-        sel = (t >= a + 0.05 * period / 2) & (t <= a + 0.95 * period / 2)
-        c = np.polyfit(t[sel], x[sel], 1)
-        segs.append((t[sel], x[sel] - np.polyval(c, t[sel])))
-    return segs
-
-
-def deviation(t, x, period, lag=0.0):
-    """Deviation from linear (p-p, RMS), the worse of the two half periods.
-    The RMS is over time (trapezoids), not over samples: ngspice's steps are
-    not uniform (it refines them at the triangle's corners)."""
-    segs = triangle_segments(t, x, period, lag)
-    return (max(r.max() - r.min() for _, r in segs),
-            max(math.sqrt(trapezoid(r ** 2, ts) / (ts[-1] - ts[0])) for ts, r in segs))
-
-
-def tri_wave(t, amp, f0):
-    ph = (np.asarray(t) * f0 + 0.25) % 1.0
-    return amp * (1 - 4 * np.abs(ph - 0.5))
-
-
-def triangle_system(board, closed):
+def triangle_system(board: BuiltBoard, closed: bool) -> tuple[control.TransferFunction, float]:
     """The ideal system of the triangle test and its lag at 130 Hz (s)."""
     d = board.design
-    a_b, est = as_built(board)
+    a_b, est = ideal.as_built(board.realized)
     sysd = ideal.closed_loop(d, a_b, **est)[0] if closed else ideal.plant_displacement(d)
     lag = -float(np.angle(ideal.response(sysd, [TRI_HZ])[0])) / (2 * np.pi * TRI_HZ)
     return sysd, lag
 
 
-def transient_checks(board, sim, res):
+def transient_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     d = board.design
     add = res.add
     per = 1 / TRI_HZ
@@ -243,10 +169,9 @@ def transient_checks(board, sim, res):
                 f"the same; time steps differ (ngspice ≤ {TRI_MAX_STEP_S['triangle_' + tag] * 1e6:g} µs, "
                 "python-control 3.8 µs, exact for a piecewise-linear input)")
     res.figures["triangle_130hz_600nm"] = out
-    hw, who = _headroom(board, sim.traces["triangle_full"].signals)
+    hw, who = headroom(board, sim.traces["triangle_full"].signals)
     add("transient.full_range_headroom_v", "transient",
         f"{full_triangle(d)[0] * 1e6:.3g} µm p-p at 130 Hz about mid-range: smallest output "
         "headroom to the swing limit",
         hw, 0.0, "V", "min", why=f"tightest: {who}; no output (integrator included) may reach "
                                  "its swing limit")
-    return out

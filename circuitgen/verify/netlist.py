@@ -1,13 +1,20 @@
 """Checks on the circuit read back from channel.cir: what its values
 realize against the request, and what differs from what build wrote."""
 
-import itertools
+from __future__ import annotations
 
-from circuitgen.io.readback import design_circuit
-from circuitgen.synth.channel import realized_figures
-from circuitgen.verify.checks import realization_limit_pct
+from circuitgen.analysis.dissipation import resistor_dissipation_w
+from circuitgen.analysis.noise_budget import NOISE_SHARE_MAX, SHARE_BAND_HZ, resistor_noise_shares
+from circuitgen.analysis.tolerance import corner_worst, path_mismatch, path_refs
+from circuitgen.core.errors import CatalogError
+from circuitgen.io.readback import BuiltBoard, design_circuit
+from circuitgen.model.circuit import Circuit
+from circuitgen.model.catalog import FILM_MAX_F, RAIL_SPAN_MARGIN, bom_fields, family_of
+from circuitgen.model.parts import PARTS, Reference
+from circuitgen.model.roles import difference_gains
+from circuitgen.verify.checks import VerifyResult, realization_limit_pct
 
-__all__ = ["netlist_checks", "worst_case"]
+__all__ = ["netlist_checks"]
 
 _NAMES = {"alpha": ("integrator gain α = k_pos/(R·C)", "1/s"),
           "fc": ("crossover f_c = 1/(2π R C)", "Hz"),
@@ -17,38 +24,13 @@ _NAMES = {"alpha": ("integrator gain α = k_pos/(R·C)", "1/s"),
           "f_hp": ("force-sensor high-pass 1/(2π R_bias C_sensor)", "Hz")}
 
 
-def worst_case(fn, circuit, refs):
-    """Largest |fn(circuit')| over the corners of ``refs`` at the ends of
-    their tolerances (2^n corners)."""
-    comps = [circuit[r] for r in refs]
-    worst = 0.0
-    for signs in itertools.product((-1, 1), repeat=len(comps)):
-        var = circuit.with_values({c.ref: c.value * (1 + s * c.tolerance)
-                                   for c, s in zip(comps, signs)})
-        worst = max(worst, abs(fn(var)))
-    return worst
+def _balance(ckt: Circuit) -> float:
+    """The difference amplifier's REF gain over its POS gain, − 1."""
+    k_ref, k_pos = difference_gains(ckt)
+    return k_ref / k_pos - 1
 
 
-def path_mismatch(design, circuit, alpha):
-    """Strain-path over force-path sensitivity to displacement, − 1."""
-    r = realized_figures(design, circuit, alpha)
-    return (r["g_l"]["realized"] / r["g_l"]["requested"]) / \
-        (r["g_h"]["realized"] / r["g_h"]["requested"]) - 1
-
-
-def path_refs(circuit):
-    """The resistors the paths' gains depend on: both in-amps' RG, the g_L and
-    g_H stages', and the averaging resistors where the g_L stage loads SG
-    (an inverting R_in or a divider: the network's R_AVG/2 is in series
-    with it). Into a non-inverting input they only weight the two in-amps'
-    equal gains: no first-order effect, and 2³ fewer corners."""
-    loads = any(c.role in ("gain_l.rin", "gain_l.ra") for c in circuit.components)
-    avg = ("ina.ravg_a", "ina.ravg_b") if loads else ()
-    return [c.ref for c in circuit.components if c.kind == "R" and
-            (c.role in ("ina.rg", "ina.rg_b") + avg or c.role.startswith(("gain_l.", "gain_h.")))]
-
-
-def netlist_checks(board, res):
+def netlist_checks(board: BuiltBoard, res: VerifyResult) -> None:
     d, r = board.design, board.realized
     lim = realization_limit_pct(d)
     for key, (name, unit) in _NAMES.items():
@@ -58,9 +40,7 @@ def netlist_checks(board, res):
                 why=f"from the values in channel.cir: {v['realized']:.6g} {unit} for "
                     f"{v['requested']:.6g} {unit}; E-series realization ≤ {lim:g} %")
     gen = design_circuit(board.record["components"])
-    alpha = board.alpha_requested
-    bal_lim = 100 * worst_case(lambda c: realized_figures(d, c, alpha)["diff_balance"]["realized"],
-                               gen, [gen.by_role(f"err.r{i}").ref for i in (1, 2, 3, 4)])
+    bal_lim = 100 * corner_worst(_balance, gen, [gen.by_role(f"err.r{i}").ref for i in (1, 2, 3, 4)])
     res.add("netlist.diff_balance_pct", "netlist",
             "difference amplifier: REF gain over POS gain − 1", abs(r["diff_balance"]["error_pct"]),
             bal_lim + 1e-9, "%",
@@ -68,9 +48,9 @@ def netlist_checks(board, res):
                 f"corners give up to {bal_lim:.3g} %; beyond it the loop holds POS at a scaled REF")
     # the reference's output capacitor: its range is a datasheet rule for
     # stability, which the macro-model (an ideal regulator) cannot show
-    from circuitgen.model.parts import PARTS
     ref_u = board.circuit.by_role("exc.ref")
-    part = PARTS[ref_u.part]
+    part = PARTS[str(ref_u.part)]
+    assert isinstance(part, Reference)
     caps = [c for c in board.circuit.components if c.kind == "C" and c.value is not None
             and set(n.lower() for n in c.nodes) == {ref_u.nodes[1].lower(), "0"}]
     c_out = sum(c.value for c in caps)
@@ -86,7 +66,7 @@ def netlist_checks(board, res):
             why=why)
     _order_checks(board, res)
     refs = path_refs(gen)
-    mm_lim = 100 * worst_case(lambda c: path_mismatch(d, c, alpha), gen, refs)
+    mm_lim = 100 * corner_worst(lambda c: path_mismatch(d, c), gen, refs)
     res.figures["path_mismatch_limit_pct"] = mm_lim
     res.figures["realized"] = {k: v["realized"] for k, v in r.items()}
     for diff in board.differences:
@@ -95,14 +75,12 @@ def netlist_checks(board, res):
                 "", "info", why=diff.text)
 
 
-def _order_checks(board, res):
+def _order_checks(board: BuiltBoard, res: VerifyResult) -> None:
     """The orderable parts of the board read back (circuitgen.catalog): every
     component has a family; the resistors' worst-case dissipation is under
     half their rating; the capacitors' rated voltage covers the rails' span
     with margin; the filter and integrator capacitors are at most 1 µF and
     their resistors' noise stays under 1 % of their path's power."""
-    from circuitgen.analysis.noise_budget import NOISE_SHARE_MAX, SHARE_BAND_HZ, resistor_noise_shares
-    from circuitgen.model.catalog import FILM_MAX_F, RAIL_SPAN_MARGIN, CatalogError, bom_fields, family_of, resistor_dissipation_w
     ckt, d = board.circuit, board.design
     missing = []
     for c in ckt.components:

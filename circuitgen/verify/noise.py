@@ -2,16 +2,32 @@
 closed-loop position noise from ngspice .noise against the part figures
 through the python-control loop, and .noise against .ac."""
 
+from __future__ import annotations
+
 import math
+import tempfile
+from collections.abc import Iterable
+from dataclasses import replace
+from pathlib import Path
 
 import control
 import numpy as np
 
+from circuitgen.analysis.noise_budget import (clamp_current_noise, pos_noise_densities, rms_of_psd,
+                                              strain_white_input_v)
+from circuitgen.core.constants import KT4
+from circuitgen.emit.models import models_text
+from circuitgen.io.folder import CHANNEL_FILE, MODELS_FILE
+from circuitgen.io.readback import BuiltBoard, design_circuit
+from circuitgen.io.spice import subckt_text
 from circuitgen.model import ideal
-from circuitgen.analysis.noise_budget import clamp_current_noise, pos_noise_densities, rms_of_psd, strain_white_input_v
-from circuitgen.emit.models import KT4
-from circuitgen.model.parts import PARTS
-from circuitgen.verify.loop import as_built
+from circuitgen.model.design import StrainBridge
+from circuitgen.model.parts import PARTS, OpAmp
+from circuitgen.model.roles import force_bias_ohm, protection_series_ohm
+from circuitgen.sim.results import Results, Spectrum
+from circuitgen.sim.simulate import simulate
+from circuitgen.synth.channel import realized_as_designed
+from circuitgen.verify.checks import VerifyResult
 from circuitgen.verify.stages import at
 
 __all__ = ["noise_checks"]
@@ -21,7 +37,7 @@ __all__ = ["noise_checks"]
 SHARE_AT_HZ = 100.0
 
 
-def _circuit_share(board, spd, res):
+def _circuit_share(board: BuiltBoard, spd: Spectrum, res: VerifyResult) -> None:
     """noise.circuit_adds_pct: how much the board adds, in quadrature, to the
     strain bridge's own noise (gauges and completion resistors) at
     SHARE_AT_HZ in the strain path, from ngspice's per-device noise at SG
@@ -36,7 +52,7 @@ def _circuit_share(board, spd, res):
                                        if c.role.startswith("bridge.dummy")}
     lf = np.log(spd.f)
 
-    def power(keys):
+    def power(keys: Iterable[str]) -> float:
         return sum(float(np.interp(math.log(SHARE_AT_HZ), lf, spd.devices[k])) ** 2
                    for k in keys)
     p_s = power(k for k in spd.devices if k in sensor)
@@ -45,7 +61,6 @@ def _circuit_share(board, spd, res):
     res.figures["circuit_noise_share"] = {
         "at_hz": SHARE_AT_HZ, "sensor_v_per_rthz_at_sg": math.sqrt(p_s),
         "circuit_v_per_rthz_at_sg": math.sqrt(p_c), "circuit_adds_pct": pct}
-    from circuitgen.model.design import StrainBridge
     lim = d.spec.circuit_noise_adds_pct
     asked = "circuit_noise_adds_pct" in d.spec_required
     paper_bridge = d.strain.gauge_ohm == StrainBridge().gauge_ohm
@@ -62,7 +77,7 @@ def _circuit_share(board, spd, res):
             pct, lim, "%", "max" if asked or paper_bridge else "info", reference=lim, why=why)
 
 
-def noise_checks(board, sim, res):
+def noise_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     d = board.design
     add = res.add
     band = (d.spec.noise_band_min_hz, d.spec.noise_band_max_hz)
@@ -87,9 +102,9 @@ def noise_checks(board, sim, res):
     # force path: noise at the buffer output against Eq. 10
     spf = sim.spectra["force_vf"]
     ff, sim_f = spf.f, spf.density
-    buf = PARTS[board.circuit.by_role("force.amp").part]
-    from circuitgen.synth.channel import force_bias_ohm, protection_series_ohm
-    rb = board.circuit.by_role("force.rbias").value
+    buf = PARTS[str(board.circuit.by_role("force.amp").part)]
+    assert isinstance(buf, OpAmp)
+    rb = board.circuit.value("force.rbias")
     r_eff = force_bias_ohm(board.circuit)
     r_ser = protection_series_ohm(board.circuit)
     i_tot = math.sqrt(buf.in_a ** 2 + KT4 / rb + clamp_current_noise(board.circuit) ** 2)
@@ -132,7 +147,7 @@ def noise_checks(board, sim, res):
         "density_at_100hz_m_per_rthz": float(at(fn, dens, 100.0).real),
         "contributions_rms_m": dict(list(spd.contributions.items())[:12]),
     }
-    a_b, est = as_built(board)
+    a_b, est = ideal.as_built(board.realized)
     fg = np.logspace(math.log10(band[0]), math.log10(band[1]), 4000)
     c_tf = a_b / control.tf("s")
     t_d = np.abs(ideal.response(c_tf * ideal.plant_displacement(d)
@@ -195,24 +210,16 @@ def noise_checks(board, sim, res):
         float(np.max(np.abs(h_ac[sel] / h_pc[sel] - 1)) * 100), 3.0, "%",
         why="python-control with the values read back; the op-amps' finite gain and "
             "bandwidth remain")
-    return white, sigma
 
 
-def design_pos_sigma(board):
+def design_pos_sigma(board: BuiltBoard) -> float:
     """The closed-loop σ at POS (m, over the noise band) of the board as
     designed: design.json's components in a channel.cir of their own, the
     generated models, ngspice's loop_noise_pos deck alone."""
-    import tempfile
-    from dataclasses import replace
-    from pathlib import Path
-    from circuitgen.io.spice import CHANNEL_FILE, MODELS_FILE, models_text, subckt_text
-    from circuitgen.io.readback import design_circuit
-    from circuitgen.sim.simulate import simulate
-    from circuitgen.synth.channel import realized_figures
     ckt = design_circuit(board.record["components"])
     with tempfile.TemporaryDirectory(prefix="circuitgen-designed-") as tmp:
         (Path(tmp) / CHANNEL_FILE).write_text(subckt_text(ckt), encoding="utf-8")
         (Path(tmp) / MODELS_FILE).write_text(models_text(board.design), encoding="utf-8")
         ref = replace(board, folder=Path(tmp), circuit=ckt, differences=[],
-                      realized=realized_figures(board.design, ckt, board.alpha_requested))
+                      realized=realized_as_designed(board.design, ckt, board.alpha_requested))
         return simulate(ref, only={"loop_noise_pos"}).spectra["pos"].total

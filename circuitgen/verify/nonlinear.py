@@ -18,6 +18,13 @@ the creep, the force sensor's high-pass, f_hp/f_c of the step, which decays
 with 1/(2π f_hp) = 3 s after the step (the creep itself the loop removes).
 """
 
+from __future__ import annotations
+
+from circuitgen.io.readback import BuiltBoard
+from circuitgen.sim.actuator import creep_pct, hysteresis_pct
+from circuitgen.sim.results import Results
+from circuitgen.verify.checks import VerifyResult
+
 __all__ = ["NONLINEAR_PAPER", "nonlinear_checks"]
 
 #: the paper's figures, %: Fig. 16 (8.5 % → 0.46 %), Fig. 17 (9.7 % → not detectable)
@@ -25,12 +32,11 @@ NONLINEAR_PAPER = {"hysteresis_ol_pct": (8.5, "Fig. 16"), "hysteresis_cl_pct": (
                    "creep_ol_pct": (9.7, "Fig. 17"), "creep_cl_pct": (0.0, "Fig. 17")}
 
 
-def nonlinear_checks(board, res, sim=None):
+def nonlinear_checks(board: BuiltBoard, res: VerifyResult, sim: Results | None = None) -> None:
     """Add ``paper.hysteresis_ol_pct`` … ``paper.creep_cl_pct`` (INFO, %) for
     the tests the design asks for; nothing when it has neither table. The
     traces are those ``simulate`` put in ``sim`` as ``nonlinear_<deck>``
     (signals ``d`` in m and ``u``, the input in V)."""
-    from circuitgen.sim.actuator import creep_pct, hysteresis_pct
     p = board.design.plant
     if p.hysteresis is None and p.creep is None:
         return

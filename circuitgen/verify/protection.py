@@ -11,13 +11,19 @@ rating: with the pin's own steering diodes taken at zero drop (the worst
 case), the pin current is at most the excursion beyond the rail / R_pin.
 """
 
+from __future__ import annotations
+
 import math
 
 import numpy as np
 
 from circuitgen.analysis.noise_budget import pos_noise_densities
-from circuitgen.model.parts import INPUT_RATINGS, PARTS
+from circuitgen.core.constants import KT4
+from circuitgen.io.readback import BuiltBoard
+from circuitgen.model.parts import INPUT_RATINGS, PARTS, DiodePair, OpAmp
+from circuitgen.sim.results import Results
 from circuitgen.synth.channel import FAULT_CURRENT_MAX_A, FAULT_MARGIN, FAULT_STEP_V
+from circuitgen.verify.checks import VerifyResult
 
 __all__ = ["protection_checks", "PROTECTION_SOURCES"]
 
@@ -25,19 +31,15 @@ __all__ = ["protection_checks", "PROTECTION_SOURCES"]
 PROTECTION_SOURCES = ("input protection resistors", "clamp leakage current noise")
 
 
-def _role(ckt, role):
-    return next((c for c in ckt.components if c.role == role), None)
-
-
-def protection_checks(board, sim, res):
+def protection_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     d, ckt = board.design, board.circuit
     add = res.add
     vs = d.board.supply_v
     amp = ckt.by_role("force.amp")
-    rating = INPUT_RATINGS.get(amp.part)
-    rl, rp, clamp = (_role(ckt, r) for r in ("force.rlimit", "force.rpin", "force.clamp"))
-    r_lim = rl.value if rl is not None else 0.0
-    r_pin = rp.value if rp is not None else 0.0
+    rating = INPUT_RATINGS.get(str(amp.part))
+    rl, rp, clamp = (ckt.find(r) for r in ("force.rlimit", "force.rpin", "force.clamp"))
+    r_lim = rl.ohms_or_farads if rl is not None else 0.0
+    r_pin = rp.ohms_or_farads if rp is not None else 0.0
     tr = sim.traces["protection_step"]
     i_peak = float(max(np.max(np.abs(tr["i_p"])), np.max(np.abs(tr["i_n"]))))
     pin = np.concatenate([tr["pin_p"], tr["pin_n"]])
@@ -73,13 +75,14 @@ def protection_checks(board, sim, res):
             f"{i_pin_ok * r_pin:.3g} V (here the pin current is at most "
             f"{pin_current * 1e3:.3g} mA)")
     # DC: the clamp's guaranteed leakage and the buffer's bias current in R_b
-    rb = ckt.by_role("force.rbias").value
-    diode = PARTS.get(clamp.part) if clamp is not None else None
-    ir_max = diode.ir_max_a if diode is not None and hasattr(diode, "ir_max_a") else 0.0
+    rb = ckt.value("force.rbias")
+    diode = PARTS.get(str(clamp.part)) if clamp is not None else None
+    ir_max = diode.ir_max_a if isinstance(diode, DiodePair) else 0.0
     ib = rating.ib_max_a if rating else 0.0
     v_dc = (ir_max + ib) * (rb + r_lim + r_pin)
     gh = abs(board.realized["g_h"]["realized"])
-    op = PARTS[ckt.by_role("gain_h.amp").part]
+    op = PARTS[str(ckt.by_role("gain_h.amp").part)]
+    assert isinstance(op, OpAmp)
     head_cm = vs - (rating.cm_below_pos_v if rating else 0.0)
     head_gh = (vs - op.swing_v) / gh if gh > 0 else math.inf
     add("protection.leakage_offset_v", "protection",
@@ -108,8 +111,9 @@ def protection_checks(board, sim, res):
     prot2 = sum(float(dens[k][0]) ** 2 for k in PROTECTION_SOURCES if k in dens)
     added = 100 * (math.sqrt(tot2 / (tot2 - prot2)) - 1) if tot2 > prot2 else math.inf
     r_ser = r_lim + r_pin
-    buf = PARTS[amp.part]
-    ratio = math.sqrt(4 * 1.380649e-23 * 300.15 * r_ser) / buf.en_white_v
+    buf = PARTS[str(amp.part)]
+    assert isinstance(buf, OpAmp)
+    ratio = math.sqrt(KT4 * r_ser) / buf.en_white_v
     res.figures["protection"]["noise_added_at_100hz_pct"] = added
     res.figures["protection"]["series_noise_over_buffer_en"] = ratio
     add("protection.noise_added_pct", "protection",

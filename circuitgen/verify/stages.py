@@ -2,25 +2,35 @@
 transfer function with the values read back, the excitation, and the two
 paths' sensitivities to displacement."""
 
+from __future__ import annotations
+
 import math
 
+import control
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
+from circuitgen.analysis.clamp import CABLE_F
+from circuitgen.io.readback import BuiltBoard
 from circuitgen.model import ideal
-from circuitgen.model.parts import PARTS
-from circuitgen.sim.simulate import ac_start_hz, vector_name
-from circuitgen.verify.checks import realization_limit_pct
+from circuitgen.model.parts import PARTS, DiodePair, OpAmp
+from circuitgen.sim.results import Results
+from circuitgen.sim.verification_decks import ac_start_hz, vector_name
+from circuitgen.synth.channel import C_RFI_CM, C_RFI_DIFF
+from circuitgen.synth.drive_limits import design_r_iso
+from circuitgen.verify.checks import VerifyResult, realization_limit_pct
 
 __all__ = ["stage_checks", "at", "path_errors"]
 
 
-def at(f, y, f0):
+def at(f: NDArray[np.float64], y: NDArray[np.complex128], f0: ArrayLike) -> np.complex128:
     """Complex ``y`` interpolated at ``f0`` on a log-frequency axis."""
     lf = np.log(f)
     return np.interp(np.log(f0), lf, np.real(y)) + 1j * np.interp(np.log(f0), lf, np.imag(y))
 
 
-def path_errors(f, sim, ideal_resp, passband):
+def path_errors(f: NDArray[np.float64], sim: NDArray[np.complex128],
+                ideal_resp: NDArray[np.complex128], passband: float) -> tuple[float, float, float]:
     """Max complex error normalised to the pass band, and the max magnitude
     (dB) and phase (°) errors where the path is within 20 dB of it."""
     norm = np.max(np.abs(sim - ideal_resp)) / passband
@@ -32,7 +42,9 @@ def path_errors(f, sim, ideal_resp, passband):
             float(np.max(np.abs(np.angle(ratio, deg=True)))))
 
 
-def _normalised_paths(f, hs, hf, f_lo, fc):
+def _normalised_paths(f: NDArray[np.float64], hs: NDArray[np.complex128],
+                      hf: NDArray[np.complex128], f_lo: float,
+                      fc: float) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
     """Each path over its own pass band: the strain path at f_lo, the force
     path at 10 kHz with F_H's remaining phase there restored."""
     fl = hs / at(f, hs, f_lo)
@@ -40,12 +52,13 @@ def _normalised_paths(f, hs, hf, f_lo, fc):
     return fl, fh
 
 
-def _flatness(f, fl, fh):
+def _flatness(f: NDArray[np.float64], fl: NDArray[np.complex128],
+              fh: NDArray[np.complex128]) -> float:
     s = (fl + fh)[(f >= 0.01) & (f <= 1e4)]
     return float(ideal.db(s).max() - ideal.db(s).min())
 
 
-def stage_checks(board, sim, res):
+def stage_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     d, ckt, r = board.design, board.circuit, board.realized
     add = res.add
     lim = realization_limit_pct(d)
@@ -74,13 +87,13 @@ def stage_checks(board, sim, res):
     add("stages.alpha_error_pct", "AC stages", "integrator α: ngspice vs its R and C",
         abs(alpha_meas / a - 1) * 100, 0.5, "%", reference=a,
         why=f"α of the values read back = {a:.6g} 1/s; only the op-amps' finite gain may differ")
-    op = PARTS[ckt.by_role("int.amp").part]
+    op = PARTS[str(ckt.by_role("int.amp").part)]
+    assert isinstance(op, OpAmp)
     f0 = float(f[0])
     leak = a / (10 ** (op.aol_db / 20) * 2 * np.pi * f0)
     # DRIVE is R_iso away from the op-amp into the bench's HV-amplifier input
     # and 1 nF of cable: that divider's phase at f_top is the board's too
     # (the design's R_iso, so that a wrong one does not widen the limit)
-    from circuitgen.synth.drive_limits import CABLE_F, design_r_iso
     iso = design_r_iso(d) if any(c.role == "drive.riso" for c in ckt.components) else 0.0
     z_load = 1 / (1 / d.plant.hv_input_ohm + 1j * 2 * math.pi * f_top * CABLE_F)
     ph_iso = abs(np.angle(z_load / (z_load + iso)))
@@ -113,7 +126,6 @@ def stage_checks(board, sim, res):
     # the in-amp's RFI filter on the bridge's own source resistance: the
     # differential corner 1/(2π R_s (2 C_D + C_C)) of the design's values
     # (AD8429 data sheet, RFI suppression), seen at the top of the sweep
-    from circuitgen.synth.channel import C_RFI_CM, C_RFI_DIFF
     if any(c.role == "rfi.cd" for c in ckt.components):
         r_s = d.strain.gauge_ohm / 2
         f_d = 1 / (2 * math.pi * r_s * (2 * C_RFI_DIFF + C_RFI_CM))
@@ -153,11 +165,10 @@ def stage_checks(board, sim, res):
     sel = fs >= 0.01
     # the input protection's low-pass: R_limit into the clamp's two junction
     # capacitances (BAV199: 2 pF each, ≈ 8 MHz; 0.7° at 100 kHz)
-    import control
-    rl = next((c for c in ckt.components if c.role == "force.rlimit"), None)
-    cl = next((c for c in ckt.components if c.role == "force.clamp"), None)
-    cj = 2 * getattr(PARTS.get(cl.part if cl else None), "cj0_f", 0.0)
-    tau_p = (rl.value if rl is not None else 0.0) * cj
+    rl, cl = ckt.find("force.rlimit"), ckt.find("force.clamp")
+    clamp_part = PARTS.get(str(cl.part)) if cl is not None else None
+    cj = 2 * clamp_part.cj0_f if isinstance(clamp_part, DiodePair) else 0.0
+    tau_p = (rl.ohms_or_farads if rl is not None else 0.0) * cj
     prot = control.tf([1.0], [tau_p, 1.0]) if tau_p > 0 else 1.0
     for pid, name, hsim, tf, pb in (
             ("strain", "strain path POS/(SGP−SGN)", hsb, r["g_l"]["realized"] * d.strain.amp_gain * il,

@@ -1,0 +1,199 @@
+"""The schematic's geometry records and the pure helpers they need.
+
+The records (:class:`Terminal`, :class:`Wire`, :class:`Text`, :class:`Body`,
+:class:`Sheet`) are what a drawing keeps of everything it placed; the point
+helpers round coordinates so that equal points compare equal, and
+:class:`Clusters` joins points by the drawn wires (also at T-junctions). The
+font sizes, colours and stage titles of the drawing are set here too.
+
+Coordinates are schemdraw drawing units, y upwards; in the SVG a point
+(x, y) is at (x·PT_PER_UNIT, −y·PT_PER_UNIT).
+"""
+
+import math
+from dataclasses import dataclass
+
+from circuitgen.model.circuit import STAGES
+
+__all__ = ["PT_PER_UNIT", "CHAR_EM", "GROUND", "Terminal", "Wire", "Text", "Body",
+           "Sheet", "text_box", "pt", "add", "on_segment", "Clusters", "FS_PART", "FS_NET",
+           "FS_RAIL", "FS_PIN", "FS_TITLE", "FS_NOTE", "BLACK", "OFF", "NET", "RAIL", "TITLE",
+           "TITLES", "FONT"]
+
+#: SVG points per drawing unit (schemdraw's default 0.5 inch per unit).
+PT_PER_UNIT = 36.0
+#: Width of one character, in em, used to estimate text extents.
+CHAR_EM = 0.6
+#: The ground net.
+GROUND = "0"
+
+FS_PART, FS_NET, FS_RAIL, FS_PIN, FS_TITLE, FS_NOTE = 11, 10, 9, 7.5, 13, 10
+BLACK, OFF, NET, RAIL, TITLE = "black", "#808080", "#1a4f9c", "#9c1a1a", "#404040"
+TITLES = dict(STAGES)
+#: CSS font list: a generic family last, so every browser picks a sans font
+FONT = "DejaVu Sans, Arial, Helvetica, sans-serif"
+
+
+# ---------------------------------------------------------------- records
+
+@dataclass(frozen=True)
+class Terminal:
+    """A drawn terminal: component ``ref``'s terminal ``index`` (netlist
+    order) on ``net`` at ``xy``; ``direction`` points away from the part.
+    ``offboard`` marks the sensors, which are not components of the circuit."""
+
+    ref: str
+    index: int
+    net: str
+    xy: tuple
+    direction: tuple
+    offboard: bool = False
+
+
+@dataclass(frozen=True)
+class Wire:
+    """A straight wire from ``a`` to ``b``, drawn for ``net``."""
+
+    net: str
+    a: tuple
+    b: tuple
+    offboard: bool = False
+
+
+@dataclass(frozen=True)
+class Text:
+    """A drawn text. ``xy`` with ``halign``/``valign`` is where schemdraw
+    puts it; ``anchor`` is the point it names (a terminal for net and rail
+    labels, the circle of a port). ``kind`` is one of component, net, rail,
+    port, pin, offboard, title, note."""
+
+    text: str
+    kind: str
+    xy: tuple
+    halign: str
+    valign: str
+    fontsize: float
+    net: str = None
+    ref: str = None
+    anchor: tuple = None
+
+    @property
+    def box(self):
+        """(xmin, ymin, xmax, ymax) estimated from the font size."""
+        return text_box(self.xy, self.text, self.fontsize, self.halign, self.valign)
+
+
+@dataclass(frozen=True)
+class Body:
+    """Outline of a part symbol, a polygon (drawing units), for overlap checks."""
+
+    ref: str
+    polygon: tuple
+
+
+@dataclass
+class Sheet:
+    """One drawn sheet: its SVG and the geometry it was drawn from.
+
+    ``connections`` lists (net, xy) for every terminal of a circuit
+    component on the sheet; ``grounds`` are the anchors of ground symbols,
+    ``ports`` (net, xy) the port circles, ``dots`` the junction dots,
+    ``bodies`` the part outlines and ``outlines`` the segments of the
+    off-board box.
+    """
+
+    name: str
+    svg: str
+    components: tuple
+    terminals: tuple
+    wires: tuple
+    texts: tuple
+    grounds: tuple
+    ports: tuple
+    dots: tuple
+    bodies: tuple
+    outlines: tuple = ()
+
+    @property
+    def connections(self):
+        return [(t.net, t.xy) for t in self.terminals if not t.offboard]
+
+    @property
+    def labels(self):
+        """The texts that name a net: net labels, rails and ports."""
+        return [t for t in self.texts if t.kind in ("net", "rail", "port")]
+
+
+def text_box(xy, s, fontsize, halign, valign):
+    """Estimated extent of a text.
+
+    Parameters
+    ----------
+    xy : tuple of float
+        Where the text is placed (drawing units).
+    s : str
+        The text.
+    fontsize : float
+        In points.
+    halign, valign : str
+        ``left``/``center``/``right`` and ``bottom``/``center``/``top``.
+
+    Returns
+    -------
+    tuple of float
+        (xmin, ymin, xmax, ymax) in drawing units, each character taken
+        :data:`CHAR_EM` wide.
+    """
+    w = len(s) * CHAR_EM * fontsize / PT_PER_UNIT
+    h = fontsize / PT_PER_UNIT
+    x0 = xy[0] - {"left": 0.0, "center": w / 2, "right": w}[halign]
+    y0 = xy[1] - {"bottom": 0.0, "center": h / 2, "top": h}[valign]
+    return (x0, y0, x0 + w, y0 + h)
+
+
+def pt(x, y):
+    return (round(x, 6) + 0.0, round(y, 6) + 0.0)
+
+
+def add(p, dx, dy):
+    return pt(p[0] + dx, p[1] + dy)
+
+
+def on_segment(p, a, b, eps=1e-6):
+    (px, py), (ax, ay), (bx, by) = p, a, b
+    cross = (bx - ax) * (py - ay) - (by - ay) * (px - ax)
+    if abs(cross) > eps * max(1.0, math.hypot(bx - ax, by - ay)):
+        return False
+    return (min(ax, bx) - eps <= px <= max(ax, bx) + eps
+            and min(ay, by) - eps <= py <= max(ay, by) + eps)
+
+
+class Clusters:
+    """Geometric connectivity: points joined by wires (also at T-junctions)."""
+
+    def __init__(self, points, wires):
+        self.parent = {}
+        for p in points:
+            self.parent.setdefault(p, p)
+        for w in wires:
+            self.parent.setdefault(w.a, w.a)
+            self.parent.setdefault(w.b, w.b)
+            self.union(w.a, w.b)
+        pts = list(self.parent)
+        for w in wires:
+            for p in pts:
+                if p not in (w.a, w.b) and on_segment(p, w.a, w.b):
+                    self.union(p, w.a)
+
+    def find(self, p):
+        self.parent.setdefault(p, p)
+        while self.parent[p] != p:
+            self.parent[p] = self.parent[self.parent[p]]
+            p = self.parent[p]
+        return p
+
+    def union(self, a, b):
+        ra, rb = self.find(a), self.find(b)
+        if ra != rb:
+            self.parent[max(ra, rb)] = min(ra, rb)
+

@@ -1,0 +1,116 @@
+"""Decks run as ``ngspice -b`` processes in a folder, a few at a time, their
+raw files read back: the simulated decks are the files a user reruns.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from collections.abc import Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
+from pathlib import Path
+from typing import Any
+
+from circuitgen.core.atomic import write_atomic
+from circuitgen.core.errors import SimulationError
+from circuitgen.sim.deck import Deck
+from circuitgen.sim.ngspice import fatal_lines, run_batch
+from circuitgen.sim.rawfile import read_raw
+
+__all__ = ["Runner", "Gather", "DECK_TIMEOUT_S", "Plots"]
+
+#: {deck name: {plot kind: [the vectors of each plot]}}
+Plots = dict[str, dict[str, list[dict[str, Any]]]]
+
+#: a deck of a sane board runs in well under a second; a board that
+#: oscillates makes ngspice resolve the oscillation (the integrator's C
+#: open: 120 000 time points at down to 2 ns in the step deck, 37-65 s a
+#: transient deck on a loaded 2-core machine), and verify must still reach
+#: its checks and fail it by name, so the bound is generous
+DECK_TIMEOUT_S = 300.0
+
+
+class Runner:
+    """Runs decks as ``ngspice -b`` processes in a folder, ``jobs`` at a
+    time, and reads the raw files they write: the simulated decks are the
+    files a user reruns. Keeps the wall time and the number of runs."""
+
+    def __init__(self, workdir: str | Path, jobs: int | None = None,
+                 start_jobs: int | None = None) -> None:
+        self.workdir = Path(workdir)
+        self.jobs = jobs or max(1, min(2, os.cpu_count() or 1))
+        self._held = self.jobs - min(self.jobs, start_jobs or self.jobs)
+        self._slots = threading.Semaphore(self.jobs - self._held)
+        self.seconds = 0.0
+        self.runs = 0
+
+    def widen(self) -> None:
+        """Let all ``jobs`` decks run at once from now on (after a start with
+        fewer, while the caller used the other core)."""
+        held, self._held = self._held, 0
+        for _ in range(held):
+            self._slots.release()
+
+    def _one(self, deck: Deck) -> dict[str, list[dict[str, Any]]]:
+        with self._slots:
+            return self._run(deck)
+
+    def _run(self, deck: Deck) -> dict[str, list[dict[str, Any]]]:
+        path = self.workdir / f"{deck.name}.cir"
+        code, output = run_batch(path, timeout=DECK_TIMEOUT_S)
+        bad = fatal_lines(output.splitlines())
+        missing = [r for r in deck.raw_files() if not (self.workdir / r).exists()]
+        if bad or missing or code != 0:
+            why = bad[0] if bad else (f"no {missing[0]} written" if missing
+                                      else f"exit status {code}")
+            raise SimulationError(f"ngspice failed on deck {deck.name} ({path}): {why}")
+        plots: dict[str, list[dict[str, Any]]] = {}
+        for plot, raw in zip(deck.plots(), deck.raw_files()):
+            _, vec = read_raw(self.workdir / raw)
+            plots.setdefault(plot.rstrip("0123456789"), []).append(vec)
+        return plots
+
+    def start(self, decks: Sequence[Deck]) -> Gather:
+        """Write the decks and run them in the background; a Future of
+        {deck name: {plot kind: [vectors of each plot]}}."""
+        self._t = time.perf_counter()
+        write_atomic(self.workdir, {f"{dk.name}.cir": dk.text(self.workdir) for dk in decks})
+        # longest first, so that the processes finish together
+        order = sorted(decks, key=lambda dk: -_cost(dk))
+        self._pool = ThreadPoolExecutor(self.jobs)
+        futures = [self._pool.submit(self._one, dk) for dk in order]
+        self.runs += len(decks)
+        return Gather([dk.name for dk in order], futures, self)
+
+    def close(self) -> None:
+        """Stop the pool (the decks still running finish)."""
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def run_all(self, decks: Sequence[Deck]) -> Plots:
+        """{deck name: {plot kind: [vectors of each plot]}}, every deck run once."""
+        try:
+            return self.start(decks).result()
+        finally:
+            self.close()
+
+
+class Gather:
+    """The results of several futures, by name, when all are done."""
+
+    def __init__(self, names: list[str], futures: list[Future[dict[str, list[dict[str, Any]]]]],
+                 runner: Runner) -> None:
+        self.names, self.futures, self.runner = names, futures, runner
+
+    def result(self) -> Plots:
+        """{deck name: plots}, waiting for every deck."""
+        out = {n: f.result() for n, f in zip(self.names, self.futures)}
+        self.runner.seconds += time.perf_counter() - self.runner._t
+        return out
+
+
+def _cost(deck: Deck) -> int:
+    """A rough run time: transient decks first."""
+    return sum(10 if an.startswith(".tran") else 1 for an in deck.analyses)
+
+

@@ -1,0 +1,99 @@
+"""The bridge amplifier's gain split and the bridge trim's balance resistor:
+G1 of the in-amps (low enough for the untrimmed bridge, its RG chosen so
+that the two paths' E-series gains match) and R_bal (the trim's range).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+from circuitgen.analysis.bridge import bridge_half_ohm, bridge_imbalance_v, load_factor
+from circuitgen.analysis.dc_budget import TRIM_MARGIN
+from circuitgen.core.errors import ParameterError
+from circuitgen.core.series import values
+from circuitgen.model.dc_figures import TRIM_OHM, dc
+from circuitgen.model.design import Design
+from circuitgen.model.parts import PARTS, InAmp
+from circuitgen.synth.values import AVG_SOURCE_OHM, scaler_realized
+
+__all__ = ["G1_MAX", "SWING_MARGIN", "R_BAL_MIN", "INA_COUNT", "design_offset_v",
+           "first_stage_gain", "balance_resistor"]
+
+#: Largest first-stage gain: RG ≥ 10 Ω with the AD8429's 6 kΩ (issue 9).
+G1_MAX = 601.0
+#: Untrimmed, the in-amp output uses at most this fraction of its swing.
+SWING_MARGIN = 0.5
+#: Smallest balance resistor R_bal, Ω.
+R_BAL_MIN = 1e3
+#: In-amps in parallel on the bridge (model.roles.INA_ROLES): their bias and
+#: offset currents all flow in the bridge's 175 Ω; their offset voltages average.
+INA_COUNT = 2
+
+
+def design_offset_v(d: Design) -> float:
+    """Worst-case untrimmed offset at the in-amp input (V) from the design and
+    the part data alone (the bridge, VOSI and I_os·R_s): what sets G1 and R_bal."""
+    ina = d.parts.bridge_amp
+    return (sum(bridge_imbalance_v(d).values()) + dc(ina, "vos_in_v")
+            + INA_COUNT * dc(ina, "ios_a") * bridge_half_ohm(d))
+
+
+@functools.lru_cache(maxsize=64)
+def first_stage_gain(d: Design) -> float:
+    """G1 of the in-amp: at most G1_MAX and the total gain, and low enough that
+    the untrimmed worst case (× G1, + VOSO) stays within SWING_MARGIN of the
+    output swing, so the technician can read SG while trimming. G1 is
+    1 + K/RG with RG a value of the design's series from K/(G1 − 1) (and at
+    least 10 Ω) up to three times that, chosen so that the g_L and g_H stages'
+    E-series realizations match (the paths' gain mismatch)."""
+    p = PARTS[d.parts.bridge_amp]
+    assert isinstance(p, InAmp)
+    swing = d.board.supply_v - p.swing_v
+    g_fit = (SWING_MARGIN * swing - dc(p.name, "vos_out_v")) / design_offset_v(d)
+    g = min(G1_MAX, d.strain.amp_gain, g_fit)
+    if g <= 1.5:
+        raise ParameterError("strain.gauge_tolerance", f"{d.strain.gauge_tolerance:g}",
+                             f"the untrimmed bridge offset ({1e3 * design_offset_v(d):.3g} mV) "
+                             "leaves the in-amp no gain within its swing")
+    rg_ideal = p.gain_k_ohm / (g - 1)
+    cands = [v for v in values(d.board.resistor_series, rg_ideal * (1 - 1e-9), rg_ideal * 3.0)
+             if v >= 10.0 * (1 - 1e-9)]
+    # of the RG values from the ideal up to three times it (G1 down to about a
+    # third: a ratio of two E96 values is only within ±1.2 % of a request, so
+    # an inverting g_H stage may need the wider search),
+    # the smallest (least noise) with which the g_L stage's E-series ratio
+    # matches the g_H stage's own realization within 0.01 % (the paths'
+    # mismatch); failing that, the best match
+    series = d.board.resistor_series
+    k_load = load_factor(d.strain.gauge_ohm, balance_resistor(d, series), TRIM_OHM)
+    gh_err = math.log(scaler_realized(d.g_h, series) / d.g_h) if 0.01 <= abs(d.g_h) <= 100 else 0.0
+
+    def err(rg: float) -> float:
+        want = d.g_l * d.strain.amp_gain / ((1 + p.gain_k_ohm / rg) * k_load)
+        if not 0.01 <= abs(want) <= 100:
+            return math.inf
+        return abs(math.log(scaler_realized(want, series, AVG_SOURCE_OHM) / want) - gh_err)
+    errs = [(err(v), v) for v in cands]
+    good = [v for e, v in errs if e <= 1e-4]
+    rg = min(good) if good else min(errs)[1]
+    return 1 + p.gain_k_ohm / rg
+
+
+@functools.lru_cache(maxsize=64)
+def balance_resistor(d: Design, series: str) -> float:
+    """R_bal for a trim range of TRIM_MARGIN × the untrimmed worst case: the
+    largest series value with (V_b/2)·R_s/(R_s + R_bal) ≥ that range."""
+    need = TRIM_MARGIN * design_offset_v(d)
+    rs = bridge_half_ohm(d)
+    r_ideal = rs * (d.strain.excitation_v / 2 / need - 1)
+    if r_ideal < R_BAL_MIN:
+        cover = d.strain.excitation_v / 2 * rs / (rs + R_BAL_MIN)
+        raise ParameterError("strain.gauge_tolerance", f"{d.strain.gauge_tolerance:g}",
+                             f"the untrimmed bridge offset ({1e3 * need / TRIM_MARGIN:.3g} mV "
+                             f"worst case) is beyond the bridge trim (R_bal ≥ 1 kΩ covers "
+                             f"{1e3 * cover / TRIM_MARGIN:.3g} mV with a {TRIM_MARGIN:g}× margin); "
+                             "accepted: gauges whose worst-case imbalance the trim covers")
+    return max(v for v in values(series, R_BAL_MIN, r_ideal * 1.0001) if v <= r_ideal * 1.0001)
+
+

@@ -1,0 +1,92 @@
+"""Orderable values for the stages: RC pairs and gain-stage resistor pairs
+from the design's E-series, within the ranges the board holds to.
+
+Ranges (outside them a ParameterError says which value needs what):
+
+* signal resistors 1 kΩ–1 MΩ (gain stages 1 kΩ–100 kΩ), bias resistor
+  1 MΩ–1 GΩ, gain resistor of the in-amp 10 Ω–100 kΩ;
+* signal capacitors 1 nF–1 µF: C0G up to 220 nF, polypropylene film above
+  (circuitgen.model.catalog); where a time constant needs more C the
+  resistor is raised instead, up to 1 MΩ and while its noise power stays
+  under 1 % of its path's (noise_budget.NOISE_SHARE_MAX).
+
+>>> stage_values(2.0, "E96").topology, scaler_realized(2.0, "E96")
+('non-inverting', 2.0)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from circuitgen.core.errors import ParameterError
+from circuitgen.core.series import nearest, ratio_pair, values
+from circuitgen.model.design import Design
+from circuitgen.model.roles import GainStage, topology_for
+
+__all__ = ["R_SIGNAL", "R_GAIN", "R_GAIN_INV", "C_SIGNAL", "R_BIAS", "R_RG", "R_AVG",
+           "AVG_SOURCE_OHM", "rc_pair", "stage_values", "scaler_realized"]
+
+R_SIGNAL = (1e3, 1e6)
+R_GAIN = (1e3, 100e3)
+#: An inverting stage's input resistor carries its whole input swing to the
+#: virtual ground: from 4.02 kΩ, 14.9² V²/4.02 kΩ = 55 mW stays under half a
+#: 0.125 W rating (catalog, netlist.resistor_power_ratio); same ratio range.
+R_GAIN_INV = (4.02e3, 402e3)
+C_SIGNAL = (1e-9, 1e-6)
+R_BIAS = (1e6, 1e9)
+R_RG = (10.0, 100e3)            # no precision gain resistor under 10 Ω (issue 9)
+#: Two AD8429 in parallel on the bridge (issue 9's noise criterion): each
+#: output through R_AVG into SG, the g_L stage's input, which is their
+#: average (conductance-weighted) behind R_AVG/2 (docs/stages.md, section 3)
+R_AVG = 100.0
+AVG_SOURCE_OHM = R_AVG / 2
+
+
+def rc_pair(tau: float, d: Design, what: str, param: str, value: float, unit: str,
+            to_param: Callable[[float], float], r_max: float = R_SIGNAL[1]) -> tuple[float, float]:
+    """(R, C) from the design's series with R·C nearest ``tau``; R in
+    R_SIGNAL and at most ``r_max`` (its noise limit), C in C_SIGNAL. Ties go
+    to R nearest 20 kΩ."""
+    r_hi = min(R_SIGNAL[1], r_max)
+    best: tuple[tuple[float, float], float, float] | None = None
+    for c in values(d.board.capacitor_series, *C_SIGNAL):
+        r_ideal = tau / c
+        if not R_SIGNAL[0] / 1.05 <= r_ideal <= r_hi * 1.05:
+            continue
+        r = nearest(r_ideal, d.board.resistor_series, R_SIGNAL[0], r_hi)
+        err = abs(math.log(r * c / tau))
+        key = (round(err, 6), abs(math.log(r / 20e3)))
+        if best is None or key < best[0]:
+            best = (key, r, c)
+    if best is None:
+        lo = to_param(r_hi * C_SIGNAL[1])
+        hi = to_param(R_SIGNAL[0] * C_SIGNAL[0])
+        raise ParameterError(param, f"{value:g} {unit}",
+                             f"{what} needs R·C = {tau:.3g} s, outside R 1 kΩ–{r_hi / 1e3:.4g} kΩ "
+                             f"× C 1 nF–1 µF; accepted {lo:.3g} to {hi:.3g} {unit}")
+    return best[1], best[2]
+
+
+def stage_values(g: float, rs: str, r_src: float = 0.0) -> GainStage:
+    """The gain stage that realizes ``g`` from series ``rs`` behind a source
+    resistance ``r_src`` (in series with an inverting stage's R_in or a
+    divider's R_a: their pair is chosen with it): its topology
+    (:func:`~circuitgen.model.roles.topology_for`) and resistors."""
+    top = topology_for(g)
+    if top == "inverting":
+        rf, ri = ratio_pair(-g, rs, *R_GAIN_INV, b_add=r_src)
+        return GainStage(top, {"rin": ri, "rf": rf}, r_src)
+    if top == "non-inverting":
+        rf, rg = ratio_pair(g - 1, rs, *R_GAIN)
+        return GainStage(top, {"rf": rf, "rg": rg}, r_src)
+    if top == "divider":
+        ra, rb = ratio_pair(1 / g - 1, rs, *R_GAIN, a_add=r_src)
+        return GainStage(top, {"ra": ra, "rb": rb}, r_src)
+    return GainStage(top, {}, r_src)
+
+
+def scaler_realized(g: float, rs: str, r_src: float = 0.0) -> float:
+    """The gain a stage for ``g`` realizes from series ``rs`` behind
+    ``r_src``."""
+    return stage_values(g, rs, r_src).gain
