@@ -76,7 +76,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--traceback", action="store_true", help="show a traceback on error")
     # --traceback also after the subcommand; SUPPRESS keeps the subparser from
     # resetting a --traceback given before it
-    common = argparse.ArgumentParser(add_help=False)
+    common = _Parser(add_help=False)
     common.add_argument("--traceback", action="store_true", default=argparse.SUPPRESS,
                         help="show a traceback on error")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser,
@@ -201,18 +201,17 @@ def _montecarlo_args(args: argparse.Namespace) -> tuple[int, int, int, str | Non
     try:
         tmin, tmax = (float(x) for x in parts)
     except ValueError:
-        tmin = tmax = None
-    if tmin is None or not (math.isfinite(tmin) and math.isfinite(tmax)) or \
-            not -55.0 <= tmin <= tmax <= 125.0:
+        tmin = tmax = math.nan
+    if not (math.isfinite(tmin) and math.isfinite(tmax)) or not -55.0 <= tmin <= tmax <= 125.0:
         raise ParameterError("--temperature", args.temperature,
                              "must be TMIN,TMAX in °C with -55 ≤ TMIN ≤ TMAX ≤ 125")
-    min_yield = None
+    min_yield: float | None = None
     if args.min_yield is not None:
         try:
             min_yield = float(args.min_yield)
         except ValueError:
-            min_yield = None
-        if min_yield is None or not 0.0 <= min_yield <= 1.0:
+            min_yield = math.nan
+        if not 0.0 <= min_yield <= 1.0:
             raise ParameterError("--min-yield", args.min_yield, "must be a fraction 0 to 1")
     return runs, seed, workers, sched, (tmin, tmax), min_yield
 

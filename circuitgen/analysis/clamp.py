@@ -127,15 +127,16 @@ def lower_clamp(r1: float, r2: float, r3: float, r4: float,
     return -vref * r1 / r2, gp * r2 / (r1 + r2), gp
 
 
-def _corners(fn: Callable[..., tuple[float, float, float]], vals: list[float], vref: float,
-             tol: float) -> tuple[float, float]:
+def _corners(fn: Callable[[float, float, float, float, float], tuple[float, float, float]],
+             vals: list[float], vref: float, tol: float) -> tuple[float, float]:
     """Thresholds of ``fn`` at every corner of the resistors' tolerance and
     the reference's: (smallest, largest)."""
     ths = []
     for m in range(32):
         s = [1 + tol * (1 if m >> i & 1 else -1) for i in range(4)]
         v = vref * (1 + VREF_TOL * (1 if m >> 4 & 1 else -1))
-        ths.append(fn(*(x * f for x, f in zip(vals, s)), v)[0])
+        r1, r2, r3, r4 = (x * f for x, f in zip(vals, s))
+        ths.append(fn(r1, r2, r3, r4, v)[0])
     return min(ths), max(ths)
 
 
@@ -164,7 +165,7 @@ def clamp_figures(d: Design, ckt: Circuit) -> dict[str, Any] | None:
     wg = 2 * math.pi * op.gbw_hz
     for side, fn in (("hi", upper_clamp), ("lo", lower_clamp)):
         vals = [val(f"clamp_{side}.r{i}") for i in range(1, 5)]
-        th, g, gp = fn(*vals, vref)
+        th, g, gp = fn(vals[0], vals[1], vals[2], vals[3], vref)
         t_min, t_max = _corners(fn, vals, vref, max(tol(f"clamp_{side}.r{i}") for i in range(1, 5)))
         r_s = val(f"clamp_{side}.rs")
         over = (VF_MAX_V + i_max * r_s * (1 + tol(f"clamp_{side}.rs"))) / g

@@ -29,9 +29,9 @@ from circuitgen.analysis.bridge import (bridge_half_ohm, bridge_imbalance_v, bri
 from circuitgen.analysis.tolerance import corner_worst, path_mismatch, path_refs
 from circuitgen.core.constants import KT4
 from circuitgen.model.circuit import Circuit
-from circuitgen.model.dc_figures import PASSIVES, dc
+from circuitgen.model.dc_figures import dc
 from circuitgen.model.design import Design
-from circuitgen.model.parts import part
+from circuitgen.model.parts import amplifier
 from circuitgen.model.roles import bridge_amps, difference_gains, gain_stage
 
 __all__ = ["dc_budget", "TRIM_MARGIN", "RANGE_M", "DRIFT_LIMIT_M_PER_K", "RESOLUTION_LIMIT_M",
@@ -103,7 +103,7 @@ def dc_budget(d: Design, ckt: Circuit, realized: dict[str, dict[str, Any]]) -> d
     shift_hi = trim_shift_v(d, 0.0, rp, rb)            # wiper at SGEXC
     shift_lo = trim_shift_v(d, rp, 0.0, rb)            # wiper at 0
     trim_range_v = min(abs(shift_hi), abs(shift_lo))
-    adj = PASSIVES["3296W"]["adjustability"][0]
+    adj = dc("3296W", "adjustability")
     res_v = adj * vb * rs / (rs + rb)                  # one setting step, at the ends (steepest)
     # ---- zero drift (per kelvin) --------------------------------------------
     tcr_foil = dc("Z-foil", "tcr_per_k")
@@ -143,7 +143,7 @@ def dc_budget(d: Design, ckt: Circuit, realized: dict[str, dict[str, Any]]) -> d
     drift_total = _sum_abs(drift)
     wide = drift_total + vb * 2 * (dc("Z-foil", "tcr_wide_per_k") - tcr_foil) / 4 * to_m_in
     p_dummy = (vb / 2) ** 2 / d.strain.gauge_ohm
-    dt_self = p_dummy * PASSIVES["Z-foil"]["theta_k_per_w"][0]
+    dt_self = p_dummy * dc("Z-foil", "theta_k_per_w")
     warmup = vb * 2 * tcr_foil * dt_self / 4 * to_m_in
     # ---- gain mismatch of the two paths -----------------------------------
     res_part = corner_worst(lambda c: path_mismatch(d, c), ckt, path_refs(ckt))
@@ -160,7 +160,7 @@ def dc_budget(d: Design, ckt: Circuit, realized: dict[str, dict[str, Any]]) -> d
         "untrimmed_offset_m": untrimmed,
         "untrimmed_offset_at_ina_input_v": untrimmed_in_v,
         "untrimmed_ina_output_v": untrimmed_in_v * g1 + dc(ina, "vos_out_v"),
-        "ina_swing_v": d.board.supply_v - part("bridge_amp", ina).swing_v,
+        "ina_swing_v": d.board.supply_v - amplifier(ina).swing_v,
         "untrimmed_terms_m": off,
         "first_stage_gain": g1,
         "load_factor": k_load,
@@ -170,8 +170,8 @@ def dc_budget(d: Design, ckt: Circuit, realized: dict[str, dict[str, Any]]) -> d
         "trim_margin": trim_range_v / untrimmed_in_v,
         "trim_resolution_m": res_v * to_m_in,
         "trim_resolution_v": res_v,
-        "trim_turns_full_range": PASSIVES["3296W"]["turns"][0],
-        "trim_m_per_turn": 2 * trim_range_v * to_m_in / PASSIVES["3296W"]["turns"][0],
+        "trim_turns_full_range": dc("3296W", "turns"),
+        "trim_m_per_turn": 2 * trim_range_v * to_m_in / dc("3296W", "turns"),
         "drift_m_per_k": drift_total,
         "drift_terms_m_per_k": drift,
         "drift_m_per_k_wide_range": wide,
@@ -179,7 +179,7 @@ def dc_budget(d: Design, ckt: Circuit, realized: dict[str, dict[str, Any]]) -> d
                       "the completion resistors' −55…125 °C TCR: drift_m_per_k_wide_range",
         "warmup_m": warmup,
         "warmup_note": f"self-heating of each completion resistor: {p_dummy * 1e3:.3g} mW × "
-                       f"{PASSIVES['Z-foil']['theta_k_per_w'][0]:g} K/W = {dt_self:.2g} K, "
+                       f"{dc('Z-foil', 'theta_k_per_w'):g} K/W = {dt_self:.2g} K, "
                        "both in the direction that adds",
         "scale_drift_ppm_per_k": 1e6 * scale_total,
         "scale_terms_ppm_per_k": {k: 1e6 * v for k, v in scale.items()},
@@ -192,5 +192,5 @@ def dc_budget(d: Design, ckt: Circuit, realized: dict[str, dict[str, Any]]) -> d
                        "SGEXC) and the excitation buffer's offset at the null; the reference's "
                        "tolerance and drift remain only as scale (gain mismatch, scale drift) and "
                        "on the non-ratiometric offsets the trim nulled",
-        "rg_noise_v_per_rthz": math.sqrt(KT4 * ckt.by_role("ina.rg").value),
+        "rg_noise_v_per_rthz": math.sqrt(KT4 * ckt.value("ina.rg")),
     }

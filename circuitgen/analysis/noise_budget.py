@@ -66,12 +66,12 @@ SHARE_BAND_HZ = (0.1, 10e3)
 GROUPS = ("bridge", "strain circuit", "force circuit", "filter and POS")
 
 
-def _en(p: OpAmp, f: NDArray[np.float64]) -> NDArray[np.float64]:
+def _en(p: OpAmp, f: NDArray[np.float64]) -> NDArray[Any]:
     return p.en_white_v * np.sqrt(1 + p.fnc_hz / f)
 
 
 def _stage_noise(ckt: Circuit, prefix: str, f: NDArray[np.float64],
-                 op: OpAmp) -> NDArray[np.float64]:
+                 op: OpAmp) -> NDArray[Any]:
     """Output noise density of a path-gain stage (op-amp and resistors; the
     source resistance of its input, the in-amps' averaging network, folded
     into its input resistor or in series with its + input)."""
@@ -166,7 +166,7 @@ def strain_white_input_v(ckt: Circuit, gauge_ohm: float) -> float:
                      + w2 * (ina.en_out_v / g1) ** 2)
 
 
-def _band(points: int = 2000) -> NDArray[np.float64]:
+def _band(points: int = 2000) -> NDArray[Any]:
     return np.logspace(math.log10(SHARE_BAND_HZ[0]), math.log10(SHARE_BAND_HZ[1]), points)
 
 

@@ -94,7 +94,7 @@ class LoopMetrics:
     bandwidth_hz: float
     min_damping_ratio: float
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, float]:
         """The fields as a plain ``dict`` of floats (SI units, Hz, dB)."""
         return {k: float(v) for k, v in asdict(self).items()}
 
@@ -105,7 +105,7 @@ class _Mag:
     magnitude is interpolated on log-log axes and whose lowest frequency
     stands for DC. One definition of peak and bandwidth serves both."""
 
-    def __init__(self, sys):
+    def __init__(self, sys: Any) -> None:
         if isinstance(sys, control.FrequencyResponseData):
             h = np.abs(np.asarray(sys.complex).reshape(-1))
             self.lf = np.log(np.asarray(sys.omega) / (2 * math.pi))
@@ -125,22 +125,23 @@ class _Mag:
                              "it cannot be normalised")
         self.dc = abs(n0 / d0)
 
-    def _eval(self, f_hz):
+    def _eval(self, f_hz: ArrayLike) -> NDArray[Any]:
+        assert self.num is not None and self.den is not None
         s = 2j * math.pi * np.asarray(f_hz, dtype=float)
         return np.polyval(self.num, s) / np.polyval(self.den, s)
 
-    def __call__(self, f_hz):
+    def __call__(self, f_hz: ArrayLike) -> NDArray[Any]:
         if self.num is None:
             lf = np.log(np.asarray(f_hz, dtype=float))
             return np.exp(np.interp(lf, self.lf, self.lmag)) / self.dc
         return np.abs(self._eval(f_hz)) / self.dc
 
 
-def _grid(f_lo, f_hi, n=_N_GRID):
+def _grid(f_lo: float, f_hi: float, n: int = _N_GRID) -> NDArray[Any]:
     return np.logspace(math.log10(f_lo), math.log10(f_hi), n)
 
 
-def frequency_magnitude(sys, f_hz):
+def frequency_magnitude(sys: Any, f_hz: ArrayLike) -> NDArray[np.float64]:
     """|G(j2πf)| normalised to |G(0)|.
 
     Parameters
@@ -158,7 +159,7 @@ def frequency_magnitude(sys, f_hz):
     return _Mag(sys)(np.atleast_1d(f_hz))
 
 
-def _peak(mag, f_lo, f_hi):
+def _peak(mag: _Mag, f_lo: float, f_hi: float) -> tuple[float, float]:
     f = _grid(f_lo, f_hi)
     m = mag(f)
     i = int(np.argmax(m))
@@ -178,7 +179,8 @@ def _peak(mag, f_lo, f_hi):
     return fp, mp
 
 
-def peak_response(sys, f_lo_hz=_F_LO_HZ, f_hi_hz=_F_HI_HZ):
+def peak_response(sys: Any, f_lo_hz: float = _F_LO_HZ,
+                  f_hi_hz: float = _F_HI_HZ) -> tuple[float, float]:
     """Largest magnitude of a SISO response relative to its DC value.
 
     Parameters
@@ -200,7 +202,8 @@ def peak_response(sys, f_lo_hz=_F_LO_HZ, f_hi_hz=_F_HI_HZ):
     return fp, 20 * math.log10(mp)
 
 
-def bandwidth_hz(sys, level=HALF_POWER, f_lo_hz=_F_LO_HZ, f_hi_hz=_F_HI_HZ):
+def bandwidth_hz(sys: Any, level: float = HALF_POWER, f_lo_hz: float = _F_LO_HZ,
+                 f_hi_hz: float = _F_HI_HZ) -> float:
     """Lowest frequency at which |G| falls to ``level`` × |G(0)|.
 
     Parameters
@@ -230,7 +233,7 @@ def bandwidth_hz(sys, level=HALF_POWER, f_lo_hz=_F_LO_HZ, f_hi_hz=_F_HI_HZ):
     return math.exp(brentq(g, math.log(f[i - 1]), math.log(f[i]), xtol=1e-13))
 
 
-def _alpha(d, alpha):
+def _alpha(d: Design, alpha: float | None) -> float:
     if alpha is not None:
         return float(alpha)
     if d.alpha is not None:
@@ -238,7 +241,7 @@ def _alpha(d, alpha):
     return ideal.optimal_alpha(d)[0]
 
 
-def open_loop_resonance(d):
+def open_loop_resonance(d: Design) -> tuple[float, float]:
     """Open-loop resonance of DRIVE → displacement.
 
     Parameters
@@ -256,7 +259,7 @@ def open_loop_resonance(d):
     return peak_response(ideal.plant_displacement(d))
 
 
-def damping_db(d, alpha=None):
+def damping_db(d: Design, alpha: float | None = None) -> tuple[float, float]:
     """How much the closed loop reduces the resonance, in two readings.
 
     The open-loop reference is the peak of |DRIVE → d| relative to its DC
@@ -288,7 +291,7 @@ def damping_db(d, alpha=None):
     return ol_db - at_db, ol_db - cl_peak_db
 
 
-def closed_loop_bandwidth(d, alpha=None):
+def closed_loop_bandwidth(d: Design, alpha: float | None = None) -> float:
     """−3 dB (half-power) bandwidth of REF → d, Hz.
 
     Parameters
@@ -305,7 +308,7 @@ def closed_loop_bandwidth(d, alpha=None):
     return bandwidth_hz(ideal.closed_loop(d, _alpha(d, alpha))[0])
 
 
-def loop_metrics(d, alpha=None):
+def loop_metrics(d: Design, alpha: float | None = None) -> LoopMetrics:
     """All figures of merit for a design at one integrator gain.
 
     Parameters

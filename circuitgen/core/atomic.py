@@ -2,6 +2,10 @@
 into a temporary folder, then moved in. After an error nothing partial is
 left in DIR, and DIR is as it was."""
 
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
 import os
 import shutil
 import tempfile
@@ -14,14 +18,14 @@ __all__ = ["write_atomic"]
 _ACCEPTED = "must be a folder that exists or can be created, and can be written"
 
 
-def _fail(out, what, exc=None):
+def _fail(out: Path, what: str, exc: BaseException | None = None) -> BuildFolderError:
     why = f" ({exc.strerror or exc})" if isinstance(exc, OSError) else ""
     return BuildFolderError(f"--out = {out}: {what}{why}; {_ACCEPTED}")
 
 
-def _missing_ancestors(path):
+def _missing_ancestors(path: Path) -> list[Path]:
     """The folders of ``path`` and above that do not exist, deepest first."""
-    out = []
+    out: list[Path] = []
     p = path
     while not p.exists() and not p.is_symlink() and p != p.parent:
         out.append(p)
@@ -29,14 +33,15 @@ def _missing_ancestors(path):
     return out
 
 
-def _remove(path):
+def _remove(path: Path) -> None:
     if path.is_dir() and not path.is_symlink():
         shutil.rmtree(path)
     else:
         path.unlink()
 
 
-def write_atomic(out_dir, files, remove=()):
+def write_atomic(out_dir: str | Path, files: Mapping[str, str | bytes],
+                 remove: Iterable[str] = ()) -> Path:
     """Write ``files`` (name -> str or bytes) into ``out_dir`` and delete the
     entries named in ``remove`` (files or folders) from it, all or nothing.
 
@@ -89,7 +94,7 @@ def write_atomic(out_dir, files, remove=()):
     return out
 
 
-def _rmdirs(created):
+def _rmdirs(created: list[Path]) -> None:
     for p in created:                          # deepest first
         try:
             p.rmdir()
@@ -97,10 +102,12 @@ def _rmdirs(created):
             pass
 
 
-def _swap_in(out, new, old, files, remove):
+def _swap_in(out: Path, new: Path, old: Path, files: Mapping[str, str | bytes],
+             remove: Iterable[str]) -> None:
     """Move the old entries of ``files`` and ``remove`` from ``out`` into
     ``old``, then ``new``'s files into ``out``; undo every move on error."""
-    moved_out, moved_in = [], []
+    moved_out: list[str] = []
+    moved_in: list[str] = []
     try:
         for name in list(files) + [r for r in remove if r not in files]:
             src = out / name

@@ -1,9 +1,12 @@
 """IEC 60063 preferred-number series (E6, E12, E24, E96) and the searches
 that pick orderable resistor and capacitor values from them."""
 
+from __future__ import annotations
+
 import bisect
 import functools
 import math
+from typing import overload
 
 __all__ = ["SERIES", "RESISTOR_SERIES", "CAPACITOR_SERIES", "values",
            "nearest", "ratio_pair", "canonical_series"]
@@ -26,21 +29,29 @@ RESISTOR_SERIES = ("E24", "E96")
 CAPACITOR_SERIES = ("E6", "E12")
 
 
-def canonical_series(name):
+@overload
+def canonical_series(name: str) -> str: ...
+
+
+@overload
+def canonical_series(name: object) -> object: ...
+
+
+def canonical_series(name: object) -> object:
     """The canonical (upper-case) spelling of a series name: ``e96`` → ``E96``.
     Anything that is not a string is returned as it is, for the validator."""
     return name.strip().upper() if isinstance(name, str) else name
 
 
-def values(series, lo, hi):
+def values(series: str, lo: float, hi: float) -> list[float]:
     """Every value of ``series`` from ``lo`` to ``hi`` inclusive, ascending."""
     return list(_values(series, lo, hi))
 
 
 @functools.lru_cache(maxsize=4096)
-def _values(series, lo, hi):
+def _values(series: str, lo: float, hi: float) -> tuple[float, ...]:
     mantissas = SERIES[series]
-    out = []
+    out: list[float] = []
     for decade in range(math.floor(math.log10(lo)) - 1, math.ceil(math.log10(hi)) + 1):
         for m in mantissas:
             v = float(f"{m:.2f}e{decade}")
@@ -49,7 +60,7 @@ def _values(series, lo, hi):
     return tuple(sorted(set(out)))
 
 
-def nearest(x, series, lo=0.0, hi=math.inf):
+def nearest(x: float, series: str, lo: float = 0.0, hi: float = math.inf) -> float:
     """The value of ``series`` within [lo, hi] nearest to ``x`` in ratio
     (of two equally near, the smaller)."""
     lo = lo or x / 100.0
@@ -61,7 +72,8 @@ def nearest(x, series, lo=0.0, hi=math.inf):
     return min(cands, key=lambda v: abs(math.log(v / x)))
 
 
-def ratio_pair(ratio, series, lo, hi, a_add=0.0, b_add=0.0):
+def ratio_pair(ratio: float, series: str, lo: float, hi: float, a_add: float = 0.0,
+               b_add: float = 0.0) -> tuple[float, float]:
     """Two values (a, b) of ``series`` in [lo, hi] with (a + a_add)/(b + b_add)
     closest to ``ratio`` (``a_add``, ``b_add``: a fixed resistance in series
     with either, e.g. the source resistance a stage's input resistor sees).
@@ -71,7 +83,7 @@ def ratio_pair(ratio, series, lo, hi, a_add=0.0, b_add=0.0):
     """
     vals = values(series, lo, hi)
     mid = math.sqrt(lo * hi)
-    best = None
+    best: tuple[tuple[float, float], float, float] | None = None
     for b in vals:
         want = ratio * (b + b_add) - a_add
         if want <= 0:
@@ -81,4 +93,6 @@ def ratio_pair(ratio, series, lo, hi, a_add=0.0, b_add=0.0):
         key = (round(err, 9), abs(math.log(math.sqrt(a * b) / mid)))
         if best is None or key < best[0]:
             best = (key, a, b)
+    if best is None:
+        raise ValueError(f"no pair of {series} values in [{lo:g}, {hi:g}] for a ratio of {ratio:g}")
     return best[1], best[2]

@@ -3,6 +3,8 @@
 SPICE reads ``M`` as milli, so mega is written ``Meg`` in netlists.
 """
 
+from __future__ import annotations
+
 import math
 import re
 from decimal import Decimal
@@ -14,7 +16,7 @@ _SPICE = [(1e12, "T"), (1e9, "G"), (1e6, "Meg"), (1e3, "k"), (1.0, ""),
 _DISPLAY = {"Meg": "M", "u": "µ"}
 
 
-def _split(x):
+def _split(x: float) -> tuple[float, str]:
     if x == 0:
         return 0.0, ""
     for scale, prefix in _SPICE:
@@ -23,12 +25,12 @@ def _split(x):
     return x / 1e-15, "f"
 
 
-def _num(m, digits):
+def _num(m: float, digits: int) -> str:
     s = f"{m:.{digits}g}"
     return s
 
 
-def spice_value(x, digits=4):
+def spice_value(x: float, digits: int = 4) -> str:
     """Format ``x`` for a SPICE netlist: ``12.7k``, ``100Meg``, ``1u``.
 
     >>> spice_value(12700.0), spice_value(1e8), spice_value(1e-6)
@@ -38,7 +40,7 @@ def spice_value(x, digits=4):
     return _num(m, digits) + p
 
 
-def eng(x, unit="", digits=4):
+def eng(x: float, unit: str = "", digits: int = 4) -> str:
     """Format ``x`` for people: ``12.7 kΩ``, ``100 MΩ``, ``1 µF``.
 
     >>> eng(12700.0, "Ω"), eng(1e8, "Ω"), eng(1e-6, "F")
@@ -48,7 +50,7 @@ def eng(x, unit="", digits=4):
     return f"{_num(m, digits)} {_DISPLAY.get(p, p)}{unit}".rstrip()
 
 
-def short(x, digits=4):
+def short(x: float, digits: int = 4) -> str:
     """Compact label as printed on a schematic and in the BOM: ``12.7k``,
     ``100M``, ``1µ``, ``350``.
 
@@ -68,7 +70,7 @@ _SCALE = (("meg", "1", 6), ("mil", "25.4", -6), ("t", "1", 12), ("g", "1", 9),
 _NUMBER = re.compile(r"([+-]?(?:\d+\.?\d*|\.\d+))(?:e([+-]?\d+))?", re.IGNORECASE)
 
 
-def parse_value(text):
+def parse_value(text: object) -> float:
     """Read a SPICE number as ngspice does; return a float in SI.
 
     A number (optional sign, decimal point, exponent ``e``), then an optional

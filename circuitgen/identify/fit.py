@@ -132,6 +132,7 @@ def _start(frf: FRF, base: Design) -> dict[str, float]:
     low-frequency levels."""
     f = frf.f_hz
     ref = frf.responses.get("displacement", frf.responses.get("strain"))
+    assert ref is not None                 # read_frf requires one of them
     mag = np.abs(ref)
     i = int(np.argmax(mag))
     fp = float(f[i])

@@ -61,8 +61,8 @@ def component_records(circuit: Circuit) -> list[dict[str, Any]]:
     """One record per component of the channel, in signal order."""
     out: list[dict[str, Any]] = []
     for c in circuit.components:
-        rec = {"ref": c.ref, "kind": c.kind, "stage": c.stage, "role": c.role,
-               "nodes": list(c.nodes), "description": _description(c)}
+        rec: dict[str, Any] = {"ref": c.ref, "kind": c.kind, "stage": c.stage, "role": c.role,
+                               "nodes": list(c.nodes), "description": _description(c)}
         if c.kind == "U":
             rec.update(part=c.part, value=c.part, label=c.label)
         else:

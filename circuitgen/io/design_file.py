@@ -24,7 +24,7 @@ from circuitgen.model.design import (MODE_KEYS, PLANT_TABLES, SPEC_SETTINGS, Boa
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
-    import tomli as tomllib
+    import tomli as tomllib  # type: ignore[import-not-found, no-redef]
 
 __all__ = ["load_design", "design_from_dict", "design_from_toml"]
 
@@ -143,7 +143,7 @@ def _modes(val: object, origin: str) -> tuple[Mode, ...]:
 
 def _table(name: str, cls: type, val: object, origin: str) -> object:
     """[plant.hysteresis] / [plant.creep]: every key required."""
-    keys = tuple(cls.__dataclass_fields__)
+    keys = tuple(f.name for f in fields(cls))
     if not isinstance(val, dict):
         raise DesignFileError(f"{origin}: [plant.{name}] must be a table")
     unknown = sorted(set(val) - set(keys))

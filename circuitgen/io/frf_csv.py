@@ -120,10 +120,10 @@ def read_frf(path: str | Path) -> FRF:
         raise IdentifyError(f"{path}: frequency_hz is not increasing at line {bad[0] + 3} "
                             f"({f[bad[0] + 1]:g} Hz after {f[bad[0]]:g} Hz)")
     resp: dict[str, NDArray[np.complex128]] = {}
-    for n, (a, b) in forms.items():
-        x, y = vals[:, col[f"{n}_{a}"]], vals[:, col[f"{n}_{b}"]]
-        h = x + 1j * y if a == "re" else 10 ** (x / 20) * np.exp(1j * np.radians(y))
-        if np.any(h == 0):
+    for n, (kind_a, kind_b) in forms.items():
+        x, y = vals[:, col[f"{n}_{kind_a}"]], vals[:, col[f"{n}_{kind_b}"]]
+        resp_n = x + 1j * y if kind_a == "re" else 10 ** (x / 20) * np.exp(1j * np.radians(y))
+        if np.any(resp_n == 0):
             raise IdentifyError(f"{path}: {n} is zero at a frequency; its logarithm is needed")
-        resp[n] = h
+        resp[n] = resp_n
     return FRF(f, resp)

@@ -146,7 +146,8 @@ def parse_channel(text: str, records: Sequence[Record], models: set[str] | None 
         rec = by_ref.get(ref)
         if rec is not None and rec["kind"] == kind:
             if kind == "U":
-                part = next((p for p in PARTS if p.lower() == part.lower()), part)
+                found = str(part)
+                part = next((p for p in PARTS if p.lower() == found.lower()), found)
             comps.append(Component(ref=rec["ref"], kind=kind, nodes=nodes, stage=rec["stage"],
                                    role=rec["role"], value=value, part=part,
                                    series=rec.get("series"), tolerance=rec.get("tolerance"),
@@ -188,7 +189,7 @@ def differences(circuit: Circuit, records: Sequence[Record]) -> list[Difference]
             continue
         if rec["kind"] == "U":
             if str(c.part).lower() != rec["part"].lower():
-                out.append(Difference(c.ref, "part", rec["part"], c.part))
+                out.append(Difference(c.ref, "part", rec["part"], str(c.part)))
         elif abs(c.ohms_or_farads / rec["value_si"] - 1) > 1e-9:
             out.append(Difference(c.ref, "value", short(rec["value_si"]), short(c.ohms_or_farads)))
         if [n.lower() for n in c.nodes] != [n.lower() for n in rec["nodes"]]:

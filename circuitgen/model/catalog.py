@@ -59,7 +59,7 @@ NA = "n/a"
 
 # --------------------------------------------------------------- value codes
 
-def value_code_r(ohm):
+def value_code_r(ohm: float) -> str:
     """Vishay's 4-character resistance code: 3 significant digits with the
     multiplier letter as decimal point, R (Ω), K (kΩ), M (MΩ): 3R01, 59K0,
     100K, 1M00 (TNPW/CRCW e3 part numbering, "resistance value" field)."""
@@ -74,14 +74,16 @@ def value_code_r(ohm):
     raise ValueError(ohm)  # pragma: no cover
 
 
-def decode_r(code):
+def decode_r(code: str) -> float:
     """Inverse of value_code_r: '3R01' → 3.01, '59K0' → 59000."""
     m = re.fullmatch(r"(\d*)([RKM])(\d*)", code)
+    if m is None:
+        raise CatalogError(f"{code!r} is not a resistance code")
     scale = {"R": 1.0, "K": 1e3, "M": 1e6}[m.group(2)]
     return float(f"{m.group(1) or 0}.{m.group(3) or 0}") * scale
 
 
-def value_code_c(farad):
+def value_code_c(farad: float) -> str:
     """EIA 3-digit capacitance code in pF: 2 significant digits and the
     number of zeros (104 = 100 nF, 105 = 1 µF; Murata GRM and Panasonic
     ECW-F part numbering)."""
@@ -93,7 +95,7 @@ def value_code_c(farad):
     return f"{sig:02d}{exp}"
 
 
-def decode_c(code):
+def decode_c(code: str) -> float:
     return int(code[:2]) * 10 ** int(code[2]) * 1e-12
 
 
@@ -108,44 +110,46 @@ class Family:
     manufacturer: str
     name: str                       # series name as the manufacturer writes it
     package: str
-    value_range: tuple              # (lo, hi) in Ω or F, inclusive
-    tolerances: dict                # fraction -> part-number letter
-    mpn_rule: object                # (value, tolerance_letter) -> MPN
+    value_range: tuple[float, float]  # (lo, hi) in Ω or F, inclusive
+    tolerances: dict[float, str]    # fraction -> part-number letter
+    mpn_rule: Callable[[float, str], str]  # (value, tolerance_letter) -> MPN
     pattern: str                    # regular expression every MPN matches
-    decoder: object                 # MPN -> (value, tolerance letter)
+    decoder: Callable[[str], tuple[float, str]]  # MPN -> (value, tolerance letter)
     source: str
-    tcr_ppm_per_k: float = None     # resistors
-    power_w: float = None           # resistors: rated dissipation at 70 °C
-    voltage_v: float = None         # capacitors: rated voltage
-    dielectric: str = None          # capacitors
-    series: tuple = ()              # IEC 60063 series the family is stocked in (() = any)
-    sources: dict = field(default_factory=dict)
+    tcr_ppm_per_k: float | None = None  # resistors
+    power_w: float | None = None    # resistors: rated dissipation at 70 °C
+    voltage_v: float | None = None  # capacitors: rated voltage
+    dielectric: str | None = None   # capacitors
+    series: tuple[str, ...] = ()    # IEC 60063 series the family is stocked in (() = any)
+    sources: dict[str, str] = field(default_factory=dict)
 
-    def covers(self, value, tolerance):
+    def covers(self, value: float | None, tolerance: float | None) -> bool:
+        """Whether the family has ``value`` at ``tolerance`` or better."""
         if value is None or tolerance is None:
             return False
         lo, hi = self.value_range
         return lo * (1 - 1e-9) <= value <= hi * (1 + 1e-9) and self._tol(tolerance) is not None
 
-    def grade(self, tolerance):
+    def grade(self, tolerance: float) -> float | None:
         """The family's tolerance ordered for a design tolerance: the loosest
         grade no looser than it (a ±20 % design part is ordered at the
         family's ±5 %), or None if every grade is looser."""
         ok = [t for t in self.tolerances if t <= tolerance * (1 + 1e-6)]
         return max(ok) if ok else None
 
-    def _tol(self, tolerance):
+    def _tol(self, tolerance: float) -> str | None:
         g = self.grade(tolerance)
         return None if g is None else self.tolerances[g]
 
-    def mpn(self, value, tolerance):
+    def mpn(self, value: float, tolerance: float) -> str:
+        """The manufacturer part number of ``value`` at ``tolerance``."""
         letter = self._tol(tolerance)
         if letter is None or not self.covers(value, tolerance):
             raise CatalogError(f"{self.name} has no {value:g} at ±{tolerance * 100:g} % "
                                "or better")
         return self.mpn_rule(value, letter)
 
-    def decode(self, mpn):
+    def decode(self, mpn: str) -> tuple[float, float]:
         """(value in SI, ordered tolerance fraction) read back from an MPN."""
         value, letter = self.decoder(mpn)
         tol = {v: k for k, v in self.tolerances.items()}[letter]
@@ -166,7 +170,7 @@ _RG2012 = re.compile(r"RG2012N-(\d{4})-([WB])-T5")
 _B3296 = re.compile(r"3296W-1-(\d{3})LF()")
 
 
-def value_code_foil(ohm):
+def value_code_foil(ohm: float) -> str:
     """Vishay Foil Resistors' value field: six digits with R or K as the
     decimal point (350R000 = 350 Ω, 46K4000 = 46.4 kΩ)."""
     letter, x = ("K", ohm / 1e3) if ohm >= 1e3 else ("R", ohm)
@@ -175,26 +179,27 @@ def value_code_foil(ohm):
     return f"{whole}{letter}{frac}"
 
 
-def value_code_4(ohm):
+def value_code_4(ohm: float) -> str:
     """Four-digit resistance code: three significant digits and the number of
     zeros (3571 = 3.57 kΩ, 1332 = 13.3 kΩ)."""
     exp = int(math.floor(math.log10(ohm) + 1e-9)) - 2
     return f"{round(ohm / 10 ** exp):03d}{exp}"
 
 
-def decode_4(code):
+def decode_4(code: str) -> float:
+    """Inverse of value_code_4: '3571' → 3570."""
     return int(code[:3]) * 10.0 ** int(code[3])
 
 
-def _tnpw(v, t):
+def _tnpw(v: float, t: str) -> str:
     return f"TNPW0805{value_code_r(v)}{t}{'Y' if t == 'B' else 'E'}EA"
 
 
-def _crcw(v, t):
+def _crcw(v: float, t: str) -> str:
     return f"CRCW0805{value_code_r(v)}{t}{'N' if v < 10 else 'K'}EA"
 
 
-def _grm_c0g(v, t):
+def _grm_c0g(v: float, t: str) -> str:
     # 1206 C0G 50 V: thickness C and suffix A01L (100 nF: GRM31C5C1H104JA01L),
     # 220 nF thickness C and E02L (GRM31C5C1H224JE02L); below 100 nF the
     # thinner 0.85 mm body "9" (e.g. GRM3195C1H103JA01D is the 10 nF, on paper
@@ -215,7 +220,7 @@ _X7R_PARTS = {
 }
 
 
-def _grm_x7r(v, t):
+def _grm_x7r(v: float, t: str) -> str:
     for val, (mpn, _pkg) in _X7R_PARTS.items():
         if math.isclose(v, val, rel_tol=1e-9):
             return mpn
@@ -228,8 +233,9 @@ def _in_series(value: float, names: tuple[str, ...]) -> bool:
     return any(abs(m / x - 1) < 1e-6 for n in names for x in SERIES[n] + (10.0,))
 
 
-def _decoder(rx, value_fn):
-    def dec(mpn):
+def _decoder(rx: re.Pattern[str],
+             value_fn: Callable[[str], float]) -> Callable[[str], tuple[float, str]]:
+    def dec(mpn: str) -> tuple[float, str]:
         m = rx.fullmatch(mpn)
         if m is None:
             raise CatalogError(f"{mpn} is not of its family's form {rx.pattern}")
@@ -401,14 +407,14 @@ ROLE_FAMILIES = {
 }
 
 
-def _role_entry(role):
+def _role_entry(role: str) -> str | None:
     if role in ROLE_FAMILIES:
         return ROLE_FAMILIES[role]
     groups = [k for k in ROLE_FAMILIES if k.endswith(".") and role.startswith(k)]
     return ROLE_FAMILIES[max(groups, key=len)] if groups else None
 
 
-def family_of(c):
+def family_of(c: Component) -> Family:
     """The family a placed R or C is bought from: its role's entry in
     ROLE_FAMILIES, by value where the entry is a chooser."""
     key = _role_entry(c.role)
@@ -435,14 +441,15 @@ def family_of(c):
     return fam
 
 
-def tcr_ppm(c, fam):
+def tcr_ppm(c: Component, fam: Family) -> float | None:
     """TCR of the ordered part: TNPW by grade, the others the family's."""
     if fam.key == "tnpw":
-        return 10.0 if fam.grade(c.tolerance) <= 0.001 + 1e-12 else 25.0
+        grade = fam.grade(c.tolerance or 1.0)
+        return 10.0 if grade is not None and grade <= 0.001 + 1e-12 else 25.0
     return fam.tcr_ppm_per_k
 
 
-def bom_fields(c, dissipation_w=None):
+def bom_fields(c: Component) -> dict[str, str]:
     """The orderable columns of one component: manufacturer, mpn, package,
     tcr_ppm_per_k, power_w, voltage_v, dielectric (``n/a`` where the column
     does not apply to the kind). A CatalogError if nothing takes it."""
@@ -457,7 +464,7 @@ def bom_fields(c, dissipation_w=None):
         # ordered is the trimmer of the design's value (dc_figures.TRIM_OHM)
         c = dataclasses.replace(c, value=TRIM_OHM, tolerance=0.1)
     fam = family_of(c)
-    if not fam.covers(c.value, c.tolerance):
+    if c.value is None or c.tolerance is None or not fam.covers(c.value, c.tolerance):
         raise CatalogError(f"{c.ref} ({c.role}): {fam.name} has no {c.value!r} Ω/F "
                            f"at ±{(c.tolerance or 0) * 100:g} % or better")
     if fam.series and c.series not in ("bridge completion", "trimmer") and not _in_series(
@@ -474,5 +481,5 @@ def bom_fields(c, dissipation_w=None):
     if c.kind == "R":
         out.update(tcr_ppm_per_k=f"{tcr_ppm(c, fam):g}", power_w=f"{fam.power_w:g}")
     else:
-        out.update(voltage_v=f"{fam.voltage_v:g}", dielectric=fam.dielectric)
+        out.update(voltage_v=f"{fam.voltage_v:g}", dielectric=str(fam.dielectric))
     return out

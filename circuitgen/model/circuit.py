@@ -62,6 +62,13 @@ class Component:
         return f"{self.ref} {short(self.ohms_or_farads)}"
 
     @property
+    def part_name(self) -> str:
+        """The library part of an active component; a TypeError for a passive."""
+        if self.part is None:
+            raise TypeError(f"{self.ref} ({self.role}) is not an active part")
+        return self.part
+
+    @property
     def ohms_or_farads(self) -> float:
         """The value of a passive (Ω or F); a TypeError for an active part."""
         if self.value is None:

@@ -40,7 +40,7 @@ __all__ = ["response", "db", "balanced", "as_built", "mode_polynomials", "plant_
            "Poly"]
 
 #: polynomial coefficients, highest power first (numpy.polyval's order)
-Poly = NDArray[np.float64]
+Poly = NDArray[Any]
 
 _s = control.tf("s")
 
@@ -117,8 +117,8 @@ def mode_polynomials(modes: Sequence[tuple[float, float, float, float]], hv_band
     ms = [(_w(fp), _w(fz), zeta, share) for fp, fz, zeta, share in modes]
     dens = [_quad(w, zeta) for w, _wz, zeta, _sh in ms]
     den = np.polymul(np.array([1.0, wa]), _product(dens))
-    nd = np.zeros(1)
-    nf = np.zeros(1)
+    nd: Poly = np.zeros(1)
+    nf: Poly = np.zeros(1)
     for i, (w, wz, zeta, share) in enumerate(ms):
         others = _product(dens[:i] + dens[i + 1:])
         nd = np.polyadd(nd, share * w ** 2 * others)
@@ -136,7 +136,7 @@ def plant_polynomials(d: Design) -> tuple[Poly, Poly, Poly]:
 
 
 def _product(polys: list[Poly]) -> Poly:
-    out = np.ones(1)
+    out: Poly = np.ones(1)
     for q in polys:
         out = np.polymul(out, q)
     return out

@@ -16,7 +16,7 @@ from typing import Union
 from circuitgen.core.errors import ParameterError
 
 __all__ = ["OpAmp", "InAmp", "Reference", "DiodePair", "Part", "InputRating", "INPUT_RATINGS",
-           "PARTS", "part", "ROLES"]
+           "PARTS", "part", "amplifier", "ROLES"]
 
 
 @dataclass(frozen=True)
@@ -293,6 +293,16 @@ def part(role: str, name: str) -> Part:
                              f"must be one of {', '.join(ok)}")
     return p
 
+
+
+def amplifier(name: str) -> OpAmp | InAmp:
+    """The library op-amp or in-amp ``name`` (its swing, its pins); a
+    TypeError for a part of another kind, a KeyError for one not in the
+    library."""
+    p = PARTS[name]
+    if not isinstance(p, (OpAmp, InAmp)):
+        raise TypeError(f"{name} is not an amplifier")
+    return p
 
 @dataclass(frozen=True)
 class InputRating:

@@ -19,6 +19,10 @@ import json
 import math
 import time
 
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
 import numpy as np
 
 from circuitgen.io.folder import MONTECARLO_CSV, MONTECARLO_FILE, write_build
@@ -38,11 +42,12 @@ QUANTILES = (0.001, 0.999)
 WORST_BATCH_SIZE = 1
 
 
-def _batches(items, size):
+def _batches(items: list[tuple[int, dict[str, float]]],
+             size: int) -> list[list[tuple[int, dict[str, float]]]]:
     return [items[i:i + size] for i in range(0, len(items), size)]
 
 
-def _stats(x):
+def _stats(x: list[float]) -> dict[str, float | int | None]:
     a = np.asarray(x, dtype=float)
     ok = a[np.isfinite(a)]
     if not len(ok):
@@ -53,8 +58,11 @@ def _stats(x):
             "nan_runs": int(len(a) - len(ok))}
 
 
-def montecarlo(folder, runs, seed, workers=1, scheduler=None,
-               temperature_c=DEFAULT_TEMPERATURE_C, progress=None, worst=True, say=None):
+def montecarlo(folder: str | Path, runs: int, seed: int, workers: int = 1,
+               scheduler: str | None = None,
+               temperature_c: tuple[float, float] = DEFAULT_TEMPERATURE_C,
+               progress: Callable[[int], object] | None = None, worst: bool = True,
+               say: Callable[[str], object] | None = None) -> dict[str, Any]:
     """The Monte Carlo record of a build folder (a dict, as montecarlo.json).
 
     ``progress(n)`` is called with the number of runs each finished batch
@@ -65,7 +73,9 @@ def montecarlo(folder, runs, seed, workers=1, scheduler=None,
                            say or (lambda msg: None))
 
 
-def _montecarlo(runner, folder, runs, seed, temperature_c, progress, worst, say):
+def _montecarlo(runner: BatchRunner, folder: str | Path, runs: int, seed: int,
+                temperature_c: tuple[float, float], progress: Callable[[int], object] | None,
+                worst: bool, say: Callable[[str], object]) -> dict[str, Any]:
     t0 = time.perf_counter()
     board = read_build(folder)
     d = board.design
@@ -75,7 +85,8 @@ def _montecarlo(runner, folder, runs, seed, temperature_c, progress, worst, say)
     results = runner(_batches(items, BATCH_SIZE), progress)
     limits, user = spec_limits(d)
     t_runs = time.perf_counter() - t0
-    out_runs, fails = [], {}
+    out_runs: list[dict[str, Any]] = []
+    fails: dict[str, int] = {}
     for dr, (index, figs) in zip(draws, results):
         assert index == dr.index
         req = requirements(figs, limits)
@@ -117,11 +128,11 @@ def _montecarlo(runner, folder, runs, seed, temperature_c, progress, worst, say)
     return rec
 
 
-def _unit_of_spec(key):
+def _unit_of_spec(key: str) -> str:
     return FIGURES[key][0]
 
 
-def _clean(o):
+def _clean(o: Any) -> Any:
     if isinstance(o, float) and not math.isfinite(o):
         return None
     if isinstance(o, dict):
@@ -133,11 +144,12 @@ def _clean(o):
     return o
 
 
-def json_text(rec):
+def json_text(rec: dict[str, Any]) -> str:
+    """montecarlo.json's text (non-finite numbers as null)."""
     return json.dumps(_clean(rec), indent=1, ensure_ascii=False) + "\n"
 
 
-def csv_text(rec):
+def csv_text(rec: dict[str, Any]) -> str:
     """One row per run: index, temperature, passed, the figures, each
     requirement, each drawn value."""
     runs = rec["runs"]
@@ -155,12 +167,12 @@ def csv_text(rec):
     return buf.getvalue()
 
 
-def write(folder, rec):
+def write(folder: str | Path, rec: dict[str, Any]) -> None:
     """montecarlo.json and montecarlo.csv into ``folder``, atomically."""
     write_build(folder, {MONTECARLO_FILE: json_text(rec), MONTECARLO_CSV: csv_text(rec)})
 
 
-def summary_text(rec):
+def summary_text(rec: dict[str, Any]) -> str:
     """The last lines for the terminal: yield and the most failed."""
     n = rec["n_runs"]
     lines = [f"montecarlo: {n} runs, seed {rec['seed']}: yield {rec['yield']:.1%} "

@@ -37,14 +37,20 @@ from circuitgen.io.readback import BuiltBoard, read_build
 from circuitgen.io.spice import CHANNEL, subckt_text
 from circuitgen.model.circuit import Circuit
 from circuitgen.model.design import Design
-from circuitgen.model.parts import PARTS
+from circuitgen.model.parts import amplifier
 from circuitgen.montecarlo.run_figures import as_built_figures, loop_figures
 from circuitgen.sim.benches import UM, gauge_lines, plant_lines
 from circuitgen.sim.deck import Deck
 from circuitgen.sim.runner import Runner
 from circuitgen.sim.verification_decks import amplifier_outputs, vector_name
 
-__all__ = ["Plan", "make_plan", "batch_deck", "evaluate_batch", "AC_LOOP", "BATCH_SIZE"]
+__all__ = ["Plan", "make_plan", "batch_deck", "evaluate_batch", "AC_LOOP", "BATCH_SIZE",
+           "Batch", "RunFigures", "amp_outputs"]
+
+#: a batch of runs: [(run index, {ref: value})]
+Batch = Sequence[tuple[int, dict[str, float]]]
+#: one run's figures: (run index, {figure: value})
+RunFigures = tuple[int, dict[str, float]]
 
 AC_LOOP = ".ac dec 200 1 100k"          # verify's loop_closed sweep
 ANALYSES = (".op", AC_LOOP)
@@ -64,15 +70,15 @@ class Plan:
     """What every batch needs: the build's files (name → text) and the
     nominal operating point {vector name of run r0: volts}."""
 
-    files: dict
-    nodeset: dict
+    files: dict[str, str]
+    nodeset: dict[str, float]
 
 
-def _key(j):
+def _key(j: int) -> str:
     return f"r{j:03d}"
 
 
-def _variant_lines(design, circuit, key):
+def _variant_lines(design: Design, circuit: Circuit, key: str) -> list[str]:
     name = f"{CHANNEL}_{key}"
     s = f"_{key}"
     lines = subckt_text(circuit, name, [f"* run {key}"]).rstrip("\n").splitlines()
@@ -84,7 +90,7 @@ def _variant_lines(design, circuit, key):
     return lines
 
 
-def _rename(vec, key):
+def _rename(vec: str, key: str) -> str:
     """A vector of run r0 as the same node of run ``key``."""
     if vec.startswith(f"x{_NODESET_KEY}."):
         return f"x{key}." + vec[len(_NODESET_KEY) + 2:]
@@ -93,14 +99,16 @@ def _rename(vec, key):
     return re.sub(rf"_{_NODESET_KEY}$", f"_{key}", vec)
 
 
-def amp_outputs(circuit, key):
+def amp_outputs(circuit: Circuit, key: str) -> dict[str, str]:
     """{reference: vector} of every amplifier output of run ``key``."""
     return {ref: f"{n.lower()}_{key}" if n.upper() in circuit.ports
             else vector_name(n, circuit.ports, inst=key)
             for ref, n in amplifier_outputs(circuit).items()}
 
 
-def batch_deck(folder, design, circuits, nodeset=None, analyses=ANALYSES):
+def batch_deck(folder: str | Path, design: Design, circuits: Sequence[Circuit],
+               nodeset: dict[str, float] | None = None,
+               analyses: Sequence[str] = ANALYSES) -> Deck:
     """The deck of one batch: ``circuits`` (one per run) each in its loop,
     and the plant alone; REF (AC 1) is shared. Saved: each run's
     displacement and amplifier outputs (the operating point's headroom)."""
@@ -125,7 +133,7 @@ def batch_deck(folder, design, circuits, nodeset=None, analyses=ANALYSES):
                 [Path(folder) / MODELS_FILE], lines, list(analyses), saves)
 
 
-def _nominal_op(board, workdir):
+def _nominal_op(board: BuiltBoard, workdir: str | Path) -> dict[str, float]:
     deck = batch_deck(board.folder, board.design, [board.circuit], analyses=(".op",))
     deck.saves = []
     plots = Runner(workdir, jobs=1).run_all([deck])["mc_batch"]["op"][0]
@@ -145,7 +153,7 @@ def _nominal_op(board, workdir):
                  or k.endswith(f"_{_NODESET_KEY}"))}
 
 
-def make_plan(board):
+def make_plan(board: BuiltBoard) -> Plan:
     """The Plan of a board read back (one ngspice ``.op`` of the nominal
     circuit)."""
     d = Path(board.folder)
@@ -156,13 +164,13 @@ def make_plan(board):
     return Plan(files, nodeset)
 
 
-def _board_of(plan, tmp):
+def _board_of(plan: Plan, tmp: str | Path) -> BuiltBoard:
     for name, text in plan.files.items():
         (Path(tmp) / name).write_text(text, encoding="utf-8")
     return read_build(tmp)
 
 
-def evaluate_batch(plan, items):
+def evaluate_batch(plan: Plan, items: Batch) -> list[RunFigures]:
     """Figures of the runs ``items`` [(index, {ref: value})] of a Plan, in
     one ngspice run: a list of (index, figures)."""
     with tempfile.TemporaryDirectory(prefix="circuitgen-mc-") as tmp:
@@ -176,14 +184,15 @@ def evaluate_batch(plan, items):
         op, ac = plots["op"][0], plots["ac"][0]
     f = np.real(ac["frequency"])
     ol = control.frd(ac["pol_d"] * UM, 2 * np.pi * f)
-    out = []
+    out: list[RunFigures] = []
     for j, ((index, _), ckt) in enumerate(zip(items, circuits)):
         realized, figs = as_built_figures(d, ckt, alpha_req)
         h_cl = ac[f"p{_key(j)}_d"] * UM          # REF is 1 V AC
         figs.update(loop_figures(d, ckt, realized, f, h_cl, ol))
         figs["dc_displacement_m"] = float(np.real(op[f"p{_key(j)}_d"][0])) * UM
         figs["op_headroom_v"] = min(
-            d.board.supply_v - PARTS[ckt[ref].part].swing_v - abs(float(np.real(op[v][0])))
+            d.board.supply_v - amplifier(ckt[ref].part_name).swing_v
+            - abs(float(np.real(op[v][0])))
             for ref, v in amp_outputs(ckt, _key(j)).items() if not rests_at_rail(ckt[ref]))
         out.append((index, figs))
     return out

@@ -17,11 +17,14 @@ Run ``i`` draws from ``numpy.random.SeedSequence(seed).spawn(runs)[i]``, so
 its values depend on the seed and its index only.
 """
 
+from __future__ import annotations
+
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from circuitgen.model.circuit import Circuit, Component
 from circuitgen.model.passives import TCR, TCR_REFERENCE_C, tcr_class
 
 __all__ = ["Draw", "draw_runs", "draw_run", "drawn_components", "SIGMA_TRUNCATED",
@@ -43,28 +46,31 @@ class Draw:
     units of its tolerance/3) and coefficient ``tcr`` (1/K)."""
 
     index: int
-    values: dict
+    values: dict[str, float]
     temperature_k: float
-    z: dict
-    tcr: dict
+    z: dict[str, float]
+    tcr: dict[str, float]
 
 
-def drawn_components(circuit):
+def drawn_components(circuit: Circuit) -> list[Component]:
     """The R and C of ``circuit`` with a tolerance, in circuit order."""
     return [c for c in circuit.components if c.kind in "RC" and c.tolerance and c.value]
 
 
-def _truncated_normal(rng):
+def _truncated_normal(rng: np.random.Generator) -> float:
     while True:
         z = rng.standard_normal()
         if abs(z) <= TRUNCATE_Z:
             return float(z)
 
 
-def draw_run(circuit, seed_sequence, index, temperature_c=DEFAULT_TEMPERATURE_C):
+def draw_run(circuit: Circuit, seed_sequence: np.random.SeedSequence, index: int,
+             temperature_c: tuple[float, float] = DEFAULT_TEMPERATURE_C) -> Draw:
     """The Draw of run ``index`` from its own ``seed_sequence``."""
     rng = np.random.default_rng(seed_sequence)
-    values, zs, tcrs = {}, {}, {}
+    values: dict[str, float] = {}
+    zs: dict[str, float] = {}
+    tcrs: dict[str, float] = {}
     comps = drawn_components(circuit)
     for c in comps:
         zs[c.ref] = _truncated_normal(rng)
@@ -74,20 +80,22 @@ def draw_run(circuit, seed_sequence, index, temperature_c=DEFAULT_TEMPERATURE_C)
     t_c = float(rng.uniform(*temperature_c)) if temperature_c[1] > temperature_c[0] \
         else float(temperature_c[0])
     for c in comps:
-        v25 = c.value * (1 + c.tolerance * zs[c.ref] / TRUNCATE_Z)
+        v25 = c.ohms_or_farads * (1 + (c.tolerance or 0.0) * zs[c.ref] / TRUNCATE_Z)
         values[c.ref] = v25 * (1 + tcrs[c.ref] * (t_c - TCR_REFERENCE_C))
     return Draw(index, values, t_c + ZERO_C_K, zs, tcrs)
 
 
-def draw_runs(circuit, runs, seed, temperature_c=DEFAULT_TEMPERATURE_C):
+def draw_runs(circuit: Circuit, runs: int, seed: int,
+              temperature_c: tuple[float, float] = DEFAULT_TEMPERATURE_C) -> list[Draw]:
     """The Draws of runs 0 … runs − 1 for ``seed``."""
     seqs = np.random.SeedSequence(seed).spawn(runs)
     return [draw_run(circuit, s, i, temperature_c) for i, s in enumerate(seqs)]
 
 
-def extreme_fraction(component, temperature_c=DEFAULT_TEMPERATURE_C):
+def extreme_fraction(component: Component,
+                     temperature_c: tuple[float, float] = DEFAULT_TEMPERATURE_C) -> float:
     """The largest relative deviation a part can have over the temperature
     range: its tolerance plus its TCR bound times the largest distance of
     the range from 25 °C (the worst-case corners)."""
     dt = max(abs(t - TCR_REFERENCE_C) for t in temperature_c)
-    return component.tolerance + TCR[tcr_class(component)][0] * dt
+    return (component.tolerance or 0.0) + TCR[tcr_class(component)][0] * dt

@@ -8,7 +8,10 @@ from __future__ import annotations
 
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
-from circuitgen.montecarlo.batch import evaluate_batch
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from circuitgen.montecarlo.batch import Batch, Plan, RunFigures, evaluate_batch
 
 __all__ = ["BatchRunner", "SCHEDULER_TIMEOUT_S"]
 
@@ -21,17 +24,20 @@ class BatchRunner:
     figures) sorted by index; the processes or the Dask client live as long
     as the ``with``."""
 
-    def __init__(self, plan, workers=1, scheduler=None):
+    def __init__(self, plan: Plan | None, workers: int = 1,
+                 scheduler: str | None = None) -> None:
         self.plan, self.workers, self.scheduler = plan, workers, scheduler
-        self._pool = self._client = self._plan_f = None
+        self._pool: ProcessPoolExecutor | None = None
+        self._client: Any = None
+        self._plan_f: Any = None
 
-    def set_plan(self, plan):
+    def set_plan(self, plan: Plan) -> None:
         """The Plan every later batch runs with (sent once to a cluster)."""
         self.plan = plan
         if self._client is not None:
             [self._plan_f] = self._client.scatter([plan], broadcast=True)
 
-    def __enter__(self):
+    def __enter__(self) -> BatchRunner:
         if self.scheduler is not None:
             from distributed import Client          # dask: a heavy optional import
             self._client = Client(self.scheduler, timeout=SCHEDULER_TIMEOUT_S)
@@ -41,16 +47,19 @@ class BatchRunner:
             self._pool = ProcessPoolExecutor(max_workers=self.workers)
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> None:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
         if self._client is not None:
             self._client.close()
-        return False
 
-    def __call__(self, batches, done=None):
+    def __call__(self, batches: Sequence[Batch],
+                 done: Callable[[int], object] | None = None) -> list[RunFigures]:
         done = done or (lambda n: None)
-        out = []
+        out: list[RunFigures] = []
+        plan = self.plan
+        if plan is None:
+            raise RuntimeError("BatchRunner: set_plan() before running batches")
         if self._client is not None:
             from distributed import as_completed as dask_completed  # dask, as above
             futures = self._client.map(evaluate_batch, [self._plan_f] * len(batches), batches,
@@ -60,12 +69,12 @@ class BatchRunner:
                 out += fut.result()
                 done(sizes[fut.key])
         elif self._pool is not None:
-            futures = {self._pool.submit(evaluate_batch, self.plan, b): len(b) for b in batches}
-            for fut in as_completed(futures):
-                out += fut.result()
-                done(futures[fut])
+            pending = {self._pool.submit(evaluate_batch, plan, b): len(b) for b in batches}
+            for done_f in as_completed(pending):
+                out += done_f.result()
+                done(pending[done_f])
         else:
             for b in batches:
-                out += evaluate_batch(self.plan, b)
+                out += evaluate_batch(plan, b)
                 done(len(b))
         return sorted(out, key=lambda item: item[0])

@@ -27,11 +27,17 @@ driven) and closed loop (REF driven, the same volts: REF → d and DRIVE → d
 have the same DC gain) on the board of a build folder.
 """
 
+from __future__ import annotations
+
 import math
 
 import numpy as np
+from numpy.typing import NDArray
 
+from circuitgen.io.readback import BuiltBoard
+from circuitgen.model.design import Creep, Design
 from circuitgen.sim.benches import loop_deck, plant_lines
+from circuitgen.sim.deck import Deck
 
 __all__ = ["effective_lines", "nonlinear_plant_lines", "nonlinear_decks",
            "hysteresis_pct", "creep_pct", "SINE_HZ", "SINE_PP_V", "SINE_PERIODS",
@@ -47,7 +53,8 @@ _T_STEP = 1.0               # the step at 1 s
 _C = 1e-6                   # the state capacitors, F
 
 
-def effective_lines(design, act="PACT", prefix="PNL"):
+def effective_lines(design: Design, act: str = "PACT",
+                    prefix: str = "PNL") -> tuple[list[str], str]:
     """(lines, node): the elements that make V_eff from V(``act``), or
     ([], ``act``) when the design has neither hysteresis nor creep."""
     p = design.plant
@@ -82,21 +89,21 @@ def effective_lines(design, act="PACT", prefix="PNL"):
     return lines, eff
 
 
-def _taus(cr):
+def _taus(cr: Creep) -> list[float]:
     n = int(cr.sections)
     if n == 1:
         return [cr.tau_min_s]
     return list(np.logspace(math.log10(cr.tau_min_s), math.log10(cr.tau_max_s), n))
 
 
-def nonlinear_plant_lines(design):
+def nonlinear_plant_lines(design: Design) -> list[str]:
     """The plant of :func:`~circuitgen.sim.benches.plant_lines` with the
     actuator's hysteresis and creep between V_a and the mechanics."""
     extra, eff = effective_lines(design)
     return plant_lines(design, effective=None if eff == "PACT" else eff) + extra
 
 
-def _sine_pwl(pp_v, n_per=200):
+def _sine_pwl(pp_v: float, n_per: int = 200) -> str:
     """PWL of the Fig. 16 sine at DRIVE: (pp/2)·ramp·(1 − cos 2πft), the
     ramp rising over the first SINE_PERIODS − 1 periods."""
     f = SINE_HZ
@@ -106,7 +113,7 @@ def _sine_pwl(pp_v, n_per=200):
     return "PWL(" + " ".join(f"{a:.7g} {b:.7g}" for a, b in zip(t, v)) + ")"
 
 
-def nonlinear_decks(board):
+def nonlinear_decks(board: BuiltBoard) -> list[Deck]:
     """The decks of the paper's nonlinear tests the design asks for:
     ``hysteresis_open``/``_closed`` with [plant.hysteresis],
     ``creep_open``/``_closed`` with [plant.creep]."""
@@ -136,7 +143,8 @@ def nonlinear_decks(board):
     return decks
 
 
-def hysteresis_pct(t, d, u):
+def hysteresis_pct(t: NDArray[np.float64], d: NDArray[np.float64],
+                   u: NDArray[np.float64]) -> float:
     """The paper's hysteresis figure on the last (full) period of the Fig.
     16 sine: the largest deviation of d from its best straight line against
     the input u, in % of the displacement range."""
@@ -147,7 +155,7 @@ def hysteresis_pct(t, d, u):
     return float(np.max(np.abs(y - np.polyval(c, x))) / (y.max() - y.min()) * 100)
 
 
-def creep_pct(t, d):
+def creep_pct(t: NDArray[np.float64], d: NDArray[np.float64]) -> float:
     """The paper's creep figure: the drift of d from CREEP_FROM_S after the
     step to the end of the held half period, in % of the p-p displacement."""
     a = np.interp(_T_STEP + CREEP_FROM_S, t, d)

@@ -41,14 +41,16 @@ def _files(folder: Path, channel: bool = True) -> list[Path]:
     return [folder / MODELS_FILE] + ([folder / CHANNEL_FILE] if channel else [])
 
 
-def instance_line(name, ports, subckt=CHANNEL, suffix=""):
+def instance_line(name: str, ports: Sequence[str], subckt: str = CHANNEL,
+                  suffix: str = "") -> str:
     """``X<name>`` of the channel with its ports; ``suffix`` renames every
     port net but the supplies (several channels in one deck)."""
     nodes = [p if p in ("VCC", "VEE") or not suffix else f"{p}{suffix}" for p in ports]
     return f"X{name} {' '.join(nodes)} {subckt}"
 
 
-def gauge_lines(design, d_node, sgp="SGP", sgn="SGN", sgexc="SGEXC", tag=""):
+def gauge_lines(design: Design, d_node: str, sgp: str = "SGP", sgn: str = "SGN",
+                sgexc: str = "SGEXC", tag: str = "") -> list[str]:
     """The two active gauges of the half bridge (gauge 1 SGP–0, gauge 2
     SGEXC–SGN) with δ = k·d: k = 2 S_b / V_b, S_b = S_s/A_v the bridge
     sensitivity at the design's excitation V_b, so V(SGP) − V(SGN) = S_b·d
@@ -63,12 +65,13 @@ def gauge_lines(design, d_node, sgp="SGP", sgn="SGN", sgexc="SGEXC", tag=""):
             f"BGAUGE2{tag} g2{tag} {sgn} V={k:.8g}*V({d_node})*V({sgexc},g2{tag})"]
 
 
-def _supplies(design):
+def _supplies(design: Design) -> list[str]:
     v = design.board.supply_v
     return [f"VCC VCC 0 DC {sv(v)}", f"VEE VEE 0 DC {sv(-v)}"]
 
 
-def _board_alone(design, suffix, ref_ac, strain_d, force_d):
+def _board_alone(design: Design, suffix: str, ref_ac: float, strain_d: str,
+                 force_d: str) -> list[str]:
     """Sources and sensors around one channel whose DRIVE is left open.
 
     REF is the AC source less DRIVE (``EREF``): a DC servo around the open
@@ -89,8 +92,9 @@ def _board_alone(design, suffix, ref_ac, strain_d, force_d):
     return lines
 
 
-def channel_deck(name, title, folder, design, ports, analyses, *, ref_ac=0.0,
-                 displacement=None, saves=()):
+def channel_deck(name: str, title: str, folder: Path, design: Design, ports: Sequence[str],
+                 analyses: Sequence[str], *, ref_ac: float = 0.0,
+                 displacement: str | None = None, saves: Sequence[str] = ()) -> Deck:
     """One channel, DRIVE open: REF with AC ``ref_ac``; ``displacement``
     None, 'strain' or 'force': a source VD (node ``dsrc``, AC 1 µm) moves
     the gauges or the force sensor."""
@@ -104,7 +108,9 @@ def channel_deck(name, title, folder, design, ports, analyses, *, ref_ac=0.0,
     return Deck(name, title, _files(folder), lines, list(analyses), list(saves))
 
 
-def corners_deck(name, title, folder, design, variants, analyses, saves=()):
+def corners_deck(name: str, title: str, folder: Path, design: Design,
+                 variants: Sequence[tuple[str, str, str, Sequence[str]]], analyses: Sequence[str],
+                 saves: Sequence[str] = ()) -> Deck:
     """Several variants of the channel in one deck, each as two instances:
     ``X<k>s`` whose gauges follow VD and ``X<k>f`` whose force sensor does.
     ``variants``: list of (key, subckt text, subckt name, ports)."""
@@ -118,7 +124,8 @@ def corners_deck(name, title, folder, design, variants, analyses, saves=()):
     return Deck(name, title, _files(folder, channel=False), lines, list(analyses), list(saves))
 
 
-def plant_lines(design, drive="DRIVE", prefix="P", effective=None):
+def plant_lines(design: Design, drive: str = "DRIVE", prefix: str = "P",
+                effective: str | None = None) -> list[str]:
     """The stage, its sensors and the HV amplifier as native elements.
 
     * HV amplifier: its input resistance at ``drive``;
@@ -188,7 +195,7 @@ def plant_lines(design, drive="DRIVE", prefix="P", effective=None):
 HV_CLIP_LEAK = 1e-3
 
 
-def hv_current_limit(design):
+def hv_current_limit(design: Design) -> float:
     """The bench amplifier's output current limit into the actuator: its
     current limit, or its slew rate times the actuator capacitance if that
     is lower (into a capacitor alone dV/dt = I/C, so a slew limit is a
@@ -197,7 +204,8 @@ def hv_current_limit(design):
     return min(p.hv_current_limit_a, p.hv_slew_v_per_us * 1e6 * p.actuator_capacitance_f)
 
 
-def input_lines(design, drive="DRIVE", prefix="P", cable=False):
+def input_lines(design: Design, drive: str = "DRIVE", prefix: str = "P",
+                cable: bool = False) -> list[str]:
     """The load on DRIVE: the HV amplifier's input resistance, and with
     ``cable`` the 1 nF cable (in the board-alone decks, where the
     integrator's stability into it is measured; the loop transients leave
@@ -206,7 +214,8 @@ def input_lines(design, drive="DRIVE", prefix="P", cable=False):
         [f"C{prefix}CABLE {drive} 0 {CABLE_F:.6g}"] if cable else [])
 
 
-def _mode_lines(design, a, dn, vf, prefix, k_um, cm, sf):
+def _mode_lines(design: Design, a: str, dn: str, vf: str, prefix: str, k_um: float, cm: float,
+               sf: float) -> list[str]:
     """Several modes: mode i a series R-L-C driven by share_i·K·V_a, its
     capacitor voltage the mode's displacement d_i (µm); d = Σ d_i and
     V_f = S_f·Σ [r_i·share_i·K·V_a − (r_i − 1)·d_i], r_i = (ω_p,i/ω_z,i)²:
@@ -248,8 +257,10 @@ def _mode_lines(design, a, dn, vf, prefix, k_um, cm, sf):
 TRANSIENT_OP = "optran 0 0 0 20u 3m 0"
 
 
-def loop_deck(name, title, folder, design, ports, analyses, *, ref="DC 0 AC 1", closed=True,
-              gauge_probe=False, saves=(), plant=None):
+def loop_deck(name: str, title: str, folder: Path, design: Design, ports: Sequence[str],
+              analyses: Sequence[str], *, ref: str = "DC 0 AC 1", closed: bool = True,
+              gauge_probe: bool = False, saves: Sequence[str] = (),
+              plant: Sequence[str] | None = None) -> Deck:
     """The channel closing the loop through the plant (``closed``), or the
     plant alone driven at DRIVE by the REF source with the bridge excited
     at its nominal voltage (open loop, the paper's 'amplifier input'
@@ -277,8 +288,9 @@ def loop_deck(name, title, folder, design, ports, analyses, *, ref="DC 0 AC 1", 
                 setup=[TRANSIENT_OP] if needs_op else [])
 
 
-def protection_deck(name, title, folder, design, ports, analyses, *, step_v, t_step,
-                    nodes=(), rise_s=1e-6):
+def protection_deck(name: str, title: str, folder: Path, design: Design, ports: Sequence[str],
+                    analyses: Sequence[str], *, step_v: float, t_step: float,
+                    nodes: Sequence[str] = (), rise_s: float = 1e-6) -> Deck:
     """The input protection's fault (issue 9): two channels, DRIVE open,
     each with its force sensor's source stepping by +``step_v`` (``X fp``)
     and −``step_v`` (``X fn``) at ``t_step`` behind the sensor capacitance;

@@ -8,6 +8,8 @@ folder. ``text()`` without a folder gives the circuit and its analyses
 alone, with absolute includes, for the shared ngspice.
 """
 
+from __future__ import annotations
+
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,7 +17,7 @@ from pathlib import Path
 __all__ = ["Deck"]
 
 
-def _plot_kind(analysis):
+def _plot_kind(analysis: str) -> str:
     """ngspice's plot-name stem of an analysis line ('.ac ...' → 'ac')."""
     return analysis.split()[0].lstrip(".").lower()
 
@@ -28,14 +30,14 @@ class Deck:
 
     name: str
     title: str
-    includes: list
-    lines: list
-    analyses: list
-    saves: list = field(default_factory=list)
+    includes: list[Path]
+    lines: list[str]
+    analyses: list[str]
+    saves: list[str] = field(default_factory=list)
     #: .control commands before the analyses (e.g. ``optran …``)
-    setup: list = field(default_factory=list)
+    setup: list[str] = field(default_factory=list)
 
-    def text(self, base=None):
+    def text(self, base: str | Path | None = None) -> str:
         """The deck for the shared ngspice (``base`` None: absolute includes)
         or, with ``base`` the folder it is written to, for ``ngspice -b``."""
         inc = [Path(p).resolve() for p in self.includes]
@@ -53,10 +55,11 @@ class Deck:
         out += [".end", ""]
         return "\n".join(out)
 
-    def _analysis_plots(self):
+    def _analysis_plots(self) -> list[tuple[str, list[str]]]:
         """[(analysis, [ngspice's names of the plots it makes])], in order
         (``.noise`` makes two: the spectrum, then the totals)."""
-        out, count = [], {}
+        out: list[tuple[str, list[str]]] = []
+        count: dict[str, int] = {}
         for an in self.analyses:
             kind, names = _plot_kind(an), []
             for _ in range(2 if kind == "noise" else 1):
@@ -65,14 +68,15 @@ class Deck:
             out.append((an, names))
         return out
 
-    def plots(self):
+    def plots(self) -> list[str]:
         """ngspice's names of the plots the analyses make, in order."""
         return [p for _, names in self._analysis_plots() for p in names]
 
-    def raw_files(self):
+    def raw_files(self) -> list[str]:
+        """The raw files the deck writes, one a plot."""
         return [f"{self.name}.{p}.raw" for p in self.plots()]
 
-    def _control(self):
+    def _control(self) -> list[str]:
         """``setup``, then each analysis as a command with its plots written
         after it. (Run by ``run`` from dot lines instead, each analysis
         repeated its own operating-point search; a closed loop with one

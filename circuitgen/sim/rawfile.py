@@ -5,12 +5,18 @@ variables, then the data point by point (a complex plot stores every
 variable as a pair of doubles).
 """
 
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
 import numpy as np
+from numpy.typing import NDArray
 
 __all__ = ["read_raw", "vector_key"]
 
 
-def vector_key(name):
+def vector_key(name: str) -> str:
     """'v(x1.sg)' → 'x1.sg'; 'V(POS)' → 'pos'; other names lower-cased."""
     n = name.strip().lower()
     if n.startswith("v(") and n.endswith(")") and "," not in n:
@@ -18,13 +24,13 @@ def vector_key(name):
     return n
 
 
-def read_raw(path):
+def read_raw(path: str | Path) -> tuple[str, dict[str, NDArray[Any]]]:
     """(plot name, {vector: array}) of a raw file; complex plots give
     complex arrays."""
     with open(path, "rb") as fh:
         data = fh.read()
-    head = {}
-    names = []
+    head: dict[str, str] = {}
+    names: list[str] = []
     pos = 0
     while True:
         end = data.index(b"\n", pos)

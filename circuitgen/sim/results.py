@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from circuitgen.io.folder import RESULTS_FILE
 
@@ -28,12 +29,12 @@ __all__ = ["Trace", "Spectrum", "Results", "RESULTS_FILE", "response_hz", "respo
 
 
 
-def response_hz(frd):
+def response_hz(frd: Any) -> NDArray[np.float64]:
     """Frequencies of a FrequencyResponseData in Hz."""
     return np.asarray(frd.omega) / (2 * np.pi)
 
 
-def response_complex(frd):
+def response_complex(frd: Any) -> NDArray[np.complex128]:
     """The complex response of a SISO FrequencyResponseData."""
     return np.asarray(frd.complex).reshape(-1)
 
@@ -42,11 +43,11 @@ def response_complex(frd):
 class Trace:
     """A transient result: ``t`` in s and signals by name."""
 
-    t: np.ndarray
-    signals: dict
-    units: dict = field(default_factory=dict)
+    t: NDArray[np.float64]
+    signals: dict[str, NDArray[np.float64]]
+    units: dict[str, str] = field(default_factory=dict)
 
-    def __getitem__(self, name):
+    def __getitem__(self, name: str) -> NDArray[np.float64]:
         return self.signals[name]
 
 
@@ -55,29 +56,30 @@ class Spectrum:
     """A noise result: ``f`` in Hz, ``density`` per √Hz at the output,
     ``total`` RMS over the band, ``contributions`` {reference: RMS}."""
 
-    f: np.ndarray
-    density: np.ndarray
+    f: NDArray[np.float64]
+    density: NDArray[np.float64]
     unit: str
     total: float = float("nan")
-    contributions: dict = field(default_factory=dict)
+    contributions: dict[str, float] = field(default_factory=dict)
     #: {bench device or board reference (with per-device output): density}
-    devices: dict = field(default_factory=dict)
+    devices: dict[str, NDArray[np.float64]] = field(default_factory=dict)
 
 
 @dataclass
 class Results:
     """Everything one ``simulate`` produced, by name."""
 
-    responses: dict = field(default_factory=dict)
-    traces: dict = field(default_factory=dict)
-    spectra: dict = field(default_factory=dict)
-    op: dict = field(default_factory=dict)
-    units: dict = field(default_factory=dict)
+    responses: dict[str, Any] = field(default_factory=dict)
+    traces: dict[str, Trace] = field(default_factory=dict)
+    spectra: dict[str, Spectrum] = field(default_factory=dict)
+    op: dict[str, float] = field(default_factory=dict)
+    units: dict[str, str] = field(default_factory=dict)
     digest: str = ""
-    decks: list = field(default_factory=list)
-    timing: dict = field(default_factory=dict)
+    decks: list[str] = field(default_factory=list)
+    timing: dict[str, Any] = field(default_factory=dict)
 
-    def add_response(self, name, f_hz, h, unit):
+    def add_response(self, name: str, f_hz: ArrayLike, h: ArrayLike, unit: str) -> None:
+        """Keep a response (a python-control FrequencyResponseData) by name."""
         import control                      # heavy: imported when results are made
         self.responses[name] = control.frd(np.asarray(h, dtype=complex),
                                            2 * np.pi * np.asarray(f_hz, dtype=float))
@@ -85,30 +87,34 @@ class Results:
 
     def to_bytes(self) -> bytes:
         """results.npz's bytes (arrays; the header is JSON inside it)."""
-        arrays, head = {}, {"digest": self.digest, "decks": self.decks, "timing": self.timing,
-                            "units": self.units, "op": self.op, "responses": [],
-                            "traces": {}, "spectra": {}}
+        arrays: dict[str, NDArray[Any]] = {}
+        responses: list[str] = []
+        traces: dict[str, Any] = {}
+        spectra: dict[str, Any] = {}
+        head = {"digest": self.digest, "decks": self.decks, "timing": self.timing,
+                "units": self.units, "op": self.op, "responses": responses,
+                "traces": traces, "spectra": spectra}
         for k, frd in self.responses.items():
             arrays[f"r.{k}.f"] = response_hz(frd)
             arrays[f"r.{k}.h"] = response_complex(frd)
-            head["responses"].append(k)
+            responses.append(k)
         for k, tr in self.traces.items():
             arrays[f"t.{k}.t"] = tr.t
             for s, v in tr.signals.items():
                 arrays[f"t.{k}.s.{s}"] = v
-            head["traces"][k] = {"signals": list(tr.signals), "units": tr.units}
+            traces[k] = {"signals": list(tr.signals), "units": tr.units}
         for k, sp in self.spectra.items():
             arrays[f"n.{k}.f"] = sp.f
             arrays[f"n.{k}.d"] = sp.density
             for dev, v in sp.devices.items():
                 arrays[f"n.{k}.dev.{dev}"] = v
-            head["spectra"][k] = {"unit": sp.unit, "total": sp.total,
+            spectra[k] = {"unit": sp.unit, "total": sp.total,
                                   "contributions": sp.contributions, "devices": list(sp.devices)}
         arrays["header"] = np.frombuffer(json.dumps(head).encode("utf-8"), dtype=np.uint8)
         buf = io.BytesIO()
         # not compressed: deflate saves a fifth of the 2.6 MB (mostly noise
         # floats) for 0.1–0.2 s, a tenth of a verify
-        np.savez(buf, **arrays)
+        np.savez(buf, **arrays)  # type: ignore[arg-type]
         return buf.getvalue()
 
     def save(self, path: str | Path) -> Path:
@@ -135,7 +141,7 @@ class Results:
                                           {dv: z[f"n.{k}.dev.{dv}"] for dv in meta["devices"]})
         return res
 
-    def response(self, name):
+    def response(self, name: str) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
         """(f in Hz, complex response) of a stored response."""
         frd = self.responses[name]
         return response_hz(frd), response_complex(frd)

@@ -179,8 +179,8 @@ def corner_variants(circuit: Circuit) -> list[tuple[str, str, str, tuple[str, ..
     for rs in (-1, 1):
         for cs in (-1, 1):
             key = f"r{'mp'[rs > 0]}c{'mp'[cs > 0]}"
-            var = circuit.with_values({r.ref: r.value * (1 + rs * r.tolerance),
-                                       c.ref: c.value * (1 + cs * c.tolerance)})
+            var = circuit.with_values({r.ref: r.ohms_or_farads * (1 + rs * (r.tolerance or 0.0)),
+                                       c.ref: c.ohms_or_farads * (1 + cs * (c.tolerance or 0.0))})
             name = f"{CHANNEL}_{key}"
             out.append((key, subckt_text(var, name, [f"* filter corner {key}"]), name,
                         circuit.ports, (rs, cs)))

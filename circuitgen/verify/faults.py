@@ -12,6 +12,7 @@ sample.
 from __future__ import annotations
 
 import shutil
+from functools import partial
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -32,20 +33,22 @@ OPEN = {"R": 1e12, "C": 1e-18}
 KINDS = ("x10", "div10", "open", "short", "swap")
 
 
-def is_amplifier(c):
+def is_amplifier(c: Component) -> bool:
     """An op-amp or in-amp of the part library (a reference is not one)."""
-    return c.kind == "U" and isinstance(PARTS.get(c.part), (OpAmp, InAmp))
+    return c.kind == "U" and isinstance(PARTS.get(str(c.part)), (OpAmp, InAmp))
 
 
-def scaled(circuit, ref, factor):
-    return circuit.with_values({ref: circuit[ref].value * factor})
+def scaled(circuit: Circuit, ref: str, factor: float) -> Circuit:
+    """``ref``'s value × ``factor``."""
+    return circuit.with_values({ref: circuit[ref].ohms_or_farads * factor})
 
 
-def opened(circuit, ref):
+def opened(circuit: Circuit, ref: str) -> Circuit:
+    """``ref`` open (R → 1 TΩ, C → 1 aF)."""
     return circuit.with_values({ref: OPEN[circuit[ref].kind]})
 
 
-def shorted(circuit, ref):
+def shorted(circuit: Circuit, ref: str) -> Circuit:
     """The part kept, a 1 mΩ resistor RSHORTn added across its two nodes."""
     n = 1 + sum(1 for c in circuit.components if c.ref.startswith("RSHORT"))
     a, b = circuit[ref].nodes[:2]
@@ -53,36 +56,41 @@ def shorted(circuit, ref):
                                    role="extra", value=1e-3))
 
 
-def swapped(circuit, ref):
+def swapped(circuit: Circuit, ref: str) -> Circuit:
     """The amplifier's + and − inputs (its first two pins) exchanged."""
     nodes = list(circuit[ref].nodes)
     nodes[0], nodes[1] = nodes[1], nodes[0]
     return circuit.replaced(ref, nodes=tuple(nodes))
 
 
-def faults(circuit, kinds=KINDS):
+#: a fault: (name, the component, Circuit → the mutated Circuit)
+Fault = tuple[str, Component, Callable[[Circuit], Circuit]]
+
+
+def faults(circuit: Circuit, kinds: Sequence[str] = KINDS) -> list[Fault]:
     """[(name, component, function(circuit) -> mutated circuit)] for every
     single-part fault of the signal path."""
-    out = []
+    out: list[Fault] = []
     for c in circuit.components:
         if c.stage not in SIGNAL_STAGES:
             continue
         tag = f"{c.ref} {c.role}"
         if c.kind in "RC":
             if "x10" in kinds:
-                out.append((f"{tag} x10", c, lambda k, r=c.ref: scaled(k, r, 10)))
+                out.append((f"{tag} x10", c, partial(scaled, ref=c.ref, factor=10)))
             if "div10" in kinds:
-                out.append((f"{tag} /10", c, lambda k, r=c.ref: scaled(k, r, 0.1)))
+                out.append((f"{tag} /10", c, partial(scaled, ref=c.ref, factor=0.1)))
             if "open" in kinds:
-                out.append((f"{tag} open", c, lambda k, r=c.ref: opened(k, r)))
+                out.append((f"{tag} open", c, partial(opened, ref=c.ref)))
             if "short" in kinds:
-                out.append((f"{tag} shorted", c, lambda k, r=c.ref: shorted(k, r)))
+                out.append((f"{tag} shorted", c, partial(shorted, ref=c.ref)))
         elif is_amplifier(c) and "swap" in kinds:
-            out.append((f"{tag} inputs swapped", c, lambda k, r=c.ref: swapped(k, r)))
+            out.append((f"{tag} inputs swapped", c, partial(swapped, ref=c.ref)))
     return out
 
 
-def write_mutant(built, dst, name, mutate):
+def write_mutant(built: str | Path, dst: str | Path, name: str,
+                 mutate: Callable[[Circuit], Circuit] | None) -> Path:
     """Copy the build folder ``built`` to ``dst`` and write its channel.cir
     from ``mutate`` (Circuit → Circuit) of the circuit read back; ``mutate``
     None leaves it as it is (written again through the Circuit)."""

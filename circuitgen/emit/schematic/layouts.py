@@ -8,14 +8,19 @@ layout joins. ``full`` places every stage of the channel on one sheet,
 layout knows.
 """
 
+from __future__ import annotations
+
+from collections.abc import Sequence
+
 from schemdraw.segments import Segment, SegmentPoly
 
+from circuitgen.model.circuit import PORTS, Component
 from circuitgen.model.roles import gain_stage
-from circuitgen.model.circuit import PORTS
 from circuitgen.model.parts import PARTS
 from circuitgen.core.units import eng
 from circuitgen.emit.schematic.records import (
-    FS_NOTE, FS_PART, FS_PIN, FS_TITLE, GROUND, TITLE, TITLES, Body, add, pt)
+    FS_NOTE, FS_PART, FS_PIN, FS_TITLE, GROUND, TITLE, TITLES, Body, Point, add, pt)
+from circuitgen.emit.schematic.symbols import Drawer
 
 __all__ = ["full", "stage_sheet", "leftovers"]
 
@@ -434,7 +439,7 @@ def _stage_supply(dr, o):
 
 # ---------------------------------------------------------------- fallback
 
-def leftovers(dr, comps, o):
+def leftovers(dr: Drawer, comps: Sequence[Component], o: Point) -> None:
     """Components no stage layout knows: in a row, every terminal named."""
     x, y = o
     for c in comps:
@@ -445,7 +450,7 @@ def leftovers(dr, comps, o):
                     dr.ground(p)
             x += 3.5
         else:
-            pins = PARTS[c.part].pins
+            pins = PARTS[c.part_name].pins
             h = 0.8 * len(pins)
             box = [(x + 0.5, y), (x + 2.5, y), (x + 2.5, y - h), (x + 0.5, y - h)]
             dr.shape(SegmentPoly([pt(*p) for p in box], closed=True))
@@ -478,7 +483,8 @@ def _join(dr, outputs, inputs):
             _route(dr, net, p, inputs[net])
 
 
-def full(dr):
+def full(dr: Drawer) -> None:
+    """The whole channel, stage by stage, wired together."""
     # the force path below the two in-amps of the bridge amplifier
     xp, ym = 0.0, 0.0
     yf = -9.0 - (_INA_B_DY - 2.0 if dr.role("ina.amp_b") is not None else 0.0)
@@ -507,7 +513,8 @@ def full(dr):
     _stage_supply(dr, (x0 + 7.0, yf + 0.5))
 
 
-def stage_sheet(dr, key):
+def stage_sheet(dr: Drawer, key: str) -> None:
+    """One stage alone (a sheet of its own)."""
     if key == "force_buffer":
         _stage_force_buffer(dr, (0.0, 0.0))
     elif key == "bridge":

@@ -10,12 +10,19 @@ Coordinates are schemdraw drawing units, y upwards; in the SVG a point
 (x, y) is at (x·PT_PER_UNIT, −y·PT_PER_UNIT).
 """
 
+from __future__ import annotations
+
+from collections.abc import Iterable
+
 import math
 from dataclasses import dataclass
 
 from circuitgen.model.circuit import STAGES
 
-__all__ = ["PT_PER_UNIT", "CHAR_EM", "GROUND", "Terminal", "Wire", "Text", "Body",
+#: a point of the drawing, (x, y) in drawing units
+Point = tuple[float, float]
+
+__all__ = ["Point", "PT_PER_UNIT", "CHAR_EM", "GROUND", "Terminal", "Wire", "Text", "Body",
            "Sheet", "text_box", "pt", "add", "on_segment", "Clusters", "FS_PART", "FS_NET",
            "FS_RAIL", "FS_PIN", "FS_TITLE", "FS_NOTE", "BLACK", "OFF", "NET", "RAIL", "TITLE",
            "TITLES", "FONT"]
@@ -45,8 +52,8 @@ class Terminal:
     ref: str
     index: int
     net: str
-    xy: tuple
-    direction: tuple
+    xy: Point
+    direction: Point
     offboard: bool = False
 
 
@@ -55,8 +62,8 @@ class Wire:
     """A straight wire from ``a`` to ``b``, drawn for ``net``."""
 
     net: str
-    a: tuple
-    b: tuple
+    a: Point
+    b: Point
     offboard: bool = False
 
 
@@ -69,16 +76,16 @@ class Text:
 
     text: str
     kind: str
-    xy: tuple
+    xy: Point
     halign: str
     valign: str
     fontsize: float
-    net: str = None
-    ref: str = None
-    anchor: tuple = None
+    net: str | None = None
+    ref: str | None = None
+    anchor: Point | None = None
 
     @property
-    def box(self):
+    def box(self) -> tuple[float, float, float, float]:
         """(xmin, ymin, xmax, ymax) estimated from the font size."""
         return text_box(self.xy, self.text, self.fontsize, self.halign, self.valign)
 
@@ -88,7 +95,7 @@ class Body:
     """Outline of a part symbol, a polygon (drawing units), for overlap checks."""
 
     ref: str
-    polygon: tuple
+    polygon: tuple[Point, ...]
 
 
 @dataclass
@@ -104,27 +111,28 @@ class Sheet:
 
     name: str
     svg: str
-    components: tuple
-    terminals: tuple
-    wires: tuple
-    texts: tuple
-    grounds: tuple
-    ports: tuple
-    dots: tuple
-    bodies: tuple
-    outlines: tuple = ()
+    components: tuple[str, ...]
+    terminals: tuple[Terminal, ...]
+    wires: tuple[Wire, ...]
+    texts: tuple[Text, ...]
+    grounds: tuple[Point, ...]
+    ports: tuple[tuple[str, Point], ...]
+    dots: tuple[Point, ...]
+    bodies: tuple[Body, ...]
+    outlines: tuple[tuple[Point, Point], ...] = ()
 
     @property
-    def connections(self):
+    def connections(self) -> list[tuple[str, Point]]:
         return [(t.net, t.xy) for t in self.terminals if not t.offboard]
 
     @property
-    def labels(self):
+    def labels(self) -> list[Text]:
         """The texts that name a net: net labels, rails and ports."""
         return [t for t in self.texts if t.kind in ("net", "rail", "port")]
 
 
-def text_box(xy, s, fontsize, halign, valign):
+def text_box(xy: Point, s: str, fontsize: float, halign: str,
+             valign: str) -> tuple[float, float, float, float]:
     """Estimated extent of a text.
 
     Parameters
@@ -151,15 +159,15 @@ def text_box(xy, s, fontsize, halign, valign):
     return (x0, y0, x0 + w, y0 + h)
 
 
-def pt(x, y):
+def pt(x: float, y: float) -> Point:
     return (round(x, 6) + 0.0, round(y, 6) + 0.0)
 
 
-def add(p, dx, dy):
+def add(p: Point, dx: float, dy: float) -> Point:
     return pt(p[0] + dx, p[1] + dy)
 
 
-def on_segment(p, a, b, eps=1e-6):
+def on_segment(p: Point, a: Point, b: Point, eps: float = 1e-6) -> bool:
     (px, py), (ax, ay), (bx, by) = p, a, b
     cross = (bx - ax) * (py - ay) - (by - ay) * (px - ax)
     if abs(cross) > eps * max(1.0, math.hypot(bx - ax, by - ay)):
@@ -171,8 +179,8 @@ def on_segment(p, a, b, eps=1e-6):
 class Clusters:
     """Geometric connectivity: points joined by wires (also at T-junctions)."""
 
-    def __init__(self, points, wires):
-        self.parent = {}
+    def __init__(self, points: Iterable[Point], wires: Iterable[Wire]) -> None:
+        self.parent: dict[Point, Point] = {}
         for p in points:
             self.parent.setdefault(p, p)
         for w in wires:
@@ -185,14 +193,14 @@ class Clusters:
                 if p not in (w.a, w.b) and on_segment(p, w.a, w.b):
                     self.union(p, w.a)
 
-    def find(self, p):
+    def find(self, p: Point) -> Point:
         self.parent.setdefault(p, p)
         while self.parent[p] != p:
             self.parent[p] = self.parent[self.parent[p]]
             p = self.parent[p]
         return p
 
-    def union(self, a, b):
+    def union(self, a: Point, b: Point) -> None:
         ra, rb = self.find(a), self.find(b)
         if ra != rb:
             self.parent[max(ra, rb)] = min(ra, rb)

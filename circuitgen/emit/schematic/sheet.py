@@ -7,16 +7,24 @@ junctions, and adds the heading, the legend and a white background before
 the SVG is returned; :func:`render_svgs` gives a synthesis's schematic files.
 """
 
+from __future__ import annotations
+
 import schemdraw
 import schemdraw.elements as elm
 from schemdraw.segments import Segment, SegmentPoly
 
-from circuitgen.model.circuit import PORTS, STAGES
+from typing import TYPE_CHECKING
+
+from circuitgen.model.circuit import PORTS, STAGES, Circuit
+from circuitgen.model.design import Design
 from circuitgen.emit.schematic.records import (
     BLACK, FS_NET, FS_NOTE, FS_RAIL, FS_TITLE, GROUND, NET, OFF, RAIL, TITLE, TITLES, Clusters,
     Sheet, add, on_segment, pt, text_box)
 from circuitgen.emit.schematic.symbols import Drawer
 from circuitgen.emit.schematic.layouts import full, leftovers, stage_sheet
+
+if TYPE_CHECKING:           # a type only: drawing imports no synthesis (nor python-control)
+    from circuitgen.synth.channel import Synthesis
 
 __all__ = ["draw", "render_svgs"]
 
@@ -133,7 +141,8 @@ def _background(dr):
     dr.shape(SegmentPoly(box, closed=True, color="white", fill="white", lw=0), zorder=0)
 
 
-def draw(circuit, stage=None, design=None, title=None):
+def draw(circuit: Circuit, stage: str | None = None, design: Design | None = None,
+         title: str | None = None) -> Sheet:
     """Draw ``circuit``: the whole channel, or one stage.
 
     Parameters
@@ -228,12 +237,12 @@ def _legend(dr):
             "center", FS_NOTE, "note")
 
 
-def render_svgs(syn):
+def render_svgs(syn: Synthesis) -> dict[str, str]:
     """The schematic files of a synthesis.
 
     Parameters
     ----------
-    syn : circuitgen.synth.Synthesis
+    syn : circuitgen.synth.channel.Synthesis
 
     Returns
     -------

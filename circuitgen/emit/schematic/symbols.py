@@ -5,19 +5,28 @@ sensors), each placed on one schemdraw Drawing with its geometry kept.
 Only schemdraw's SVG backend is used (no matplotlib).
 """
 
+from __future__ import annotations
+
 import math
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any, Protocol, Union
 
 import schemdraw
 import schemdraw.elements as elm
 from schemdraw.segments import Segment, SegmentPoly, SegmentText
 
-from circuitgen.model.parts import PARTS, InAmp, OpAmp, Reference
 from circuitgen.emit.schematic.records import (
     BLACK, FONT, FS_NET, FS_PART, FS_PIN, FS_RAIL, FS_TITLE, GROUND, OFF, PT_PER_UNIT, RAIL,
-    TITLE, Body, Terminal, Text, Wire, add, pt)
+    TITLE, Body, Point, Terminal, Text, Wire, add, pt)
+from circuitgen.model.circuit import Circuit, Component
+from circuitgen.model.design import Design
+from circuitgen.model.parts import PARTS, InAmp, OpAmp, Reference
 
-__all__ = ["Drawer"]
+__all__ = ["Drawer", "Pins"]
+
+#: a symbol's pins: pin name -> point
+Pins = dict[str, Point]
 
 
 # ---------------------------------------------------------------- drawer
@@ -26,23 +35,28 @@ class Drawer:
     """Places symbols, wires and texts on one schemdraw Drawing and keeps
     the geometry of everything it placed."""
 
-    def __init__(self, circuit, design=None):
+    def __init__(self, circuit: Circuit, design: Design | None = None) -> None:
         self.ckt = circuit
         self.design = design
         self.d = schemdraw.Drawing(canvas="svg", show=False)
         # fixed here, not taken from schemdraw's global style
         self.d.config(unit=3.0, inches_per_unit=PT_PER_UNIT / 72.0, fontsize=FS_PART,
                       font=FONT, color=BLACK, lw=2, ls="-", margin=0.1)
-        self.terminals, self.wires, self.texts = [], [], []
-        self.grounds, self.ports, self.bodies = [], [], []
-        self.drawn = []          # refs of circuit components placed
-        self.hints = []          # (net, ref, index, dx, dy, halign, valign)
-        self.offboard_items = []  # points of off-board geometry (for the box)
+        self.terminals: list[Terminal] = []
+        self.wires: list[Wire] = []
+        self.texts: list[Text] = []
+        self.grounds: list[Point] = []
+        self.ports: list[tuple[str, Point]] = []
+        self.bodies: list[Body] = []
+        self.drawn: list[str] = []     # refs of circuit components placed
+        #: (net, ref, index, dx, dy, halign, valign)
+        self.hints: list[tuple[str, str, int, float, float, str, str]] = []
+        self.offboard_items: list[Point] = []  # points of off-board geometry (for the box)
         self.full = True          # False: a one-stage sheet (no stage titles)
-        self.outlines = []        # decoration lines (the off-board box)
-        self._bbox = (0, None)    # (elements counted, their bounding box)
+        self.outlines: list[tuple[Point, Point]] = []  # decoration lines (the off-board box)
+        self._bbox: tuple[int, Any] = (0, None)  # (elements counted, their bounding box)
 
-    def bbox(self):
+    def bbox(self) -> Any:
         """The drawing's bounding box, as ``Drawing.get_bbox`` gives it (the
         union of every element's), extended by the elements added since the
         last call instead of recomputed over all of them (placed elements
@@ -58,7 +72,8 @@ class Drawer:
         return bb
 
     # -- primitives ------------------------------------------------------
-    def shape(self, *segments, zorder=None):
+    def shape(self, *segments: Any, zorder: int | None = None) -> Any:
+        """Add segments as one element at the origin."""
         e = elm.Element()
         e.segments.extend(segments)
         if zorder is not None:
@@ -66,22 +81,26 @@ class Drawer:
         self.d.add(e.at((0, 0)).theta(0))
         return e
 
-    def text(self, s, xy, halign="left", valign="center", fontsize=FS_NET,
-             kind="note", color=BLACK, net=None, ref=None, anchor=None):
+    def text(self, s: str, xy: Point, halign: str = "left", valign: str = "center",
+             fontsize: float = FS_NET, kind: str = "note", color: str = BLACK,
+             net: str | None = None, ref: str | None = None, anchor: Point | None = None) -> Text:
+        """Place a text and keep it."""
         xy = pt(*xy)
         # schemdraw parses the text as XML markup: escape the one character
         # it does not escape itself
-        self.shape(SegmentText(xy, s.replace("&", "&amp;"), align=(halign, valign),
-                                fontsize=fontsize, font=FONT, color=color, rotation=0))
+        self.shape(SegmentText(xy, s.replace("&", "&amp;"),
+                               align=(halign, valign),  # type: ignore[arg-type]
+                               fontsize=fontsize, font=FONT, color=color, rotation=0))
         t = Text(s, kind, xy, halign, valign, fontsize, net, ref,
                  None if anchor is None else pt(*anchor))
         self.texts.append(t)
         return t
 
-    def wire(self, net, *pts, offboard=False):
-        pts = [pt(*p) for p in pts]
-        path = [pts[0]]
-        for a, b in zip(pts, pts[1:]):
+    def wire(self, net: str, *pts: Point, offboard: bool = False) -> None:
+        """A wire of ``net`` through ``pts``."""
+        points = [pt(*p) for p in pts]
+        path = [points[0]]
+        for a, b in zip(points, points[1:]):
             if a == b:
                 continue
             self.wires.append(Wire(net, a, b, offboard))
@@ -91,7 +110,8 @@ class Drawer:
         if len(path) > 1:
             self.shape(Segment(path, color=OFF if offboard else None))
 
-    def ground(self, xy, offboard=False):
+    def ground(self, xy: Point, offboard: bool = False) -> None:
+        """A ground symbol at ``xy``."""
         xy = pt(*xy)
         g = elm.Ground().at(xy).theta(0)
         if offboard:
@@ -100,7 +120,8 @@ class Drawer:
         self.d.add(g)
         self.grounds.append(xy)
 
-    def port(self, net, xy, side):
+    def port(self, net: str, xy: Point, side: str) -> None:
+        """A port circle of ``net`` at ``xy``, named on ``side``."""
         xy = pt(*xy)
         self.d.add(elm.Dot(open=True, radius=0.12).at(xy))
         off = 0.22
@@ -112,23 +133,28 @@ class Drawer:
         self.text(net, add(xy, dx, dy), ha, va, FS_NET + 1, "port", BLACK, net=net,
                   anchor=xy)
 
-    def terminal(self, comp, index, xy, direction, offboard=False):
+    def terminal(self, comp: Drawable, index: int, xy: Point, direction: Point,
+                 offboard: bool = False) -> Point:
+        """Keep ``comp``'s terminal ``index`` at ``xy``."""
         xy = pt(*xy)
         self.terminals.append(Terminal(comp.ref, index, comp.nodes[index], xy,
                                        direction, offboard))
         return xy
 
-    def title(self, s, xy):
+    def title(self, s: str, xy: Point) -> None:
         """A stage title (only on the whole-channel sheet)."""
         if self.full:
             self.text(s, xy, "left", "bottom", FS_TITLE, "title", TITLE)
 
-    def hint(self, net, comp, index, dx, dy, halign, valign):
+    def hint(self, net: str, comp: Drawable, index: int, dx: float, dy: float, halign: str,
+             valign: str) -> None:
         """Prefer to name ``net`` beside ``comp``'s terminal ``index``."""
         self.hints.append((net, comp.ref, index, dx, dy, halign, valign))
 
     # -- symbols ---------------------------------------------------------
-    def passive(self, comp, p0, p1, side, offboard=False, label=None, note=None):
+    def passive(self, comp: Drawable, p0: Point, p1: Point, side: str, offboard: bool = False,
+                label: Sequence[str] | None = None,
+                note: str | None = None) -> tuple[Point, Point]:
         """A resistor or capacitor from ``p0`` (terminal 0) to ``p1``,
         labelled on ``side``; ``note`` is a small grey line under the label."""
         p0, p1 = pt(*p0), pt(*p1)
@@ -179,8 +205,9 @@ class Drawer:
                 self.offboard_items.extend([(b[0], b[1]), (b[2], b[3])])
         return p0, p1
 
-    def _amp_common(self, comp, pins, dirs, poly):
-        info = PARTS[comp.part]
+    def _amp_common(self, comp: Component, pins: Pins, dirs: Mapping[str, tuple[float, float]],
+                    poly: Iterable[Point]) -> Pins:
+        info = PARTS[comp.part_name]
         pos = {}
         for i, name in enumerate(info.pins):
             pos[name] = self.terminal(comp, i, pins[name], dirs[name])
@@ -194,12 +221,12 @@ class Drawer:
         self.drawn.append(comp.ref)
         return pos
 
-    def _signs(self, x, y_plus, y_minus, size=0.12):
+    def _signs(self, x: float, y_plus: float, y_minus: float, size: float = 0.12) -> list[Any]:
         return [Segment([pt(x - size, y_plus), pt(x + size, y_plus)]),
                 Segment([pt(x, y_plus - size), pt(x, y_plus + size)]),
                 Segment([pt(x - size, y_minus), pt(x + size, y_minus)])]
 
-    def opamp(self, comp, o, top="+"):
+    def opamp(self, comp: Component, o: Point, top: str = "+") -> Pins:
         """An op-amp whose input terminals are at x = o.x, y = o.y ± 0.5
         (``top`` says which input is the upper one), output at (o.x+3, o.y),
         supply pins above and below."""
@@ -219,7 +246,7 @@ class Drawer:
                   ref=comp.ref)
         return pos
 
-    def inamp(self, comp, o):
+    def inamp(self, comp: Component, o: Point) -> Pins:
         """An instrumentation amplifier: +IN at (o.x, o.y+2), −IN at
         (o.x, o.y−2), RG between them, OUT at (o.x+4.5, o.y)."""
         P = lambda dx, dy: pt(o[0] + dx, o[1] + dy)  # noqa: E731
@@ -244,11 +271,11 @@ class Drawer:
                   ref=comp.ref)
         return pos
 
-    def reference(self, comp, o):
+    def reference(self, comp: Component, o: Point) -> Pins:
         """A voltage reference box: VIN at o, OUT at (o.x+3.5, o.y), GND below."""
         P = lambda dx, dy: pt(o[0] + dx, o[1] + dy)  # noqa: E731
         box = [P(0.5, 0.8), P(3, 0.8), P(3, -0.8), P(0.5, -0.8)]
-        has_nr = "TRIM/NR" in PARTS[comp.part].pins
+        has_nr = "TRIM/NR" in PARTS[comp.part_name].pins
         gx = 1.2 if has_nr else 1.75
         self.shape(SegmentPoly(box, closed=True),
                     Segment([P(0, 0), P(0.5, 0)]), Segment([P(3, 0), P(3.5, 0)]),
@@ -263,19 +290,20 @@ class Drawer:
             labels.append(("NR", P(2.5, -0.45), "center"))
         for name, xy, ha in labels:
             self.text(name, xy, ha, "center", FS_PIN, "pin", TITLE)
-        net = comp.nodes[PARTS[comp.part].pins.index("VIN")]
+        net = comp.nodes[PARTS[comp.part_name].pins.index("VIN")]
         self.text(net, P(-0.12, 0.08), "right", "bottom", FS_RAIL, "rail", RAIL, net=net,
                   anchor=pos["VIN"])
         self.text(comp.label, P(1.75, 0.95), "center", "bottom", FS_PART, "component",
                   ref=comp.ref)
         return pos
 
-    def diode_pair(self, comp, o, reach=1.6, flip=False):
+    def diode_pair(self, comp: Component, o: Point, reach: float = 1.6,
+                   flip: bool = False) -> Pins:
         """A series diode pair, CA at ``o``: D2 from CA up to K, D1 from A
         (below) up to CA (``flip``: K below, A above); the rails' names
         beside K and A, or a ground symbol at the lower pin on ground."""
         P = lambda dx, dy: pt(o[0] + dx, o[1] + dy)  # noqa: E731
-        info = PARTS[comp.part]
+        info = PARTS[comp.part_name]
         up = -1 if flip else 1
         pins = {"CA": P(0, 0), "K": P(0, up * reach), "A": P(0, -up * reach)}
         dirs = {"CA": (0, 0), "K": (0, up), "A": (0, -up)}
@@ -301,8 +329,9 @@ class Drawer:
                   ref=comp.ref)
         return pins
 
-    def part(self, comp, o, **kw):
-        info = PARTS[comp.part]
+    def part(self, comp: Component, o: Point, **kw: str) -> Pins:
+        """An active part's symbol (op-amp, in-amp or reference) at ``o``."""
+        info = PARTS[comp.part_name]
         if isinstance(info, OpAmp):
             return self.opamp(comp, o, **kw)
         if isinstance(info, InAmp):
@@ -311,23 +340,44 @@ class Drawer:
             return self.reference(comp, o)
         raise TypeError(comp.part)  # pragma: no cover
 
-    def offboard(self, name, kind, nets, p0, p1, side, lines):
+    def offboard(self, name: str, kind: str, nets: Sequence[str], p0: Point, p1: Point,
+                 side: str, lines: Sequence[str]) -> tuple[Point, Point]:
         """An off-board sensor element (not a component of the circuit)."""
         comp = _Offboard(name, kind, tuple(nets))
         return self.passive(comp, p0, p1, side, offboard=True, label=lines)
 
     # -- helpers used by the stages --------------------------------------
-    def role(self, role):
+    def role(self, role: str) -> Component | None:
         """The component of ``role``, None when the circuit has none."""
         return self.ckt.find(role)
 
-    def net_of(self, comp, pin):
-        return comp.nodes[PARTS[comp.part].pins.index(pin)]
+    def net_of(self, comp: Component, pin: str) -> str:
+        """The net on ``comp``'s pin ``pin`` (its part's pin name)."""
+        return comp.nodes[PARTS[comp.part_name].pins.index(pin)]
 
 
 @dataclass(frozen=True)
 class _Offboard:
+    """An off-board sensor drawn like a passive (not in the circuit)."""
+
     ref: str
     kind: str
-    nodes: tuple
+    nodes: tuple[str, ...]
+    label: str = ""
+
+
+class Drawable(Protocol):
+    """What a symbol needs of the part it draws: a Component or an off-board sensor."""
+
+    @property
+    def ref(self) -> str: ...
+
+    @property
+    def kind(self) -> str: ...
+
+    @property
+    def nodes(self) -> tuple[str, ...]: ...
+
+    @property
+    def label(self) -> str: ...
 
