@@ -195,3 +195,46 @@ def test_the_checks_see_a_planted_fault(mutation, monkeypatch):
         monkeypatch.setattr(sys.modules[__name__], "GRAPH", planted)
         with pytest.raises(AssertionError):
             test_no_import_runs_up_the_layers()
+
+
+def _unannotated(path):
+    """Public functions and methods of a module without a type annotation on
+    a parameter or the return: [name(missing)]."""
+    out = []
+
+    def visit(node, cls=None, in_func=False):
+        for ch in ast.iter_child_nodes(node):
+            if isinstance(ch, ast.ClassDef):
+                visit(ch, "_" if ch.name.startswith("_") else ch.name, in_func)
+            elif isinstance(ch, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                dunder = ch.name.startswith("__") and ch.name.endswith("__")
+                if (not ch.name.startswith("_") or dunder) and not in_func and cls != "_":
+                    args = ch.args.posonlyargs + ch.args.args + ch.args.kwonlyargs
+                    if cls is not None and args and args[0].arg in ("self", "cls"):
+                        args = args[1:]
+                    missing = [a.arg for a in args if a.annotation is None]
+                    missing += [f"*{a.arg}" for a in (ch.args.vararg, ch.args.kwarg)
+                                if a is not None and a.annotation is None]
+                    if ch.returns is None:
+                        missing.append("return")
+                    if missing:
+                        out.append(f"{cls + '.' if cls else ''}{ch.name}({', '.join(missing)})")
+                visit(ch, cls, True)
+
+    visit(ast.parse(path.read_text(encoding="utf-8")))
+    return out
+
+
+def test_every_public_function_is_annotated():
+    """Every public function and method of the package annotates its
+    parameters and its return (mypy then checks its body)."""
+    bare = {str(p.relative_to(PACKAGE.parent)): u for p in MODULES.values()
+            if (u := _unannotated(p))}
+    assert not bare, bare
+
+
+def test_the_annotation_check_sees_a_bare_function(tmp_path):
+    f = tmp_path / "m.py"
+    f.write_text("def f(x: int) -> int:\n    return x\n\n\ndef g(y):\n    return y\n\n\n"
+                 "class C:\n    def m(self, z: int):\n        return z\n")
+    assert _unannotated(f) == ["g(y, return)", "C.m(return)"]
