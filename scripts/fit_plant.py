@@ -48,21 +48,28 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from circuitgen.model import ideal
 from circuitgen.analysis import response as metrics  # noqa: E402
 from circuitgen.model.design import Design  # noqa: E402
+from circuitgen.model.figures import FIGURES as VOCABULARY  # noqa: E402
 from circuitgen.verify.loop import deviation, tri_wave  # noqa: E402
 
-ALPHA = 7700.0          # 1/s, Fig. 13
+
+def _paper(key, scale=1.0):
+    """The paper's figure of the figures' vocabulary's paper.<key>, × scale."""
+    return VOCABULARY[f"paper.{key}"].paper * scale
+
+
+ALPHA = VOCABULARY["stages.alpha"].paper  # 1/s, Fig. 13
 FC_HZ = 10.0            # Hz, §5
 TRI_HZ, TRI_AMP_M = 130.0, 300e-9      # Fig. 15: 130 Hz, 600 nm p-p
 #: (name, unit, paper, σ, one-sided)
 FIGURES = (
-    ("resonance", "Hz", 2400.0, 50.0, False),
-    ("damping (peak)", "dB", 33.0, 0.5, False),
-    ("bandwidth", "Hz", 1800.0, 50.0, False),
-    ("damping ratio", "", 0.557, 0.05, False),
-    ("triangle CL p-p", "nm", 6.7, 0.67, True),
-    ("triangle CL RMS", "nm", 1.9, 0.19, True),
-    ("triangle OL p-p", "nm", 45.0, 4.5, True),
-    ("triangle OL RMS", "nm", 10.0, 1.0, True),
+    ("resonance", "Hz", _paper("resonance_hz"), 50.0, False),
+    ("damping (peak)", "dB", _paper("damping_db"), 0.5, False),
+    ("bandwidth", "Hz", _paper("bandwidth_hz"), 50.0, False),
+    ("damping ratio", "", _paper("damping_ratio"), 0.05, False),
+    ("triangle CL p-p", "nm", _paper("tri_cl_pp_m", 1e9), 0.67, True),
+    ("triangle CL RMS", "nm", _paper("tri_cl_rms_m", 1e9), 0.19, True),
+    ("triangle OL p-p", "nm", _paper("tri_ol_pp_m", 1e9), 4.5, True),
+    ("triangle OL RMS", "nm", _paper("tri_ol_rms_m", 1e9), 1.0, True),
 )
 TARGET = np.array([f[2] for f in FIGURES])
 SIGMA = np.array([f[3] for f in FIGURES])

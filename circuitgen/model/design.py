@@ -17,6 +17,7 @@ from typing import Any
 
 from circuitgen.core.errors import ParameterError
 from circuitgen.core.series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series
+from circuitgen.model.figures import spec_default, spec_source
 from circuitgen.model.parts import ROLES, Part, part
 
 __all__ = ["Plant", "Mode", "Hysteresis", "Creep", "ForceSensor", "StrainBridge", "Board",
@@ -154,19 +155,21 @@ class Spec:
     The defaults are the paper's figures. A key the user sets in ``[spec]``
     is a requirement (PASS/FAIL in verify, named in ``Design.spec_required``);
     a key left out is the paper's figure, shown as INFO. The noise band is a
-    setting of the σ figures, not a requirement.
+    setting of the σ figures, not a requirement. Each default, whether it is
+    a minimum or a maximum and where it comes from are the figures'
+    vocabulary's ``spec.<key>`` (:mod:`circuitgen.model.figures`; SOURCES).
     """
 
-    noise_band_min_hz: float = 0.1          # band of the noise σ figures
-    noise_band_max_hz: float = 100e3
-    strain_noise_m_per_rthz: float = 20e-12  # maximum; §3.2, Fig. 5: ≈ 20 pm/√Hz
-    noise_6sigma_m: float = 0.67e-9         # maximum; Eq. 29: 6σ ≈ 0.67 nm p-p
-    bandwidth_hz: float = 1800.0            # minimum; §6, Fig. 12: −3 dB at 1.8 kHz
-    damping_db: float = 33.0                # minimum; §6, Fig. 12: resonance −33 dB
-    damping_ratio: float = 0.557            # minimum; Fig. 13
-    step_settling_s: float = 1e-3           # maximum; 2 % settling, derived (SOURCES)
-    tracking_pp_m: float = 6.7e-9           # maximum; Fig. 15: 130 Hz triangle, p-p error
-    circuit_noise_adds_pct: float = 10.0    # maximum; issue 9: circuit over the bridge, 100 Hz
+    noise_band_min_hz: float = spec_default("noise_band_min_hz")
+    noise_band_max_hz: float = spec_default("noise_band_max_hz")
+    strain_noise_m_per_rthz: float = spec_default("strain_noise_m_per_rthz")
+    noise_6sigma_m: float = spec_default("noise_6sigma_m")
+    bandwidth_hz: float = spec_default("bandwidth_hz")
+    damping_db: float = spec_default("damping_db")
+    damping_ratio: float = spec_default("damping_ratio")
+    step_settling_s: float = spec_default("step_settling_s")
+    tracking_pp_m: float = spec_default("tracking_pp_m")
+    circuit_noise_adds_pct: float = spec_default("circuit_noise_adds_pct")
 
 
 #: [spec] keys that set how a figure is computed, not a requirement on it:
@@ -276,26 +279,8 @@ SOURCES = {
                                 "with 10 ppm/°C (N) from 100 Ω to 270 kΩ) for the g_L and g_H "
                                 "resistors: the paths' gain mismatch (DC budget); RG is 0.1 %",
     "limits.max_phase_error_deg": "§4.2: below 0.5 Hz the sensor leads by more than 6°",
-    "spec.noise_band_min_hz": "band of the noise σ figures, from 0.1 Hz (a setting, never a "
-                              "requirement)",
-    "spec.noise_band_max_hz": "band of the noise σ figures, to 100 kHz (a setting, never a "
-                              "requirement)",
-    "spec.strain_noise_m_per_rthz": "maximum; §3.2, Fig. 5: measured strain-sensor noise "
-                                    "≈ 20 pm/√Hz",
-    "spec.noise_6sigma_m": "maximum; Eq. 29: closed-loop position noise 6σ ≈ 0.67 nm p-p",
-    "spec.bandwidth_hz": "minimum; §6, Fig. 12: closed-loop −3 dB bandwidth 1.8 kHz",
-    "spec.damping_db": "minimum; §6, Fig. 12: the resonance damped by 33 dB",
-    "spec.damping_ratio": "minimum; Fig. 13: closed-loop damping ratio 0.557",
-    "spec.step_settling_s": "maximum; 2 % settling time of a small step. No figure in the "
-                            "paper: derived, 4/(ζ ω_n) with ζ = 0.557 at 1.8 kHz is 0.6 ms; "
-                            "1 ms allowed",
-    "spec.tracking_pp_m": "maximum; Fig. 15: closed-loop tracking error 6.7 nm p-p on the "
-                          "130 Hz, 600 nm p-p triangle",
-    "spec.circuit_noise_adds_pct": "maximum; issue 9: the circuit adds at most 10 % (in "
-                                   "quadrature) to the strain bridge's own noise at 100 Hz. Not "
-                                   "a paper figure: required by default for the paper's 350 Ω "
-                                   "bridge (the one it was asked of), INFO for another gauge "
-                                   "unless set here (verify's noise.circuit_adds_pct)",
+    # [spec]: the figures' vocabulary's spec.<key> (minimum or maximum, source, note)
+    **{f"spec.{f.name}": spec_source(f.name) for f in fields(Spec)},
 }
 
 def default_design() -> Design:

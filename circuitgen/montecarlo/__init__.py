@@ -6,7 +6,7 @@ tolerances and temperature, on this machine or a Dask cluster.
 evaluates them in fixed batches of :data:`.batch.BATCH_SIZE` runs, one
 ngspice deck a batch (:mod:`.batch`), locally or on a cluster
 (:mod:`.scale`), computes the figures by verify's definitions
-(:mod:`.figures`), the worst-case corners (:mod:`.worstcase`) and the
+(:mod:`.run_figures`), the worst-case corners (:mod:`.worstcase`) and the
 statistics. :func:`write` puts ``montecarlo.json`` and ``montecarlo.csv``
 into the folder, atomically. See docs/montecarlo.md.
 """
@@ -18,19 +18,21 @@ import io
 import json
 import math
 import time
+from typing import Any
 
 import numpy as np
 
 from circuitgen.io.folder import MONTECARLO_CSV, MONTECARLO_FILE, write_build
 from circuitgen.io.readback import read_build
 from circuitgen.montecarlo.batch import BATCH_SIZE, make_plan
-from circuitgen.montecarlo.run_figures import FIGURES, requirements, spec_limits
+from circuitgen.model.figures import figure
+from circuitgen.montecarlo.run_figures import RUN_FIGURES, requirements, spec_limits
 from circuitgen.montecarlo.sampling import DEFAULT_TEMPERATURE_C, SIGMA_TRUNCATED, draw_runs
 from circuitgen.montecarlo.scale import BatchRunner
 from circuitgen.montecarlo.worstcase import sensitivity_worst_case
 
 __all__ = ["montecarlo", "write", "summary_text", "MONTECARLO_FILE", "MONTECARLO_CSV",
-           "FIGURES", "DEFAULT_TEMPERATURE_C", "SIGMA_TRUNCATED"]
+           "RUN_FIGURES", "DEFAULT_TEMPERATURE_C", "SIGMA_TRUNCATED"]
 QUANTILES = (0.001, 0.999)
 #: runs per deck of the worst case: one. Its corners can latch the board
 #: (an amplifier at its rail), and a latched run's operating point must not
@@ -104,13 +106,13 @@ def _montecarlo(runner, folder, runs, seed, temperature_c, progress, worst, say)
         "no [spec] key set in the design file: the paper's defaults are the yield criteria",
         "yield": n_pass / runs if runs else float("nan"),
         "failures": dict(sorted(fails.items(), key=lambda kv: -kv[1])),
-        "units": {k: u for k, (u, _, _) in FIGURES.items()},
-        "statistics": {k: _stats([r["figures"][k] for r in out_runs]) for k in FIGURES},
+        "units": {k: f.unit for k, f in RUN_FIGURES.items()},
+        "statistics": {k: _stats([r["figures"][k] for r in out_runs]) for k in RUN_FIGURES},
         "runs": out_runs,
     }
     if worst:
         say("montecarlo: worst case: each part at its ends, then the corners")
-        rec["worst_case"] = sensitivity_worst_case(board.circuit, list(FIGURES), temperature_c,
+        rec["worst_case"] = sensitivity_worst_case(board.circuit, list(RUN_FIGURES), temperature_c,
                                        lambda its: runner(_batches(its, WORST_BATCH_SIZE)))
     rec["timing"] = {"runs_s": t_runs, "total_s": time.perf_counter() - t0,
                      "workers": runner.workers, "scheduler": runner.scheduler}
@@ -118,7 +120,7 @@ def _montecarlo(runner, folder, runs, seed, temperature_c, progress, worst, say)
 
 
 def _unit_of_spec(key):
-    return FIGURES[key][0]
+    return figure(f"spec.{key}").unit
 
 
 def _clean(o):
@@ -137,11 +139,11 @@ def json_text(rec):
     return json.dumps(_clean(rec), indent=1, ensure_ascii=False) + "\n"
 
 
-def csv_text(rec):
+def csv_text(rec: dict[str, Any]) -> str:
     """One row per run: index, temperature, passed, the figures, each
     requirement, each drawn value."""
     runs = rec["runs"]
-    figs = list(FIGURES)
+    figs = list(RUN_FIGURES)
     reqs = list(runs[0]["requirements"]) if runs else []
     refs = list(runs[0]["values"]) if runs else []
     buf = io.StringIO()

@@ -18,7 +18,7 @@ triangle against ngspice within 5 %).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import control
@@ -32,56 +32,37 @@ from circuitgen.analysis.response import deviation, dominant_fit, response_metri
 from circuitgen.model import ideal
 from circuitgen.model.circuit import Circuit
 from circuitgen.model.design import Design
+from circuitgen.model.figures import Figure, figure, montecarlo_figures
 from circuitgen.sim.verification_decks import STEP_T0, TRI_HZ, TRI_PERIODS, TRI_PP_M, step_end_s
 from circuitgen.synth.channel import realized_as_designed
-from circuitgen.verify.paper import SPEC_ROWS
 
-__all__ = ["FIGURES", "requirements", "spec_limits", "as_built_figures", "loop_figures",
+__all__ = ["RUN_FIGURES", "requirements", "spec_limits", "as_built_figures", "loop_figures",
            "OP_HEADROOM_MIN_V"]
 
-#: figure key: (unit, what, the [spec] key that limits it or None)
-FIGURES = {
-    "alpha": ("1/s", "integrator gain α = k_pos/(R C)", None),
-    "fc_hz": ("Hz", "complementary-filter crossover 1/(2π R C)", None),
-    "g_h": ("V/V", "force-path gain g_H", None),
-    "g_l": ("V/V", "strain-path gain g_L (referred to the designed bridge gain)", None),
-    "path_mismatch": ("", "strain-path over force-path POS per metre, − 1 (from the values)",
-                      None),
-    "bandwidth_hz": ("Hz", "closed-loop −3 dB bandwidth (ngspice)", "bandwidth_hz"),
-    "damping_db": ("dB", "damping of the resonance (ngspice)", "damping_db"),
-    "damping_ratio": ("", "smallest damping ratio, fitted to ngspice", "damping_ratio"),
-    "max_pole_real": ("1/s", "largest real part of the closed-loop poles (python-control)",
-                      None),
-    "noise_6sigma_m": ("m", "6σ position noise over the noise band (part figures × loop)",
-                       "noise_6sigma_m"),
-    "strain_noise_m_per_rthz": ("m/√Hz", "strain-path white noise density (part figures)",
-                                "strain_noise_m_per_rthz"),
-    "tracking_pp_m": ("m", "130 Hz, 600 nm p-p triangle: deviation p-p (python-control)",
-                      "tracking_pp_m"),
-    "step_settling_s": ("s", "2 % settling of a small step (python-control)",
-                        "step_settling_s"),
-    "dc_displacement_m": ("m", "untrimmed DC offset: the stage's displacement at the operating "
-                          "point, REF = 0 (ngspice .op; the netlist's own imbalance, no op-amp "
-                          "offsets)", None),
-    "op_headroom_v": ("V", "operating point: smallest amplifier headroom to its swing limit "
-                      "(ngspice .op)", None),
-}
+#: the figures of one run, {key as montecarlo.json names it: Figure}: the
+#: figures' vocabulary's montecarlo.<key> (unit, label, kind: the worst
+#: case's direction, and the [spec] key that limits it)
+RUN_FIGURES: dict[str, Figure] = montecarlo_figures()
 
 #: verify's limit on the operating point's headroom (loop.op_headroom_v): an
 #: amplifier closer to its rail is latched, and the run's figures are not a
 #: working board's
-OP_HEADROOM_MIN_V = 1.0
+OP_HEADROOM_MIN_V: float = figure("loop.op_headroom_v").default
 
 
 def spec_limits(design: Design) -> tuple[dict[str, tuple[str, float]], bool]:
     """The requirements the runs are held to: {spec key: (kind, limit)} and
     whether they are the design file's (True) or, none being set, the
-    paper's defaults (False)."""
-    keys = [k for k in design.spec_required if k in SPEC_ROWS]   # (not the noise share)
+    paper's defaults (False). The [spec] keys are those that limit a run's
+    figure (not the circuit's noise share): the design file's in its order,
+    or every one in the order of Spec."""
+    limited = {f.spec_key for f in RUN_FIGURES.values() if f.spec_key}
+    ordered = [fd.name for fd in fields(design.spec) if fd.name in limited]
+    keys = [k for k in design.spec_required if k in limited]
     user = bool(keys)
     if not user:
-        keys = list(SPEC_ROWS)
-    return {k: (SPEC_ROWS[k][2], float(getattr(design.spec, k))) for k in keys}, user
+        keys = ordered
+    return {k: (figure(f"spec.{k}").kind, float(getattr(design.spec, k))) for k in keys}, user
 
 
 def requirements(figures: dict[str, float],

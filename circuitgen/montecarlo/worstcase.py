@@ -27,15 +27,14 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from circuitgen.model.circuit import Circuit, Component
-from circuitgen.montecarlo.run_figures import OP_HEADROOM_MIN_V
+from circuitgen.montecarlo.run_figures import OP_HEADROOM_MIN_V, RUN_FIGURES
 from circuitgen.montecarlo.sampling import drawn_components, extreme_fraction
 
 __all__ = ["sensitivity_worst_case", "varied_components", "DIRECTION"]
 
-#: figure: which corner hurts ('max': high, 'min': low, 'abs': larger |x|, None: both)
-DIRECTION = {"bandwidth_hz": "min", "damping_db": "min", "damping_ratio": "min",
-             "max_pole_real": "max", "noise_6sigma_m": "max", "strain_noise_m_per_rthz": "max",
-             "tracking_pp_m": "max", "step_settling_s": "max", "path_mismatch": "abs"}
+#: figure: which corner hurts ('max': high, 'min': low, 'abs': larger |x|; a
+#: figure left out, both): the kind of the figures' vocabulary's montecarlo.<key>
+DIRECTION: dict[str, str] = {k: f.kind for k, f in RUN_FIGURES.items() if f.kind != "info"}
 
 
 #: a part moves a figure when its change is above this fraction of the

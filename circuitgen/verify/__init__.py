@@ -19,6 +19,7 @@ import numpy as np
 
 from circuitgen.io.folder import RESULTS_FILE, VERIFY_FILE, write_build
 from circuitgen.io.readback import BuiltBoard, read_build
+from circuitgen.model.figures import evaluation_id
 from circuitgen.sim.results import Results
 from circuitgen.sim.simulate import start
 from circuitgen.verify.checks import Check, VerifyResult
@@ -35,7 +36,8 @@ from circuitgen.verify.stages import stage_checks
 __all__ = ["Check", "VerifyResult", "verify", "check_results", "GROUPS", "table",
            "VERIFY_FILE", "PAPER"]
 
-#: The check groups in order: (name, function(board, sim, res)).
+#: The check groups in order: (name, function(board, sim, res)); the names
+#: are the figures' vocabulary's (circuitgen.model.figures.GROUP_OF_PREFIX).
 GROUPS: tuple[tuple[str, Callable[[BuiltBoard, Results, VerifyResult], None]], ...] = (
     ("netlist", lambda b, s, r: netlist_checks(b, r)),
     ("DC", lambda b, s, r: dc_checks(b, r)),
@@ -59,9 +61,7 @@ def check_results(board: BuiltBoard, sim: Results) -> VerifyResult:
                 fn(board, sim, res)
         except (ArithmeticError, ValueError, IndexError, KeyError, np.linalg.LinAlgError) as exc:
             # a board so broken that a figure cannot be computed fails, by name
-            gid = name.split()[0].lower()
-            res.add(f"{gid}.evaluation", name, f"{name}: figures could not be computed",
-                    float("nan"), 0.0, "", why=f"{type(exc).__name__}: {exc}")
+            res.add(evaluation_id(name), float("nan"), 0.0, why=f"{type(exc).__name__}: {exc}")
     return res
 
 

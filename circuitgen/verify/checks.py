@@ -1,8 +1,13 @@
 """A check and the result of a verification, which saves and loads itself
 (``verify.json``) so that the report draws the object verify made.
 
+A check's group, name and unit come from the figures' vocabulary
+(:mod:`circuitgen.model.figures`) by its id:
+
 >>> res = VerifyResult(digest="d")
->>> _ = res.add("loop.bandwidth_hz", "closed loop", "bandwidth", 2095.0, 1800.0, "Hz", "min")
+>>> c = res.add("loop.bandwidth_hz", 2095.0, 1800.0, kind="min")
+>>> c.group, c.name, c.unit
+('closed loop', 'closed-loop −3 dB bandwidth (ngspice)', 'Hz')
 >>> again = VerifyResult.from_json(res.to_json())
 >>> again["loop.bandwidth_hz"].status, again.passed, again.digest
 ('PASS', True, 'd')
@@ -19,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from circuitgen.model.design import Design
+from circuitgen.model.figures import check_figure
 
 __all__ = ["Check", "VerifyResult", "realization_limit_pct"]
 
@@ -90,9 +96,15 @@ class VerifyResult:
         """Whether every check passes."""
         return all(c.passed for c in self.checks)
 
-    def add(self, *args: Any, **kw: Any) -> Check:
-        """Add a :class:`Check` (its arguments); a ValueError for an id twice."""
-        c = Check(*args, **kw)
+    def add(self, check_id: str, value: float, limit: float, *, kind: str | None = None,
+            reference: float | None = None, why: str = "", **fields: Any) -> Check:
+        """Add the check ``check_id``: its group, name and unit from the
+        figures' vocabulary, the name's template filled with ``fields``;
+        ``kind`` overrides the vocabulary's. A KeyError for an id not in the
+        vocabulary (or no check's), a ValueError for an id twice."""
+        f = check_figure(check_id)
+        c = Check(check_id, f.group, f.name(**fields), value, limit, f.unit, kind or f.kind,
+                  reference, why)
         if any(x.id == c.id for x in self.checks):
             raise ValueError(f"duplicate check id {c.id}")
         self.checks.append(c)

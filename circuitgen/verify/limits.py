@@ -48,16 +48,13 @@ def limits_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
         m = float(min(np.min(x) - lo, hi - np.max(x)))
         if m < worst:
             worst, where = m, f"{name}: DRIVE {np.min(x):.4g} V … {np.max(x):.4g} V"
-    add("limits.drive_range_v", "limits",
-        f"DRIVE inside the HV amplifier's input range [{lo:g}, {hi:g}] V in every closed-loop "
-        "transient: smallest margin", worst, 0.0, "V", "min",
+    add("limits.drive_range_v", worst, 0.0, lo=lo, hi=hi,
         why=f"[hv_output_min_v, hv_output_max_v]/hv_gain; tightest {where}")
     # the cable: a rule on R_iso (the macro-model cannot show the instability)
     iso = next((c for c in board.circuit.components if c.role == "drive.riso"), None)
     if iso is not None:
-        add("limits.drive_isolation_ohm", "limits",
-            f"DRIVE isolation resistor {iso.ref} into {CABLE_F * 1e9:g} nF of cable", iso.value,
-            R_ISO_MIN, "Ω", "min",
+        add("limits.drive_isolation_ohm", iso.value, R_ISO_MIN, ref=iso.ref,
+            cable_nf=CABLE_F * 1e9,
             why=f"at least {R_ISO_MIN:g} Ω: the OPA192's overshoot into a capacitive load stays "
                 "under 25 % (circuitgen.limits.R_ISO_MIN, a value read from TI's curves in a "
                 "secondary source); its gain error into the HV input is in the realized α")
@@ -90,9 +87,7 @@ def limits_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
                              "full_step_settling_s": t_settle, "triangle_pp_m": pp,
                              "triangle_centre_v": mid, "stroke_m": stroke,
                              "full_step_drive_v": [float(np.min(drv)), float(np.max(drv))]}
-    add("limits.full_step_drive_peak_v", "limits",
-        "full-range step: how far DRIVE overshoots the HV amplifier's input range", over, 0.0,
-        "V", "max",
+    add("limits.full_step_drive_peak_v", over, 0.0,
         why=f"DRIVE {np.min(drv):.4g} V … {np.max(drv):.4g} V for [{lo:g}, {hi:g}] V: the DRIVE "
             "clamp (circuitgen.analysis.clamp) stops the integrator's overshoot (without it 11.9 V "
             "on the reference design)")
@@ -101,16 +96,12 @@ def limits_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     tail = abs(float(y[-1]) - target) / size
     _recovery_checks(board, sim, res, lo, hi, tail)
     _clamp_checks(board, res)
-    add("limits.full_step_final_error_pct", "limits",
-        f"full-range step {bottom:.3g} V → {top:.3g} V: ngspice vs python-control over the "
-        "last 1 ms", err, 2.0, "%",
+    add("limits.full_step_final_error_pct", err, 2.0, bottom=bottom, top=top,
         why=f"the stroke less 5 % at each end (and inside the DRIVE clamps' thresholds); the model as built (linear) gives the step's "
             f"own tail, the limits and any windup the difference; within 2 % of the target "
             f"{t_settle * 1e3:.3g} ms after the step; DRIVE inside the range is "
             "limits.drive_range_v")
-    add("limits.triangle_pp_m", "limits",
-        f"130 Hz full-range triangle about mid-range ({mid:.3g} V at DRIVE): p-p tested",
-        pp, min(10e-6, stroke), "m", "info",
+    add("limits.triangle_pp_m", pp, min(10e-6, stroke), mid=mid,
         why=(f"the stroke {stroke * 1e6:.3g} µm is shorter than the 10 µm range (§2): "
              f"{TRI_STROKE_FRACTION:.0%} of it is tested" if pp < 10e-6 else
              "the 10 µm range of §2 fits in the stroke")
@@ -149,11 +140,8 @@ def _recovery_checks(board: BuiltBoard, sim: Results, res: VerifyResult, lo: flo
                              "recovery_band_m": bands,
                              "recovery_clamped_drive_v": helds}
     _hold_check(board, res, tr, ((t_over, t_back), (t_under, t_back2)))
-    res.add("limits.recovery_s", "limits",
-            f"recovery from saturation: REF beyond the range's top, back to {mid:.3g} V at "
-            f"{t_back * 1e3:.4g} ms, beyond its bottom, back at {t_back2 * 1e3:.4g} ms: "
-            f"settling to {RECOVERY_BAND:.0%} of the stroke, the longer of the two", t_rec,
-            limit, "s",
+    res.add("limits.recovery_s", t_rec, limit, mid=mid, back_ms=t_back * 1e3,
+            back2_ms=t_back2 * 1e3, band=RECOVERY_BAND,
             why=f"DRIVE held at {helds[0]:.4g} V / {helds[1]:.4g} V by the clamps before REF "
                 f"returns, settled in {recs[0] * 1e3:.3g} ms / {recs[1] * 1e3:.3g} ms to "
                 f"{bands[0] * 1e9:.4g} nm / {bands[1] * 1e9:.4g} nm (2 % of the stroke and the "
@@ -217,9 +205,7 @@ def _hold_check(board: BuiltBoard, res: VerifyResult, tr: Trace,
         total += len(rise)
         info.append(f"{side} {dev * 1e3:.3g} mV, first at {t[rise[0]] * 1e3:.4g} ms")
     res.figures["limits"] = {**res.figures.get("limits", {}), "clamp_hold_error_v": worst}
-    res.add("limits.clamp_hold_error_v", "limits",
-            "recovery run, DRIVE on each clamp: largest deviation from the clamp's static level "
-            "for the ERR of the moment", worst, HOLD_ERROR_MAX_V, "V",
+    res.add("limits.clamp_hold_error_v", worst, HOLD_ERROR_MAX_V,
             why=f"level D_th ± (V_F(I) + I·R_s)/G, I = |ERR|/R_i (junction law), from "
                 f"{HOLD_SETTLE_S * 1e6:g} µs after DRIVE first comes within "
                 f"{HOLD_ERROR_MAX_V / 3 * 1e3:g} mV of it in each engagement ({total} in all; "
@@ -236,18 +222,13 @@ def _clamp_checks(board: BuiltBoard, res: VerifyResult) -> None:
     if cf is None:
         have = sorted(c.role for c in board.circuit.components if c.role.startswith("clamp_"))
         if have:                        # a clamp read back without all its parts
-            res.add("limits.clamp_margin_v", "limits",
-                    "DRIVE clamp levels, worst case, inside the HV amplifier's input range: "
-                    "smallest margin", -float(np.diff(drive_range(board.design))[0]), 0.0,
-                    "V", "min",
+            res.add("limits.clamp_margin_v", -float(np.diff(drive_range(board.design))[0]), 0.0,
                     why="minus the span: the clamp read back lacks some of its resistors (found "
                         + ", ".join(have) + "): its levels are not the designed ones")
         return
     res.figures["limits"] = {**res.figures.get("limits", {}), "clamp": cf}
     m = min(cf["hi"]["margin_v"], cf["lo"]["margin_v"])
-    res.add("limits.clamp_margin_v", "limits",
-            "DRIVE clamp levels, worst case, inside the HV amplifier's input range: smallest "
-            "margin", m, 0.0, "V", "min",
+    res.add("limits.clamp_margin_v", m, 0.0,
             why=f"levels {cf['lo']['level_worst_v']:.4g} V / {cf['hi']['level_worst_v']:.4g} V "
                 "at full overdrive with the reference's and the 0.1 % resistors' tolerance, "
                 "V_F ≤ 1 V and the largest ERR current (limits.clamp_figures); the design "
@@ -260,22 +241,16 @@ def _clamp_checks(board: BuiltBoard, res: VerifyResult) -> None:
     iso = cf.get("iso_gain", 1.0)
     w_lo, w_hi = (v * iso for v in cf["window_v"])
     room = min(w_hi - (mid + half), (mid - half) - w_lo)
-    res.add("limits.clamp_window_v", "limits",
-            "DRIVE clamp thresholds (inner corners) outside the full-range triangle: smallest "
-            "room", room, 0.0, "V", "min",
+    res.add("limits.clamp_window_v", room, 0.0,
             why=f"thresholds {w_lo:.4g} V / {w_hi:.4g} V at DRIVE, triangle {mid - half:.4g} V "
                 f"… {mid + half:.4g} V ({pp * 1e6:.3g} µm p-p about {mid:.3g} V): the clamp "
                 "leaves the loop the stroke it is tested on")
     pm = min(cf["hi"]["phase_margin_deg"], cf["lo"]["phase_margin_deg"])
-    res.add("limits.clamp_phase_margin_deg", "limits",
-            "DRIVE clamp loop: phase margin (analytic, crossover G/(R_s C_i))", pm, 45.0, "°",
-            "min",
+    res.add("limits.clamp_phase_margin_deg", pm, 45.0,
             why=f"crossovers {cf['lo']['crossover_hz']:.3g} Hz / {cf['hi']['crossover_hz']:.3g} "
                 "Hz against the clamp amplifiers' closed-loop poles GBW/G'")
     if "leak_position_max_m" in cf:
-        res.add("limits.clamp_leak_position_m", "limits",
-                "DRIVE clamp diodes' reverse leakage into int_n, as a position error "
-                "(maximum I_R)", cf["leak_position_max_m"], LEAK_POSITION_MAX_M, "m", "max",
+        res.add("limits.clamp_leak_position_m", cf["leak_position_max_m"], LEAK_POSITION_MAX_M,
                 why=f"2 × {cf['leak_max_a'] / 2:.3g} A (BAV199 max. at 75 V) × R_i × the "
                     "plant's m per V at DRIVE: servoed like an offset at the summing node, "
                     "the stage moves by it")

@@ -14,6 +14,7 @@ from circuitgen.analysis.clamp import rests_at_rail
 from circuitgen.analysis.response import deviation, dominant_fit, response_metrics, tri_wave
 from circuitgen.io.readback import BuiltBoard
 from circuitgen.model import ideal
+from circuitgen.model.figures import figure
 from circuitgen.model.parts import PARTS
 from circuitgen.sim.results import Results
 from circuitgen.sim.verification_decks import (FULL_PP_M, STEP_M, STEP_T0, TRI_HZ, TRI_MAX_STEP_S,
@@ -57,52 +58,43 @@ def loop_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
                             *band_hz)
     res.figures["closed_loop"] = {"ngspice": m_sim, "python_control": m_id}
     band = f <= 2e4
-    add("loop.ref_to_d_mag_db", "closed loop", "REF→d: ngspice vs python-control |H|, 1 Hz–20 kHz",
-        float(np.max(np.abs(ideal.db(h_cl[band] / i_cl[band])))), 0.3, "dB",
+    add("loop.ref_to_d_mag_db", float(np.max(np.abs(ideal.db(h_cl[band] / i_cl[band])))), 0.3,
         why="python-control with the α, f_c, g read back; what differs is the op-amps' "
             "finite gain and bandwidth")
-    add("loop.ref_to_d_phase_deg", "closed loop",
-        "REF→d: ngspice vs python-control phase, 1 Hz–20 kHz",
-        float(np.max(np.abs(np.angle(h_cl[band] / i_cl[band], deg=True)))), 3.0, "°",
+    add("loop.ref_to_d_phase_deg",
+        float(np.max(np.abs(np.angle(h_cl[band] / i_cl[band], deg=True)))), 3.0,
         why="as above; the integrator's and buffers' GBW add ≈1° at 20 kHz")
-    for key, name, unit, tol, rel in (
-            ("resonance_hz", "open-loop resonance", "Hz", 1.0, True),
-            ("damping_db", "damping of the resonance", "dB", 1.0, False),
-            ("bandwidth_hz", "closed-loop −3 dB bandwidth", "Hz", 2.0, True)):
+    for key, tol, rel in (("resonance_hz", 1.0, True), ("damping_db", 1.0, False),
+                          ("bandwidth_hz", 2.0, True)):
         sv_, iv = m_sim[key], m_id[key]
         err = abs(sv_ / iv - 1) * 100 if rel else abs(sv_ - iv)
-        add(f"loop.{key.rsplit('_', 1)[0]}_error_{'pct' if rel else 'db'}", "closed loop",
-            f"{name}: ngspice vs python-control", err, tol, "%" if rel else "dB", reference=iv,
+        cid = f"loop.{key.rsplit('_', 1)[0]}_error_{'pct' if rel else 'db'}"
+        unit = figure(cid).compared_unit
+        add(cid, err, tol, reference=iv,
             why=f"ngspice {sv_:.5g} {unit}, python-control {iv:.5g} {unit}")
-    add("loop.bandwidth_hz", "closed loop", "closed-loop −3 dB bandwidth (ngspice)",
-        m_sim["bandwidth_hz"], m_id["bandwidth_hz"], "Hz", "info")
+    add("loop.bandwidth_hz", m_sim["bandwidth_hz"], m_id["bandwidth_hz"])
     z_sim, wn_sim, z_id, wn_id = dominant_fit(f, h_cl, gcl)
     res.figures["damping_ratio"] = {"ngspice_fit": z_sim, "python_control": z_id,
                                     "wn_ngspice_hz": wn_sim / 2 / math.pi,
                                     "wn_python_control_hz": wn_id / 2 / math.pi}
-    add("loop.damping_ratio_error", "closed loop", "smallest damping ratio: ngspice fit vs python-control",
-        abs(z_sim - z_id), 0.02, "", reference=z_id,
+    add("loop.damping_ratio_error", abs(z_sim - z_id), 0.02, reference=z_id,
         why=f"ζ {z_sim:.4f} (ngspice, least-damped pair fitted) vs {z_id:.4f} (poles)")
     poles = control.poles(control.feedback(ideal.loop(d, a_b, **est), 1))
-    add("loop.max_pole_real", "closed loop", "largest real part of the closed-loop poles (python-control)",
-        float(poles.real.max()), 0.0, "1/s", why="stable: every pole in the left half plane")
+    add("loop.max_pole_real", float(poles.real.max()), 0.0,
+        why="stable: every pole in the left half plane")
     # operating point after the start-up from rest (the step deck before its
     # step): no amplifier latched, the stage where REF = 0 puts it
     st = sim.traces["step"]
     i_op = int(np.searchsorted(st.t, STEP_T0)) - 1
     op = {ref: float(v[i_op]) for ref, v in st.signals.items() if ref not in ("d", "ref")}
     worst, who = headroom(board, {ref: np.array([v]) for ref, v in op.items()})
-    add("loop.op_headroom_v", "closed loop",
-        f"operating point {STEP_T0 * 1e3:g} ms after start-up, REF = 0: smallest amplifier "
-        "headroom to its swing limit", worst, 1.0, "V", "min",
+    add("loop.op_headroom_v", worst, figure("loop.op_headroom_v").default, t_ms=STEP_T0 * 1e3,
         why=f"tightest: {who}; an amplifier at its rail is latched (inputs swapped, a stage "
             "without feedback)")
     d_op = float(st["d"][i_op])
     res.figures["dc"] = {"displacement_m": d_op, "amplifier_outputs_v": op,
                          "at_s": float(st.t[i_op])}
-    add("loop.op_displacement_m", "closed loop",
-        f"operating point {STEP_T0 * 1e3:g} ms after start-up, REF = 0: displacement",
-        abs(d_op), 0.1 * FULL_PP_M, "m",
+    add("loop.op_displacement_m", abs(d_op), 0.1 * FULL_PP_M, t_ms=STEP_T0 * 1e3,
         why="the macro-models carry no offsets, so this is the netlist's own imbalance (bridge "
             "arms, stage values); limit 10 % of the range")
     # step: settles, stays, every output inside its swing
@@ -118,9 +110,8 @@ def loop_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     x_late = np.interp(tu[late], t, x)
     settle = float(np.max(np.abs(x_late - y[late])) / STEP_M * 100)
     res.figures["step_python_control_final_m"] = float(y[-1])
-    add("loop.step_error_pct", "closed loop",
-        f"step {STEP_M * 1e9:g} nm: ngspice vs python-control over the last 5 ms", settle, 2.0,
-        "%", why="a stable loop follows its model to the end of the run; an unstable one grows "
+    add("loop.step_error_pct", settle, 2.0, step_nm=STEP_M * 1e9,
+        why="a stable loop follows its model to the end of the run; an unstable one grows "
                  "away from it (AC cannot show it); the run lasts 8/α at least")
     err = np.abs(x - STEP_M) > 0.02 * STEP_M
     after = t >= STEP_T0
@@ -129,8 +120,7 @@ def loop_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     res.figures["step"] = {"overshoot_pct": float((x.max() / STEP_M - 1) * 100),
                            "settling_s": t_settle}
     hw, who = headroom(board, st.signals)
-    add("loop.step_headroom_v", "closed loop",
-        "step: smallest amplifier headroom to its swing limit", hw, 0.5, "V", "min",
+    add("loop.step_headroom_v", hw, 0.5,
         why=f"tightest: {who}; a stage with positive feedback runs to a rail when disturbed")
 
 
@@ -162,16 +152,11 @@ def transient_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None
         ppi, rmsi = deviation(tt, y, per, lag)
         out[tag] = {"pp_m": pp, "rms_m": rms, "python_control_pp_m": ppi,
                     "python_control_rms_m": rmsi, "lag_s": lag}
-        add(f"transient.triangle_{tag}_error_pct", "transient",
-            f"130 Hz triangle, {tag} loop: deviation p-p, ngspice vs python-control",
-            abs(pp / ppi - 1) * 100, 5.0, "%", reference=ppi,
+        add(f"transient.triangle_{tag}_error_pct", abs(pp / ppi - 1) * 100, 5.0, reference=ppi,
             why=f"ngspice {pp * 1e9:.3g} nm, python-control {ppi * 1e9:.3g} nm; the stimulus is "
                 f"the same; time steps differ (ngspice ≤ {TRI_MAX_STEP_S['triangle_' + tag] * 1e6:g} µs, "
                 "python-control 3.8 µs, exact for a piecewise-linear input)")
     res.figures["triangle_130hz_600nm"] = out
     hw, who = headroom(board, sim.traces["triangle_full"].signals)
-    add("transient.full_range_headroom_v", "transient",
-        f"{full_triangle(d)[0] * 1e6:.3g} µm p-p at 130 Hz about mid-range: smallest output "
-        "headroom to the swing limit",
-        hw, 0.0, "V", "min", why=f"tightest: {who}; no output (integrator included) may reach "
-                                 "its swing limit")
+    add("transient.full_range_headroom_v", hw, 0.0, pp_um=full_triangle(d)[0] * 1e6,
+        why=f"tightest: {who}; no output (integrator included) may reach its swing limit")

@@ -10,18 +10,15 @@ from circuitgen.core.errors import CatalogError
 from circuitgen.io.readback import BuiltBoard, design_circuit
 from circuitgen.model.circuit import Circuit
 from circuitgen.model.catalog import FILM_MAX_F, RAIL_SPAN_MARGIN, bom_fields, family_of
+from circuitgen.model.figures import figure
 from circuitgen.model.parts import PARTS, Reference
 from circuitgen.model.roles import difference_gains
 from circuitgen.verify.checks import VerifyResult, realization_limit_pct
 
 __all__ = ["netlist_checks"]
 
-_NAMES = {"alpha": ("integrator gain α = k_pos/(R·C)", "1/s"),
-          "fc": ("crossover f_c = 1/(2π R C)", "Hz"),
-          "g_h": ("force-path gain g_H", "V/V"),
-          "g_l": ("strain-path gain g_L (referred to the designed bridge gain)", "V/V"),
-          "bridge_gain": ("bridge-amplifier gain 1 + K/RG", "V/V"),
-          "f_hp": ("force-sensor high-pass 1/(2π R_bias C_sensor)", "Hz")}
+#: the realized figures checked against the request (netlist.<key>_error_pct)
+_REALIZED = ("alpha", "fc", "g_h", "g_l", "bridge_gain", "f_hp")
 
 
 def _balance(ckt: Circuit) -> float:
@@ -33,17 +30,16 @@ def _balance(ckt: Circuit) -> float:
 def netlist_checks(board: BuiltBoard, res: VerifyResult) -> None:
     d, r = board.design, board.realized
     lim = realization_limit_pct(d)
-    for key, (name, unit) in _NAMES.items():
+    for key in _REALIZED:
         v = r[key]
-        res.add(f"netlist.{key}_error_pct", "netlist", f"{name}: realized vs requested",
-                abs(v["error_pct"]), lim, "%", reference=v["requested"],
+        cid = f"netlist.{key}_error_pct"
+        unit = figure(cid).compared_unit
+        res.add(cid, abs(v["error_pct"]), lim, reference=v["requested"],
                 why=f"from the values in channel.cir: {v['realized']:.6g} {unit} for "
                     f"{v['requested']:.6g} {unit}; E-series realization ≤ {lim:g} %")
     gen = design_circuit(board.record["components"])
     bal_lim = 100 * corner_worst(_balance, gen, [gen.by_role(f"err.r{i}").ref for i in (1, 2, 3, 4)])
-    res.add("netlist.diff_balance_pct", "netlist",
-            "difference amplifier: REF gain over POS gain − 1", abs(r["diff_balance"]["error_pct"]),
-            bal_lim + 1e-9, "%",
+    res.add("netlist.diff_balance_pct", abs(r["diff_balance"]["error_pct"]), bal_lim + 1e-9,
             why=f"the four matched resistors at their ±{gen.by_role('err.r1').tolerance * 100:g} % "
                 f"corners give up to {bal_lim:.3g} %; beyond it the loop holds POS at a scaled REF")
     # the reference's output capacitor: its range is a datasheet rule for
@@ -58,21 +54,18 @@ def netlist_checks(board: BuiltBoard, res: VerifyResult) -> None:
     why = (f"{part.name} is stable with {part.cout_min_f * 1e6:g}–{part.cout_max_f * 1e6:g} µF "
            f"at its output ({part.datasheet}); a datasheet rule, which its macro-model (an "
            "ideal regulator) cannot show")
-    res.add("netlist.reference_cap_min_f", "netlist",
-            f"{part.name} output capacitance ({names}), at least", c_out, part.cout_min_f, "F",
-            "min", why=why)
-    res.add("netlist.reference_cap_max_f", "netlist",
-            f"{part.name} output capacitance ({names}), at most", c_out, part.cout_max_f, "F",
-            why=why)
+    res.add("netlist.reference_cap_min_f", c_out, part.cout_min_f, why=why, part=part.name,
+            refs=names)
+    res.add("netlist.reference_cap_max_f", c_out, part.cout_max_f, why=why, part=part.name,
+            refs=names)
     _order_checks(board, res)
     refs = path_refs(gen)
     mm_lim = 100 * corner_worst(lambda c: path_mismatch(d, c), gen, refs)
     res.figures["path_mismatch_limit_pct"] = mm_lim
     res.figures["realized"] = {k: v["realized"] for k, v in r.items()}
     for diff in board.differences:
-        res.add(f"netlist.diff.{diff.ref}.{diff.what}", "netlist",
-                f"{diff.ref} differs from the design ({diff.what})", float("nan"), float("nan"),
-                "", "info", why=diff.text)
+        res.add(f"netlist.diff.{diff.ref}.{diff.what}", float("nan"), float("nan"),
+                why=diff.text, ref=diff.ref, what=diff.what)
 
 
 def _order_checks(board: BuiltBoard, res: VerifyResult) -> None:
@@ -88,8 +81,7 @@ def _order_checks(board: BuiltBoard, res: VerifyResult) -> None:
             bom_fields(c)
         except CatalogError as exc:
             missing.append(str(exc))
-    res.add("netlist.orderable_missing", "netlist", "components with no orderable part",
-            len(missing), 0, "", why="; ".join(missing) or
+    res.add("netlist.orderable_missing", len(missing), 0, why="; ".join(missing) or
             "every component has a manufacturer family and part number (circuitgen.catalog)")
     rs = [c for c in ckt.components if c.kind == "R" and c.value]
     if rs and not missing:
@@ -97,8 +89,7 @@ def _order_checks(board: BuiltBoard, res: VerifyResult) -> None:
         ratio = {c.ref: p[c.ref] / family_of(c).power_w for c in rs}
         worst = max(ratio, key=ratio.get)
         res.figures["resistor_dissipation_w"] = {k: float(f"{v:.4g}") for k, v in p.items()}
-        res.add("netlist.resistor_power_ratio", "netlist",
-                f"worst-case resistor dissipation / rating ({worst})", ratio[worst], 0.5, "×",
+        res.add("netlist.resistor_power_ratio", ratio[worst], 0.5, ref=worst,
                 why=f"{worst}: {p[worst] * 1e3:.3g} mW of {family_of(ckt[worst]).power_w:g} W, the "
                     "largest voltage its nets can take between them squared over R (catalog."
                     "resistor_dissipation_w); at most half the rating")
@@ -107,16 +98,13 @@ def _order_checks(board: BuiltBoard, res: VerifyResult) -> None:
         span = 2 * d.board.supply_v
         volts = {c.ref: family_of(c).voltage_v for c in cs}
         low = min(volts, key=volts.get)
-        res.add("netlist.capacitor_voltage_margin", "netlist",
-                f"smallest capacitor rating / rails' span ({low})", volts[low] / span,
-                RAIL_SPAN_MARGIN, "×", "min",
+        res.add("netlist.capacitor_voltage_margin", volts[low] / span, RAIL_SPAN_MARGIN, ref=low,
                 why=f"{low} rated {volts[low]:g} V against ±{d.board.supply_v:g} V rails "
                     f"({span:g} V span), at least {RAIL_SPAN_MARGIN:g}×")
     sig = [c for c in cs if c.stage in ("filter", "integrator")]
     if sig:
         big = max(sig, key=lambda c: c.value)
-        res.add("netlist.signal_capacitor_max_f", "netlist",
-                f"largest filter/integrator capacitor ({big.ref})", big.value, FILM_MAX_F, "F",
+        res.add("netlist.signal_capacitor_max_f", big.value, FILM_MAX_F, ref=big.ref,
                 why="issue 9: at most 1 µF in the filter and integrator (C0G to 220 nF, film "
                     "above); the resistor is raised instead")
     try:
@@ -127,9 +115,8 @@ def _order_checks(board: BuiltBoard, res: VerifyResult) -> None:
                                                               "g_L stage, itself) through F_L"),
                             ("int.r", "integrator_resistor", "the total at POS (its noise adds "
                                                               "to ERR like POS noise)")):
-        res.add(f"netlist.{cid}_noise_share_pct", "netlist",
-                f"{ckt.by_role(role).ref} noise power share of its path at POS",
-                100 * shares[role], 100 * NOISE_SHARE_MAX, "%",
+        res.add(f"netlist.{cid}_noise_share_pct", 100 * shares[role], 100 * NOISE_SHARE_MAX,
+                ref=ckt.by_role(role).ref,
                 why=f"analytic budget (budget.resistor_noise_shares): 4kTR against {what}, "
                     f"RMS over {SHARE_BAND_HZ[0]:g} Hz–{SHARE_BAND_HZ[1]:g} Hz; 1 % of the power "
                     "is 0.5 % of the RMS")

@@ -72,9 +72,8 @@ def _circuit_share(board: BuiltBoard, spd: Spectrum, res: VerifyResult) -> None:
             if paper_bridge else
             f"INFO: a {d.strain.gauge_ohm:g} Ω bridge was not asked for it (set "
             "[spec] circuit_noise_adds_pct to require it)")
-    res.add("noise.circuit_adds_pct", "noise",
-            f"strain path: the circuit's noise over the bridge's own at {SHARE_AT_HZ:g} Hz, added",
-            pct, lim, "%", "max" if asked or paper_bridge else "info", reference=lim, why=why)
+    res.add("noise.circuit_adds_pct", pct, lim, kind=None if asked or paper_bridge else "info",
+            reference=lim, why=why, at_hz=SHARE_AT_HZ)
 
 
 def noise_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
@@ -91,14 +90,11 @@ def noise_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     # the white density the part figures give: bridge arms and in-amp, referred to d
     s_b = d.strain.sensitivity_v_per_m / d.strain.amp_gain
     expect = strain_white_input_v(board.circuit, d.strain.gauge_ohm) / abs(s_b)
-    add("noise.strain_white_error_pct", "noise",
-        "strain path white density at 1 kHz: ngspice vs the part figures",
-        abs(white / expect - 1) * 100, 5.0, "%", reference=expect,
+    add("noise.strain_white_error_pct", abs(white / expect - 1) * 100, 5.0, reference=expect,
         why=f"ngspice {white * 1e12:.4g} pm/√Hz; bridge √(4kT·R_g) with the in-amps' e_n, i_n "
             f"and output noise (averaged: budget.strain_white_input_v): "
             f"{expect * 1e12:.4g} pm/√Hz")
-    add("noise.strain_corner_hz", "noise", "strain path 1/f corner", corner, 10.0, "Hz", "info",
-        why="paper Fig. 5: ≈10 Hz")
+    add("noise.strain_corner_hz", corner, 10.0, why="paper Fig. 5: ≈10 Hz")
     # force path: noise at the buffer output against Eq. 10
     spf = sim.spectra["force_vf"]
     ff, sim_f = spf.f, spf.density
@@ -121,19 +117,15 @@ def noise_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
         "at_100hz_m_per_rthz": float(at(ff, sim_f, 100.0).real) / abs(d.force.sensitivity_v_per_m),
         "current_noise_a_per_rthz": i_tot}
     paper_1hz = 2e-15 / (d.force.capacitance_f * 2 * math.pi) / abs(d.force.sensitivity_v_per_m)
-    add("noise.force_vs_paper_opa606", "noise",
-        "force path at 1 Hz / Eq. 10 with the paper's 2 fA/√Hz (OPA606)",
-        res.figures["force_noise"]["at_1hz_m_per_rthz"] / paper_1hz, 1.0, "×", "info",
-        reference=paper_1hz,
+    add("noise.force_vs_paper_opa606", res.figures["force_noise"]["at_1hz_m_per_rthz"] / paper_1hz,
+        1.0, reference=paper_1hz,
         why="the bias resistor's own current noise dominates the buffer's; still orders below "
             "the strain path")
-    add("noise.force_eq10_error_pct", "noise",
-        "force path vs Eq. 10 (i_n of buffer and bias resistor into C, plus e_n and the "
-        "input protection's series resistors), 1 Hz–1 kHz",
-        dev, 5.0, "%", why=f"the buffer's i_n and the bias resistor's √(4kT/R) = "
-                           f"{math.sqrt(KT4 / rb) * 1e15:.3g} fA/√Hz into the sensor's C; "
-                           f"√(4kT·{r_ser:.4g} Ω) = {math.sqrt(KT4 * r_ser) * 1e9:.3g} nV/√Hz "
-                           "of R_limit + R_pin beside e_n")
+    add("noise.force_eq10_error_pct", dev, 5.0,
+        why=f"the buffer's i_n and the bias resistor's √(4kT/R) = "
+            f"{math.sqrt(KT4 / rb) * 1e15:.3g} fA/√Hz into the sensor's C; "
+            f"√(4kT·{r_ser:.4g} Ω) = {math.sqrt(KT4 * r_ser) * 1e9:.3g} nV/√Hz "
+            "of R_limit + R_pin beside e_n")
     # closed loop at the displacement
     spd = sim.spectra["position"]
     fn, dens, sigma = spd.f, spd.density, spd.total
@@ -155,18 +147,13 @@ def noise_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     psd = sum(v ** 2 for v in pos_noise_densities(board, fg).values()) * t_d ** 2
     sigma_pc = rms_of_psd(fg, psd)
     res.figures["closed_loop_noise"]["python_control_sigma_m"] = sigma_pc
-    add("noise.sigma_error_pct", "noise",
-        "closed-loop σ: ngspice .noise vs part figures × python-control loop",
-        abs(sigma / sigma_pc - 1) * 100, 5.0, "%", reference=sigma_pc,
+    add("noise.sigma_error_pct", abs(sigma / sigma_pc - 1) * 100, 5.0, reference=sigma_pc,
         why=f"ngspice {sigma * 1e12:.4g} pm, python-control {sigma_pc * 1e12:.4g} pm; the "
             "summing stage and integrator noise (< 1 pm) are left out of the latter")
-    add("noise.sigma_over_formula", "noise", "closed-loop σ / paper formula N_d·√(3.14 f_c) with this N_d",
-        sigma / formula, 1.0, "×", "info", reference=formula,
+    add("noise.sigma_over_formula", sigma / formula, 1.0, reference=formula,
         why="the formula ignores 1/f noise and the force path, and 3.14·f_c is twice a "
             "first-order low-pass's noise bandwidth (π/2)·f_c")
-    add("noise.sigma_over_first_order", "noise",
-        "closed-loop σ / N_d·√((π/2)·f_c) (white strain noise through F_L)",
-        sigma / first_order, 1.0, "×", "info", reference=first_order,
+    add("noise.sigma_over_first_order", sigma / first_order, 1.0, reference=first_order,
         why="above 1: the 1/f noise of the strain path and the force path's share")
     sigma_pos = sim.spectra["pos"].total
     res.figures["closed_loop_noise"]["pos_sigma_m"] = sigma_pos
@@ -182,12 +169,10 @@ def noise_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
         designed, change = sigma_pos, 0.0
         why = "the netlist is the design's: nothing to compare"
     res.figures["closed_loop_noise"]["pos_sigma_designed_m"] = designed
-    add("noise.pos_sigma_vs_design_pct", "noise",
-        "closed-loop σ at POS over the noise band: as found vs as designed (ngspice)",
-        change, 5.0, "%", why=why + "; a substitution that changes the board's output "
-                                  "noise by more than 5 % is a different board")
-    add("noise.pos_over_d", "noise", "closed-loop σ at POS / σ at the displacement",
-        sigma_pos / sigma, 1.0, "×", "info",
+    add("noise.pos_sigma_vs_design_pct", change, 5.0,
+        why=why + "; a substitution that changes the board's output noise by more than 5 % is "
+                  "a different board")
+    add("noise.pos_over_d", sigma_pos / sigma, 1.0,
         why="the loop holds the estimate POS at REF, so within its bandwidth the sensor noise "
             "moves the stage, not POS")
     # .noise of gauge 1 / its density == .ac transfer == python-control
@@ -201,13 +186,10 @@ def noise_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     s_b_um = d.strain.amp_gain * est["g_l"] * c * c_tf * gd / (1 + c_tf * p)
     h_pc = np.abs(ideal.response(0.5 * s_b_um, fa))
     sel = (fa >= 0.1) & (fa <= 1e4)
-    add("noise.gauge_noise_vs_ac_pct", "noise",
-        "gauge-1 transfer to displacement: .noise vs .ac, 0.1 Hz–10 kHz",
-        float(np.max(np.abs(h_noise[sel] / h_ac[sel] - 1)) * 100), 1.0, "%",
-        why="the same linear circuit two ways: only numerics may differ")
-    add("noise.gauge_ac_vs_python_control_pct", "noise",
-        "gauge-1 transfer to displacement: .ac vs python-control",
-        float(np.max(np.abs(h_ac[sel] / h_pc[sel] - 1)) * 100), 3.0, "%",
+    add("noise.gauge_noise_vs_ac_pct", float(np.max(np.abs(h_noise[sel] / h_ac[sel] - 1)) * 100),
+        1.0, why="the same linear circuit two ways: only numerics may differ")
+    add("noise.gauge_ac_vs_python_control_pct",
+        float(np.max(np.abs(h_ac[sel] / h_pc[sel] - 1)) * 100), 3.0,
         why="python-control with the values read back; the op-amps' finite gain and "
             "bandwidth remain")
 

@@ -21,15 +21,19 @@ with 1/(2π f_hp) = 3 s after the step (the creep itself the loop removes).
 from __future__ import annotations
 
 from circuitgen.io.readback import BuiltBoard
+from circuitgen.model.figures import FIGURES
 from circuitgen.sim.actuator import creep_pct, hysteresis_pct
 from circuitgen.sim.results import Results
 from circuitgen.verify.checks import VerifyResult
 
 __all__ = ["NONLINEAR_PAPER", "nonlinear_checks"]
 
-#: the paper's figures, %: Fig. 16 (8.5 % → 0.46 %), Fig. 17 (9.7 % → not detectable)
-NONLINEAR_PAPER = {"hysteresis_ol_pct": (8.5, "Fig. 16"), "hysteresis_cl_pct": (0.46, "Fig. 16"),
-                   "creep_ol_pct": (9.7, "Fig. 17"), "creep_cl_pct": (0.0, "Fig. 17")}
+#: the paper's figures of the nonlinear tests, %, and where each is reported
+#: (the vocabulary's paper.<key>): Fig. 16 (8.5 % → 0.46 %), Fig. 17 (9.7 % →
+#: not detectable)
+NONLINEAR_PAPER: dict[str, tuple[float, str]] = {
+    k: (FIGURES[f"paper.{k}"].paper, FIGURES[f"paper.{k}"].source)
+    for k in ("hysteresis_ol_pct", "hysteresis_cl_pct", "creep_ol_pct", "creep_cl_pct")}
 
 
 def nonlinear_checks(board: BuiltBoard, res: VerifyResult, sim: Results | None = None) -> None:
@@ -63,11 +67,6 @@ def nonlinear_checks(board: BuiltBoard, res: VerifyResult, sim: Results | None =
             t, d, _ = tr[f"creep_{tag}"]
             figs[f"creep_{kind}_pct"] = creep_pct(t, d)
     res.figures["nonlinear"] = dict(figs)
-    names = {"hysteresis_ol_pct": "10 Hz sine to 150 V p-p, open loop: hysteresis",
-             "hysteresis_cl_pct": "10 Hz sine to 150 V p-p, closed loop: hysteresis",
-             "creep_ol_pct": "196 V step held 50 s, open loop: creep",
-             "creep_cl_pct": "196 V step held 50 s, closed loop: drift"}
     for key, v in figs.items():
-        pv, src = NONLINEAR_PAPER[key]
-        res.add(f"paper.{key}", "paper", f"{names[key]} ({src})", v, pv, "%", "info", pv,
-                why[key])
+        pv, _src = NONLINEAR_PAPER[key]
+        res.add(f"paper.{key}", v, pv, reference=pv, why=why[key])

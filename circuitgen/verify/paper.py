@@ -2,51 +2,34 @@
 
 A spec value is a PASS/FAIL requirement only when the design file set it
 (``Design.spec_required``); otherwise it is the paper's figure, shown as an
-INFO row. The paper rows ``paper.<key>`` are always INFO, in SI units."""
+INFO row. The paper rows ``paper.<key>`` are always INFO, in SI units. Their
+names, units, the paper's values and the [spec] defaults are the figures'
+vocabulary's (:mod:`circuitgen.model.figures`)."""
 
-__all__ = ["PAPER", "SPEC_ROWS", "paper_checks", "spec_checks"]
+from __future__ import annotations
 
-#: The paper's reported figures (SI) and where each is reported.
-PAPER = {
-    "resonance_hz": (2400.0, "§2"),
-    "damping_db": (33.0, "§6, Fig. 12"),
-    "bandwidth_hz": (1800.0, "§6, Fig. 12"),
-    "damping_ratio": (0.557, "Fig. 13"),
-    "sigma_m": (0.11e-9, "Eq. 29"),
-    "noise_pp_m": (0.67e-9, "Eq. 29"),
-    "tri_ol_pp_m": (45e-9, "Fig. 15"), "tri_ol_rms_m": (10e-9, "Fig. 15"),
-    "tri_cl_pp_m": (6.7e-9, "Fig. 15"), "tri_cl_rms_m": (1.9e-9, "Fig. 15"),
-}
+from typing import Any
 
-_PAPER_NAMES = {
-    "resonance_hz": ("open-loop resonance", "Hz"),
-    "damping_db": ("damping of the resonance", "dB"),
-    "bandwidth_hz": ("closed-loop −3 dB bandwidth", "Hz"),
-    "damping_ratio": ("smallest closed-loop damping ratio", ""),
-    "sigma_m": ("closed-loop position noise σ", "m"),
-    "noise_pp_m": ("closed-loop position noise 6σ", "m"),
-    "tri_ol_pp_m": ("130 Hz triangle, open loop: deviation p-p", "m"),
-    "tri_ol_rms_m": ("130 Hz triangle, open loop: deviation RMS", "m"),
-    "tri_cl_pp_m": ("130 Hz triangle, closed loop: deviation p-p", "m"),
-    "tri_cl_rms_m": ("130 Hz triangle, closed loop: deviation RMS", "m"),
-}
+from circuitgen.io.readback import BuiltBoard
+from circuitgen.model.figures import FIGURES
+from circuitgen.verify.checks import VerifyResult
+from circuitgen.verify.nonlinear import NONLINEAR_PAPER
 
-#: [spec] key: (name, unit, 'max' or 'min', design figure key)
-SPEC_ROWS = {
-    "strain_noise_m_per_rthz": ("strain-path white noise density", "m/√Hz", "max",
-                                "strain_white_m_per_rthz"),
-    "noise_6sigma_m": ("closed-loop position noise 6σ over the noise band", "m", "max",
-                       "noise_pp_m"),
-    "bandwidth_hz": ("closed-loop −3 dB bandwidth", "Hz", "min", "bandwidth_hz"),
-    "damping_db": ("damping of the resonance", "dB", "min", "damping_db"),
-    "damping_ratio": ("smallest closed-loop damping ratio", "", "min", "damping_ratio"),
-    "step_settling_s": ("2 % settling time of a small step", "s", "max", "step_settling_s"),
-    "tracking_pp_m": ("130 Hz, 600 nm p-p triangle: closed-loop deviation p-p", "m", "max",
-                      "tri_cl_pp_m"),
-}
+__all__ = ["PAPER", "SPEC_ROWS", "paper_checks", "spec_checks", "design_figures"]
+
+#: The paper's reported figures (SI) and where each is reported, by key
+#: (paper.<key>; the nonlinear tests' are verify.nonlinear's)
+PAPER: dict[str, tuple[float, str]] = {
+    fid.removeprefix("paper."): (f.paper, f.source) for fid, f in FIGURES.items()
+    if fid.startswith("paper.") and f.paper is not None
+    and fid.removeprefix("paper.") not in NONLINEAR_PAPER}
+
+#: the [spec] keys of the spec group's rows (spec.<key>), in the order of Spec
+SPEC_ROWS: tuple[str, ...] = tuple(f.spec_key for fid, f in FIGURES.items()
+                                   if fid.startswith("spec.") and f.check and f.spec_key)
 
 
-def design_figures(res):
+def design_figures(res: VerifyResult) -> dict[str, float]:
     """This design's figures under the paper's and the spec's keys (SI)."""
     f = res.figures
     cl = f["closed_loop"]["ngspice"]
@@ -57,11 +40,14 @@ def design_figures(res):
             "sigma_m": nz["sigma_m"], "noise_pp_m": nz["six_sigma_pp_m"],
             "tri_ol_pp_m": tri["open"]["pp_m"], "tri_ol_rms_m": tri["open"]["rms_m"],
             "tri_cl_pp_m": tri["closed"]["pp_m"], "tri_cl_rms_m": tri["closed"]["rms_m"],
-            "strain_white_m_per_rthz": f["strain_noise"]["white_m_per_rthz"],
+            # the [spec] keys that name a figure otherwise
+            "strain_noise_m_per_rthz": f["strain_noise"]["white_m_per_rthz"],
+            "noise_6sigma_m": nz["six_sigma_pp_m"], "tracking_pp_m": tri["closed"]["pp_m"],
             "step_settling_s": f["step"]["settling_s"]}
 
 
-def paper_checks(board, res):
+def paper_checks(board: BuiltBoard, res: VerifyResult) -> None:
+    """The paper.<key> rows (INFO) of :data:`PAPER`."""
     fig = design_figures(res)
     z = res.figures["damping_ratio"]["ngspice_fit"]
     why = {"tri_ol_pp_m": "linear model, no hysteresis: the open loop shows only the "
@@ -69,20 +55,23 @@ def paper_checks(board, res):
            "tri_cl_pp_m": f"the corners' ringing at ζ = {z:.2f} (the paper's model: 0.557)",
            "noise_pp_m": "σ from ngspice .noise at the displacement over the noise band; the "
                          "paper's 0.67 nm is Eq. 29 at f_c = 10 Hz"}
-    for key, (pv, src) in PAPER.items():
-        name, unit = _PAPER_NAMES[key]
-        res.add(f"paper.{key}", "paper", f"{name} ({src})", fig[key], pv, unit, "info", pv,
-                why.get(key, "the stage model: see docs/plant-fit.md for what is left"))
+    for key, (pv, _src) in PAPER.items():
+        res.add(f"paper.{key}", fig[key], pv, reference=pv,
+                why=why.get(key, "the stage model: see docs/plant-fit.md for what is left"))
 
 
-def spec_checks(board, res):
+def spec_checks(board: BuiltBoard, res: VerifyResult) -> None:
+    """The spec.<key> rows: PASS/FAIL for a key the design file set, INFO
+    with the paper's figure otherwise."""
     d = board.design
     fig = design_figures(res)
-    band = f"{d.spec.noise_band_min_hz:g} Hz–{d.spec.noise_band_max_hz:g} Hz"
-    for key, (name, unit, kind, fkey) in SPEC_ROWS.items():
+    band: dict[str, Any] = {"band_min_hz": d.spec.noise_band_min_hz,
+                            "band_max_hz": d.spec.noise_band_max_hz}
+    for key in SPEC_ROWS:
         required = key in d.spec_required
         limit = getattr(d.spec, key)
-        res.add(f"spec.{key}", "spec", name + (f" ({band})" if "noise_6sigma" in key else ""),
-                fig[fkey], limit, unit, kind if required else "info", limit,
-                "required by the design file's [spec]" if required else
-                "the paper's figure (the default [spec]); set it in [spec] to require it")
+        cid = f"spec.{key}"
+        res.add(cid, fig[key], limit, kind=None if required else "info", reference=limit,
+                why="required by the design file's [spec]" if required else
+                "the paper's figure (the default [spec]); set it in [spec] to require it",
+                **(band if FIGURES[cid].fields else {}))

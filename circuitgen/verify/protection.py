@@ -55,9 +55,8 @@ def protection_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> Non
         "peak_current_a": i_peak, "hand_peak_current_a": hand,
         "clamp_beyond_rail_v": clamp_v, "pin_beyond_rail_v": excursion,
         "pin_current_bound_a": pin_current}
-    add("protection.fault_current_a", "protection",
-        f"±{FAULT_STEP_V:g} V step behind the sensor's C: peak current into FSENSE", i_peak,
-        FAULT_CURRENT_MAX_A, "A", reference=hand,
+    add("protection.fault_current_a", i_peak, FAULT_CURRENT_MAX_A, reference=hand,
+        step_v=FAULT_STEP_V,
         why=f"issue 9: at most {FAULT_CURRENT_MAX_A * 1e3:g} mA (the OPA140's input current "
             f"rule, SBOS498); hand value ({FAULT_STEP_V:g} V − {vs:g} V − V_F)/R_limit = "
             f"{hand * 1e3:.3g} mA with the clamp's V_F = {clamp_v:.3g} V and R_limit = "
@@ -65,9 +64,7 @@ def protection_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> Non
     # held with the margin FAULT_MARGIN that R_limit is designed to
     i_pin_ok = i_pin_max / FAULT_MARGIN
     lim_v = max(beyond, i_pin_ok * r_pin)
-    add("protection.fault_input_v", "protection",
-        f"±{FAULT_STEP_V:g} V sensor step: the buffer's +IN beyond the rails", excursion,
-        lim_v, "V",
+    add("protection.fault_input_v", excursion, lim_v, step_v=FAULT_STEP_V,
         why=f"SBOS498 absolute maximum: within {beyond:g} V of the rails, or beyond that with "
             f"the pin current ≤ {i_pin_max * 1e3:g} mA, held here with the factor "
             f"{FAULT_MARGIN:g} of R_limit's design; through R_pin = {r_pin:.4g} Ω, the pin's "
@@ -85,9 +82,7 @@ def protection_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> Non
     assert isinstance(op, OpAmp)
     head_cm = vs - (rating.cm_below_pos_v if rating else 0.0)
     head_gh = (vs - op.swing_v) / gh if gh > 0 else math.inf
-    add("protection.leakage_offset_v", "protection",
-        "worst-case DC at the buffer input: (clamp I_R,max + buffer I_B,max)·R_b", v_dc,
-        min(head_cm, head_gh), "V",
+    add("protection.leakage_offset_v", v_dc, min(head_cm, head_gh),
         why=f"BAV199 I_R ≤ {ir_max * 1e9:g} nA (at 75 V, 25 °C) and OPA140 I_B ≤ "
             f"{ib * 1e12:g} pA in {rb:.3g} Ω: must stay inside the common-mode range "
             f"((V+) − {rating.cm_below_pos_v if rating else 0:g} V = {head_cm:.3g} V) and "
@@ -100,9 +95,7 @@ def protection_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> Non
     shift = 100 * (f_hp / f_rb - 1)
     res.figures["protection"]["f_hp_hz"] = f_hp
     res.figures["protection"]["f_hp_bias_only_hz"] = f_rb
-    add("protection.f_hp_shift_pct", "protection",
-        "f_hp with the clamp's leakage resistance vs 1/(2π R_b C_s)", abs(shift), 1.0, "%",
-        reference=f_rb,
+    add("protection.f_hp_shift_pct", abs(shift), 1.0, reference=f_rb,
         why="the two diodes' leakage resistances (V_R/I_R,typ each, reverse biased by the "
             "rails) in parallel with R_b; 1 % would move the sensor's lead at f_c by 1 %")
     # noise: what the protection adds at POS at 100 Hz
@@ -116,8 +109,7 @@ def protection_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> Non
     ratio = math.sqrt(KT4 * r_ser) / buf.en_white_v
     res.figures["protection"]["noise_added_at_100hz_pct"] = added
     res.figures["protection"]["series_noise_over_buffer_en"] = ratio
-    add("protection.noise_added_pct", "protection",
-        "input protection's noise added to the total at POS, 100 Hz", added, 2.0, "%",
+    add("protection.noise_added_pct", added, 2.0,
         why=f"a fifth of the 10 % the issue allows the whole circuit over the sensors; R_limit + R_pin = {r_ser:.4g} Ω give {ratio:.3g}× the buffer's e_n in the force "
             "path, which F_H and g_H carry to POS far below the bridge's own noise; the clamp's "
             "leakage noise is a fraction of the bias resistor's")

@@ -13,6 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 from circuitgen.analysis.clamp import CABLE_F
 from circuitgen.io.readback import BuiltBoard
 from circuitgen.model import ideal
+from circuitgen.model.figures import BEYOND_SWEEP
 from circuitgen.model.parts import PARTS, DiodePair, OpAmp
 from circuitgen.sim.results import Results
 from circuitgen.sim.verification_decks import ac_start_hz, vector_name
@@ -76,16 +77,13 @@ def stage_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     band = (f >= 1) & (f <= 1e3)
     alpha_meas = float(np.median(np.abs(h[band]) * 2 * np.pi * f[band]))
     res.figures["alpha_measured"] = alpha_meas
-    add("stages.alpha", "AC stages", "integrator α, |DRIVE/(REF−POS)|·ω over 1 Hz–1 kHz",
-        alpha_meas, r["alpha"]["requested"], "1/s", "info", r["alpha"]["requested"],
-        "measured in ngspice, against the requested α")
-    add("stages.alpha_vs_request_pct", "AC stages", "integrator α: ngspice vs the request",
-        abs(alpha_meas / r["alpha"]["requested"] - 1) * 100, lim + 0.5, "%",
-        reference=r["alpha"]["requested"],
+    add("stages.alpha", alpha_meas, r["alpha"]["requested"], reference=r["alpha"]["requested"],
+        why="measured in ngspice, against the requested α")
+    add("stages.alpha_vs_request_pct", abs(alpha_meas / r["alpha"]["requested"] - 1) * 100,
+        lim + 0.5, reference=r["alpha"]["requested"],
         why=f"E-series realization ≤ {lim:g} % + 0.5 % for the op-amps' finite gain: the "
             "simulated board, not only its values, must give the α asked for")
-    add("stages.alpha_error_pct", "AC stages", "integrator α: ngspice vs its R and C",
-        abs(alpha_meas / a - 1) * 100, 0.5, "%", reference=a,
+    add("stages.alpha_error_pct", abs(alpha_meas / a - 1) * 100, 0.5, reference=a,
         why=f"α of the values read back = {a:.6g} 1/s; only the op-amps' finite gain may differ")
     op = PARTS[str(ckt.by_role("int.amp").part)]
     assert isinstance(op, OpAmp)
@@ -99,11 +97,9 @@ def stage_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     ph_iso = abs(np.angle(z_load / (z_load + iso)))
     ph_lim = math.degrees(math.atan(leak) + 3 * f_top / op.gbw_hz + ph_iso) + 1.0
     db_lim = 20 * math.log10(math.sqrt(1 + leak ** 2)) + 0.1
-    add("stages.integrator_mag_db", "AC stages",
-        f"integrator |H| vs α/s, {f0:g} Hz–{f_top:.3g} Hz", float(e_db.max()), db_lim, "dB",
+    add("stages.integrator_mag_db", float(e_db.max()), db_lim, f_lo=f0, f_hi=f_top,
         why=f"the A_ol leak (α/A_ol) at {f0:g} Hz, + 0.1 dB; up to where |α/s| = −60 dB")
-    add("stages.integrator_phase_deg", "AC stages",
-        f"integrator phase vs α/s, {f0:g} Hz–{f_top:.3g} Hz", float(e_ph.max()), ph_lim, "°",
+    add("stages.integrator_phase_deg", float(e_ph.max()), ph_lim, f_lo=f0, f_hi=f_top,
         why=f"A_ol leak at {f0:g} Hz ({math.degrees(math.atan(leak)):.2g}°), 3·f/GBW at "
             f"{f_top:.3g} Hz ({math.degrees(3 * f_top / op.gbw_hz):.2g}°: integrator and "
             f"difference amplifier) and R_iso into the HV input and 1 nF of cable "
@@ -114,14 +110,13 @@ def stage_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     # the board's own excitation (REF5050 and its buffer) into the bench's
     # gauges, at the board-alone operating point (channel_ref)
     v_exc = sim.op.get(f"channel.{exc_node}", float("nan"))
-    add("stages.excitation_error_pct", "AC stages", "bridge excitation V(SGEXC) at the operating point",
-        abs(v_exc / d.strain.excitation_v - 1) * 100, 0.1, "%", reference=d.strain.excitation_v,
+    add("stages.excitation_error_pct", abs(v_exc / d.strain.excitation_v - 1) * 100, 0.1,
+        reference=d.strain.excitation_v,
         why=f"{v_exc:.5g} V for {d.strain.excitation_v:g} V: the reference and its buffer")
     f_lo = ac_start_hz(d.fc_hz)
     fs, hb = sim.response("bridge")
     s_b = d.strain.sensitivity_v_per_m / d.strain.amp_gain
-    add("stages.bridge_sensitivity_error_pct", "AC stages",
-        "bridge (SGP−SGN)/d at f_lo vs S_s/A_v", abs(hb[0].real / s_b - 1) * 100, 0.5, "%",
+    add("stages.bridge_sensitivity_error_pct", abs(hb[0].real / s_b - 1) * 100, 0.5,
         reference=s_b, why="the gauges' output follows V(SGEXC); a wrong excitation shows here")
     # the in-amp's RFI filter on the bridge's own source resistance: the
     # differential corner 1/(2π R_s (2 C_D + C_C)) of the design's values
@@ -134,9 +129,8 @@ def stage_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
         got = float(ideal.db(abs(hb[-1]) / abs(hb[0])))
         tol = d.tolerances.capacitor
         spread = abs(-10 * math.log10(1 + (f_top * (1 + tol) / f_d) ** 2) - want)
-        add("stages.rfi_filter_db", "AC stages",
-            f"bridge (SGP−SGN)/d at {f_top / 1e3:.3g} kHz against f_lo: RFI filter",
-            abs(got - want), spread + 0.2, "dB", reference=want,
+        add("stages.rfi_filter_db", abs(got - want), spread + 0.2, reference=want,
+            f_khz=f_top / 1e3,
             why=f"{got:.3g} dB for {want:.3g} dB by hand: R_s = {r_s:g} Ω per side, C_D "
                 f"{C_RFI_DIFF * 1e9:g} nF, C_C {C_RFI_CM * 1e12:g} pF, corner {f_d / 1e3:.3g} kHz;"
                 f" the capacitors' ±{tol * 100:g} % ({spread:.2g} dB) + 0.2 dB (R_bal, the "
@@ -144,19 +138,17 @@ def stage_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     fs, gain = sim.response("bridge_amp")
     band = (fs >= 0.01) & (fs <= 1e3)
     g_r = r["bridge_gain"]["realized"]
-    add("stages.bridge_gain_error_pct", "AC stages",
-        "bridge amplifier gain 0.01 Hz–1 kHz vs 1 + K/RG", float(np.max(np.abs(np.abs(gain[band]) / g_r - 1)) * 100),
-        1.0, "%", reference=g_r, why="finite loop gain of the in-amp at G ≈ 2000 (≈ 0.2 %)")
+    add("stages.bridge_gain_error_pct", float(np.max(np.abs(np.abs(gain[band]) / g_r - 1)) * 100),
+        1.0, reference=g_r, why="finite loop gain of the in-amp at G ≈ 2000 (≈ 0.2 %)")
     loss = -ideal.db(gain / gain[0])
     # at G1 ≤ 601 the −3 dB point may lie beyond the sweep: then the sweep's
     # end is a lower bound, and said so
     beyond = not loss.max() > 3.0103
     bw = float(fs[-1]) if beyond else math.exp(np.interp(3.0103, loss, np.log(fs)))
     res.figures["bridge_amp_bandwidth_hz"] = bw
-    add("stages.bridge_amp_bandwidth_hz", "AC stages",
-        "bridge amplifier −3 dB bandwidth" + (" (at least: beyond the sweep)" if beyond else ""),
-        bw, 1e4, "Hz", "info", why=f"the in-amp's gain-bandwidth at G1 ≈ {g_r:.0f}; F_L has cut "
-                                   "the strain path by 60 dB there")
+    add("stages.bridge_amp_bandwidth_hz", bw, 1e4, bound=BEYOND_SWEEP if beyond else "",
+        why=f"the in-amp's gain-bandwidth at G1 ≈ {g_r:.0f}; F_L has cut the strain path by "
+            "60 dB there")
     # the two paths, each against its ideal with the realized values
     fc_r = r["fc"]["realized"]
     il, ih = ideal.filters(fc_r)
@@ -170,21 +162,17 @@ def stage_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     cj = 2 * clamp_part.cj0_f if isinstance(clamp_part, DiodePair) else 0.0
     tau_p = (rl.ohms_or_farads if rl is not None else 0.0) * cj
     prot = control.tf([1.0], [tau_p, 1.0]) if tau_p > 0 else 1.0
-    for pid, name, hsim, tf, pb in (
-            ("strain", "strain path POS/(SGP−SGN)", hsb, r["g_l"]["realized"] * d.strain.amp_gain * il,
+    for pid, hsim, tf, pb in (
+            ("strain", hsb, r["g_l"]["realized"] * d.strain.amp_gain * il,
              abs(r["g_l"]["realized"] * d.strain.amp_gain)),
-            ("force", "force path POS/FSENSE", hff, r["g_h"]["realized"] * ih * prot,
-             abs(r["g_h"]["realized"]))):
+            ("force", hff, r["g_h"]["realized"] * ih * prot, abs(r["g_h"]["realized"]))):
         n, edb, eph = path_errors(fs[sel], hsim[sel], ideal.response(tf, fs[sel]), pb)
-        add(f"stages.{pid}_path_error_pct", "AC stages",
-            f"{name}: complex error / pass band, 0.01 Hz–100 kHz", n * 100, 6.0, "%",
+        add(f"stages.{pid}_path_error_pct", n * 100, 6.0,
             why="against g·F with the values read back (the force path with the input "
                 "protection's R_limit·2C_j pole); the op-amps' poles (GBW/noise gain) "
                 "give ≈ 2° = 3.5 % on the force path at 100 kHz")
-        add(f"stages.{pid}_path_mag_db", "AC stages", f"{name}: |H| error in band", edb, 0.15,
-            "dB", why="within 20 dB of the pass band")
-        add(f"stages.{pid}_path_phase_deg", "AC stages", f"{name}: phase error in band", eph, 3.0,
-            "°", why="op-amp and in-amp poles near 100 kHz")
+        add(f"stages.{pid}_path_mag_db", edb, 0.15, why="within 20 dB of the pass band")
+        add(f"stages.{pid}_path_phase_deg", eph, 3.0, why="op-amp and in-amp poles near 100 kHz")
     # sensitivities to displacement: both paths must estimate the same d
     fs, hs = sim.response("strain_path")
     _, hf = sim.response("force_path")
@@ -194,9 +182,7 @@ def stage_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     res.figures["path_sensitivity_v_per_m"] = {"strain": s_strain, "force": s_force,
                                                "mismatch_pct": mismatch}
     mm_lim = res.figures["path_mismatch_limit_pct"] + 0.5
-    add("stages.path_mismatch_pct", "AC stages",
-        "strain vs force path: POS per metre of displacement, difference", abs(mismatch),
-        mm_lim, "%", reference=1 / d.plant.dc_gain_m_per_v,
+    add("stages.path_mismatch_pct", abs(mismatch), mm_lim, reference=1 / d.plant.dc_gain_m_per_v,
         why=f"strain {s_strain:.5g} V/m (at {f_lo:g} Hz), force {s_force:.5g} V/m (10 kHz); "
             f"limit: RG and the g_L, g_H resistors at their tolerance corners "
             f"({mm_lim - 0.5:.3g} %) + 0.5 % for the amplifiers' finite gain")
@@ -212,11 +198,10 @@ def stage_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     else:                                   # the paths never cross: no crossover
         fc = float("nan")
     res.figures["fc_measured_hz"] = fc
-    add("stages.fc_error_pct", "AC stages", "crossover f_c measured vs requested",
-        abs(fc / d.fc_hz - 1) * 100, lim, "%", reference=d.fc_hz,
+    add("stages.fc_error_pct", abs(fc / d.fc_hz - 1) * 100, lim, reference=d.fc_hz,
         why=f"R × C from the series: within {lim:g} %")
-    add("stages.flatness_db", "AC stages", "|F_H + F_L| flatness 0.01 Hz–10 kHz",
-        _flatness(fs, fl, fh), 0.05, "dB", why="one-RC topology: F_H + F_L = 1 for any R, C")
+    add("stages.flatness_db", _flatness(fs, fl, fh), 0.05,
+        why="one-RC topology: F_H + F_L = 1 for any R, C")
     worst = 0.0
     rc = ckt.by_role("filter.r"), ckt.by_role("filter.c")
     for key in ("rmcm", "rmcp", "rpcm", "rpcp"):
@@ -227,13 +212,11 @@ def stage_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
         fc_b = 1 / (2 * math.pi * rc[0].value * (1 + rs * rc[0].tolerance) * rc[1].value
                     * (1 + cs * rc[1].tolerance))
         worst = max(worst, _flatness(fcr, *_normalised_paths(fcr, hcs, hcf, f_lo, fc_b)))
-    add("stages.flatness_corners_db", "AC stages",
-        "|F_H + F_L| flatness with the filter's R and C at their tolerance corners", worst, 0.05,
-        "dB", why=f"R ±{rc[0].tolerance * 100:g} %, C ±{rc[1].tolerance * 100:g} %: f_c moves, "
-                  "the sum must not (docs/stages.md)")
+    add("stages.flatness_corners_db", worst, 0.05,
+        why=f"R ±{rc[0].tolerance * 100:g} %, C ±{rc[1].tolerance * 100:g} %: f_c moves, "
+            "the sum must not (docs/stages.md)")
     fp, hp = sim.response("force_sensor")
     lead = float(np.angle(at(fp, hp, d.fc_hz), deg=True))
-    add("stages.sensor_lead_deg", "AC stages", "force-sensor phase lead at f_c", lead,
-        d.limits.max_phase_error_deg, "°",
+    add("stages.sensor_lead_deg", lead, d.limits.max_phase_error_deg,
         reference=math.degrees(math.atan(r["f_hp"]["realized"] / d.fc_hz)),
         why="the sensor's high-pass (Eq. 11) must not disturb the blend at f_c")
