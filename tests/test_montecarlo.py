@@ -66,6 +66,18 @@ def _iso(r_iso, r_in=10e3):
     return r_in / (r_in + r_iso)
 
 
+def test_every_run_figure_is_in_the_vocabulary(one_worker):
+    """A run's figures are montecarlo.json's, each the figures' vocabulary's
+    montecarlo.<key> with its unit."""
+    from circuitgen.model.figures import FIGURES
+    rec, _ = one_worker
+    keys = {k.removeprefix("montecarlo.") for k in FIGURES if k.startswith("montecarlo.")}
+    for r in rec["runs"]:
+        assert set(r["figures"]) == keys
+    assert rec["units"] == {k: FIGURES[f"montecarlo.{k}"].unit for k in keys}
+    assert rec["units"]["bandwidth_hz"] == "Hz" and rec["units"]["tracking_pp_m"] == "m"
+
+
 def test_alpha_and_fc_are_each_runs_own_values(one_worker, built):
     rec, out = one_worker
     assert rec["seed"] == SEED and len(rec["runs"]) == RUNS
