@@ -117,7 +117,7 @@ def text():
         shown = f"{v:g}" if isinstance(v, float) else v
         lines.append(f"| `{k}` | {shown} | {SOURCES.get(k) or EXTRA.get(k, '')} |")
     lines += [""] + MODES_TEXT
-    lines += ["The part library (`circuitgen/parts.py`) lists each part's datasheet figures "
+    lines += ["The part library (`circuitgen/model/parts.py`) lists each part's datasheet figures "
               "and their sources;", "a `[parts]` entry must name a library part of the right kind."]
     return "\n".join(lines) + "\n"
 

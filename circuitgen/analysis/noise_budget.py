@@ -51,9 +51,14 @@ __all__ = ["pos_noise_densities", "budget", "rms_of_psd", "GROUPS", "GROUP_OF", 
 class BoardLike(Protocol):
     """What the budget reads of a board: a synthesis, or a board read back."""
 
-    design: Design
-    circuit: Circuit
-    realized: Realized
+    @property
+    def design(self) -> Design: ...
+
+    @property
+    def circuit(self) -> Circuit: ...
+
+    @property
+    def realized(self) -> Realized: ...
 
 
 #: Largest share of its path's noise power a filter or integrator resistor

@@ -382,8 +382,8 @@ def dominant_fit(f: NDArray[np.float64], h_sim: NDArray[np.complex128],
     return float(sol.x[1]), float(sol.x[0]), float(z0), float(wn0)
 
 
-def triangle_segments(t: NDArray[np.float64], x: NDArray[np.float64], period: float,
-                      lag: float = 0.0) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+def triangle_segments(t: NDArray[Any], x: NDArray[Any], period: float,
+                      lag: float = 0.0) -> list[tuple[NDArray[Any], NDArray[Any]]]:
     """The two linear segments of the last full period of a triangle
     response, shifted by the response's lag (the paper leaves the tracking
     lag out), each over the central 90 % of its half period, as (time,
@@ -398,7 +398,7 @@ def triangle_segments(t: NDArray[np.float64], x: NDArray[np.float64], period: fl
     return segs
 
 
-def deviation(t: NDArray[np.float64], x: NDArray[np.float64], period: float,
+def deviation(t: NDArray[Any], x: NDArray[Any], period: float,
               lag: float = 0.0) -> tuple[float, float]:
     """Deviation from linear (p-p, RMS), the worse of the two half periods.
     The RMS is over time (trapezoids), not over samples: ngspice's steps are
@@ -408,6 +408,6 @@ def deviation(t: NDArray[np.float64], x: NDArray[np.float64], period: float,
             max(math.sqrt(trapezoid(r ** 2, ts) / (ts[-1] - ts[0])) for ts, r in segs))
 
 
-def tri_wave(t: ArrayLike, amp: float, f0: float) -> NDArray[np.float64]:
+def tri_wave(t: ArrayLike, amp: float, f0: float) -> NDArray[Any]:
     ph = (np.asarray(t) * f0 + 0.25) % 1.0
     return amp * (1 - 4 * np.abs(ph - 0.5))

@@ -18,7 +18,7 @@ from typing import Any
 from circuitgen.core.errors import ParameterError
 from circuitgen.core.series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series
 from circuitgen.model.figures import spec_default, spec_source
-from circuitgen.model.parts import ROLES, Part, part
+from circuitgen.model.parts import ROLES, Part, Reference, part
 
 __all__ = ["Plant", "Mode", "Hysteresis", "Creep", "ForceSensor", "StrainBridge", "Board",
            "Tolerances", "Limits", "Spec", "Parts", "SPEC_SETTINGS", "MAX_TOLERANCE", "Design",
@@ -402,6 +402,7 @@ def validate(d: Design) -> Design:
     for role in ROLES:
         part(role, getattr(d.parts, role))
     ref = part("reference", d.parts.reference)
+    assert isinstance(ref, Reference)
     if abs(d.strain.excitation_v - ref.vout_v) > 1e-9:
         raise ParameterError("strain.excitation_v", d.strain.excitation_v,
                              f"must be {ref.vout_v} V, the output of the {ref.name} reference")

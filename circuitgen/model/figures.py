@@ -127,6 +127,13 @@ class Figure:
             raise KeyError(f"{self.id}: the label needs {', '.join(sorted(missing))}")
         return self.label.format(**fields)
 
+    @property
+    def default_limit(self) -> float:
+        """The default limit; a ValueError for a figure that has none."""
+        if self.default is None:
+            raise ValueError(f"{self.id} has no default limit")
+        return self.default
+
 
 def group_of(check_id: str) -> str:
     """The group of a check id: its prefix's, or for ``<prefix>.evaluation``

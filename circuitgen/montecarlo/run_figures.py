@@ -47,7 +47,7 @@ RUN_FIGURES: dict[str, Figure] = montecarlo_figures()
 #: verify's limit on the operating point's headroom (loop.op_headroom_v): an
 #: amplifier closer to its rail is latched, and the run's figures are not a
 #: working board's
-OP_HEADROOM_MIN_V: float = figure("loop.op_headroom_v").default
+OP_HEADROOM_MIN_V: float = figure("loop.op_headroom_v").default_limit
 
 
 def spec_limits(design: Design) -> tuple[dict[str, tuple[str, float]], bool]:
@@ -145,16 +145,16 @@ def loop_figures(design: Design, circuit: Circuit, realized: Realized, f: NDArra
     return out
 
 
-def _modes(num: NDArray[np.float64], den: NDArray[np.float64],
-           poles: NDArray[np.complex128]) -> tuple[NDArray[np.complex128], NDArray[np.complex128], float]:
+def _modes(num: NDArray[Any], den: NDArray[Any],
+           poles: NDArray[Any]) -> tuple[NDArray[Any], NDArray[Any], float]:
     """(λ, residues, D) of a strictly proper SISO system with simple poles:
     y = Σ r_i z_i with z_i' = λ_i z_i + u, r_i = N(λ_i)/D'(λ_i)."""
     r = np.polyval(num, poles) / np.polyval(np.polyder(den), poles)
     return poles, r, 0.0
 
 
-def _forced_foh(modes: tuple[NDArray[np.complex128], NDArray[np.complex128], float],
-                t: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
+def _forced_foh(modes: tuple[NDArray[Any], NDArray[Any], float], t: NDArray[Any],
+                u: NDArray[Any]) -> NDArray[Any]:
     """Response from rest to ``u`` taken as linear between the samples of the
     uniform grid ``t`` (as python-control's forced_response), mode by mode:
     z[k+1] = e^{λh} z[k] + (g0 − g1) u[k] + g1 u[k+1], exact for that input."""

@@ -48,7 +48,7 @@ MOVED_FRACTION = 1e-3
 SUPPLY_NETS = {"VCC", "VEE", "0"}
 
 
-def varied_components(circuit):
+def varied_components(circuit: Circuit) -> list[Component]:
     """The drawn parts the sensitivity analysis varies: all but the
     capacitors across the supply ports (decoupling and bulk), which the
     benches' ideal supplies leave without effect on any figure (their
@@ -74,26 +74,27 @@ def sensitivity_worst_case(circuit: Circuit, figures: Sequence[str],
     returns [(index, figures)] (the same batches the Monte Carlo runs in)."""
     comps = varied_components(circuit)
     ext = {c.ref: extreme_fraction(c, temperature_c) for c in comps}
-    items = [(0, {})] + [(i + 1, {c.ref: c.value * (1 + ext[c.ref])})
-                         for i, c in enumerate(comps)]
+    items: list[tuple[int, dict[str, float]]] = [(0, {})]
+    items += [(i + 1, {c.ref: c.ohms_or_farads * (1 + ext[c.ref])}) for i, c in enumerate(comps)]
     res = dict(evaluate(items))
     nom = res[0]
     sens = {k: {c.ref: res[i + 1][k] - nom[k] for i, c in enumerate(comps)} for k in figures}
     largest = {k: max([abs(v) for v in sens[k].values() if math.isfinite(v)] or [0.0])
                for k in figures}
-    corners, keys = [], []
+    corners: list[tuple[int, dict[str, float]]] = []
+    keys: list[tuple[str, str]] = []
     for k in figures:
         for side, sgn in (("high", 1), ("low", -1)):
-            vals = {}
+            vals: dict[str, float] = {}
             for c in comps:
                 dlt = sens[k][c.ref]
                 if _moved(dlt, largest[k]):
                     up = (dlt > 0) == (sgn > 0)
-                    vals[c.ref] = c.value * (1 + (ext[c.ref] if up else -ext[c.ref]))
+                    vals[c.ref] = c.ohms_or_farads * (1 + (ext[c.ref] if up else -ext[c.ref]))
             corners.append((len(corners), vals))
             keys.append((k, side))
     cres = dict(evaluate(corners))
-    out = {}
+    out: dict[str, dict[str, Any]] = {}
     for i, (k, side) in enumerate(keys):
         e = out.setdefault(k, {"nominal": nom[k], "direction": DIRECTION.get(k),
                                "sensitivity": {ref: v for ref, v in sens[k].items()
@@ -103,8 +104,9 @@ def sensitivity_worst_case(circuit: Circuit, figures: Sequence[str],
         e[f"{side}_values"] = corners[i][1]
     for k, e in out.items():
         dirn = e["direction"]
-        side = ("high" if dirn == "max" else "low" if dirn == "min"
-                else max(("low", "high"), key=lambda s: abs(e[s])) if dirn == "abs" else None)
-        e["worst"] = e[side] if side else None
-        e["worst_latched"] = (e[f"{side}_op_headroom_v"] < OP_HEADROOM_MIN_V) if side else None
+        worse: str | None = ("high" if dirn == "max" else "low" if dirn == "min"
+                             else max(("low", "high"), key=lambda s: abs(e[s])) if dirn == "abs"
+                             else None)
+        e["worst"] = e[worse] if worse else None
+        e["worst_latched"] = (e[f"{worse}_op_headroom_v"] < OP_HEADROOM_MIN_V) if worse else None
     return out

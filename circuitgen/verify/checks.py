@@ -75,9 +75,12 @@ class Check:
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Check:
         """A check back from :meth:`as_dict` (its status is derived again)."""
-        keys = ("id", "group", "name", "value", "limit", "unit", "kind", "reference", "why")
-        return cls(**{k: (math.nan if k in ("value", "limit") and d.get(k) is None else d.get(k))
-                      for k in keys if k in d})
+        def num(key: str) -> float:           # verify.json writes NaN as NaN, or null
+            v = d.get(key)
+            return math.nan if v is None else float(v)
+        return cls(id=d["id"], group=d["group"], name=d["name"], value=num("value"),
+                   limit=num("limit"), unit=d.get("unit", ""), kind=d.get("kind", "max"),
+                   reference=d.get("reference"), why=d.get("why", ""))
 
 
 @dataclass

@@ -53,7 +53,7 @@ def limits_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     # the cable: a rule on R_iso (the macro-model cannot show the instability)
     iso = next((c for c in board.circuit.components if c.role == "drive.riso"), None)
     if iso is not None:
-        add("limits.drive_isolation_ohm", iso.value, R_ISO_MIN, ref=iso.ref,
+        add("limits.drive_isolation_ohm", iso.ohms_or_farads, R_ISO_MIN, ref=iso.ref,
             cable_nf=CABLE_F * 1e9,
             why=f"at least {R_ISO_MIN:g} Ω: the OPA192's overshoot into a capacitive load stays "
                 "under 25 % (circuitgen.limits.R_ISO_MIN, a value read from TI's curves in a "
@@ -171,7 +171,8 @@ def _hold_check(board: BuiltBoard, res: VerifyResult, tr: Trace,
     t, drive, err = tr.t, tr["drive"], tr[err_amp.ref]
     iso = iso_gain(board.design, ckt.value("drive.riso"))
     lo, hi = drive_range(board.design)
-    worst, info, total = 0.0, [], 0
+    worst, total = 0.0, 0
+    info: list[str] = []
     for side, sign, (t0, t1) in (("hi", 1, spans[0]), ("lo", -1, spans[1])):
         c = cf[side]
         dio = next((k for k in ckt.components if k.role == f"clamp_{side}.diode"), None)

@@ -5,17 +5,21 @@ tracking and the full-range headroom."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 import math
 
 import control
 import numpy as np
+from numpy.typing import NDArray
 
 from circuitgen.analysis.clamp import rests_at_rail
 from circuitgen.analysis.response import deviation, dominant_fit, response_metrics, tri_wave
 from circuitgen.io.readback import BuiltBoard
 from circuitgen.model import ideal
 from circuitgen.model.figures import figure
-from circuitgen.model.parts import PARTS
+from circuitgen.model.parts import PARTS, amplifier
 from circuitgen.sim.results import Results
 from circuitgen.sim.verification_decks import (FULL_PP_M, STEP_M, STEP_T0, TRI_HZ, TRI_MAX_STEP_S,
                                                TRI_PERIODS, TRI_PP_M, full_triangle)
@@ -24,7 +28,7 @@ from circuitgen.verify.checks import VerifyResult
 __all__ = ["loop_checks", "transient_checks", "triangle_system", "headroom"]
 
 
-def headroom(board: BuiltBoard, signals: dict[str, np.ndarray]) -> tuple[float, str]:
+def headroom(board: BuiltBoard, signals: Mapping[str, NDArray[Any]]) -> tuple[float, str]:
     """Smallest distance (V) of any amplifier output to its swing limit over
     ``signals`` ({reference: volts}, arrays), and which amplifier. The DRIVE
     clamp amplifiers rest at a rail by design (limits.rests_at_rail)."""
@@ -34,7 +38,7 @@ def headroom(board: BuiltBoard, signals: dict[str, np.ndarray]) -> tuple[float, 
         if c.ref not in signals or c.part not in PARTS or rests_at_rail(c):
             continue
         x = signals[c.ref]
-        margin = d.board.supply_v - PARTS[c.part].swing_v - float(np.max(np.abs(x)))
+        margin = d.board.supply_v - amplifier(c.part_name).swing_v - float(np.max(np.abs(x)))
         if margin < worst:
             worst, who = margin, f"{c.ref} {c.part} ({c.role})"
     return worst, who
@@ -88,7 +92,8 @@ def loop_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     i_op = int(np.searchsorted(st.t, STEP_T0)) - 1
     op = {ref: float(v[i_op]) for ref, v in st.signals.items() if ref not in ("d", "ref")}
     worst, who = headroom(board, {ref: np.array([v]) for ref, v in op.items()})
-    add("loop.op_headroom_v", worst, figure("loop.op_headroom_v").default, t_ms=STEP_T0 * 1e3,
+    add("loop.op_headroom_v", worst, figure("loop.op_headroom_v").default_limit,
+        t_ms=STEP_T0 * 1e3,
         why=f"tightest: {who}; an amplifier at its rail is latched (inputs swapped, a stage "
             "without feedback)")
     d_op = float(st["d"][i_op])
@@ -113,9 +118,9 @@ def loop_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     add("loop.step_error_pct", settle, 2.0, step_nm=STEP_M * 1e9,
         why="a stable loop follows its model to the end of the run; an unstable one grows "
                  "away from it (AC cannot show it); the run lasts 8/α at least")
-    err = np.abs(x - STEP_M) > 0.02 * STEP_M
+    outside = np.abs(x - STEP_M) > 0.02 * STEP_M
     after = t >= STEP_T0
-    idx = np.where(err & after)[0]
+    idx = np.where(outside & after)[0]
     t_settle = float(t[idx[-1]] - STEP_T0) if len(idx) else 0.0
     res.figures["step"] = {"overshoot_pct": float((x.max() / STEP_M - 1) * 100),
                            "settling_s": t_settle}

@@ -3,6 +3,8 @@ realize against the request, and what differs from what build wrote."""
 
 from __future__ import annotations
 
+import math
+
 from circuitgen.analysis.dissipation import resistor_dissipation_w
 from circuitgen.analysis.noise_budget import NOISE_SHARE_MAX, SHARE_BAND_HZ, resistor_noise_shares
 from circuitgen.analysis.tolerance import corner_worst, path_mismatch, path_refs
@@ -40,7 +42,7 @@ def netlist_checks(board: BuiltBoard, res: VerifyResult) -> None:
     gen = design_circuit(board.record["components"])
     bal_lim = 100 * corner_worst(_balance, gen, [gen.by_role(f"err.r{i}").ref for i in (1, 2, 3, 4)])
     res.add("netlist.diff_balance_pct", abs(r["diff_balance"]["error_pct"]), bal_lim + 1e-9,
-            why=f"the four matched resistors at their ±{gen.by_role('err.r1').tolerance * 100:g} % "
+            why=f"the four matched resistors at their ±{(gen.by_role('err.r1').tolerance or 0) * 100:g} % "
                 f"corners give up to {bal_lim:.3g} %; beyond it the loop holds POS at a scaled REF")
     # the reference's output capacitor: its range is a datasheet rule for
     # stability, which the macro-model (an ideal regulator) cannot show
@@ -49,7 +51,7 @@ def netlist_checks(board: BuiltBoard, res: VerifyResult) -> None:
     assert isinstance(part, Reference)
     caps = [c for c in board.circuit.components if c.kind == "C" and c.value is not None
             and set(n.lower() for n in c.nodes) == {ref_u.nodes[1].lower(), "0"}]
-    c_out = sum(c.value for c in caps)
+    c_out = sum(c.ohms_or_farads for c in caps)
     names = ", ".join(c.ref for c in caps) or "none"
     why = (f"{part.name} is stable with {part.cout_min_f * 1e6:g}–{part.cout_max_f * 1e6:g} µF "
            f"at its output ({part.datasheet}); a datasheet rule, which its macro-model (an "
@@ -86,8 +88,8 @@ def _order_checks(board: BuiltBoard, res: VerifyResult) -> None:
     rs = [c for c in ckt.components if c.kind == "R" and c.value]
     if rs and not missing:
         p = resistor_dissipation_w(ckt, d.board.supply_v)
-        ratio = {c.ref: p[c.ref] / family_of(c).power_w for c in rs}
-        worst = max(ratio, key=ratio.get)
+        ratio = {c.ref: p[c.ref] / (family_of(c).power_w or math.nan) for c in rs}
+        worst = max(ratio, key=lambda ref: ratio[ref])
         res.figures["resistor_dissipation_w"] = {k: float(f"{v:.4g}") for k, v in p.items()}
         res.add("netlist.resistor_power_ratio", ratio[worst], 0.5, ref=worst,
                 why=f"{worst}: {p[worst] * 1e3:.3g} mW of {family_of(ckt[worst]).power_w:g} W, the "
@@ -96,15 +98,15 @@ def _order_checks(board: BuiltBoard, res: VerifyResult) -> None:
     cs = [c for c in ckt.components if c.kind == "C" and c.value]
     if cs and not missing:
         span = 2 * d.board.supply_v
-        volts = {c.ref: family_of(c).voltage_v for c in cs}
-        low = min(volts, key=volts.get)
+        volts = {c.ref: family_of(c).voltage_v or math.nan for c in cs}
+        low = min(volts, key=lambda ref: volts[ref])
         res.add("netlist.capacitor_voltage_margin", volts[low] / span, RAIL_SPAN_MARGIN, ref=low,
                 why=f"{low} rated {volts[low]:g} V against ±{d.board.supply_v:g} V rails "
                     f"({span:g} V span), at least {RAIL_SPAN_MARGIN:g}×")
     sig = [c for c in cs if c.stage in ("filter", "integrator")]
     if sig:
-        big = max(sig, key=lambda c: c.value)
-        res.add("netlist.signal_capacitor_max_f", big.value, FILM_MAX_F, ref=big.ref,
+        big = max(sig, key=lambda c: c.ohms_or_farads)
+        res.add("netlist.signal_capacitor_max_f", big.ohms_or_farads, FILM_MAX_F, ref=big.ref,
                 why="issue 9: at most 1 µF in the filter and integrator (C0G to 220 nF, film "
                     "above); the resistor is raised instead")
     try:

@@ -32,7 +32,7 @@ __all__ = ["NONLINEAR_PAPER", "nonlinear_checks"]
 #: (the vocabulary's paper.<key>): Fig. 16 (8.5 % → 0.46 %), Fig. 17 (9.7 % →
 #: not detectable)
 NONLINEAR_PAPER: dict[str, tuple[float, str]] = {
-    k: (FIGURES[f"paper.{k}"].paper, FIGURES[f"paper.{k}"].source)
+    k: (float(FIGURES[f"paper.{k}"].paper or 0.0), FIGURES[f"paper.{k}"].source)
     for k in ("hysteresis_ol_pct", "hysteresis_cl_pct", "creep_ol_pct", "creep_cl_pct")}
 
 
@@ -42,7 +42,7 @@ def nonlinear_checks(board: BuiltBoard, res: VerifyResult, sim: Results | None =
     traces are those ``simulate`` put in ``sim`` as ``nonlinear_<deck>``
     (signals ``d`` in m and ``u``, the input in V)."""
     p = board.design.plant
-    if p.hysteresis is None and p.creep is None:
+    if (p.hysteresis is None and p.creep is None) or sim is None:
         return
     # simulated with every other deck (sim.simulate.build_decks)
     tr = {k[len("nonlinear_"):]: (v.t, v["d"], v.signals.get("u"))
@@ -57,12 +57,13 @@ def nonlinear_checks(board: BuiltBoard, res: VerifyResult, sim: Results | None =
                         "f_hp/f_c of the step, decaying in 1/(2π f_hp) after it; the paper: "
                         "not detectable",
     }
-    figs = {}
+    figs: dict[str, float] = {}
     for tag in ("open", "closed"):
         kind = "ol" if tag == "open" else "cl"
         if f"hysteresis_{tag}" in tr:
             t, d, u = tr[f"hysteresis_{tag}"]
-            figs[f"hysteresis_{kind}_pct"] = hysteresis_pct(t, d, u)
+            if u is not None:
+                figs[f"hysteresis_{kind}_pct"] = hysteresis_pct(t, d, u)
         if f"creep_{tag}" in tr:
             t, d, _ = tr[f"creep_{tag}"]
             figs[f"creep_{kind}_pct"] = creep_pct(t, d)

@@ -5,6 +5,7 @@ paths' sensitivities to displacement."""
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import control
 import numpy as np
@@ -24,14 +25,14 @@ from circuitgen.verify.checks import VerifyResult, realization_limit_pct
 __all__ = ["stage_checks", "at", "path_errors"]
 
 
-def at(f: NDArray[np.float64], y: NDArray[np.complex128], f0: ArrayLike) -> np.complex128:
+def at(f: NDArray[Any], y: NDArray[Any], f0: ArrayLike) -> Any:
     """Complex ``y`` interpolated at ``f0`` on a log-frequency axis."""
     lf = np.log(f)
     return np.interp(np.log(f0), lf, np.real(y)) + 1j * np.interp(np.log(f0), lf, np.imag(y))
 
 
-def path_errors(f: NDArray[np.float64], sim: NDArray[np.complex128],
-                ideal_resp: NDArray[np.complex128], passband: float) -> tuple[float, float, float]:
+def path_errors(f: NDArray[Any], sim: NDArray[Any], ideal_resp: NDArray[Any],
+                passband: float) -> tuple[float, float, float]:
     """Max complex error normalised to the pass band, and the max magnitude
     (dB) and phase (°) errors where the path is within 20 dB of it."""
     norm = np.max(np.abs(sim - ideal_resp)) / passband
@@ -43,9 +44,8 @@ def path_errors(f: NDArray[np.float64], sim: NDArray[np.complex128],
             float(np.max(np.abs(np.angle(ratio, deg=True)))))
 
 
-def _normalised_paths(f: NDArray[np.float64], hs: NDArray[np.complex128],
-                      hf: NDArray[np.complex128], f_lo: float,
-                      fc: float) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+def _normalised_paths(f: NDArray[Any], hs: NDArray[Any], hf: NDArray[Any], f_lo: float,
+                      fc: float) -> tuple[NDArray[Any], NDArray[Any]]:
     """Each path over its own pass band: the strain path at f_lo, the force
     path at 10 kHz with F_H's remaining phase there restored."""
     fl = hs / at(f, hs, f_lo)
@@ -53,8 +53,7 @@ def _normalised_paths(f: NDArray[np.float64], hs: NDArray[np.complex128],
     return fl, fh
 
 
-def _flatness(f: NDArray[np.float64], fl: NDArray[np.complex128],
-              fh: NDArray[np.complex128]) -> float:
+def _flatness(f: NDArray[Any], fl: NDArray[Any], fh: NDArray[Any]) -> float:
     s = (fl + fh)[(f >= 0.01) & (f <= 1e4)]
     return float(ideal.db(s).max() - ideal.db(s).min())
 
@@ -209,11 +208,12 @@ def stage_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
         _, hcf = sim.response(f"corner_{key}_force")
         rs = 1 if key[1] == "p" else -1
         cs = 1 if key[3] == "p" else -1
-        fc_b = 1 / (2 * math.pi * rc[0].value * (1 + rs * rc[0].tolerance) * rc[1].value
-                    * (1 + cs * rc[1].tolerance))
+        fc_b = 1 / (2 * math.pi * rc[0].ohms_or_farads * (1 + rs * (rc[0].tolerance or 0.0))
+                    * rc[1].ohms_or_farads * (1 + cs * (rc[1].tolerance or 0.0)))
         worst = max(worst, _flatness(fcr, *_normalised_paths(fcr, hcs, hcf, f_lo, fc_b)))
     add("stages.flatness_corners_db", worst, 0.05,
-        why=f"R ±{rc[0].tolerance * 100:g} %, C ±{rc[1].tolerance * 100:g} %: f_c moves, "
+        why=f"R ±{(rc[0].tolerance or 0) * 100:g} %, C ±{(rc[1].tolerance or 0) * 100:g} %: "
+            "f_c moves, "
             "the sum must not (docs/stages.md)")
     fp, hp = sim.response("force_sensor")
     lead = float(np.angle(at(fp, hp, d.fc_hz), deg=True))
