@@ -42,7 +42,7 @@ from circuitgen.io.folder import MONTECARLO_CSV, MONTECARLO_FILE  # noqa: E402
 from circuitgen.io.readback import read_build  # noqa: E402
 from circuitgen.model.design import Design  # noqa: E402
 from circuitgen.montecarlo import montecarlo, summary_text, write  # noqa: E402
-from circuitgen.report.page import report  # noqa: E402
+from circuitgen.report import report  # noqa: E402
 from circuitgen.sim.ngspice import find_executable  # noqa: E402
 from circuitgen.verify import table, verify  # noqa: E402
 

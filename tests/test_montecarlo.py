@@ -329,7 +329,7 @@ def test_report_section_from_montecarlo_json(one_worker, built):
     requirement with its failing runs counted from the runs, and the
     histograms as a PNG."""
     from circuitgen.io.readback import read_build
-    from circuitgen.report.page import montecarlo_section
+    from circuitgen.report import montecarlo_section
     rec, _ = one_worker
     html_text, pngs = montecarlo_section(built, read_build(built).digest)
     assert f"yield {rec['yield']:.1%}" in html_text

@@ -12,8 +12,10 @@ from html.parser import HTMLParser
 
 import pytest
 
-from circuitgen.report import page as rp
+from circuitgen import report as rp
+from circuitgen.core.errors import BuildFolderError
 from circuitgen.model.design import Design
+from circuitgen.report.html import bom_html, schematic_html
 
 
 class _Page(HTMLParser):
@@ -245,7 +247,7 @@ def test_report_needs_results(made, tmp_path):
     shutil.copytree(out, bare)
     (bare / "results.npz").unlink()
     before = (bare / "verify.json").read_bytes()
-    with pytest.raises(rp.BuildFolderError, match="results.npz"):
+    with pytest.raises(BuildFolderError, match="results.npz"):
         rp.report(bare)
     assert (bare / "verify.json").read_bytes() == before
 
@@ -312,7 +314,7 @@ def test_schematic_failure_is_a_failed_section(monkeypatch):
     syn = synthesize(validate(Design(alpha=7700.0, fc_hz=10.0)))
     failed = {}
     page = _Page()
-    html_text = rp._schematic_html(syn, failed)
+    html_text = schematic_html(syn, failed)
     page.feed(html_text)
     assert page.failed == [("div", {"class": "failed", "id": "schematic"})]
     assert "RuntimeError: not ready" in html_text and "<svg" not in html_text
@@ -322,6 +324,6 @@ def test_schematic_failure_is_a_failed_section(monkeypatch):
 def test_missing_bom_is_a_failed_section(tmp_path):
     failed = {}
     page = _Page()
-    page.feed(rp._bom_html(tmp_path, failed))
+    page.feed(bom_html(tmp_path, failed))
     assert page.failed == [("div", {"class": "failed", "id": "bom"})]
     assert list(failed) == ["bom"] and "bom.csv" in failed["bom"]

@@ -1,0 +1,232 @@
+"""The report's HTML: escaping, tables, the figure element, the CSS, and
+the tables and sections drawn from the build (paper against design,
+verification, noise contributions, BOM, schematic, realized values).
+"""
+
+import base64
+import csv
+import html
+import math
+import re
+from pathlib import Path
+
+from circuitgen.emit.schematic import sheet as schematic_sheet
+from circuitgen.io.folder import BOM_FILE, REPORT_DIR
+from circuitgen.report.plots import FIGURES, OPTIONAL_FIGURES
+from circuitgen.verify.nonlinear import NONLINEAR_PAPER
+from circuitgen.verify.paper import PAPER
+
+__all__ = ["FMT_DIGITS", "fmt", "check_by_id", "comparison_rows", "CSS", "esc", "img", "table",
+           "comparison_html", "verify_html", "contrib_html", "bom_html", "schematic_html",
+           "design_html"]
+
+FMT_DIGITS = 4
+
+
+def fmt(x, digits=FMT_DIGITS):
+    """A number as the report prints it: ``digits`` significant digits."""
+    if x is None or not math.isfinite(float(x)):
+        return "–"
+    return f"{float(x):.{digits}g}"
+
+
+# --------------------------------------------------------------------------
+# the paper-vs-design table
+
+_COMPARE = (
+    ("resonance_hz", "open-loop resonance", "Hz", 1.0, "ngspice .ac, loop bench"),
+    ("damping_db", "damping of the resonance", "dB", 1.0,
+     "ngspice .ac, loop bench; open-loop peak over closed-loop peak"),
+    ("bandwidth_hz", "closed-loop −3 dB bandwidth", "Hz", 1.0, "ngspice .ac, loop bench"),
+    ("damping_ratio", "smallest closed-loop damping ratio", "", 1.0,
+     "least-damped pole pair fitted to the ngspice closed loop"),
+    ("sigma_m", "closed-loop position noise σ", "nm RMS", 1e9,
+     "ngspice .noise at the displacement over the [spec] noise band"),
+    ("noise_pp_m", "closed-loop position noise 6σ", "nm p-p", 1e9,
+     "ngspice .noise at the displacement over the [spec] noise band"),
+    ("tri_ol_pp_m", "triangle deviation, open loop", "nm p-p", 1e9, "ngspice .tran, loop bench"),
+    ("tri_ol_rms_m", "triangle deviation, open loop", "nm RMS", 1e9, "ngspice .tran, loop bench"),
+    ("tri_cl_pp_m", "triangle deviation, closed loop", "nm p-p", 1e9, "ngspice .tran, loop bench"),
+    ("tri_cl_rms_m", "triangle deviation, closed loop", "nm RMS", 1e9, "ngspice .tran, loop bench"),
+)
+
+
+def check_by_id(vj, check_id):
+    """The check of verify.json with this id (KeyError if absent)."""
+    for c in vj["checks"]:
+        if c["id"] == check_id:
+            return c
+    raise KeyError(check_id)
+
+
+def comparison_rows(vj):
+    """Rows of the paper-vs-design table from a verify.json record: the
+    ``paper.<key>`` checks (SI) scaled to the printed unit.
+
+    Each row: dict with key, quantity, unit, scale (SI → printed unit),
+    paper (printed unit), paper_source, design (SI, straight from
+    verify.json), design_source and path (the check id).
+    """
+    out = []
+    for key, q, unit, scale, dsrc in _COMPARE:
+        c = check_by_id(vj, f"paper.{key}")
+        pv, psrc = PAPER[key]
+        out.append({"key": key, "quantity": q, "unit": unit, "scale": scale,
+                    "paper": pv * scale, "paper_source": psrc, "design": float(c["value"]),
+                    "design_source": dsrc + f" (verify.json check {c['id']})", "path": c["id"]})
+    for c in vj["checks"]:
+        key = c["id"].removeprefix("paper.")
+        if key in NONLINEAR_PAPER:
+            out.append({"key": key, "quantity": c["name"], "unit": "%", "scale": 1.0,
+                        "paper": NONLINEAR_PAPER[key][0], "paper_source": NONLINEAR_PAPER[key][1],
+                        "design": float(c["value"]), "path": c["id"],
+                        "design_source": f"ngspice .tran, nonlinear plant (verify.json check "
+                                         f"{c['id']})"})
+    c = check_by_id(vj, "stages.alpha")
+    out.insert(3, {"key": "alpha", "quantity": "integrator gain α", "unit": "1/s", "scale": 1.0,
+                   "paper": 7700.0, "paper_source": "Fig. 13, §6", "design": float(c["value"]),
+                   "design_source": "ngspice .ac, |DRIVE/(REF−POS)|·ω over 1 Hz–1 kHz "
+                                    f"(verify.json check {c['id']})", "path": c["id"]})
+    return out
+
+
+# --------------------------------------------------------------------------
+# HTML
+
+CSS = """
+body{font-family:system-ui,-apple-system,'Segoe UI',Helvetica,Arial,sans-serif;margin:0 auto;
+max-width:1200px;padding:1em 2em;color:#222;line-height:1.4}
+h1{font-size:1.6em;border-bottom:2px solid #444}h2{font-size:1.25em;margin-top:2em;
+border-bottom:1px solid #bbb}table{border-collapse:collapse;margin:0.5em 0 1em;font-size:0.85em}
+th,td{border:1px solid #ccc;padding:3px 7px;text-align:left;vertical-align:top}
+th{background:#eee}td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
+.PASS{color:#060;font-weight:bold}.FAIL{color:#b00;font-weight:bold}.INFO{color:#555}
+figure{margin:1em 0}figure img{max-width:100%;border:1px solid #ddd}
+figcaption{font-size:0.85em;color:#444}.grid{display:grid;grid-template-columns:1fr 1fr;gap:1em}
+.schematic{border:1px solid #ddd;overflow:auto;background:#fff}.schematic svg{width:100%;height:auto}
+.note{font-size:0.85em;color:#444}code{background:#f4f4f4;padding:0 3px}
+.failed{border:2px solid #b00;background:#fee;color:#b00;padding:0.5em 1em;font-weight:bold}
+"""
+
+
+def esc(x):
+    return html.escape(str(x), quote=True)
+
+
+def img(fid, png):
+    b64 = base64.b64encode(png).decode("ascii")
+    cap = FIGURES.get(fid) or OPTIONAL_FIGURES[fid]
+    return (f'<figure><img id="fig-{fid}" alt="{esc(cap)}" src="data:image/png;base64,{b64}">'
+            f'<figcaption>{esc(cap)} (<code>{REPORT_DIR}/{fid}.png</code>)</figcaption></figure>')
+
+
+def table(headers, rows, attrs=""):
+    h = "".join(f"<th>{esc(c)}</th>" for c in headers)
+    body = []
+    for r in rows:
+        body.append("<tr>" + "".join(c if c.startswith("<td") else f"<td>{esc(c)}</td>" for c in r)
+                    + "</tr>")
+    return f"<table{attrs}><thead><tr>{h}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+
+
+def _num(x, cls="num", extra=""):
+    return f'<td class="{cls}"{extra}>{esc(fmt(x))}</td>'
+
+
+def comparison_html(vj):
+    rows = []
+    for r in comparison_rows(vj):
+        ratio = r["design"] * r["scale"] / r["paper"] if r["paper"] else float("nan")
+        rows.append([
+            r["quantity"], r["unit"],
+            _num(r["paper"], "num paper", f' data-key="{esc(r["key"])}"'),
+            r["paper_source"],
+            _num(r["design"] * r["scale"], "num design",
+                 f' data-key="{esc(r["key"])}" data-path="{esc(r["path"])}"'
+                 f' data-scale="{r["scale"]:g}"'),
+            r["design_source"],
+            _num(ratio),
+        ])
+    return table(["quantity", "unit", "paper", "paper source", "this design", "source",
+                  "design / paper"], rows, ' id="paper-vs-design"')
+
+
+def verify_html(vj):
+    rows = []
+    for c in vj["checks"]:
+        op = {"max": "≤", "min": "≥", "info": "~"}.get(c["kind"], "")
+        lim = c["limit"]
+        if c["kind"] == "info" and c.get("reference") is not None:
+            lim = c["reference"]          # an information row: the figure it is compared with
+        rows.append([c["group"], c["name"], _num(c["value"]),
+                     f'<td class="num">{esc(op)} {esc(fmt(lim))}</td>', c["unit"],
+                     f'<td class="{esc(c["status"])}">{esc(c["status"])}</td>', c.get("why", "")])
+    return table(["group", "check", "value", "limit (info: reference)", "unit", "status", "why"], rows,
+                 ' id="verification"')
+
+
+def contrib_html(vj, syn):
+    nz = vj["figures"]["closed_loop_noise"]
+    sigma = nz["sigma_m"]
+    comps = {c.ref: c for c in syn.circuit.components}
+    rows = []
+    for ref, v in nz["contributions_rms_m"].items():
+        c = comps.get(ref)
+        if c is not None:
+            what = c.label + f" ({c.stage}: {c.role})"
+        elif ref.startswith("RGAUGE"):
+            what = f"strain gauge {ref[-1]} (350 Ω, off board, sensor noise)"
+        else:
+            what = "testbench"
+        rows.append([ref, what, _num(v * 1e12), _num(100 * (v / sigma) ** 2)])
+    return table(["device", "what", "RMS at d (pm)", "share of σ² (%)"], rows,
+                 ' id="noise-contributions"')
+
+
+def _failed_html(section_id, what, exc, failed):
+    """A section that could not be made: said in red on the page, and
+    recorded in ``failed`` (section id -> reason) for :func:`report`."""
+    why = f"{type(exc).__name__}: {exc}"
+    failed[section_id] = why
+    return f'<div class="failed" id="{esc(section_id)}">FAILED: {esc(what)}: {esc(why)}</div>'
+
+
+def bom_html(build_dir, failed):
+    p = Path(build_dir) / BOM_FILE
+    if not p.exists():
+        return _failed_html("bom", "no bill of materials",
+                            FileNotFoundError(f"{BOM_FILE} not in the build folder"), failed)
+    with open(p, encoding="utf-8", newline="") as fh:
+        rows = list(csv.reader(fh))
+    return table(rows[0], rows[1:], ' id="bom"')
+
+
+def schematic_html(syn, failed):
+    try:
+        svg = schematic_sheet.render_svgs(syn)["schematic.svg"]
+    except Exception as exc:   # the rest of the report is still worth writing, flagged
+        return _failed_html("schematic", "the schematic did not draw", exc, failed)
+    svg = re.sub(r"<\?xml[^>]*\?>\s*", "", svg)
+    svg = re.sub(r'\s+xmlns(:\w+)?="[^"]*"', "", svg)  # inline SVG needs no namespace URIs
+    svg = re.sub(r'(<svg[^>]*?)\s+height="[^"]*"', r"\1", svg, count=1)
+    svg = re.sub(r'(<svg[^>]*?)\s+width="[^"]*"', r"\1", svg, count=1)
+    return f'<div class="schematic" id="schematic">{svg}</div>'
+
+
+def design_html(syn, rec):
+    d = syn.design
+    rows = []
+    for key, label in (("alpha", "α"), ("fc", "f_c"), ("g_h", "g_H"), ("g_l", "g_L"),
+                       ("bridge_gain", "bridge gain"), ("f_hp", "f_hp of the force sensor")):
+        v = syn.realized[key]
+        rows.append([label, _num(v["requested"]), _num(v["realized"]), v["unit"],
+                     _num(v["error_pct"])])
+    p = d.plant
+    plant = (f"plant: resonance {p.resonance_hz:g} Hz, zero {p.zero_hz:g} Hz, damping ratio "
+             f"{p.damping_ratio:g}, {p.dc_gain_m_per_v * 1e6:g} µm/V at DRIVE, HV amplifier "
+             f"gain {p.hv_gain:g} and {p.hv_bandwidth_hz:g} Hz")
+    return (table(["quantity", "requested", "realized", "unit", "error (%)"], rows,
+                  ' id="realized"') + f'<p class="note">{esc(plant)}; α from '
+            f'{esc(rec.get("alpha_source", ""))}</p>')
+
+
