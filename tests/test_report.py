@@ -16,6 +16,7 @@ from circuitgen import report as rp
 from circuitgen.core.errors import BuildFolderError
 from circuitgen.model.design import Design
 from circuitgen.report.html import bom_html, schematic_html
+from circuitgen.verify.checks import VerifyResult
 
 
 class _Page(HTMLParser):
@@ -235,6 +236,10 @@ def test_paper_vs_design_table_equals_verify_json(made):
     # every row names its sources
     for row in rows:
         assert row[3][1] and row[5][1]
+    # the rows are comparison_rows of the VerifyResult verify saved
+    res = VerifyResult.load(made[0] / "verify.json")
+    assert [r["key"] for r in rp.comparison_rows(res)] == [
+        row[2][0]["data-key"] for row in rows]
 
 
 @pytest.mark.ngspice

@@ -3,20 +3,25 @@ the tables and sections drawn from the build (paper against design,
 verification, noise contributions, BOM, schematic, realized values).
 """
 
+from __future__ import annotations
+
 import base64
 import csv
 import html
 import math
 import re
 from pathlib import Path
+from typing import Any
 
 from circuitgen.emit.schematic import sheet as schematic_sheet
 from circuitgen.io.folder import BOM_FILE, REPORT_DIR
+from circuitgen.io.readback import BuiltBoard
 from circuitgen.report.plots import FIGURES, OPTIONAL_FIGURES
+from circuitgen.verify.checks import VerifyResult
 from circuitgen.verify.nonlinear import NONLINEAR_PAPER
 from circuitgen.verify.paper import PAPER
 
-__all__ = ["FMT_DIGITS", "fmt", "check_by_id", "comparison_rows", "CSS", "esc", "img", "table",
+__all__ = ["FMT_DIGITS", "fmt", "comparison_rows", "CSS", "esc", "img", "table",
            "comparison_html", "verify_html", "contrib_html", "bom_html", "schematic_html",
            "design_html"]
 
@@ -51,42 +56,34 @@ _COMPARE = (
 )
 
 
-def check_by_id(vj, check_id):
-    """The check of verify.json with this id (KeyError if absent)."""
-    for c in vj["checks"]:
-        if c["id"] == check_id:
-            return c
-    raise KeyError(check_id)
-
-
-def comparison_rows(vj):
-    """Rows of the paper-vs-design table from a verify.json record: the
+def comparison_rows(res: VerifyResult) -> list[dict[str, Any]]:
+    """Rows of the paper-vs-design table from a verification: the
     ``paper.<key>`` checks (SI) scaled to the printed unit.
 
     Each row: dict with key, quantity, unit, scale (SI → printed unit),
-    paper (printed unit), paper_source, design (SI, straight from
-    verify.json), design_source and path (the check id).
+    paper (printed unit), paper_source, design (SI, the check's value),
+    design_source and path (the check id).
     """
     out = []
     for key, q, unit, scale, dsrc in _COMPARE:
-        c = check_by_id(vj, f"paper.{key}")
+        c = res[f"paper.{key}"]
         pv, psrc = PAPER[key]
         out.append({"key": key, "quantity": q, "unit": unit, "scale": scale,
-                    "paper": pv * scale, "paper_source": psrc, "design": float(c["value"]),
-                    "design_source": dsrc + f" (verify.json check {c['id']})", "path": c["id"]})
-    for c in vj["checks"]:
-        key = c["id"].removeprefix("paper.")
+                    "paper": pv * scale, "paper_source": psrc, "design": c.value,
+                    "design_source": dsrc + f" (verify.json check {c.id})", "path": c.id})
+    for c in res.checks:
+        key = c.id.removeprefix("paper.")
         if key in NONLINEAR_PAPER:
-            out.append({"key": key, "quantity": c["name"], "unit": "%", "scale": 1.0,
+            out.append({"key": key, "quantity": c.name, "unit": "%", "scale": 1.0,
                         "paper": NONLINEAR_PAPER[key][0], "paper_source": NONLINEAR_PAPER[key][1],
-                        "design": float(c["value"]), "path": c["id"],
+                        "design": c.value, "path": c.id,
                         "design_source": f"ngspice .tran, nonlinear plant (verify.json check "
-                                         f"{c['id']})"})
-    c = check_by_id(vj, "stages.alpha")
+                                         f"{c.id})"})
+    c = res["stages.alpha"]
     out.insert(3, {"key": "alpha", "quantity": "integrator gain α", "unit": "1/s", "scale": 1.0,
-                   "paper": 7700.0, "paper_source": "Fig. 13, §6", "design": float(c["value"]),
+                   "paper": 7700.0, "paper_source": "Fig. 13, §6", "design": c.value,
                    "design_source": "ngspice .ac, |DRIVE/(REF−POS)|·ω over 1 Hz–1 kHz "
-                                    f"(verify.json check {c['id']})", "path": c["id"]})
+                                    f"(verify.json check {c.id})", "path": c.id})
     return out
 
 
@@ -133,9 +130,11 @@ def _num(x, cls="num", extra=""):
     return f'<td class="{cls}"{extra}>{esc(fmt(x))}</td>'
 
 
-def comparison_html(vj):
+def comparison_html(res: VerifyResult) -> str:
+    """The paper-vs-design table (:func:`comparison_rows`); each cell of
+    this design carries its key, check id and scale as data attributes."""
     rows = []
-    for r in comparison_rows(vj):
+    for r in comparison_rows(res):
         ratio = r["design"] * r["scale"] / r["paper"] if r["paper"] else float("nan")
         rows.append([
             r["quantity"], r["unit"],
@@ -151,24 +150,28 @@ def comparison_html(vj):
                   "design / paper"], rows, ' id="paper-vs-design"')
 
 
-def verify_html(vj):
+def verify_html(res: VerifyResult) -> str:
+    """The verification table: every check, its value, limit (for an
+    information row the figure it is compared with), status and why."""
     rows = []
-    for c in vj["checks"]:
-        op = {"max": "≤", "min": "≥", "info": "~"}.get(c["kind"], "")
-        lim = c["limit"]
-        if c["kind"] == "info" and c.get("reference") is not None:
-            lim = c["reference"]          # an information row: the figure it is compared with
-        rows.append([c["group"], c["name"], _num(c["value"]),
-                     f'<td class="num">{esc(op)} {esc(fmt(lim))}</td>', c["unit"],
-                     f'<td class="{esc(c["status"])}">{esc(c["status"])}</td>', c.get("why", "")])
+    for c in res.checks:
+        op = {"max": "≤", "min": "≥", "info": "~"}.get(c.kind, "")
+        lim = c.limit
+        if c.kind == "info" and c.reference is not None:
+            lim = c.reference             # an information row: the figure it is compared with
+        rows.append([c.group, c.name, _num(c.value),
+                     f'<td class="num">{esc(op)} {esc(fmt(lim))}</td>', c.unit,
+                     f'<td class="{esc(c.status)}">{esc(c.status)}</td>', c.why])
     return table(["group", "check", "value", "limit (info: reference)", "unit", "status", "why"], rows,
                  ' id="verification"')
 
 
-def contrib_html(vj, syn):
-    nz = vj["figures"]["closed_loop_noise"]
+def contrib_html(res: VerifyResult, board: BuiltBoard) -> str:
+    """The per-device contributions to the closed-loop position noise
+    (verify's figures.closed_loop_noise), each named from the board."""
+    nz = res.figures["closed_loop_noise"]
     sigma = nz["sigma_m"]
-    comps = {c.ref: c for c in syn.circuit.components}
+    comps = {c.ref: c for c in board.circuit.components}
     rows = []
     for ref, v in nz["contributions_rms_m"].items():
         c = comps.get(ref)

@@ -17,20 +17,23 @@ as ``DIR/report/*.png``. It shows, for the board of DIR:
 * the schematic, the BOM and the verification table;
 * the paper's results beside this design's, each with its source.
 
-The design's figures in the tables are read from ``DIR/verify.json``, so the report and the verification agree; the plots
-come from ``DIR/results.npz`` (one simulation, :func:`circuitgen.sim.simulate`):
-the report runs no ngspice.
+The design's figures in the tables are those of ``DIR/verify.json``, read as
+the :class:`~circuitgen.verify.checks.VerifyResult` verify saved, so the
+report and the verification agree; the plots come from ``DIR/results.npz``
+(one simulation, :func:`circuitgen.sim.simulate`): the report runs no ngspice.
 matplotlib is imported only when a report is made.
 """
 
-import json
+from __future__ import annotations
+
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from circuitgen import __version__
 from circuitgen.core.errors import BuildFolderError, ReportIncomplete
 from circuitgen.io.folder import REPORT_DIR, REPORT_FILE, RESULTS_FILE, VERIFY_FILE, write_build
-from circuitgen.io.readback import design_circuit, read_build
+from circuitgen.io.readback import BuiltBoard, design_circuit, read_build
 from circuitgen.model import ideal
 from circuitgen.report.html import (CSS, FMT_DIGITS, bom_html, comparison_html, contrib_html,
                                     design_html, esc, img, schematic_html, verify_html)
@@ -39,24 +42,26 @@ from circuitgen.report.plots import (FIGURES, OPTIONAL_FIGURES, loop_figure, noi
                                      nonlinear_figures, render_pngs, root_locus_figure,
                                      stage_figures, triangle_figure)
 from circuitgen.sim.results import Results
+from circuitgen.verify.checks import VerifyResult
 
 __all__ = ["report"]
 
 _OPTIONAL = tuple(OPTIONAL_FIGURES)
 
 
-def _page_html(build_dir, syn, vj, rec, pngs, opt, failed):
-    d = syn.design
+def _page_html(build_dir: Path, board: BuiltBoard, res: VerifyResult, pngs: dict[str, bytes],
+               opt: tuple[float, float], failed: dict[str, str]) -> str:
+    d, rec = board.design, board.record
     # the schematic of the board as designed (an edited netlist's parts are
     # in the verification's netlist rows)
     from types import SimpleNamespace
     schematic_part = schematic_html(
-        SimpleNamespace(circuit=design_circuit(rec["components"]), design=syn.design), failed)
+        SimpleNamespace(circuit=design_circuit(rec["components"]), design=board.design), failed)
     bom_part = bom_html(build_dir, failed)
+    band = res.figures["closed_loop_noise"]["band_hz"]
     banner = "".join(f'<p class="failed">This report is incomplete: section {esc(k)} FAILED '
                      f'({esc(v)}).</p>' for k, v in failed.items())
-    n_fail = sum(c["status"] == "FAIL" for c in vj["checks"])
-    verdict = ("all checks pass" if vj["passed"] else f"{n_fail} check(s) FAIL")
+    verdict = "all checks pass" if res.passed else f"{len(res.failed)} check(s) FAIL"
     parts = [
         "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">",
         f"<title>circuitgen design report: α = {d.alpha:g} 1/s, f_c = {d.fc_hz:g} Hz</title>",
@@ -66,11 +71,11 @@ def _page_html(build_dir, syn, vj, rec, pngs, opt, failed):
         f"{esc(__version__)}, made {esc(time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()))}. "
         f"Design after A. J. Fleming and K. K. Leang, <i>Integrated strain and force feedback "
         f"for high-performance control of piezoelectric actuators</i>, Sens. Actuators A 161 "
-        f"(2010). Verification: <b class=\"{'PASS' if vj['passed'] else 'FAIL'}\">"
-        f"{esc(verdict)}</b> ({len(vj['checks'])} checks, verify.json).</p>",
+        f"(2010). Verification: <b class=\"{'PASS' if res.passed else 'FAIL'}\">"
+        f"{esc(verdict)}</b> ({len(res.checks)} checks, verify.json).</p>",
         banner,
         "<h2 id=\"sec-summary\">Paper against this design</h2>",
-        comparison_html(vj),
+        comparison_html(res),
         "<p class=\"note\">This design's figures are those of <code>verify.json</code> "
         f"(printed to {FMT_DIGITS} significant digits). The default plant is a single mode fitted "
         "to Figs. 12, 13, 15 and 16 at once (docs/plant-fit.md), and the departures over 10 % "
@@ -83,7 +88,7 @@ def _page_html(build_dir, syn, vj, rec, pngs, opt, failed):
         "and Eq. 29 takes π, not π/2, as the noise-bandwidth factor (docs/verification.md). "
         "The optimum α of this plant's root locus is "
         f"{opt[0]:.4g} 1/s (ζ_min = {opt[1]:.3f}).</p>",
-        "<h2 id=\"sec-design\">Realized values</h2>", design_html(syn, rec),
+        "<h2 id=\"sec-design\">Realized values</h2>", design_html(board, rec),
         "<h2 id=\"sec-stages\">Stages: ngspice against the ideal transfer functions</h2>",
         "<div class=\"grid\">",
         *[img(k, pngs[k]) for k in ("stage-integrator", "stage-bridge", "stage-strain",
@@ -98,23 +103,22 @@ def _page_html(build_dir, syn, vj, rec, pngs, opt, failed):
         "<h2 id=\"sec-noise\">Noise (Fig. 5, Eqs. 28–29)</h2>",
         img("noise", pngs["noise"]),
         "<p>Largest contributions to the closed-loop position noise (ngspice .noise, "
-        f"{vj['figures']['closed_loop_noise']['band_hz'][0]:g} Hz–"
-        f"{vj['figures']['closed_loop_noise']['band_hz'][1]:g} Hz, verify.json "
+        f"{band[0]:g} Hz–{band[1]:g} Hz, verify.json "
         "figures.closed_loop_noise.contributions_rms_m):</p>",
-        contrib_html(vj, syn),
+        contrib_html(res, board),
         "<h2 id=\"sec-triangle\">130 Hz triangle, 600 nm p-p (Fig. 15)</h2>",
         img("triangle", pngs["triangle"]),
         *[x for k, title in zip(_OPTIONAL, ("Hysteresis (Fig. 16)", "Creep (Fig. 17)"))
           if k in pngs for x in (f"<h2 id=\"sec-{k}\">{title}</h2>", img(k, pngs[k]))],
         "<h2 id=\"sec-schematic\">Schematic (one channel)</h2>", schematic_part,
         "<h2 id=\"sec-bom\">Bill of materials</h2>", bom_part,
-        "<h2 id=\"sec-verification\">Verification (verify.json)</h2>", verify_html(vj),
+        "<h2 id=\"sec-verification\">Verification (verify.json)</h2>", verify_html(res),
         "</body></html>\n",
     ]
     return "\n".join(parts)
 
 
-def report(build_dir, progress=None):
+def report(build_dir: str | Path, progress: Callable[[str], object] | None = None) -> Path:
     """Write ``DIR/report.html`` and ``DIR/report/*.png`` for a build folder
     from its ``verify.json`` and ``results.npz``; no simulation runs.
 
@@ -135,14 +139,13 @@ def report(build_dir, progress=None):
         if not path.exists():
             raise BuildFolderError(f"DIR = {out}: no {path.name} (run circuitgen verify {out} "
                                    "first; the report draws its results)")
-    vj = json.loads(vpath.read_text(encoding="utf-8"))
-    res = Results.load(rpath)
-    for name, digest in ((VERIFY_FILE, vj.get("digest")), (RESULTS_FILE, res.digest)):
+    res = VerifyResult.load(vpath)
+    sim = Results.load(rpath)
+    for name, digest in ((VERIFY_FILE, res.digest), (RESULTS_FILE, sim.digest)):
         if digest != board.digest:
             raise BuildFolderError(f"{out / name}: made from other netlists than the folder's "
                                    f"(digest {str(digest)[:12]}…, netlists {board.digest[:12]}…); "
                                    f"run circuitgen verify {out}")
-    rec = board.record
     steps = ["stage Bode plots", "open and closed loop", "root locus", "noise",
              "130 Hz triangle", "writing report.html"]
     n = len(steps)
@@ -156,21 +159,21 @@ def report(build_dir, progress=None):
     t0 = time.perf_counter()
     figs = {}
     step()
-    figs.update(stage_figures(res, board))
+    figs.update(stage_figures(sim, board))
     step()
-    figs.update(loop_figure(res, board))
+    figs.update(loop_figure(sim, board))
     step()
     opt = ideal.optimal_alpha(board.design)
     figs.update(root_locus_figure(board, opt))
     step()
-    figs.update(noise_figure(res, board, vj))
+    figs.update(noise_figure(sim, board, res))
     step()
-    figs.update(triangle_figure(res, board, vj))
-    figs.update(nonlinear_figures(res, vj))
+    figs.update(triangle_figure(sim, board, res))
+    figs.update(nonlinear_figures(sim, res))
     step()
     pngs = render_pngs({k_: figs[k_] for k_ in (*FIGURES, *OPTIONAL_FIGURES) if k_ in figs})
-    failed = {}
-    text = _page_html(out, board, vj, rec, pngs, opt, failed)
+    failed: dict[str, str] = {}
+    text = _page_html(out, board, res, pngs, opt, failed)
     mc_html, mc_pngs = montecarlo_section(out, board.digest)
     if mc_html:
         text = text.replace("</body></html>\n", mc_html + "\n</body></html>\n")

@@ -6,16 +6,25 @@ matplotlib is a heavy optional dependency: it is imported inside the
 functions that draw, only when a report is made.
 """
 
+from __future__ import annotations
+
 import io
 import math
+from typing import TYPE_CHECKING
 
 import control
 import numpy as np
 
 from circuitgen.analysis.response import triangle_segments
+from circuitgen.io.readback import BuiltBoard
 from circuitgen.model import ideal
 from circuitgen.sim.actuator import SINE_HZ, SINE_PERIODS
+from circuitgen.sim.results import Results
 from circuitgen.sim.verification_decks import TRI_HZ
+from circuitgen.verify.checks import VerifyResult
+
+if TYPE_CHECKING:  # for the annotations only: matplotlib is heavy, imported where it draws
+    from matplotlib.figure import Figure
 
 __all__ = ["FIGURES", "OPTIONAL_FIGURES", "figure", "png_bytes", "render_pngs", "stage_figures",
            "loop_figure", "root_locus_figure", "noise_figure", "nonlinear_figures",
@@ -128,12 +137,14 @@ def _bode(title, f, pairs, mag_label, note=None):
 # --------------------------------------------------------------------------
 # the figures
 
-def stage_figures(res, board):
+def stage_figures(sim: Results, board: BuiltBoard) -> dict[str, Figure]:
+    """The four stages' Bode plots, ngspice against the ideal transfer
+    function."""
     d, r = board.design, board.realized
-    f, h_int = res.response("integrator")
-    fs, h_br = res.response("bridge_amp")
-    _, h_st = res.response("strain_path_bridge")
-    ff, h_fo = res.response("force_path_fsense")
+    f, h_int = sim.response("integrator")
+    fs, h_br = sim.response("bridge_amp")
+    _, h_st = sim.response("strain_path_bridge")
+    ff, h_fo = sim.response("force_path_fsense")
     fl, fh = ideal.filters(r["fc"]["realized"])
     s = control.tf("s")
     a = r["alpha"]["realized"]
@@ -165,12 +176,14 @@ def stage_figures(res, board):
     return figs
 
 
-def loop_figure(res, board):
+def loop_figure(sim: Results, board: BuiltBoard) -> dict[str, Figure]:
+    """Open- and closed-loop responses to displacement and to the
+    force-sensor voltage (Fig. 12)."""
     d = board.design
-    f, cl_d = res.response("loop_closed")
-    _, ol_d = res.response("loop_open")
-    _, cl_f = res.response("loop_closed_force")
-    _, ol_f = res.response("loop_open_force")
+    f, cl_d = sim.response("loop_closed")
+    _, ol_d = sim.response("loop_open")
+    _, cl_f = sim.response("loop_closed_force")
+    _, ol_f = sim.response("loop_open_force")
     a_b, est = ideal.as_built(board.realized)
     c = a_b / control.tf("s")
     p = ideal.position_estimate(d, **est)
@@ -199,8 +212,10 @@ def loop_figure(res, board):
     return {"loop-response": fig}
 
 
-def root_locus_figure(syn, alpha_opt):
-    d = syn.design
+def root_locus_figure(board: BuiltBoard, alpha_opt: tuple[float, float]) -> dict[str, Figure]:
+    """The closed-loop poles over α, the design's α and the optimum
+    ``alpha_opt`` (α, smallest damping ratio) marked (Fig. 13)."""
+    d = board.design
     a_design = d.alpha
     a_opt, z_opt = alpha_opt
     lo = min(a_design, a_opt) / 30
@@ -251,14 +266,16 @@ def root_locus_figure(syn, alpha_opt):
     return {"root-locus": fig}
 
 
-def noise_figure(res, board, vj):
-    f, strain = res.spectra["strain"].f, res.spectra["strain"].density
-    force = np.interp(np.log(f), np.log(res.spectra["force"].f), res.spectra["force"].density)
-    fn, pos = res.spectra["position"].f, res.spectra["position"].density
+def noise_figure(sim: Results, board: BuiltBoard, res: VerifyResult) -> dict[str, Figure]:
+    """Noise densities of both paths and of the closed-loop position, and
+    its cumulative RMS against verify's σ and Eq. 29 (Fig. 5)."""
+    f, strain = sim.spectra["strain"].f, sim.spectra["strain"].density
+    force = np.interp(np.log(f), np.log(sim.spectra["force"].f), sim.spectra["force"].density)
+    fn, pos = sim.spectra["position"].f, sim.spectra["position"].density
     fl, fh = ideal.filters(board.realized["fc"]["realized"])
     gfl, gfh = np.abs(ideal.response(fl, f)), np.abs(ideal.response(fh, f))
     cum = np.sqrt(np.concatenate([[0.0], np.cumsum(np.diff(fn) * (pos[1:] ** 2 + pos[:-1] ** 2) / 2)]))
-    nz = vj["figures"]["closed_loop_noise"]
+    nz = res.figures["closed_loop_noise"]
     fig, ax = figure(2, 1, size=(8.0, 7.0), sharex=True)
     a, b = ax[0, 0], ax[1, 0]
     a.loglog(f, strain * 1e12, label="strain path (bridge + in-amp), referred to displacement")
@@ -284,14 +301,14 @@ def noise_figure(res, board, vj):
     return {"noise": fig}
 
 
-def nonlinear_figures(res, vj):
+def nonlinear_figures(sim: Results, res: VerifyResult) -> dict[str, Figure]:
     """The Fig. 16 and Fig. 17 counterparts, when verify ran them."""
     figs = {}
-    nl = vj["figures"].get("nonlinear", {})
-    if "nonlinear_hysteresis_open" in res.traces:
+    nl = res.figures.get("nonlinear", {})
+    if "nonlinear_hysteresis_open" in sim.traces:
         fig, ax = figure(1, 2, size=(10.0, 4.2))
         for j, tag in enumerate(("open", "closed")):
-            tr = res.traces.get(f"nonlinear_hysteresis_{tag}")
+            tr = sim.traces.get(f"nonlinear_hysteresis_{tag}")
             if tr is None:
                 continue
             sel = tr.t >= (SINE_PERIODS - 1) / SINE_HZ
@@ -305,11 +322,11 @@ def nonlinear_figures(res, vj):
             a.grid(True, alpha=0.3)
         fig.suptitle(OPTIONAL_FIGURES["hysteresis"], fontsize=11)
         figs["hysteresis"] = fig
-    if "nonlinear_creep_open" in res.traces:
+    if "nonlinear_creep_open" in sim.traces:
         fig, ax = figure(1, 1, size=(8.0, 4.2))
         a = ax[0, 0]
         for tag, st in (("open", "--"), ("closed", "-")):
-            tr = res.traces.get(f"nonlinear_creep_{tag}")
+            tr = sim.traces.get(f"nonlinear_creep_{tag}")
             if tr is not None:
                 key = f"creep_{'ol' if tag == 'open' else 'cl'}_pct"
                 a.plot(tr.t, tr["d"] * 1e6, st,
@@ -323,14 +340,16 @@ def nonlinear_figures(res, vj):
     return figs
 
 
-def triangle_figure(res, board, vj):
+def triangle_figure(sim: Results, board: BuiltBoard, res: VerifyResult) -> dict[str, Figure]:
+    """The 130 Hz triangle, open against closed loop, and the deviation from
+    linear of each half period that verify measured (Fig. 15)."""
     per = 1 / TRI_HZ
     traces = {}
     for tag in ("open", "closed"):
-        tr = res.traces[f"triangle_{tag}"]
-        lag = vj["figures"]["triangle_130hz_600nm"][tag]["lag_s"]
+        tr = sim.traces[f"triangle_{tag}"]
+        lag = res.figures["triangle_130hz_600nm"][tag]["lag_s"]
         traces[tag] = (tr.t, tr["d"], triangle_segments(tr.t, tr["d"], per, lag))
-    tri = vj["figures"]["triangle_130hz_600nm"]
+    tri = res.figures["triangle_130hz_600nm"]
     fig, ax = figure(1, 3, size=(12.0, 4.2))
     a = ax[0, 0]
     for tag, st in (("open", "--"), ("closed", "-")):
