@@ -13,8 +13,7 @@ from html.parser import HTMLParser
 import pytest
 
 from circuitgen import report as rp
-from circuitgen.core.errors import BuildFolderError
-from circuitgen.model.design import Design
+from circuitgen.core.errors import BuildFolderError, ReportIncomplete
 from circuitgen.report.html import bom_html, schematic_html
 from circuitgen.verify.checks import VerifyResult
 
@@ -130,7 +129,12 @@ def test_self_contained(made):
     assert "http://" not in text and "https://" not in text
     assert not re.search(r"url\(\s*['\"]?(?!data:)", text)
     assert "<script" not in text and "<link" not in text
+    # the links to the full-size schematic sheets are the one exception: files
+    # of the build folder, beside report.html (test_page_links_every_schematic_svg)
+    sheets = {p.name for p in made[0].glob("schematic*.svg")}
     for tag, attr, value in page.links:
+        if (tag, attr) == ("a", "href") and value in sheets:
+            continue
         assert value.startswith("data:") or value.startswith("#"), (tag, attr, value[:80])
     # every src= in the raw text, whatever tag it is on, is a data URI
     for m in re.finditer(r"""\bsrc\s*=\s*["']?([^"' >]*)""", text):
@@ -269,22 +273,37 @@ def test_nonlinear_sections_and_rows(made):
         assert (out / "report" / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
 
 
+def _break_schematic(folder, how):
+    """Make the folder's schematic.svg fail the report: deleted, not UTF-8,
+    a folder in its place, or a file that holds no SVG. Returns the name of
+    the exception the report should give."""
+    path = folder / "schematic.svg"
+    path.unlink(missing_ok=True)
+    if how == "deleted":
+        return "FileNotFoundError"
+    if how == "not UTF-8":
+        path.write_bytes(b"\xff\xfe<svg></svg>")
+        return "UnicodeDecodeError"
+    if how == "a folder":
+        path.mkdir()
+        return "IsADirectoryError"
+    path.write_text("<html>not a drawing</html>", encoding="utf-8")
+    return "ValueError"
+
+
 @pytest.mark.ngspice
-def test_second_report_keeps_verify_json_and_flags_a_failed_schematic(made, tmp_path,
-                                                                     monkeypatch):
-    """`circuitgen report` again, on a copy of the build, with the schematic
-    drawer broken: verify is not run again, the report is written with the
-    schematic as a failed section, and the command says so and exits 4."""
-    from circuitgen.emit.schematic import sheet as schematic
+@pytest.mark.parametrize("how", ["deleted", "not UTF-8"])
+def test_second_report_keeps_verify_json_and_flags_a_failed_schematic(made, tmp_path, how):
+    """`circuitgen report` again, on a copy of the build whose schematic.svg
+    is gone or unreadable: verify is not run again, the report is written
+    with the schematic as a failed section, and the command says so and
+    exits 4."""
     from circuitgen.cli import main
 
-    def broken(syn):
-        raise RuntimeError("drawer broken on purpose")
-
-    monkeypatch.setattr(schematic, "render_svgs", broken)
     out = tmp_path / "build"
     shutil.copytree(made[0], out)
     (out / "report.html").unlink()
+    exc_name = _break_schematic(out, how)
     before = (out / "verify.json").read_bytes()
     stdout, stderr = io.StringIO(), io.StringIO()
     code = main(["report", str(out)], stdout=stdout, stderr=stderr)
@@ -292,13 +311,91 @@ def test_second_report_keeps_verify_json_and_flags_a_failed_schematic(made, tmp_
     assert not any("verify" in m for m in stderr.getvalue().splitlines() if m.startswith("["))
     assert code == 4
     errors = [ln for ln in stderr.getvalue().splitlines() if ln.startswith("circuitgen: error")]
-    assert len(errors) == 1 and "schematic" in errors[0] and "drawer broken on purpose" in errors[0]
+    assert len(errors) == 1 and "schematic" in errors[0] and exc_name in errors[0]
     text = (out / "report.html").read_text(encoding="utf-8")
     page = _Page()
     page.feed(text)
     assert [(tag, a.get("id")) for tag, a in page.failed] == [("p", None), ("div", "schematic")]
-    assert "RuntimeError: drawer broken on purpose" in text and "<svg" not in text
+    assert f"{exc_name}: " in text and "<svg" not in text
     assert page.tables["bom"] == made[3].tables["bom"]       # the rest is all there
+    # the stage sheets are still linked
+    links = [v for tag, _a, v in page.links if tag == "a"]
+    assert "schematic_integrator.svg" in links
+
+
+@pytest.mark.ngspice
+def test_failed_schematic_raises_report_incomplete(made, tmp_path):
+    """From Python: the report is written, then ReportIncomplete names the
+    schematic section."""
+    out = tmp_path / "build"
+    shutil.copytree(made[0], out)
+    (out / "report.html").unlink()
+    _break_schematic(out, "a folder")
+    with pytest.raises(ReportIncomplete) as info:
+        rp.report(out)
+    assert info.value.path == out / "report.html" and info.value.path.exists()
+    assert list(info.value.failed) == ["schematic"]
+    assert info.value.failed["schematic"].startswith("IsADirectoryError: ")
+
+
+@pytest.mark.ngspice
+def test_report_draws_no_schematic(made, tmp_path, monkeypatch):
+    """The report embeds the schematic.svg of the folder and draws none: with
+    the drawer broken it still succeeds, and what it shows is the folder's
+    file (a mark added to it is on the page). No module of circuitgen.report
+    imports circuitgen.emit."""
+    import ast
+    from pathlib import Path
+
+    import circuitgen.emit.schematic as schematic
+    from circuitgen.emit.schematic import sheet
+
+    def broken(*a, **k):
+        raise AssertionError("the report drew a schematic")
+
+    for mod in (sheet, schematic):
+        monkeypatch.setattr(mod, "draw", broken)
+        monkeypatch.setattr(mod, "render_svgs", broken)
+    out = tmp_path / "build"
+    shutil.copytree(made[0], out)
+    path = out / "schematic.svg"
+    svg = path.read_text(encoding="utf-8")
+    mark = "<text>this sheet is the folder's file</text>"
+    path.write_text(svg.replace("</svg>", mark + "</svg>"), encoding="utf-8")
+    text = rp.report(out).read_text(encoding="utf-8")
+    page = _Page()
+    page.feed(text)
+    assert page.failed == []
+    m = re.search(r'<div class="schematic" id="schematic">(<svg\b.*?</svg>)\s*</div>', text, re.S)
+    assert m and _svg_texts(m.group(1)) == _svg_texts(path.read_text(encoding="utf-8"))
+    assert mark in m.group(1)
+    imported = []
+    for py in Path(rp.__file__).parent.glob("*.py"):
+        for node in ast.walk(ast.parse(py.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                imported += [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                imported.append(node.module or "")
+    assert "circuitgen.io.readback" in imported             # the scan sees the imports
+    assert not [n for n in imported if n.startswith("circuitgen.emit")]
+
+
+@pytest.mark.ngspice
+def test_page_links_every_schematic_svg(made):
+    """The schematic section links each schematic*.svg of the folder, the
+    whole channel first, the stages in signal order; each link is a file
+    beside report.html."""
+    from circuitgen.model.circuit import STAGES
+
+    out, text, page = made[0], made[2], made[3]
+    sheets = {p.name for p in out.glob("schematic*.svg")}
+    links = [v for tag, attr, v in page.links if (tag, attr) == ("a", "href")]
+    assert len(sheets) > 2 and sorted(links) == sorted(sheets)
+    stage_order = [f"schematic_{k}.svg" for k, _ in STAGES]
+    assert links == ["schematic.svg"] + [n for n in stage_order if n in sheets]
+    assert all((out / v).is_file() for v in links)
+    section = text[text.index('id="sec-schematic"'):text.index('id="sec-bom"')]
+    assert all(f'href="{v}"' in section for v in links)
 
 
 def test_fmt():
@@ -307,23 +404,40 @@ def test_fmt():
     assert rp.fmt(float("nan")) == "–"
 
 
-def test_schematic_failure_is_a_failed_section(monkeypatch):
-    from circuitgen.emit.schematic import sheet as schematic
-    from circuitgen.synth.channel import synthesize
-    from circuitgen.model.design import validate
-
-    def broken(syn):
-        raise RuntimeError("not ready")
-
-    monkeypatch.setattr(schematic, "render_svgs", broken)
-    syn = synthesize(validate(Design(alpha=7700.0, fc_hz=10.0)))
+@pytest.mark.parametrize("how", ["deleted", "not UTF-8", "a folder", "no SVG in it"])
+def test_schematic_failure_is_a_failed_section(tmp_path, how):
+    """A folder whose schematic.svg is missing or unreadable: the section is
+    a failed one, in red with the reason, recorded for ReportIncomplete; the
+    other sheets are still linked."""
+    (tmp_path / "schematic.svg").write_text("<svg></svg>", encoding="utf-8")
+    (tmp_path / "schematic_filter.svg").write_text("<svg></svg>", encoding="utf-8")
+    exc_name = _break_schematic(tmp_path, how)
     failed = {}
     page = _Page()
-    html_text = schematic_html(syn, failed)
+    html_text = schematic_html(tmp_path, failed)
     page.feed(html_text)
     assert page.failed == [("div", {"class": "failed", "id": "schematic"})]
-    assert "RuntimeError: not ready" in html_text and "<svg" not in html_text
-    assert failed == {"schematic": "RuntimeError: not ready"}
+    assert f"{exc_name}: " in html_text and "<svg" not in html_text
+    assert list(failed) == ["schematic"] and failed["schematic"].startswith(f"{exc_name}: ")
+    assert "schematic_filter.svg" in [v for tag, _a, v in page.links if tag == "a"]
+
+
+def test_schematic_inline_as_the_file_says(tmp_path):
+    """The folder's schematic.svg inline: no XML header, no namespace URIs,
+    no fixed size; a folder without sheets gets no links."""
+    (tmp_path / "schematic.svg").write_text(
+        '<?xml version="1.0" encoding="utf-8"?>\n<svg xmlns="http://www.w3.org/2000/svg" '
+        'xmlns:xlink="http://www.w3.org/1999/xlink" width="80pt" height="40pt" '
+        'viewBox="0 0 80 40"><text>R1</text></svg>', encoding="utf-8")
+    failed = {}
+    html_text = schematic_html(tmp_path, failed)
+    assert failed == {}
+    assert html_text.startswith('<div class="schematic" id="schematic"><svg viewBox="0 0 80 40">'
+                                "<text>R1</text></svg></div>")
+    assert 'href="schematic.svg"' in html_text
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert "<a " not in schematic_html(empty, {})
 
 
 def test_missing_bom_is_a_failed_section(tmp_path):

@@ -1,6 +1,9 @@
 """The report's HTML: escaping, tables, the figure element, the CSS, and
 the tables and sections drawn from the build (paper against design,
 verification, noise contributions, BOM, schematic, realized values).
+
+Nothing here draws a schematic: the schematic is the SVG the build wrote
+into the folder.
 """
 
 from __future__ import annotations
@@ -12,17 +15,18 @@ import math
 import re
 from pathlib import Path
 from typing import Any
+from urllib.parse import quote
 
-from circuitgen.emit.schematic import sheet as schematic_sheet
-from circuitgen.io.folder import BOM_FILE, REPORT_DIR
+from circuitgen.io.folder import BOM_FILE, REPORT_DIR, SCHEMATIC_FILE, SCHEMATIC_STAGE_FILES
 from circuitgen.io.readback import BuiltBoard
+from circuitgen.model.circuit import STAGES
 from circuitgen.report.plots import FIGURES, OPTIONAL_FIGURES
 from circuitgen.verify.checks import VerifyResult
 from circuitgen.verify.nonlinear import NONLINEAR_PAPER
 from circuitgen.verify.paper import PAPER
 
 __all__ = ["FMT_DIGITS", "fmt", "comparison_rows", "CSS", "esc", "img", "table",
-           "comparison_html", "verify_html", "contrib_html", "bom_html", "schematic_html",
+           "comparison_html", "verify_html", "contrib_html", "bom_html", "sheet_names", "schematic_html",
            "design_html"]
 
 FMT_DIGITS = 4
@@ -204,16 +208,58 @@ def bom_html(build_dir, failed):
     return table(rows[0], rows[1:], ' id="bom"')
 
 
-def schematic_html(syn, failed):
-    try:
-        svg = schematic_sheet.render_svgs(syn)["schematic.svg"]
-    except Exception as exc:   # the rest of the report is still worth writing, flagged
-        return _failed_html("schematic", "the schematic did not draw", exc, failed)
+def _inline(svg: str) -> str:
+    """An SVG file's text made fit to sit in the page: no XML header, no
+    namespace URIs, no fixed size (the CSS sizes it)."""
     svg = re.sub(r"<\?xml[^>]*\?>\s*", "", svg)
     svg = re.sub(r'\s+xmlns(:\w+)?="[^"]*"', "", svg)  # inline SVG needs no namespace URIs
     svg = re.sub(r'(<svg[^>]*?)\s+height="[^"]*"', r"\1", svg, count=1)
     svg = re.sub(r'(<svg[^>]*?)\s+width="[^"]*"', r"\1", svg, count=1)
-    return f'<div class="schematic" id="schematic">{svg}</div>'
+    return svg
+
+
+def sheet_names(build_dir: str | Path) -> list[str]:
+    """The schematic sheets of a build folder, as file names: schematic.svg,
+    then each schematic_<stage>.svg present in signal order (STAGES), then
+    any other schematic_*.svg by name."""
+    folder = Path(build_dir)
+    order = [f"schematic_{key}.svg" for key, _ in STAGES]
+    stages = sorted((p.name for p in folder.glob(SCHEMATIC_STAGE_FILES) if p.is_file()),
+                    key=lambda n: (order.index(n) if n in order else len(order), n))
+    return ([SCHEMATIC_FILE] if (folder / SCHEMATIC_FILE).is_file() else []) + stages
+
+
+def _sheet_links(build_dir: str | Path) -> str:
+    """Links to the full-size SVG sheets of the folder (report.html sits in
+    it, so each link is the file's name); "" when there are none."""
+    titles = {SCHEMATIC_FILE: "the whole channel",
+              **{f"schematic_{key}.svg": title for key, title in STAGES}}
+    items = []
+    for name in sheet_names(build_dir):
+        what = f" ({esc(titles[name])})" if name in titles else ""
+        items.append(f'<a href="{esc(quote(name))}">{esc(name)}</a>{what}')
+    if not items:
+        return ""
+    return ('<p class="note" id="schematic-sheets">Every sheet full size, in the build folder: '
+            + ", ".join(items) + ".</p>")
+
+
+def schematic_html(build_dir: str | Path, failed: dict[str, str]) -> str:
+    """The schematic section: the build's schematic.svg inline (the report
+    draws none) and links to every schematic sheet of the folder. A missing
+    or unreadable schematic.svg is a failed section, recorded in ``failed``."""
+    path = Path(build_dir) / SCHEMATIC_FILE
+    try:
+        svg = path.read_text(encoding="utf-8")
+        if "<svg" not in svg:
+            raise ValueError(f"{path}: no <svg> element in it")
+    except (OSError, ValueError) as exc:   # the rest of the report is still worth writing, flagged
+        body = _failed_html("schematic", f"the build's {SCHEMATIC_FILE} could not be read", exc,
+                            failed)
+    else:
+        body = f'<div class="schematic" id="schematic">{_inline(svg)}</div>'
+    links = _sheet_links(build_dir)
+    return body + ("\n" + links if links else "")
 
 
 def design_html(syn, rec):

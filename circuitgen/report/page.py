@@ -1,8 +1,8 @@
 """circuitgen report: one self-contained HTML design report of a build folder.
 
 ``report(DIR)`` writes ``DIR/report.html`` (every plot embedded as a base64
-PNG data URI, the schematic as inline SVG, no network needed) and the plots
-as ``DIR/report/*.png``. It shows, for the board of DIR:
+PNG data URI, the build's schematic.svg inline, no network needed) and the
+plots as ``DIR/report/*.png``. It shows, for the board of DIR:
 
 * each stage's Bode plot, ngspice against the ideal transfer function
   (integrator α/s, bridge amplifier gain, strain path g_L·F_L, force path
@@ -14,7 +14,8 @@ as ``DIR/report/*.png``. It shows, for the board of DIR:
   position with its cumulative RMS (Fig. 5, Eqs. 28–29) and the per-component
   contributions;
 * the 130 Hz, 600 nm p-p triangle, open against closed loop (Fig. 15);
-* the schematic, the BOM and the verification table;
+* the schematic (``DIR/schematic.svg``, with links to every
+  ``DIR/schematic*.svg`` sheet), the BOM and the verification table;
 * the paper's results beside this design's, each with its source.
 
 The design's figures in the tables are those of ``DIR/verify.json``, read as
@@ -33,7 +34,7 @@ from pathlib import Path
 from circuitgen import __version__
 from circuitgen.core.errors import BuildFolderError, ReportIncomplete
 from circuitgen.io.folder import REPORT_DIR, REPORT_FILE, RESULTS_FILE, VERIFY_FILE, write_build
-from circuitgen.io.readback import BuiltBoard, design_circuit, read_build
+from circuitgen.io.readback import BuiltBoard, read_build
 from circuitgen.model import ideal
 from circuitgen.report.html import (CSS, FMT_DIGITS, bom_html, comparison_html, contrib_html,
                                     design_html, esc, img, schematic_html, verify_html)
@@ -52,11 +53,7 @@ _OPTIONAL = tuple(OPTIONAL_FIGURES)
 def _page_html(build_dir: Path, board: BuiltBoard, res: VerifyResult, pngs: dict[str, bytes],
                opt: tuple[float, float], failed: dict[str, str]) -> str:
     d, rec = board.design, board.record
-    # the schematic of the board as designed (an edited netlist's parts are
-    # in the verification's netlist rows)
-    from types import SimpleNamespace
-    schematic_part = schematic_html(
-        SimpleNamespace(circuit=design_circuit(rec["components"]), design=board.design), failed)
+    schematic_part = schematic_html(build_dir, failed)
     bom_part = bom_html(build_dir, failed)
     band = res.figures["closed_loop_noise"]["band_hz"]
     banner = "".join(f'<p class="failed">This report is incomplete: section {esc(k)} FAILED '
@@ -126,10 +123,10 @@ def report(build_dir: str | Path, progress: Callable[[str], object] | None = Non
     other netlists than the folder's (their digest differs). ``progress`` is
     called with "[k/n] ..." lines. Returns the path of report.html.
 
-    A section that cannot be made (the schematic does not draw, bom.csv is
-    missing) is shown in red with the reason; the report is still written,
-    then :class:`~circuitgen.errors.ReportIncomplete` is raised naming the
-    failed sections.
+    A section that cannot be made (the folder's schematic.svg is missing or
+    unreadable, bom.csv is missing) is shown in red with the reason; the report is still
+    written, then :class:`~circuitgen.core.errors.ReportIncomplete` is
+    raised naming the failed sections.
     """
     say = progress or (lambda msg: None)
     out = Path(build_dir)
