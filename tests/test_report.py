@@ -14,7 +14,7 @@ import pytest
 
 from circuitgen import report as rp
 from circuitgen.core.errors import BuildFolderError, ReportIncomplete
-from circuitgen.report.html import bom_html, schematic_html
+from circuitgen.report.html import schematic_html
 from circuitgen.verify.checks import VerifyResult
 
 
@@ -376,8 +376,34 @@ def test_report_draws_no_schematic(made, tmp_path, monkeypatch):
                 imported += [a.name for a in node.names]
             elif isinstance(node, ast.ImportFrom):
                 imported.append(node.module or "")
-    assert "circuitgen.io.readback" in imported             # the scan sees the imports
+    assert "circuitgen.io.bom" in imported                  # the scan sees the imports
     assert not [n for n in imported if n.startswith("circuitgen.emit")]
+
+
+@pytest.mark.ngspice
+def test_report_reads_no_bom_csv(made, tmp_path, monkeypatch):
+    """The BOM is bom_rows of design.json's components, not bom.csv: with the
+    file deleted and no CSV reader allowed, the section is there, equal to
+    BOM_HEADER and bom_rows row for row, and to the first report's."""
+    from circuitgen.io.bom import BOM_HEADER, bom_rows
+    from circuitgen.io.readback import design_circuit, read_build
+
+    def no_csv(*a, **k):
+        raise AssertionError("the report parsed a CSV")
+
+    for name in ("reader", "DictReader"):
+        monkeypatch.setattr(csv, name, no_csv)
+    out = tmp_path / "build"
+    shutil.copytree(made[0], out)
+    (out / "bom.csv").unlink()
+    page = _Page()
+    page.feed(rp.report(out).read_text(encoding="utf-8"))
+    assert page.failed == []
+    want = [list(BOM_HEADER)] + bom_rows(design_circuit(read_build(out).record["components"]))
+    got = [[cell for _, cell in row] for row in page.tables["bom"]]
+    assert got == [[c.strip() for c in row] for row in want] and len(got) > 2
+    assert page.tables["bom"] == made[3].tables["bom"]
+    assert not (out / "bom.csv").exists()
 
 
 @pytest.mark.ngspice
@@ -438,11 +464,3 @@ def test_schematic_inline_as_the_file_says(tmp_path):
     empty = tmp_path / "empty"
     empty.mkdir()
     assert "<a " not in schematic_html(empty, {})
-
-
-def test_missing_bom_is_a_failed_section(tmp_path):
-    failed = {}
-    page = _Page()
-    page.feed(bom_html(tmp_path, failed))
-    assert page.failed == [("div", {"class": "failed", "id": "bom"})]
-    assert list(failed) == ["bom"] and "bom.csv" in failed["bom"]

@@ -2,14 +2,14 @@
 the tables and sections drawn from the build (paper against design,
 verification, noise contributions, BOM, schematic, realized values).
 
-Nothing here draws a schematic: the schematic is the SVG the build wrote
-into the folder.
+Nothing here draws a schematic or parses a file of ours: the schematic is
+the SVG the build wrote into the folder, the BOM the rows of
+:func:`circuitgen.io.bom.bom_rows`.
 """
 
 from __future__ import annotations
 
 import base64
-import csv
 import html
 import math
 import re
@@ -17,9 +17,10 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import quote
 
-from circuitgen.io.folder import BOM_FILE, REPORT_DIR, SCHEMATIC_FILE, SCHEMATIC_STAGE_FILES
+from circuitgen.io.bom import BOM_HEADER, bom_rows
+from circuitgen.io.folder import REPORT_DIR, SCHEMATIC_FILE, SCHEMATIC_STAGE_FILES
 from circuitgen.io.readback import BuiltBoard
-from circuitgen.model.circuit import STAGES
+from circuitgen.model.circuit import STAGES, Circuit
 from circuitgen.report.plots import FIGURES, OPTIONAL_FIGURES
 from circuitgen.verify.checks import VerifyResult
 from circuitgen.verify.nonlinear import NONLINEAR_PAPER
@@ -198,14 +199,11 @@ def _failed_html(section_id, what, exc, failed):
     return f'<div class="failed" id="{esc(section_id)}">FAILED: {esc(what)}: {esc(why)}</div>'
 
 
-def bom_html(build_dir, failed):
-    p = Path(build_dir) / BOM_FILE
-    if not p.exists():
-        return _failed_html("bom", "no bill of materials",
-                            FileNotFoundError(f"{BOM_FILE} not in the build folder"), failed)
-    with open(p, encoding="utf-8", newline="") as fh:
-        rows = list(csv.reader(fh))
-    return table(rows[0], rows[1:], ' id="bom"')
+def bom_html(circuit: Circuit) -> str:
+    """The bill of materials of the two-channel board: BOM_HEADER and
+    :func:`~circuitgen.io.bom.bom_rows` of ``circuit``, the rows bom.csv is
+    written from (the file is not read)."""
+    return table(BOM_HEADER, bom_rows(circuit), ' id="bom"')
 
 
 def _inline(svg: str) -> str:

@@ -15,7 +15,8 @@ plots as ``DIR/report/*.png``. It shows, for the board of DIR:
   contributions;
 * the 130 Hz, 600 nm p-p triangle, open against closed loop (Fig. 15);
 * the schematic (``DIR/schematic.svg``, with links to every
-  ``DIR/schematic*.svg`` sheet), the BOM and the verification table;
+  ``DIR/schematic*.svg`` sheet), the BOM (:func:`circuitgen.io.bom.bom_rows`
+  of design.json's components) and the verification table;
 * the paper's results beside this design's, each with its source.
 
 The design's figures in the tables are those of ``DIR/verify.json``, read as
@@ -34,7 +35,7 @@ from pathlib import Path
 from circuitgen import __version__
 from circuitgen.core.errors import BuildFolderError, ReportIncomplete
 from circuitgen.io.folder import REPORT_DIR, REPORT_FILE, RESULTS_FILE, VERIFY_FILE, write_build
-from circuitgen.io.readback import BuiltBoard, read_build
+from circuitgen.io.readback import BuiltBoard, design_circuit, read_build
 from circuitgen.model import ideal
 from circuitgen.report.html import (CSS, FMT_DIGITS, bom_html, comparison_html, contrib_html,
                                     design_html, esc, img, schematic_html, verify_html)
@@ -54,7 +55,9 @@ def _page_html(build_dir: Path, board: BuiltBoard, res: VerifyResult, pngs: dict
                opt: tuple[float, float], failed: dict[str, str]) -> str:
     d, rec = board.design, board.record
     schematic_part = schematic_html(build_dir, failed)
-    bom_part = bom_html(build_dir, failed)
+    # the BOM of the board as designed, design.json's components (an edited
+    # netlist's parts are in the verification's netlist rows)
+    bom_part = bom_html(design_circuit(rec["components"]))
     band = res.figures["closed_loop_noise"]["band_hz"]
     banner = "".join(f'<p class="failed">This report is incomplete: section {esc(k)} FAILED '
                      f'({esc(v)}).</p>' for k, v in failed.items())
@@ -124,7 +127,7 @@ def report(build_dir: str | Path, progress: Callable[[str], object] | None = Non
     called with "[k/n] ..." lines. Returns the path of report.html.
 
     A section that cannot be made (the folder's schematic.svg is missing or
-    unreadable, bom.csv is missing) is shown in red with the reason; the report is still
+    unreadable) is shown in red with the reason; the report is still
     written, then :class:`~circuitgen.core.errors.ReportIncomplete` is
     raised naming the failed sections.
     """
