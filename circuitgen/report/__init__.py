@@ -7,6 +7,8 @@
 * :mod:`~circuitgen.report.montecarlo_yield`: the Monte Carlo section.
 """
 
+from __future__ import annotations
+
 from circuitgen.io.folder import REPORT_DIR, REPORT_FILE
 from circuitgen.report.html import comparison_rows, fmt
 from circuitgen.report.montecarlo_yield import montecarlo_section

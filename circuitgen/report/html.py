@@ -13,6 +13,7 @@ import base64
 import html
 import math
 import re
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 from urllib.parse import quote
@@ -27,13 +28,13 @@ from circuitgen.verify.nonlinear import NONLINEAR_PAPER
 from circuitgen.verify.paper import PAPER
 
 __all__ = ["FMT_DIGITS", "fmt", "comparison_rows", "CSS", "esc", "img", "table",
-           "comparison_html", "verify_html", "contrib_html", "bom_html", "sheet_names", "schematic_html",
-           "design_html"]
+           "comparison_html", "verify_html", "contrib_html", "bom_html", "sheet_names",
+           "schematic_html", "design_html"]
 
 FMT_DIGITS = 4
 
 
-def fmt(x, digits=FMT_DIGITS):
+def fmt(x: float | None, digits: int = FMT_DIGITS) -> str:
     """A number as the report prints it: ``digits`` significant digits."""
     if x is None or not math.isfinite(float(x)):
         return "–"
@@ -111,18 +112,23 @@ figcaption{font-size:0.85em;color:#444}.grid{display:grid;grid-template-columns:
 """
 
 
-def esc(x):
+def esc(x: object) -> str:
+    """``str(x)`` escaped for HTML text and attribute values."""
     return html.escape(str(x), quote=True)
 
 
-def img(fid, png):
+def img(fid: str, png: bytes) -> str:
+    """The <figure> of the report's figure ``fid``: its PNG as a data URI,
+    its caption (FIGURES, OPTIONAL_FIGURES) and the name of its file."""
     b64 = base64.b64encode(png).decode("ascii")
     cap = FIGURES.get(fid) or OPTIONAL_FIGURES[fid]
     return (f'<figure><img id="fig-{fid}" alt="{esc(cap)}" src="data:image/png;base64,{b64}">'
             f'<figcaption>{esc(cap)} (<code>{REPORT_DIR}/{fid}.png</code>)</figcaption></figure>')
 
 
-def table(headers, rows, attrs=""):
+def table(headers: Sequence[str], rows: Iterable[Sequence[str]], attrs: str = "") -> str:
+    """An HTML table: a cell that is already a ``<td ...>`` element is kept
+    as it is, any other is escaped text; ``attrs`` go on the <table>."""
     h = "".join(f"<th>{esc(c)}</th>" for c in headers)
     body = []
     for r in rows:
@@ -131,7 +137,7 @@ def table(headers, rows, attrs=""):
     return f"<table{attrs}><thead><tr>{h}</tr></thead><tbody>{''.join(body)}</tbody></table>"
 
 
-def _num(x, cls="num", extra=""):
+def _num(x: float | None, cls: str = "num", extra: str = "") -> str:
     return f'<td class="{cls}"{extra}>{esc(fmt(x))}</td>'
 
 
@@ -191,7 +197,7 @@ def contrib_html(res: VerifyResult, board: BuiltBoard) -> str:
                  ' id="noise-contributions"')
 
 
-def _failed_html(section_id, what, exc, failed):
+def _failed_html(section_id: str, what: str, exc: BaseException, failed: dict[str, str]) -> str:
     """A section that could not be made: said in red on the page, and
     recorded in ``failed`` (section id -> reason) for :func:`report`."""
     why = f"{type(exc).__name__}: {exc}"
@@ -260,12 +266,14 @@ def schematic_html(build_dir: str | Path, failed: dict[str, str]) -> str:
     return body + ("\n" + links if links else "")
 
 
-def design_html(syn, rec):
-    d = syn.design
+def design_html(board: BuiltBoard) -> str:
+    """The realized values (α, f_c, the gains, f_hp: requested, realized,
+    error) and a note on the plant and where α came from."""
+    d, rec = board.design, board.record
     rows = []
     for key, label in (("alpha", "α"), ("fc", "f_c"), ("g_h", "g_H"), ("g_l", "g_L"),
                        ("bridge_gain", "bridge gain"), ("f_hp", "f_hp of the force sensor")):
-        v = syn.realized[key]
+        v = board.realized[key]
         rows.append([label, _num(v["requested"]), _num(v["realized"]), v["unit"],
                      _num(v["error_pct"])])
     p = d.plant

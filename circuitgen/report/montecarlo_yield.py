@@ -2,6 +2,8 @@
 (``circuitgen montecarlo``): histograms against the [spec] limits and the
 yield table."""
 
+from __future__ import annotations
+
 import base64
 import json
 import math
@@ -18,7 +20,7 @@ __all__ = ["MONTECARLO_PNG", "montecarlo_section"]
 MONTECARLO_PNG = "montecarlo-histograms"
 
 
-def montecarlo_section(build_dir, digest):
+def montecarlo_section(build_dir: str | Path, digest: str) -> tuple[str, dict[str, bytes]]:
     """(HTML, {png id: bytes}) of the Monte Carlo section when
     ``DIR/montecarlo.json`` exists (``circuitgen montecarlo``): a histogram
     of each figure against its [spec] limit and its worst-case corners, and

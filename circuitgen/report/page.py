@@ -53,11 +53,11 @@ _OPTIONAL = tuple(OPTIONAL_FIGURES)
 
 def _page_html(build_dir: Path, board: BuiltBoard, res: VerifyResult, pngs: dict[str, bytes],
                opt: tuple[float, float], failed: dict[str, str]) -> str:
-    d, rec = board.design, board.record
+    d = board.design
     schematic_part = schematic_html(build_dir, failed)
     # the BOM of the board as designed, design.json's components (an edited
     # netlist's parts are in the verification's netlist rows)
-    bom_part = bom_html(design_circuit(rec["components"]))
+    bom_part = bom_html(design_circuit(board.record["components"]))
     band = res.figures["closed_loop_noise"]["band_hz"]
     banner = "".join(f'<p class="failed">This report is incomplete: section {esc(k)} FAILED '
                      f'({esc(v)}).</p>' for k, v in failed.items())
@@ -88,7 +88,7 @@ def _page_html(build_dir: Path, board: BuiltBoard, res: VerifyResult, pngs: dict
         "and Eq. 29 takes π, not π/2, as the noise-bandwidth factor (docs/verification.md). "
         "The optimum α of this plant's root locus is "
         f"{opt[0]:.4g} 1/s (ζ_min = {opt[1]:.3f}).</p>",
-        "<h2 id=\"sec-design\">Realized values</h2>", design_html(board, rec),
+        "<h2 id=\"sec-design\">Realized values</h2>", design_html(board),
         "<h2 id=\"sec-stages\">Stages: ngspice against the ideal transfer functions</h2>",
         "<div class=\"grid\">",
         *[img(k, pngs[k]) for k in ("stage-integrator", "stage-bridge", "stage-strain",
@@ -151,7 +151,7 @@ def report(build_dir: str | Path, progress: Callable[[str], object] | None = Non
     n = len(steps)
     k = 0
 
-    def step():
+    def step() -> None:
         nonlocal k
         k += 1
         say(f"[{k}/{n}] report: {steps[k - 1]} ...")

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import io
 import math
-from typing import TYPE_CHECKING
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import control
 import numpy as np
@@ -53,7 +54,12 @@ OPTIONAL_FIGURES = {
 # --------------------------------------------------------------------------
 # plotting helpers (matplotlib imported here only)
 
-def figure(nrows=1, ncols=1, size=(8.0, 4.5), **kw):
+def figure(nrows: int = 1, ncols: int = 1, size: tuple[float, float] = (8.0, 4.5),
+           **kw: Any) -> tuple[Figure, np.ndarray]:
+    """A Figure of ``nrows`` × ``ncols`` axes (always a 2-D array) of
+    ``size`` inches, with fixed margins, on an Agg canvas; ``kw`` go to
+    ``Figure.subplots`` (``sharex`` ...)."""
+    # matplotlib is a heavy optional dependency: imported here, when a report is drawn
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     # fixed margins: a layout engine would draw every figure twice
@@ -66,14 +72,14 @@ def figure(nrows=1, ncols=1, size=(8.0, 4.5), **kw):
     return fig, axes
 
 
-_FIGS = {}
+_FIGS: dict[str, Figure] = {}
 
 
-def _png_of(key):
+def _png_of(key: str) -> bytes:
     return png_bytes(_FIGS[key])
 
 
-def render_pngs(figs):
+def render_pngs(figs: Mapping[str, Figure]) -> dict[str, bytes]:
     """{figure id: PNG bytes}, drawn two at a time in forked processes when
     the machine has two cores and this process no other thread (a fork
     inherits the figures; nothing is pickled but the PNGs)."""
@@ -93,9 +99,10 @@ def render_pngs(figs):
     return {k: png_bytes(f) for k, f in figs.items()}
 
 
-def _plain_ticks(fig):
+def _plain_ticks(fig: Figure) -> None:
     """Log axes labelled 1, 10, 100, 1k … (engineering prefixes) instead of
     mathtext powers of ten: as readable, and the PNG draws twice as fast."""
+    # matplotlib is a heavy optional dependency: imported here, when a report is drawn
     from matplotlib.ticker import EngFormatter, NullFormatter
     for ax in fig.axes:
         for axis, scale in ((ax.xaxis, ax.get_xscale()), (ax.yaxis, ax.get_yscale())):
@@ -104,18 +111,21 @@ def _plain_ticks(fig):
                 axis.set_minor_formatter(NullFormatter())
 
 
-def png_bytes(fig):
+def png_bytes(fig: Figure) -> bytes:
+    """The PNG of a Figure (log axes with plain tick labels, no software
+    tag, so the same figure gives the same bytes)."""
     _plain_ticks(fig)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", metadata={"Software": None})
     return buf.getvalue()
 
 
-def _ph(x):
+def _ph(x: np.ndarray) -> np.ndarray:
     return np.degrees(np.unwrap(np.angle(x)))
 
 
-def _bode(title, f, pairs, mag_label, note=None):
+def _bode(title: str, f: np.ndarray, pairs: Sequence[tuple[str, np.ndarray, str]],
+          mag_label: str, note: str | None = None) -> Figure:
     """Magnitude (dB) and phase (°) of (label, response, style) pairs."""
     fig, ax = figure(2, 1, size=(7.5, 5.2), sharex=True)
     am, ap = ax[0, 0], ax[1, 0]
@@ -224,7 +234,7 @@ def root_locus_figure(board: BuiltBoard, alpha_opt: tuple[float, float]) -> dict
     L1 = ideal.loop(d, 1.0)
     num, den = L1.num[0][0], L1.den[0][0]
 
-    def poles(a):
+    def poles(a: float) -> np.ndarray:
         n = np.zeros(max(len(num), len(den)))
         n[-len(num):] = num
         dd = np.zeros_like(n)
