@@ -1,0 +1,287 @@
+"""The report's HTML: escaping, tables, the figure element, the CSS, and
+the tables and sections drawn from the build (paper against design,
+verification, noise contributions, BOM, schematic, realized values).
+
+Nothing here draws a schematic or parses a file of ours: the schematic is
+the SVG the build wrote into the folder, the BOM the rows of
+:func:`circuitgen.io.bom.bom_rows`.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+import re
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+from urllib.parse import quote
+
+from circuitgen.io.bom import BOM_HEADER, bom_rows
+from circuitgen.io.folder import REPORT_DIR, SCHEMATIC_FILE, SCHEMATIC_STAGE_FILES
+from circuitgen.io.readback import BuiltBoard
+from circuitgen.model.circuit import STAGES, Circuit
+from circuitgen.report.plots import FIGURES, OPTIONAL_FIGURES
+from circuitgen.verify.checks import VerifyResult
+from circuitgen.verify.nonlinear import NONLINEAR_PAPER
+from circuitgen.verify.paper import PAPER
+
+__all__ = ["FMT_DIGITS", "fmt", "comparison_rows", "CSS", "esc", "img", "table",
+           "comparison_html", "verify_html", "contrib_html", "bom_html", "sheet_names",
+           "schematic_html", "design_html"]
+
+FMT_DIGITS = 4
+
+
+def fmt(x: float | None, digits: int = FMT_DIGITS) -> str:
+    """A number as the report prints it: ``digits`` significant digits."""
+    if x is None or not math.isfinite(float(x)):
+        return "–"
+    return f"{float(x):.{digits}g}"
+
+
+# --------------------------------------------------------------------------
+# the paper-vs-design table
+
+_COMPARE = (
+    ("resonance_hz", "open-loop resonance", "Hz", 1.0, "ngspice .ac, loop bench"),
+    ("damping_db", "damping of the resonance", "dB", 1.0,
+     "ngspice .ac, loop bench; open-loop peak over closed-loop peak"),
+    ("bandwidth_hz", "closed-loop −3 dB bandwidth", "Hz", 1.0, "ngspice .ac, loop bench"),
+    ("damping_ratio", "smallest closed-loop damping ratio", "", 1.0,
+     "least-damped pole pair fitted to the ngspice closed loop"),
+    ("sigma_m", "closed-loop position noise σ", "nm RMS", 1e9,
+     "ngspice .noise at the displacement over the [spec] noise band"),
+    ("noise_pp_m", "closed-loop position noise 6σ", "nm p-p", 1e9,
+     "ngspice .noise at the displacement over the [spec] noise band"),
+    ("tri_ol_pp_m", "triangle deviation, open loop", "nm p-p", 1e9, "ngspice .tran, loop bench"),
+    ("tri_ol_rms_m", "triangle deviation, open loop", "nm RMS", 1e9, "ngspice .tran, loop bench"),
+    ("tri_cl_pp_m", "triangle deviation, closed loop", "nm p-p", 1e9, "ngspice .tran, loop bench"),
+    ("tri_cl_rms_m", "triangle deviation, closed loop", "nm RMS", 1e9, "ngspice .tran, loop bench"),
+)
+
+
+def comparison_rows(res: VerifyResult) -> list[dict[str, Any]]:
+    """Rows of the paper-vs-design table from a verification: the
+    ``paper.<key>`` checks (SI) scaled to the printed unit.
+
+    Each row: dict with key, quantity, unit, scale (SI → printed unit),
+    paper (printed unit), paper_source, design (SI, the check's value),
+    design_source and path (the check id).
+    """
+    out = []
+    for key, q, unit, scale, dsrc in _COMPARE:
+        c = res[f"paper.{key}"]
+        pv, psrc = PAPER[key]
+        out.append({"key": key, "quantity": q, "unit": unit, "scale": scale,
+                    "paper": pv * scale, "paper_source": psrc, "design": c.value,
+                    "design_source": dsrc + f" (verify.json check {c.id})", "path": c.id})
+    for c in res.checks:
+        key = c.id.removeprefix("paper.")
+        if key in NONLINEAR_PAPER:
+            out.append({"key": key, "quantity": c.name, "unit": "%", "scale": 1.0,
+                        "paper": NONLINEAR_PAPER[key][0], "paper_source": NONLINEAR_PAPER[key][1],
+                        "design": c.value, "path": c.id,
+                        "design_source": f"ngspice .tran, nonlinear plant (verify.json check "
+                                         f"{c.id})"})
+    c = res["stages.alpha"]
+    out.insert(3, {"key": "alpha", "quantity": "integrator gain α", "unit": "1/s", "scale": 1.0,
+                   "paper": 7700.0, "paper_source": "Fig. 13, §6", "design": c.value,
+                   "design_source": "ngspice .ac, |DRIVE/(REF−POS)|·ω over 1 Hz–1 kHz "
+                                    f"(verify.json check {c.id})", "path": c.id})
+    return out
+
+
+# --------------------------------------------------------------------------
+# HTML
+
+CSS = """
+body{font-family:system-ui,-apple-system,'Segoe UI',Helvetica,Arial,sans-serif;margin:0 auto;
+max-width:1200px;padding:1em 2em;color:#222;line-height:1.4}
+h1{font-size:1.6em;border-bottom:2px solid #444}h2{font-size:1.25em;margin-top:2em;
+border-bottom:1px solid #bbb}table{border-collapse:collapse;margin:0.5em 0 1em;font-size:0.85em}
+th,td{border:1px solid #ccc;padding:3px 7px;text-align:left;vertical-align:top}
+th{background:#eee}td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
+.PASS{color:#060;font-weight:bold}.FAIL{color:#b00;font-weight:bold}.INFO{color:#555}
+figure{margin:1em 0}figure img{max-width:100%;border:1px solid #ddd}
+figcaption{font-size:0.85em;color:#444}.grid{display:grid;grid-template-columns:1fr 1fr;gap:1em}
+.schematic{border:1px solid #ddd;overflow:auto;background:#fff}.schematic svg{width:100%;height:auto}
+.note{font-size:0.85em;color:#444}code{background:#f4f4f4;padding:0 3px}
+.failed{border:2px solid #b00;background:#fee;color:#b00;padding:0.5em 1em;font-weight:bold}
+"""
+
+
+def esc(x: object) -> str:
+    """``str(x)`` escaped for HTML text and attribute values."""
+    return html.escape(str(x), quote=True)
+
+
+def img(fid: str, png: bytes) -> str:
+    """The <figure> of the report's figure ``fid``: its PNG as a data URI,
+    its caption (FIGURES, OPTIONAL_FIGURES) and the name of its file."""
+    b64 = base64.b64encode(png).decode("ascii")
+    cap = FIGURES.get(fid) or OPTIONAL_FIGURES[fid]
+    return (f'<figure><img id="fig-{fid}" alt="{esc(cap)}" src="data:image/png;base64,{b64}">'
+            f'<figcaption>{esc(cap)} (<code>{REPORT_DIR}/{fid}.png</code>)</figcaption></figure>')
+
+
+def table(headers: Sequence[str], rows: Iterable[Sequence[str]], attrs: str = "") -> str:
+    """An HTML table: a cell that is already a ``<td ...>`` element is kept
+    as it is, any other is escaped text; ``attrs`` go on the <table>."""
+    h = "".join(f"<th>{esc(c)}</th>" for c in headers)
+    body = []
+    for r in rows:
+        body.append("<tr>" + "".join(c if c.startswith("<td") else f"<td>{esc(c)}</td>" for c in r)
+                    + "</tr>")
+    return f"<table{attrs}><thead><tr>{h}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+
+
+def _num(x: float | None, cls: str = "num", extra: str = "") -> str:
+    return f'<td class="{cls}"{extra}>{esc(fmt(x))}</td>'
+
+
+def comparison_html(res: VerifyResult) -> str:
+    """The paper-vs-design table (:func:`comparison_rows`); each cell of
+    this design carries its key, check id and scale as data attributes."""
+    rows = []
+    for r in comparison_rows(res):
+        ratio = r["design"] * r["scale"] / r["paper"] if r["paper"] else float("nan")
+        rows.append([
+            r["quantity"], r["unit"],
+            _num(r["paper"], "num paper", f' data-key="{esc(r["key"])}"'),
+            r["paper_source"],
+            _num(r["design"] * r["scale"], "num design",
+                 f' data-key="{esc(r["key"])}" data-path="{esc(r["path"])}"'
+                 f' data-scale="{r["scale"]:g}"'),
+            r["design_source"],
+            _num(ratio),
+        ])
+    return table(["quantity", "unit", "paper", "paper source", "this design", "source",
+                  "design / paper"], rows, ' id="paper-vs-design"')
+
+
+def verify_html(res: VerifyResult) -> str:
+    """The verification table: every check, its value, limit (for an
+    information row the figure it is compared with), status and why."""
+    rows = []
+    for c in res.checks:
+        op = {"max": "≤", "min": "≥", "info": "~"}.get(c.kind, "")
+        lim = c.limit
+        if c.kind == "info" and c.reference is not None:
+            lim = c.reference             # an information row: the figure it is compared with
+        rows.append([c.group, c.name, _num(c.value),
+                     f'<td class="num">{esc(op)} {esc(fmt(lim))}</td>', c.unit,
+                     f'<td class="{esc(c.status)}">{esc(c.status)}</td>', c.why])
+    return table(["group", "check", "value", "limit (info: reference)", "unit", "status", "why"], rows,
+                 ' id="verification"')
+
+
+def contrib_html(res: VerifyResult, board: BuiltBoard) -> str:
+    """The per-device contributions to the closed-loop position noise
+    (verify's figures.closed_loop_noise), each named from the board."""
+    nz = res.figures["closed_loop_noise"]
+    sigma = nz["sigma_m"]
+    comps = {c.ref: c for c in board.circuit.components}
+    rows = []
+    for ref, v in nz["contributions_rms_m"].items():
+        c = comps.get(ref)
+        if c is not None:
+            what = c.label + f" ({c.stage}: {c.role})"
+        elif ref.startswith("RGAUGE"):
+            what = f"strain gauge {ref[-1]} (350 Ω, off board, sensor noise)"
+        else:
+            what = "testbench"
+        rows.append([ref, what, _num(v * 1e12), _num(100 * (v / sigma) ** 2)])
+    return table(["device", "what", "RMS at d (pm)", "share of σ² (%)"], rows,
+                 ' id="noise-contributions"')
+
+
+def _failed_html(section_id: str, what: str, exc: BaseException, failed: dict[str, str]) -> str:
+    """A section that could not be made: said in red on the page, and
+    recorded in ``failed`` (section id -> reason) for :func:`report`."""
+    why = f"{type(exc).__name__}: {exc}"
+    failed[section_id] = why
+    return f'<div class="failed" id="{esc(section_id)}">FAILED: {esc(what)}: {esc(why)}</div>'
+
+
+def bom_html(circuit: Circuit) -> str:
+    """The bill of materials of the two-channel board: BOM_HEADER and
+    :func:`~circuitgen.io.bom.bom_rows` of ``circuit``, the rows bom.csv is
+    written from (the file is not read)."""
+    return table(BOM_HEADER, bom_rows(circuit), ' id="bom"')
+
+
+def _inline(svg: str) -> str:
+    """An SVG file's text made fit to sit in the page: no XML header, no
+    namespace URIs, no fixed size (the CSS sizes it)."""
+    svg = re.sub(r"<\?xml[^>]*\?>\s*", "", svg)
+    svg = re.sub(r'\s+xmlns(:\w+)?="[^"]*"', "", svg)  # inline SVG needs no namespace URIs
+    svg = re.sub(r'(<svg[^>]*?)\s+height="[^"]*"', r"\1", svg, count=1)
+    svg = re.sub(r'(<svg[^>]*?)\s+width="[^"]*"', r"\1", svg, count=1)
+    return svg
+
+
+def sheet_names(build_dir: str | Path) -> list[str]:
+    """The schematic sheets of a build folder, as file names: schematic.svg,
+    then each schematic_<stage>.svg present in signal order (STAGES), then
+    any other schematic_*.svg by name."""
+    folder = Path(build_dir)
+    order = [f"schematic_{key}.svg" for key, _ in STAGES]
+    stages = sorted((p.name for p in folder.glob(SCHEMATIC_STAGE_FILES) if p.is_file()),
+                    key=lambda n: (order.index(n) if n in order else len(order), n))
+    return ([SCHEMATIC_FILE] if (folder / SCHEMATIC_FILE).is_file() else []) + stages
+
+
+def _sheet_links(build_dir: str | Path) -> str:
+    """Links to the full-size SVG sheets of the folder (report.html sits in
+    it, so each link is the file's name); "" when there are none."""
+    titles = {SCHEMATIC_FILE: "the whole channel",
+              **{f"schematic_{key}.svg": title for key, title in STAGES}}
+    items = []
+    for name in sheet_names(build_dir):
+        what = f" ({esc(titles[name])})" if name in titles else ""
+        items.append(f'<a href="{esc(quote(name))}">{esc(name)}</a>{what}')
+    if not items:
+        return ""
+    return ('<p class="note" id="schematic-sheets">Every sheet full size, in the build folder: '
+            + ", ".join(items) + ".</p>")
+
+
+def schematic_html(build_dir: str | Path, failed: dict[str, str]) -> str:
+    """The schematic section: the build's schematic.svg inline (the report
+    draws none) and links to every schematic sheet of the folder. A missing
+    or unreadable schematic.svg is a failed section, recorded in ``failed``."""
+    path = Path(build_dir) / SCHEMATIC_FILE
+    try:
+        svg = path.read_text(encoding="utf-8")
+        if "<svg" not in svg:
+            raise ValueError(f"{path}: no <svg> element in it")
+    except (OSError, ValueError) as exc:   # the rest of the report is still worth writing, flagged
+        body = _failed_html("schematic", f"the build's {SCHEMATIC_FILE} could not be read", exc,
+                            failed)
+    else:
+        body = f'<div class="schematic" id="schematic">{_inline(svg)}</div>'
+    links = _sheet_links(build_dir)
+    return body + ("\n" + links if links else "")
+
+
+def design_html(board: BuiltBoard) -> str:
+    """The realized values (α, f_c, the gains, f_hp: requested, realized,
+    error) and a note on the plant and where α came from."""
+    d, rec = board.design, board.record
+    rows = []
+    for key, label in (("alpha", "α"), ("fc", "f_c"), ("g_h", "g_H"), ("g_l", "g_L"),
+                       ("bridge_gain", "bridge gain"), ("f_hp", "f_hp of the force sensor")):
+        v = board.realized[key]
+        rows.append([label, _num(v["requested"]), _num(v["realized"]), v["unit"],
+                     _num(v["error_pct"])])
+    p = d.plant
+    plant = (f"plant: resonance {p.resonance_hz:g} Hz, zero {p.zero_hz:g} Hz, damping ratio "
+             f"{p.damping_ratio:g}, {p.dc_gain_m_per_v * 1e6:g} µm/V at DRIVE, HV amplifier "
+             f"gain {p.hv_gain:g} and {p.hv_bandwidth_hz:g} Hz")
+    return (table(["quantity", "requested", "realized", "unit", "error (%)"], rows,
+                  ' id="realized"') + f'<p class="note">{esc(plant)}; α from '
+            f'{esc(rec.get("alpha_source", ""))}</p>')
+
+
