@@ -178,7 +178,7 @@ def report(build_dir: str | Path, progress: Callable[[str], object] | None = Non
     if mc_html:
         text = text.replace("</body></html>\n", mc_html + "\n</body></html>\n")
         pngs = {**pngs, **mc_pngs}
-    files = {REPORT_FILE: text}
+    files: dict[str, str | bytes] = {REPORT_FILE: text}
     files.update({f"{REPORT_DIR}/{k_}.png": v for k_, v in pngs.items()})
     write_build(out, files)
     say(f"      report written in {time.perf_counter() - t0:.1f} s: {out / REPORT_FILE}")

@@ -226,7 +226,7 @@ def root_locus_figure(board: BuiltBoard, alpha_opt: tuple[float, float]) -> dict
     """The closed-loop poles over α, the design's α and the optimum
     ``alpha_opt`` (α, smallest damping ratio) marked (Fig. 13)."""
     d = board.design
-    a_design = d.alpha
+    a_design = board.alpha_requested       # a build folder's design always has its α
     a_opt, z_opt = alpha_opt
     lo = min(a_design, a_opt) / 30
     hi = max(a_design, a_opt) * 30
