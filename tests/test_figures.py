@@ -52,6 +52,14 @@ def paper_checks(tmp_path_factory, ngspice):
     return json.loads((folder / "verify.json").read_text())["checks"]
 
 
+@pytest.fixture(scope="module")
+def verified_paper(tmp_path_factory, ngspice):
+    """The paper design's VerifyResult (shared with tests/test_verify.py)."""
+    from circuitgen.verify.checks import VerifyResult
+    _code, _out, _err, folder, *_ = _verified(tmp_path_factory, 7700.0, 10.0)
+    return VerifyResult.load(folder / "verify.json")
+
+
 def test_every_check_of_a_verified_build_comes_from_the_vocabulary(paper_checks):
     assert len(paper_checks) > 90
     for c in paper_checks:
@@ -226,16 +234,19 @@ def test_an_id_not_in_the_vocabulary_is_refused():
         res.add("loop.bandwidth_hz", 2095.0, 2096.0)
 
 
-def test_what_the_reports_comparison_table_needs():
-    """The report's paper-vs-design table (circuitgen/report/page.py's
-    _COMPARE while the report has its own): each row's quantity, printed
-    unit, scale and method are the vocabulary's paper.<key>."""
-    from circuitgen.report import page
-    compare = getattr(page, "_COMPARE", None)
-    if compare is None:
-        pytest.skip("the report has no table of its own any more")
-    for key, quantity, unit, scale, method in compare:
-        assert FIGURES[f"paper.{key}"].printed == Printed(quantity, unit, scale, method), key
-    assert FIGURES["stages.alpha"].printed.quantity == "integrator gain α"
-    for key in NONLINEAR_PAPER:
-        assert FIGURES[f"paper.{key}"].printed.unit == "%"
+def test_the_reports_comparison_table_is_the_vocabularys(verified_paper):
+    """The report's paper-vs-design rows are the vocabulary's paper figures
+    (and α), in verify's order, printed as it says: the paper's α 7700 1/s
+    of Fig. 13 fourth, the 6σ noise in nm p-p (Eq. 29: 0.67 nm)."""
+    from circuitgen.report import comparison_rows
+    rows = comparison_rows(verified_paper)
+    assert [r["key"] for r in rows][:5] == ["resonance_hz", "damping_db", "bandwidth_hz",
+                                            "alpha", "damping_ratio"]
+    by = {r["key"]: r for r in rows}
+    assert by["alpha"]["paper"] == 7700.0 and by["alpha"]["paper_source"] == "Fig. 13, §6"
+    assert by["noise_pp_m"]["unit"] == "nm p-p"
+    assert by["noise_pp_m"]["paper"] == pytest.approx(0.67)
+    for r in rows:
+        f = FIGURES[r["path"]]
+        assert (r["quantity"], r["unit"], r["scale"]) == (f.printed.quantity, f.printed.unit,
+                                                         f.printed.scale)

@@ -23,9 +23,8 @@ from circuitgen.io.folder import REPORT_DIR, SCHEMATIC_FILE, SCHEMATIC_STAGE_FIL
 from circuitgen.io.readback import BuiltBoard
 from circuitgen.model.circuit import STAGES, Circuit
 from circuitgen.report.plots import FIGURES, OPTIONAL_FIGURES
-from circuitgen.verify.checks import VerifyResult
-from circuitgen.verify.nonlinear import NONLINEAR_PAPER
-from circuitgen.verify.paper import PAPER
+from circuitgen.model import figures as vocabulary
+from circuitgen.verify.checks import Check, VerifyResult
 
 __all__ = ["FMT_DIGITS", "fmt", "comparison_rows", "CSS", "esc", "img", "table",
            "comparison_html", "verify_html", "contrib_html", "bom_html", "sheet_names",
@@ -44,53 +43,36 @@ def fmt(x: float | None, digits: int = FMT_DIGITS) -> str:
 # --------------------------------------------------------------------------
 # the paper-vs-design table
 
-_COMPARE = (
-    ("resonance_hz", "open-loop resonance", "Hz", 1.0, "ngspice .ac, loop bench"),
-    ("damping_db", "damping of the resonance", "dB", 1.0,
-     "ngspice .ac, loop bench; open-loop peak over closed-loop peak"),
-    ("bandwidth_hz", "closed-loop −3 dB bandwidth", "Hz", 1.0, "ngspice .ac, loop bench"),
-    ("damping_ratio", "smallest closed-loop damping ratio", "", 1.0,
-     "least-damped pole pair fitted to the ngspice closed loop"),
-    ("sigma_m", "closed-loop position noise σ", "nm RMS", 1e9,
-     "ngspice .noise at the displacement over the [spec] noise band"),
-    ("noise_pp_m", "closed-loop position noise 6σ", "nm p-p", 1e9,
-     "ngspice .noise at the displacement over the [spec] noise band"),
-    ("tri_ol_pp_m", "triangle deviation, open loop", "nm p-p", 1e9, "ngspice .tran, loop bench"),
-    ("tri_ol_rms_m", "triangle deviation, open loop", "nm RMS", 1e9, "ngspice .tran, loop bench"),
-    ("tri_cl_pp_m", "triangle deviation, closed loop", "nm p-p", 1e9, "ngspice .tran, loop bench"),
-    ("tri_cl_rms_m", "triangle deviation, closed loop", "nm RMS", 1e9, "ngspice .tran, loop bench"),
-)
-
-
 def comparison_rows(res: VerifyResult) -> list[dict[str, Any]]:
-    """Rows of the paper-vs-design table from a verification: the
-    ``paper.<key>`` checks (SI) scaled to the printed unit.
+    """Rows of the paper-vs-design table from a verification: every check of
+    it whose vocabulary entry (:data:`circuitgen.model.figures.FIGURES`)
+    carries the paper's value and how it is printed, in verify's order (the
+    paper rows, α among them, then the nonlinear tests a design asks for),
+    scaled to the printed unit.
 
     Each row: dict with key, quantity, unit, scale (SI → printed unit),
     paper (printed unit), paper_source, design (SI, the check's value),
     design_source and path (the check id).
     """
     out = []
-    for key, q, unit, scale, dsrc in _COMPARE:
-        c = res[f"paper.{key}"]
-        pv, psrc = PAPER[key]
-        out.append({"key": key, "quantity": q, "unit": unit, "scale": scale,
-                    "paper": pv * scale, "paper_source": psrc, "design": c.value,
-                    "design_source": dsrc + f" (verify.json check {c.id})", "path": c.id})
-    for c in res.checks:
-        key = c.id.removeprefix("paper.")
-        if key in NONLINEAR_PAPER:
-            out.append({"key": key, "quantity": c.name, "unit": "%", "scale": 1.0,
-                        "paper": NONLINEAR_PAPER[key][0], "paper_source": NONLINEAR_PAPER[key][1],
-                        "design": c.value, "path": c.id,
-                        "design_source": f"ngspice .tran, nonlinear plant (verify.json check "
-                                         f"{c.id})"})
-    c = res["stages.alpha"]
-    out.insert(3, {"key": "alpha", "quantity": "integrator gain α", "unit": "1/s", "scale": 1.0,
-                   "paper": 7700.0, "paper_source": "Fig. 13, §6", "design": c.value,
-                   "design_source": "ngspice .ac, |DRIVE/(REF−POS)|·ω over 1 Hz–1 kHz "
-                                    f"(verify.json check {c.id})", "path": c.id})
+    for c in _compared(res):
+        f = vocabulary.figure(c.id)
+        pr = f.printed
+        assert pr is not None and f.paper is not None
+        out.append({"key": c.id.removeprefix("paper.").removeprefix("stages."),
+                    "quantity": pr.quantity, "unit": pr.unit, "scale": pr.scale,
+                    "paper": f.paper * pr.scale, "paper_source": f.source, "design": c.value,
+                    "design_source": pr.method + f" (verify.json check {c.id})", "path": c.id})
     return out
+
+
+def _compared(res: VerifyResult) -> list[Check]:
+    """The checks the comparison table shows: the paper's rows in the
+    vocabulary's order, the integrator's α fourth, beside the loop figures."""
+    rows = [c for c in res.checks
+            if c.id.startswith("paper.") and vocabulary.figure(c.id).printed is not None]
+    alpha = [c for c in res.checks if c.id == "stages.alpha"]
+    return rows[:3] + alpha + rows[3:]
 
 
 # --------------------------------------------------------------------------
