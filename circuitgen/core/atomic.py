@@ -5,10 +5,10 @@ left in DIR, and DIR is as it was."""
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
 import os
 import shutil
 import tempfile
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 from circuitgen.core.errors import BuildFolderError

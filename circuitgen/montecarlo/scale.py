@@ -6,9 +6,8 @@ too.
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor, as_completed
-
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
 from circuitgen.montecarlo.batch import Batch, Plan, RunFigures, evaluate_batch

@@ -12,8 +12,8 @@ sample.
 from __future__ import annotations
 
 import shutil
-from functools import partial
 from collections.abc import Callable, Sequence
+from functools import partial
 from pathlib import Path
 
 from circuitgen.io.folder import CHANNEL_FILE

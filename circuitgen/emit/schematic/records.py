@@ -12,9 +12,8 @@ Coordinates are schemdraw drawing units, y upwards; in the SVG a point
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 from circuitgen.model.circuit import STAGES
