@@ -9,7 +9,7 @@ for its y axis with α = 7700 and f_c = 10 Hz:
 * a closed-loop positioning bandwidth of 1.8 kHz: the −3 dB frequency of
   REF → d normalised to its DC value;
 * a closed-loop damping ratio of 0.557: the smallest damping ratio of the
-  closed-loop poles (:func:`circuitgen.ideal.min_damping`).
+  closed-loop poles (:func:`circuitgen.model.ideal.min_damping`).
 
 Every magnitude is taken relative to the response's own DC value, so the
 dB figures do not depend on the units of the transfer function (REF → d is
@@ -246,7 +246,7 @@ def open_loop_resonance(d: Design) -> tuple[float, float]:
 
     Parameters
     ----------
-    d : circuitgen.design.Design
+    d : circuitgen.model.design.Design
 
     Returns
     -------
@@ -267,7 +267,7 @@ def damping_db(d: Design, alpha: float | None = None) -> tuple[float, float]:
 
     Parameters
     ----------
-    d : circuitgen.design.Design
+    d : circuitgen.model.design.Design
     alpha : float, optional
         Integrator gain, 1/s; default ``d.alpha`` (or the optimum if that
         is None).
@@ -296,7 +296,7 @@ def closed_loop_bandwidth(d: Design, alpha: float | None = None) -> float:
 
     Parameters
     ----------
-    d : circuitgen.design.Design
+    d : circuitgen.model.design.Design
     alpha : float, optional
         Integrator gain, 1/s; default ``d.alpha`` (or the optimum).
 
@@ -313,7 +313,7 @@ def loop_metrics(d: Design, alpha: float | None = None) -> LoopMetrics:
 
     Parameters
     ----------
-    d : circuitgen.design.Design
+    d : circuitgen.model.design.Design
     alpha : float, optional
         Integrator gain, 1/s; default ``d.alpha`` (or the optimum from the
         root locus, :func:`circuitgen.ideal.optimal_alpha`, if that is None).

@@ -168,7 +168,7 @@ def fit_frf(frf: FRF, base: Design | None = None) -> Identified:
     Parameters
     ----------
     frf : FRF
-    base : circuitgen.design.Design, optional
+    base : circuitgen.model.design.Design, optional
         Supplies the force buffer's high-pass and, without displacement
         data, the DC gain (default: the built-in design).
 
@@ -244,7 +244,7 @@ def fit_frf(frf: FRF, base: Design | None = None) -> Identified:
 
 def design_toml(ident: Identified, source: str = "") -> str:
     """The design file of an identified stage: only keys that
-    :func:`circuitgen.design.design_from_dict` accepts (no ``alpha``: the
+    :func:`circuitgen.io.design_file.design_from_dict` accepts (no ``alpha``: the
     build computes the root-locus optimum of this plant)."""
     p, sg = ident.params, ident.rel_sigma
 

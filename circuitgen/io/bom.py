@@ -22,7 +22,7 @@ __all__ = ["component_records", "bom_rows", "bom_csv", "BOM_HEADER", "CHANNELS",
 
 CHANNELS = 2
 _UNIT = {"R": "Ω", "C": "F"}
-#: The orderable columns (circuitgen.catalog), after the descriptive ones.
+#: The orderable columns (circuitgen.model.catalog), after the descriptive ones.
 ORDER_COLUMNS = ("manufacturer", "mpn", "package", "tcr_ppm_per_k", "power_w", "voltage_v",
                  "dielectric")
 

@@ -1,4 +1,4 @@
-"""Read a build's ``channel.cir`` back into the :class:`~circuitgen.circuit.Circuit`
+"""Read a build's ``channel.cir`` back into the :class:`~circuitgen.model.circuit.Circuit`
 the generator uses, so that verify proves the netlist it is handed.
 
 Each element line of the ``circuitgen_channel`` subcircuit becomes a

@@ -103,7 +103,7 @@ def _montecarlo(runner: BatchRunner, folder: str | Path, runs: int, seed: int,
         "distribution": {
             "values": "normal, tolerance = 3σ, truncated at the tolerance "
                       f"(σ of the truncated normal {SIGMA_TRUNCATED:.5f} × tolerance/3)",
-            "tcr": "uniform within ± the class bound (circuitgen.parts.TCR), per part",
+            "tcr": "uniform within ± the class bound (circuitgen.model.passives.TCR), per part",
             "temperature": "uniform in the range, one per run; values at T = v25·(1 + tcr·"
                            "(T − 25 °C))",
             "not_drawn": "op-amp offsets and other model spreads (the models carry none; "

@@ -8,7 +8,7 @@ temperature; the run's values are the parts' values at that temperature.
   its maker). The truncated normal's σ is ``SIGMA_TRUNCATED`` = 0.98658 of
   the untruncated one's;
 * temperature coefficient: uniform in ±bound of the part's class
-  (:data:`circuitgen.parts.TCR`: the datasheet bound, nothing known within);
+  (:data:`circuitgen.model.passives.TCR`: the datasheet bound, nothing known within);
 * temperature: uniform in [TMIN, TMAX] (default 15 … 35 °C), one per run,
   the same for every part (a board in a room);
 * value at the run's temperature: ``v_25·(1 + α_T·(T − 25 °C))``.

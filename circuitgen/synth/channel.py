@@ -208,7 +208,7 @@ def synthesize(d: Design) -> Synthesis:
 
     # 7. integrator: DRIVE = −ERR/(s Ri Ci) = (α/s)(REF − POS).
     #    The isolation resistor's divider into the HV amplifier's input
-    #    (limits.iso_gain, 0.5 % at the defaults) is part of the realized α.
+    #    (analysis.clamp.iso_gain, 0.5 % at the defaults) is part of the realized α.
     r_iso = design_r_iso(d)
     ri, ci = rc_pair(1 / alpha, d, "integrator gain", "alpha", alpha, "1/s",
                       lambda tau: 1 / tau)

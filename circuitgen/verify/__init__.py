@@ -1,7 +1,7 @@
 """circuitgen verify: prove the netlist of a build folder in ngspice.
 
 The folder's ``channel.cir`` is read back into a Circuit
-(:mod:`circuitgen.readback`); its realized figures are checked against the
+(:mod:`circuitgen.io.readback`); its realized figures are checked against the
 request, every deck runs once (:func:`circuitgen.sim.simulate`), and the
 checks of each group compare the results with python-control, the part
 figures, the user's [spec] and the paper. ``verify.json`` and

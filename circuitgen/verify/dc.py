@@ -1,6 +1,6 @@
 """DC checks: the bridge-zero trim against the worst-case untrimmed offset,
 its resolution, the board's zero drift, the paths' worst-case gain mismatch
-and the in-amp's linearity before the trim (circuitgen.dcbudget, from the
+and the in-amp's linearity before the trim (circuitgen.analysis.dc_budget, from the
 values read back and the part library's DC figures)."""
 
 from __future__ import annotations

@@ -56,7 +56,7 @@ def limits_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
         add("limits.drive_isolation_ohm", iso.ohms_or_farads, R_ISO_MIN, ref=iso.ref,
             cable_nf=CABLE_F * 1e9,
             why=f"at least {R_ISO_MIN:g} Ω: the OPA192's overshoot into a capacitive load stays "
-                "under 25 % (circuitgen.limits.R_ISO_MIN, a value read from TI's curves in a "
+                "under 25 % (circuitgen.analysis.clamp.R_ISO_MIN, a value read from TI's curves in a "
                 "secondary source); its gain error into the HV input is in the realized α")
     # full-range step: settles inside the range
     bottom, top = full_step(d, board.circuit)
@@ -232,8 +232,8 @@ def _clamp_checks(board: BuiltBoard, res: VerifyResult) -> None:
     res.add("limits.clamp_margin_v", m, 0.0,
             why=f"levels {cf['lo']['level_worst_v']:.4g} V / {cf['hi']['level_worst_v']:.4g} V "
                 "at full overdrive with the reference's and the 0.1 % resistors' tolerance, "
-                "V_F ≤ 1 V and the largest ERR current (limits.clamp_figures); the design "
-                "keeps 1 % of the span (limits.MARGIN_FRACTION)")
+                "V_F ≤ 1 V and the largest ERR current (circuitgen.analysis.clamp.clamp_figures); the design "
+                "keeps 1 % of the span (circuitgen.analysis.clamp.MARGIN_FRACTION)")
     # the full-range triangle (80 % of the stroke about mid-range) must fit
     # between the thresholds (their tolerance's inner corners): the clamp
     # may not take stroke the loop is asked to use

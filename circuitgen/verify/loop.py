@@ -31,7 +31,7 @@ __all__ = ["loop_checks", "transient_checks", "triangle_system", "headroom"]
 def headroom(board: BuiltBoard, signals: Mapping[str, NDArray[Any]]) -> tuple[float, str]:
     """Smallest distance (V) of any amplifier output to its swing limit over
     ``signals`` ({reference: volts}, arrays), and which amplifier. The DRIVE
-    clamp amplifiers rest at a rail by design (limits.rests_at_rail)."""
+    clamp amplifiers rest at a rail by design (circuitgen.analysis.clamp.rests_at_rail)."""
     d = board.design
     worst, who = math.inf, ""
     for c in board.circuit.components:

@@ -71,7 +71,7 @@ def netlist_checks(board: BuiltBoard, res: VerifyResult) -> None:
 
 
 def _order_checks(board: BuiltBoard, res: VerifyResult) -> None:
-    """The orderable parts of the board read back (circuitgen.catalog): every
+    """The orderable parts of the board read back (circuitgen.model.catalog): every
     component has a family; the resistors' worst-case dissipation is under
     half their rating; the capacitors' rated voltage covers the rails' span
     with margin; the filter and integrator capacitors are at most 1 µF and
@@ -84,7 +84,7 @@ def _order_checks(board: BuiltBoard, res: VerifyResult) -> None:
         except CatalogError as exc:
             missing.append(str(exc))
     res.add("netlist.orderable_missing", len(missing), 0, why="; ".join(missing) or
-            "every component has a manufacturer family and part number (circuitgen.catalog)")
+            "every component has a manufacturer family and part number (circuitgen.model.catalog)")
     rs = [c for c in ckt.components if c.kind == "R" and c.value]
     if rs and not missing:
         p = resistor_dissipation_w(ckt, d.board.supply_v)

@@ -44,7 +44,7 @@ def _circuit_share(board: BuiltBoard, spd: Spectrum, res: VerifyResult) -> None:
     (the in-amps' averaged output; board alone), ``spd``. The strain path,
     not POS: at 100 Hz the force path adds its circuit's noise to POS as
     far as f_c lets it (a sensor modelled noiseless), which no bridge
-    amplifier can help. An independent path from budget.py's figure
+    amplifier can help. An independent path from circuitgen.analysis.noise_budget's figure
     (design.json noise_budget.at_100hz.strain_path_adds_pct)."""
     d, ckt = board.design, board.circuit
     refs = {c.ref for c in ckt.components}

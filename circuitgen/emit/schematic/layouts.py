@@ -369,7 +369,7 @@ def _stage_integrator(dr, o):
 
 
 def _drive_clamp(dr, o_hi, o_lo):
-    """The DRIVE clamp above the integrator (limits.py): each clamp
+    """The DRIVE clamp above the integrator (circuitgen.analysis.clamp): each clamp
     amplifier with r3 into its −input and r4 over it, r1 into its +input
     and r2 from there down; R_s from its output to the CA of its BAV199
     pair, one diode to int_n (named where it is drawn), the other to

@@ -147,12 +147,12 @@ def draw(circuit: Circuit, stage: str | None = None, design: Design | None = Non
 
     Parameters
     ----------
-    circuit : circuitgen.circuit.Circuit
+    circuit : circuitgen.model.circuit.Circuit
         The channel, as synthesised.
     stage : str, optional
-        A stage key of :data:`circuitgen.circuit.STAGES`; None draws the
+        A stage key of :data:`circuitgen.model.circuit.STAGES`; None draws the
         whole channel.
-    design : circuitgen.design.Design, optional
+    design : circuitgen.model.design.Design, optional
         Only used to print the off-board sensors' values.
     title : str, optional
         A heading for the sheet.
@@ -248,7 +248,7 @@ def render_svgs(syn: Synthesis) -> dict[str, str]:
     -------
     dict of str to str
         ``schematic.svg`` (the whole channel) and ``schematic_<stage>.svg``
-        for every stage of :data:`~circuitgen.circuit.STAGES` that has
+        for every stage of :data:`~circuitgen.model.circuit.STAGES` that has
         components.
     """
     ckt = syn.circuit
