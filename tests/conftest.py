@@ -1,3 +1,4 @@
+import contextlib
 import os
 from pathlib import Path
 
@@ -70,6 +71,39 @@ def ref_build(tmp_path_factory, ref_design):
     return out, build(ref_design, out).syn
 
 
+#: the issue-9 grid of designs: α (1/s) × f_c (Hz)
+GRID = [(a, fc) for a in (50.0, 1000.0, 7700.0, 30000.0) for fc in (0.6, 1.0, 3.0, 10.0, 100.0)]
+
+
+@pytest.fixture(scope="session")
+def grid_syntheses():
+    """{(α, f_c): Synthesis} of the 20 designs of GRID: synthesis only (no
+    files, no schematics), once per worker for tests/test_catalog.py and
+    tests/test_dc_budget.py (both in the xdist group ``grid``)."""
+    from circuitgen.model.design import Design, validate
+    from circuitgen.synth.channel import synthesize
+    return {(a, fc): synthesize(validate(Design(alpha=a, fc_hz=fc))) for a, fc in GRID}
+
+
+@contextlib.contextmanager
+def cli_without_schematics():
+    """``circuitgen build`` (``cli.main``) writing every file but the
+    schematic SVGs, for tests that read none: drawing is most of a build's
+    time (circuitgen/build.py). The schematics' own tests draw them."""
+    import functools
+    from circuitgen import build as build_module, cli
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(cli, "build", functools.partial(build_module.build, schematics=False))
+        yield
+
+
+@pytest.fixture
+def no_schematics():
+    """:func:`cli_without_schematics` for one test."""
+    with cli_without_schematics():
+        yield
+
+
 #: the paper's stage with the actuator's hysteresis and creep (docs/nonlinear.md)
 NONLINEAR_STAGE = Path(__file__).with_name("data") / "nonlinear_stage.toml"
 
@@ -89,6 +123,30 @@ def nonlinear_stage_build(tmp_path_factory):
                 stdout=stdout, stderr=stderr)
     assert code == 0, stdout.getvalue()[-3000:] + stderr.getvalue()
     return out
+
+
+#: verify's check groups that read the values alone (no deck); a later group
+#: may use their figures (the AC stages take the path-mismatch limit from netlist)
+VALUE_GROUPS = ("netlist", "DC")
+
+
+def group_checks(folder, group, decks):
+    """The checks verify's groups of values and its group ``group`` make (the
+    functions verify runs, ``verify.GROUPS``, in its order) on the build in
+    ``folder``, with only the decks named in ``decks`` simulated. Not
+    through verify's catch-all: a check that needs a deck not run raises, it
+    cannot pass. A FAIL here is a FAIL of verify."""
+    from circuitgen.io.readback import read_build
+    from circuitgen.sim.simulate import simulate
+    from circuitgen.verify import GROUPS
+    from circuitgen.verify.checks import VerifyResult
+    board = read_build(folder)
+    sim = simulate(board, only=set(decks)) if decks else None
+    res = VerifyResult()
+    for name, fn in GROUPS:
+        if name in VALUE_GROUPS or name == group:
+            fn(board, sim, res)
+    return res
 
 
 def ac_plot(ngspice, deck):

@@ -19,7 +19,8 @@ from circuitgen.model.catalog import ACTIVE, C0G_MAX_F, FAMILIES, NA, value_code
 from circuitgen.emit.models import library
 from circuitgen.model.parts import PARTS
 
-GRID = [(a, fc) for a in (50.0, 1000.0, 7700.0, 30000.0) for fc in (0.6, 1.0, 3.0, 10.0, 100.0)]
+#: with tests/test_dc_budget.py, which reads the same grid of syntheses
+XDIST_GROUP = "grid"
 #: the largest |error| of α and f_c over the grid before issue 9 (α at 30000:
 #: 0.402 %; f_c: 0.091 %); the 1 µF limit costs f_c at 0.6 Hz 0.125 %
 #: (681 kΩ × 390 nF, the best E96 × E12 pair with C ≤ 1 µF)
@@ -50,17 +51,13 @@ def _value(text):
 
 
 @pytest.fixture(scope="module")
-def built():
-    """The grid's syntheses and BOMs (bom.csv is bom_csv of the circuit: the
-    schematic and the other files of a build are not needed here)."""
+def built(grid_syntheses):
+    """The grid's syntheses (conftest.GRID) and BOMs (bom.csv is bom_csv of
+    the circuit: the schematic and the other files of a build are not needed
+    here)."""
     from circuitgen.io.bom import bom_csv
-    from circuitgen.model.design import Design, validate
-    from circuitgen.synth.channel import synthesize
-    out = {}
-    for a, fc in GRID:
-        syn = synthesize(validate(Design(alpha=a, fc_hz=fc)))
-        out[(a, fc)] = (syn, list(csv.DictReader(bom_csv(syn.circuit).splitlines())))
-    return out
+    return {key: (syn, list(csv.DictReader(bom_csv(syn.circuit).splitlines())))
+            for key, syn in grid_syntheses.items()}
 
 
 def test_grid_bom_lines_are_filled_and_mpns_decode(built):

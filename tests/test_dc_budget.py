@@ -24,6 +24,9 @@ from circuitgen.synth.channel import synthesize
 VB = 5.0
 RG_OHM = 350.0
 
+#: with tests/test_catalog.py, which reads the same grid of syntheses
+XDIST_GROUP = "grid"
+
 
 @pytest.fixture(scope="module")
 def ref():
@@ -168,16 +171,51 @@ def test_dummies_drift_matches_the_budget(ngspice, tmp_path, ref):
     assert b["drift_m_per_k"] <= 5e-9
 
 
-def test_grid_rg_and_bridge_gain():
-    """Over the issue's α/f_c grid: RG ≥ 10 Ω, G1 realized exactly as
-    requested and g_L within 1 % (referred to A_v = 2000)."""
-    for alpha in (50, 1000, 7700, 30000):
-        for fc in (0.6, 1, 3, 10, 100):
-            syn = synthesize(validate(Design(alpha=float(alpha), fc_hz=float(fc))))
-            r = syn.realized
-            assert syn.circuit.by_role("ina.rg").value >= 10.0
-            assert abs(r["bridge_gain"]["error_pct"]) < 1e-9
-            assert abs(r["g_l"]["error_pct"]) < 1.0
+def _stage_gain_by_hand(ckt, prefix, r_src):
+    """The gain of the path-gain stage ``prefix`` from its resistors, by the
+    textbook formula of the topology its roles show (docs/stages.md)."""
+    r = {c.role.split(".", 1)[1]: c.value for c in ckt.components
+         if c.role.startswith(prefix + ".") and c.kind == "R"}
+    if set(r) == {"rin", "rf"}:
+        return -r["rf"] / (r["rin"] + r_src)
+    if set(r) == {"rf", "rg"}:
+        return 1 + r["rf"] / r["rg"]
+    if set(r) == {"ra", "rb"}:
+        return r["rb"] / (r["ra"] + r_src + r["rb"])
+    assert not r, (prefix, r)
+    return 1.0
+
+
+def test_grid_rg_and_bridge_gain(grid_syntheses):
+    """Over the issue's α/f_c grid (conftest.GRID), from the component values
+    by hand: each in-amp's G1 = 1 + 6 kΩ/RG (AD8429) with RG ≥ 10 Ω, SG their
+    mean weighted by the averaging resistors' conductances, which is the
+    bridge gain design.json reports; the trim network (R_bal plus the
+    wiper's R_up‖R_lo) loading SGP's half of the signal through R_s =
+    R_gauge‖R_completion; and the whole strain path, G1 × k_load × the g_L
+    stage, is A_v·g_L = A_v/(S_s·K) (the strain sensitivity referred to the
+    designed bridge gain A_v = 2000) within 0.1 % (the E96 ratios of the g_L
+    stage get within 0.01 % of it on this grid; the trim's loading alone is
+    0.18 %, so a path without it fails)."""
+    assert len(grid_syntheses) == 20
+    for key, syn in grid_syntheses.items():
+        ckt, d = syn.circuit, syn.design
+        pairs = [(ckt.by_role(rg).value, ckt.by_role(ravg).value)
+                 for rg, ravg in (("ina.rg", "ina.ravg_a"), ("ina.rg_b", "ina.ravg_b"))]
+        assert all(rg >= 10.0 for rg, _ in pairs), (key, pairs)
+        g1 = (sum((1 + 6000.0 / rg) / ravg for rg, ravg in pairs)
+              / sum(1 / ravg for _, ravg in pairs))
+        assert g1 <= 601.0 + 1e-9
+        assert syn.realized["bridge_gain"]["realized"] == pytest.approx(g1, rel=1e-12), key
+        r_up, r_lo = ckt.by_role("trim.upper").value, ckt.by_role("trim.lower").value
+        r_load = ckt.by_role("trim.rbal").value + r_up * r_lo / (r_up + r_lo)
+        r_c = ckt.by_role("bridge.dummy1").value
+        r_s = RG_OHM * r_c / (RG_OHM + r_c)
+        k_load = (1 + r_load / (r_load + r_s)) / 2
+        r_src = 1 / sum(1 / ravg for _, ravg in pairs)       # SG's Thevenin resistance
+        path = g1 * k_load * _stage_gain_by_hand(ckt, "gain_l", r_src)
+        want = 2000.0 / (d.strain.sensitivity_v_per_m * d.plant.dc_gain_m_per_v)
+        assert path == pytest.approx(want, rel=1e-3), (key, path, want)
 
 
 def test_untrimmable_gauges_refused():
