@@ -156,18 +156,44 @@ def test_iff_maximum_damping_preumont(ratio):
 
 # --- LoopMetrics ----------------------------------------------------------
 
-def test_loop_metrics_consistent_and_frozen():
+def test_loop_metrics_against_python_control():
+    """Each figure of loop_metrics read again, without circuitgen's peak and
+    crossing search, from the systems themselves: the peaks and levels from
+    python-control's frequency response on a dense grid (no refinement: the
+    bounds are the grid's spacing), the bandwidth by control.bandwidth at
+    −3.0103 dB, the damping ratio by control.damp on the loop gain closed by
+    control.feedback (its poles computed from the loop, not from Eq. 27's
+    denominator)."""
     d = _design()
     m = metrics.loop_metrics(d)
     assert m.alpha == 7700.0 and m.fc_hz == 10.0
-    f_r, ol = metrics.open_loop_resonance(d)
-    at_db, peak_db = metrics.damping_db(d, 7700.0)
-    assert (m.resonance_hz, m.resonance_peak_db) == (f_r, ol)
-    assert m.damping_at_resonance_db == pytest.approx(at_db, abs=1e-12)
-    assert m.damping_peak_db == pytest.approx(peak_db, abs=1e-12)
-    assert m.damping_peak_db == pytest.approx(m.resonance_peak_db - m.closed_loop_peak_db)
-    assert m.bandwidth_hz == metrics.closed_loop_bandwidth(d, 7700.0)
-    assert m.min_damping_ratio == ideal.min_damping(d, 7700.0)
+
+    def mag(sys, f):
+        h = control.frequency_response(sys, TWO_PI * np.asarray(f, dtype=float))
+        return np.abs(np.asarray(h.complex).reshape(-1)) / abs(float(control.dcgain(sys)))
+
+    gd = ideal.plant_displacement(d)                 # DRIVE → d
+    f = np.linspace(2300.0, 2500.0, 20001)           # 0.01 Hz steps
+    h = mag(gd, f)
+    i = int(np.argmax(h))
+    assert m.resonance_hz == pytest.approx(f[i], abs=0.01)
+    assert m.resonance_peak_db == pytest.approx(20 * math.log10(h[i]), abs=1e-6)
+    t = ideal.closed_loop(d, 7700.0)[0]              # REF → d
+    fcl = np.logspace(2, 4, 40001)                   # 0.012 % steps
+    hcl = mag(t, fcl)
+    j = int(np.argmax(hcl))
+    assert hcl[j] > 1.0                              # this loop has a resonant peak
+    assert m.closed_loop_peak_hz == pytest.approx(fcl[j], rel=2e-4)
+    assert m.closed_loop_peak_db == pytest.approx(20 * math.log10(hcl[j]), abs=1e-6)
+    at = mag(t, [m.resonance_hz])[0]
+    assert m.closed_loop_at_resonance_db == pytest.approx(20 * math.log10(at), abs=1e-9)
+    assert m.damping_at_resonance_db == pytest.approx(20 * math.log10(h[i] / at), abs=1e-5)
+    assert m.damping_peak_db == pytest.approx(20 * math.log10(h[i] / hcl[j]), abs=1e-5)
+    bw = float(control.bandwidth(t, dbdrop=20 * math.log10(1 / math.sqrt(2))))
+    assert m.bandwidth_hz == pytest.approx(bw / TWO_PI, rel=1e-6)
+    _wn, zeta, poles = control.damp(control.feedback(ideal.loop(d, 7700.0), 1), doprint=False)
+    assert np.all(np.real(poles) < 0)
+    assert m.min_damping_ratio == pytest.approx(float(np.min(zeta)), rel=1e-6)
     dd = m.as_dict()
     assert set(dd) == {f.name for f in dataclasses.fields(metrics.LoopMetrics)}
     assert all(isinstance(v, float) for v in dd.values())
