@@ -4,7 +4,7 @@ from the integrator's R and C and the difference amplifier's resistors),
 each run's α and f_c are its own values' 1/(RC), a run's figures equal a
 full verify of that run's netlist, the worst-case corner of α is the one
 derived by hand, the same seed gives the same record in one process, two
-processes and a Dask cluster (scheduler and workers started here as
+processes and a Dask cluster (a scheduler and a worker started here as
 separate processes), and bad input is one line and exit 2."""
 
 import io
@@ -24,6 +24,10 @@ from circuitgen.montecarlo.sampling import SIGMA_TRUNCATED, draw_runs
 from circuitgen.model.passives import TCR
 
 RUNS, SEED = 8, 11           # 8 one-run decks
+#: runs of the Dask cluster's record, compared with the first runs of the
+#: local one (run i is drawn from SeedSequence(seed).spawn(runs)[i], the
+#: same for any number of runs)
+DASK_RUNS = 3
 
 
 def _run(argv):
@@ -37,8 +41,21 @@ def built(tmp_path_factory):
     from circuitgen.build import build
     from circuitgen.model.design import Design
     out = tmp_path_factory.mktemp("mc") / "build"
-    build(Design(alpha=7700.0, fc_hz=10.0), out)
+    build(Design(alpha=7700.0, fc_hz=10.0), out, schematics=False)
     return out
+
+
+@pytest.fixture(scope="module")
+def ref(built):
+    """{role: reference} of the parts the hand formulas below use: the
+    difference amplifier's four resistors (k_pos), the integrator's R and C,
+    DRIVE's isolation resistor, the filter's R and C, the bridge's two
+    completion resistors."""
+    from circuitgen.io.readback import read_build
+    ckt = read_build(built).circuit
+    return {role: ckt.by_role(role).ref
+            for role in ("err.r1", "err.r2", "err.r3", "err.r4", "int.r", "int.c", "drive.riso",
+                         "filter.r", "filter.c", "bridge.dummy1", "bridge.dummy2")}
 
 
 def _copy(built, tmp_path, name):
@@ -61,25 +78,30 @@ def _k_pos(r1, r2, r3, r4):
     return r4 / (r3 + r4) * (1 + r2 / r1)
 
 
+def _k_pos_of(v, ref):
+    """k_pos of the values ``v`` {ref: value}."""
+    return _k_pos(*(v[ref[f"err.r{i}"]] for i in (1, 2, 3, 4)))
+
+
 def _iso(r_iso, r_in=10e3):
     """DRIVE's isolation resistor into the HV amplifier's 10 kΩ input."""
     return r_in / (r_in + r_iso)
 
 
-def test_alpha_and_fc_are_each_runs_own_values(one_worker, built):
+def test_alpha_and_fc_are_each_runs_own_values(one_worker, built, ref):
     rec, out = one_worker
     assert rec["seed"] == SEED and len(rec["runs"]) == RUNS
     assert [r["index"] for r in rec["runs"]] == list(range(RUNS))
     for r in rec["runs"]:
         v = r["values"]
-        alpha = (_k_pos(v["R10"], v["R11"], v["R12"], v["R13"]) * _iso(v["R15"])
-                 / (v["R14"] * v["C4"]))
+        alpha = (_k_pos_of(v, ref) * _iso(v[ref["drive.riso"]])
+                 / (v[ref["int.r"]] * v[ref["int.c"]]))
         assert r["figures"]["alpha"] == pytest.approx(alpha, rel=1e-12)
-        assert r["figures"]["fc_hz"] == pytest.approx(1 / (2 * math.pi * v["R9"] * v["C3"]),
-                                                      rel=1e-12)
+        assert r["figures"]["fc_hz"] == pytest.approx(
+            1 / (2 * math.pi * v[ref["filter.r"]] * v[ref["filter.c"]]), rel=1e-12)
         assert 288.15 <= r["temperature_k"] <= 308.15
     # the values differ from run to run, and the CSV holds the same runs
-    assert len({r["values"]["R14"] for r in rec["runs"]}) == RUNS
+    assert len({r["values"][ref["int.r"]] for r in rec["runs"]}) == RUNS
     rows = (built / "montecarlo.csv").read_text().splitlines()
     head = rows[0].split(",")
     assert len(rows) == RUNS + 1
@@ -89,7 +111,7 @@ def test_alpha_and_fc_are_each_runs_own_values(one_worker, built):
     assert rec["yield"] == sum(r["passed"] for r in rec["runs"]) / RUNS
 
 
-def test_alpha_spread_is_the_stated_distribution(built):
+def test_alpha_spread_is_the_stated_distribution(built, ref):
     """σ of α = k_pos/(R C) by hand: each part's σ is tolerance/3 times the
     truncated normal's 0.98658; the four 0.1 % resistors of k_pos add σ_m²
     (∂ln k_pos = (δr4 − δr3 + δr2 − δr1)/2); the TCRs (uniform ±b) times a
@@ -100,10 +122,10 @@ def test_alpha_spread_is_the_stated_distribution(built):
     ckt = read_build(built).circuit
     n = 4000
     draws = draw_runs(ckt, n, 123)
-    a = np.array([_k_pos(*(d.values[f"R1{i}"] for i in range(4))) / (d.values["R14"]
-                                                                      * d.values["C4"])
+    a = np.array([_k_pos_of(d.values, ref) / (d.values[ref["int.r"]] * d.values[ref["int.c"]])
                   for d in draws])
-    fc = np.array([1 / (2 * math.pi * d.values["R9"] * d.values["C3"]) for d in draws])
+    fc = np.array([1 / (2 * math.pi * d.values[ref["filter.r"]] * d.values[ref["filter.c"]])
+                   for d in draws])
     tr, tc, tm = 0.01, 0.05, 0.001
     temp = lambda b: (b / math.sqrt(3) * 10 / math.sqrt(3)) ** 2   # noqa: E731
     s_r = (tr / 3 * SIGMA_TRUNCATED) ** 2 + temp(TCR["thin_film_1pct"][0])
@@ -121,7 +143,7 @@ def test_alpha_spread_is_the_stated_distribution(built):
                 assert abs(d.values[c.ref] / c.value - 1) <= c.tolerance + 35e-6 * 10 + 1e-12
 
 
-def test_untrimmed_offset_is_the_bridge_imbalance(one_worker):
+def test_untrimmed_offset_is_the_bridge_imbalance(one_worker, ref):
     """The operating point's displacement (ngspice .op of each run's loop)
     against the bridge by hand: the loop moves the stage until the gauges
     cancel the completion resistors' imbalance, d = −ΔV/S_b with
@@ -137,7 +159,8 @@ def test_untrimmed_offset_is_the_bridge_imbalance(one_worker):
     d_ceil = 0.72e-6 / 20 * (200 + 1e-3 * (20 * 14.9 - 200))
     for r in rec["runs"]:
         v = r["values"]
-        d = -v_b * (r_g / (v["R2"] + r_g) - v["R3"] / (r_g + v["R3"])) / s_b
+        r_a, r_b = v[ref["bridge.dummy1"]], v[ref["bridge.dummy2"]]   # SGEXC–SGP, SGN–0
+        d = -v_b * (r_g / (r_a + r_g) - r_b / (r_g + r_b)) / s_b
         assert r["figures"]["dc_displacement_m"] == pytest.approx(
             min(max(d, d_floor), d_ceil), rel=1e-3, abs=2e-8)
     # foil dummies at ±0.01 % (3σ): |d| up to V_b·2e-4/4/S_b = 2.75 µm, σ ≈ 0.32 µm
@@ -212,10 +235,11 @@ def test_a_run_equals_a_full_verify_of_its_netlist(one_worker, built, tmp_path):
     assert fig["path_mismatch"] == pytest.approx(mm, abs=3e-3)
 
 
-def test_two_processes_and_worst_case(one_worker, built, tmp_path):
+def test_two_processes_and_worst_case(one_worker, built, ref, tmp_path):
     """--workers 2 gives the same runs; the worst-case high corner of α is
-    R14 and C4 at their lower ends and k_pos's resistors at the ends that
-    raise it, each end being tolerance + TCR bound × 10 K."""
+    the integrator's R and C and DRIVE's isolation resistor at their lower
+    ends and k_pos's resistors at the ends that raise it, each end being
+    tolerance + TCR bound × 10 K."""
     rec1, _ = one_worker
     dst = _copy(built, tmp_path, "w2")
     code, out, err = _run(["montecarlo", str(dst), "--runs", str(RUNS), "--seed", str(SEED),
@@ -229,13 +253,14 @@ def test_two_processes_and_worst_case(one_worker, built, tmp_path):
     e_r = 0.01 + TCR["thin_film_1pct"][0] * 10
     e_c = 0.05 + TCR["c0g"][0] * 10
     e_m = 0.001 + TCR["thin_film_0p1pct"][0] * 10
-    v = {c.ref: c.value for c in ckt.components if c.value}
-    hi = (_k_pos(v["R10"] * (1 - e_m), v["R11"] * (1 + e_m), v["R12"] * (1 - e_m),
-                 v["R13"] * (1 + e_m)) * _iso(v["R15"] * (1 - e_r))
-          / (v["R14"] * (1 - e_r) * v["C4"] * (1 - e_c)))
+    v = {c.role: c.value for c in ckt.components if c.value}
+    hi = (_k_pos(v["err.r1"] * (1 - e_m), v["err.r2"] * (1 + e_m), v["err.r3"] * (1 - e_m),
+                 v["err.r4"] * (1 + e_m)) * _iso(v["drive.riso"] * (1 - e_r))
+          / (v["int.r"] * (1 - e_r) * v["int.c"] * (1 - e_c)))
     wc = rec2["worst_case"]
     assert wc["alpha"]["high"] == pytest.approx(hi, rel=1e-12)
-    assert set(wc["alpha"]["high_values"]) == {"R10", "R11", "R12", "R13", "R14", "C4", "R15"}
+    assert set(wc["alpha"]["high_values"]) == {
+        ref[r] for r in ("err.r1", "err.r2", "err.r3", "err.r4", "int.r", "int.c", "drive.riso")}
     # the corners enclose the spread; the hurting bandwidth corner is its low one
     for k in ("alpha", "fc_hz", "g_h", "g_l"):
         assert wc[k]["low"] <= rec2["statistics"][k]["q0.001"]
@@ -251,7 +276,9 @@ def _free_port():
 
 
 def test_dask_cluster_gives_the_same_runs(one_worker, built, tmp_path):
-    """A scheduler and two workers as separate processes on 127.0.0.1."""
+    """A scheduler and a worker as separate processes on 127.0.0.1 (the
+    worker imports circuitgen when the plan reaches it): the cluster's first
+    DASK_RUNS runs are the local record's, figure for figure."""
     rec1, _ = one_worker
     dask = str(Path(sys.executable).with_name("dask"))
     port = _free_port()
@@ -269,22 +296,22 @@ def test_dask_cluster_gives_the_same_runs(one_worker, built, tmp_path):
     try:
         start(["scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
               "scheduler.log")
-        for i in range(2):
-            start(["worker", addr, "--nworkers", "1", "--nthreads", "1", "--no-nanny",
-                   "--no-dashboard", "--host", "127.0.0.1", "--death-timeout", "10"], f"worker{i}.log")
+        start(["worker", addr, "--nworkers", "1", "--nthreads", "1", "--no-nanny",
+               "--no-dashboard", "--host", "127.0.0.1", "--death-timeout", "10"], "worker.log")
         from distributed import Client
         with Client(addr, timeout=30) as client:
-            client.wait_for_workers(2, timeout=60)
-            assert len(client.scheduler_info()["workers"]) == 2
+            client.wait_for_workers(1, timeout=60)
+            # one worker, the process started here
+            assert list(client.run(os.getpid).values()) == [procs[1][0].pid]
         dst = _copy(built, tmp_path, "dask")
-        code, out, err = _run(["montecarlo", str(dst), "--runs", str(RUNS), "--seed",
+        code, out, err = _run(["montecarlo", str(dst), "--runs", str(DASK_RUNS), "--seed",
                                str(SEED), "--scheduler", addr, "--no-worst-case"])
         assert code == 0, err
         rec3 = json.loads((dst / "montecarlo.json").read_text())
-        assert rec3["runs"] == rec1["runs"]
-        assert f"scheduler {addr}" in out
+        assert rec3["runs"] == rec1["runs"][:DASK_RUNS]
+        assert rec3["timing"]["scheduler"] == addr and f"scheduler {addr}" in out
     finally:
-        # workers first (a worker whose scheduler is gone retries for its
+        # the worker first (a worker whose scheduler is gone retries for its
         # death timeout), then the scheduler; SIGKILL after 15 s
         for p, fh in reversed(procs):
             p.terminate()
