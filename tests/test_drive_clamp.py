@@ -160,14 +160,16 @@ def test_integrator_slope_does_not_change_where_a_clamp_amplifier_is_linear(benc
 def test_mutant_without_the_clamp_diodes_fails_limits(ref_build, tmp_path):
     """Both BAV199 pairs removed (the clamp amplifiers no longer reach
     int_n): the full-range step's overshoot and the recovery run take DRIVE
-    beyond the HV amplifier's input range; the limits checks fail by id."""
-    from circuitgen.verify import verify
+    beyond the HV amplifier's input range; verify's limits checks fail by id
+    on those two decks (a DRIVE outside the range in any deck fails
+    limits.drive_range_v, so the other decks cannot make it pass)."""
+    from conftest import group_checks
     out, syn = ref_build
     refs = {syn.circuit.by_role(f"clamp_{s}.diode").ref for s in ("hi", "lo")}
     m = write_mutant(out, tmp_path / "nodiode", "clamp diodes removed",
                      lambda k: Circuit(k.name, k.ports, [c for c in k.components
                                                          if c.ref not in refs]))
-    r = verify(m)
+    r = group_checks(m, "limits", {"full_step", "recovery"})
     assert r["limits.full_step_drive_peak_v"].status == "FAIL"
     assert r["limits.drive_range_v"].status == "FAIL"
     # the integrator runs to its swing (≈ 14.9 V), far over the 10 V top

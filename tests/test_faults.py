@@ -3,7 +3,9 @@
 A fixed sample of mutants of the reference design (α = 7700, f_c = 10 Hz),
 every kind of fault (×10, ÷10, open, shorted, amplifier inputs swapped) and
 every signal-path stage: each must give a failed verify with at least one
-FAIL check. The unchanged folder must pass.
+FAIL check (a whole verify, or for a fault a known check sees, the group of
+verify's checks that holds it, on the decks it reads). The unchanged folder
+must pass.
 The whole campaign (every part, three designs) is scripts/fault_campaign.py.
 
 Each mutant is a copy of one build whose channel.cir is read back into a
@@ -18,6 +20,7 @@ from circuitgen.verify import faults
 from circuitgen.build import build
 from circuitgen.model.design import Design
 from circuitgen.verify import verify
+from conftest import group_checks
 
 pytestmark = pytest.mark.ngspice
 
@@ -37,30 +40,40 @@ def _swapped(role):
     return lambda ckt: faults.swapped(ckt, ckt.by_role(role).ref)
 
 
-#: (id, mutation, a word the id of some FAIL check must contain, or None).
+#: The decks of verify's board-alone AC and noise benches (the transients,
+#: most of a verify's time, are not among them)
+AC_DECKS = {"channel_ref", "channel_strain", "channel_force", "filter_corners"}
+NOISE_DECKS = {"channel_strain", "channel_force", "loop_closed", "loop_noise_pos", "gauge_probe"}
+
+#: (id, mutation, a word the id of some FAIL check must contain, or None,
+#: where to look: None for a whole verify, else (the verify.GROUPS group that
+#: holds that check, the decks its checks read)).
 #: The words are the figure the fault spoils by construction: R_filter ÷10
 #: multiplies f_c by 10; RG open leaves the in-amp at gain 1; R_f of g_H ×10
 #: multiplies g_H by ≈ 5; R3 of the difference amplifier ×10 unbalances it
-#: (REF and POS gains differ). Shorts and swapped inputs spoil the simulated
-#: figures (gains, loop, transients): any FAIL check will do. Faults seen by
-#: the values read back alone (α, f_hp) are tests/test_verify.py's edited
+#: (REF and POS gains differ). Those the values read back show fail verify's
+#: netlist group, which runs no deck; a FAIL check there is a failed verify.
+#: Shorts and swapped inputs spoil the simulated figures (gains, loop,
+#: transients): any FAIL check will do, so each of those is a whole verify,
+#: which must also reach its checks on the broken board. Faults seen by the
+#: values read back alone (α, f_hp) are tests/test_verify.py's edited
 #: netlist and the campaign's. The RFI filter's C_D ÷ 10 (a catalogued value:
 #: the read-back's orderable check does not see it) only its own check sees.
 MUTANTS = [
-    ("int.c-x10", _scaled("int.c", 10), "alpha"),       # α ÷ 10: the integrator stage
-    ("filter.r-div10", _scaled("filter.r", 0.1), "fc"),
-    ("ina.rg-open", _open("ina.rg"), "bridge_gain"),      # (every other open: the campaign)
-    ("filter.c-shorted", _shorted("filter.c"), None),
-    ("gain_h.rf-x10", _scaled("gain_h.rf", 10), "g_h"),
-    ("err.r3-x10", _scaled("err.r3", 10), "diff_balance"),
-    ("exc.amp-swapped", _swapped("exc.amp"), None),
-    ("force.amp-swapped", _swapped("force.amp"), None),
+    ("int.c-x10", _scaled("int.c", 10), "alpha", ("netlist", ())),  # α ÷ 10: the integrator
+    ("filter.r-div10", _scaled("filter.r", 0.1), "fc", ("netlist", ())),
+    ("ina.rg-open", _open("ina.rg"), "bridge_gain", ("netlist", ())),  # (every other open: the campaign)
+    ("filter.c-shorted", _shorted("filter.c"), None, None),
+    ("gain_h.rf-x10", _scaled("gain_h.rf", 10), "g_h", ("netlist", ())),
+    ("err.r3-x10", _scaled("err.r3", 10), "diff_balance", ("netlist", ())),
+    ("exc.amp-swapped", _swapped("exc.amp"), None, None),
+    ("force.amp-swapped", _swapped("force.amp"), None, None),
     # C_D ÷ 10 moves the RFI filter's differential corner from 92 kHz to ≈ 0.6 MHz:
     # nothing in-band changes, the filter's own check sees it at 100 kHz
-    ("rfi.cd-div10", _scaled("rfi.cd", 0.1), "rfi_filter"),
+    ("rfi.cd-div10", _scaled("rfi.cd", 0.1), "rfi_filter", ("AC stages", AC_DECKS)),
     # one averaging resistor open: SG follows the other in-amp alone, the gain
     # unchanged; only its noise (one AD8429's 11.5 %) gives it away
-    ("ina.ravg_b-open", _open("ina.ravg_b"), "circuit_adds"),
+    ("ina.ravg_b-open", _open("ina.ravg_b"), "circuit_adds", ("noise", NOISE_DECKS)),
 ]
 # (In the campaign, not here: the g_L amplifier swapped (a swap: the
 # excitation and force amplifiers above), the second RG ×10 (its weighted
@@ -84,7 +97,7 @@ RULE_MUTANTS = [
 def built(tmp_path_factory, ngspice):
     """The reference design, built once for every mutant of this module."""
     out = tmp_path_factory.mktemp("faults") / "build"
-    build(Design(alpha=7700.0, fc_hz=10.0), out)
+    build(Design(alpha=7700.0, fc_hz=10.0), out, schematics=False)
     return out
 
 
@@ -129,16 +142,34 @@ def test_value_rule_fault_fails(built, unchanged, tmp_path, name, mutate, check_
     assert res[check_id].status == "FAIL", (name, res[check_id].value, res[check_id].limit)
 
 
-@pytest.mark.parametrize("name,mutate,figure",
+@pytest.fixture(scope="module")
+def nominal_group(unchanged):
+    """(group, decks) -> the group's checks on the unchanged board, each
+    computed once."""
+    done = {}
+
+    def get(group, decks):
+        key = (group, frozenset(decks))
+        if key not in done:
+            done[key] = group_checks(unchanged[0], group, decks)
+        return done[key]
+    return get
+
+
+@pytest.mark.parametrize("name,mutate,figure,where",
                          [pytest.param(*m, id=m[0]) for m in MUTANTS])
-def test_signal_path_fault_fails(built, tmp_path, name, mutate, figure):
-    res = _verify_mutant(built, tmp_path, name, mutate)
+def test_signal_path_fault_fails(built, nominal_group, tmp_path, name, mutate, figure, where):
+    folder = faults.write_mutant(built, tmp_path / "mutant", name, mutate)
+    res = verify(folder) if where is None else group_checks(folder, *where)
     fails = [c for c in res.failed if c.status == "FAIL"]
     assert not res.passed and fails, f"{name} escaped verify: every check passed"
     assert all(c.id and c.name for c in fails)
     if figure is not None:
         ids = [c.id for c in fails]
         assert any(figure in i for i in ids), f"{name}: no FAIL check on {figure}: {ids}"
+    if where is not None:       # the same checks, on the same decks, pass on the unchanged board
+        nominal = nominal_group(*where)
+        assert nominal.passed, [c.id for c in nominal.failed]
 
 
 def test_noise_substitution_is_held_to_the_design(built, unchanged, tmp_path):
