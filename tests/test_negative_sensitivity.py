@@ -12,6 +12,7 @@ import pytest
 from circuitgen.cli import main
 from circuitgen.model.design import Design
 from circuitgen.sim.benches import UM, gauge_lines
+from conftest import cli_without_schematics
 
 CASES = {"force": "[force]\nsensitivity_v_per_m = -684210.5\n",
          "strain": "[strain]\nsensitivity_v_per_m = -363300.0\n"}
@@ -24,8 +25,9 @@ def negative_build(request, tmp_path_factory):
     cfg.write_text(CASES[request.param], encoding="utf-8")
     out = tmp / "build"
     err = io.StringIO()
-    code = main(["build", "--alpha", "7700", "--fc", "10", "--config", str(cfg), "--out", str(out),
-                 "--no-report"], stdout=io.StringIO(), stderr=err)
+    with cli_without_schematics():           # (nothing here reads them)
+        code = main(["build", "--alpha", "7700", "--fc", "10", "--config", str(cfg), "--out",
+                     str(out), "--no-report"], stdout=io.StringIO(), stderr=err)
     return request.param, out, code, err.getvalue()
 
 

@@ -29,13 +29,12 @@ _DONE = {}
 
 
 def _verified(tmp_path_factory, alpha, fc):
-    """Once per design: build, then verify keeping its decks in the build
-    folder's sibling ``decks/``; (verify's exit, stdout, stderr, folder, α, f_c)."""
+    """Once per design: build (without the schematics, which verify does not
+    read), then ``circuitgen verify`` keeping its decks in the build folder's
+    sibling ``decks/``; (verify's exit, stdout, stderr, folder, α, f_c)."""
     if (alpha, fc) not in _DONE:
         out = tmp_path_factory.mktemp("v") / "build"
-        code, _, err = _run(["build", "--alpha", str(alpha), "--fc", str(fc), "--no-verify",
-                             "--out", str(out)])
-        assert code == 0, err
+        build(Design(alpha=alpha, fc_hz=fc), out, schematics=False)
         code, stdout, err = _run(["verify", str(out), "--decks", str(out.parent / "decks")])
         _DONE[alpha, fc] = (code, stdout, err, out, alpha, fc)
     return _DONE[alpha, fc]
@@ -209,7 +208,7 @@ def test_failing_simulation_is_one_line_and_writes_nothing(tmp_path, ngspice, mo
     one line naming ngspice, and neither verify.json nor results.npz is
     written."""
     out = tmp_path / "b"
-    build(Design(alpha=7700.0, fc_hz=10.0), out)
+    build(Design(alpha=7700.0, fc_hz=10.0), out, schematics=False)
     from circuitgen.sim.deck import Deck
     real = Deck.text
     monkeypatch.setattr(Deck, "text", lambda self, base=None: real(self, base).replace(
@@ -261,7 +260,7 @@ def test_report_refuses_results_of_other_netlists(paper_verified, tmp_path):
     assert not (out / "report.html").exists()
 
 
-def test_design_file_stage_with_e24_spec_and_other_scale(tmp_path, ngspice):
+def test_design_file_stage_with_e24_spec_and_other_scale(tmp_path, ngspice, no_schematics):
     """Another stage from a design file (3 kHz resonance, f_c 5 Hz, E24/E6,
     0.5 µm/V, 120 Ω gauges): checks scale with the design (the step check
     with the position scale; the strain noise against this bridge's part
