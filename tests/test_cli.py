@@ -9,6 +9,21 @@ import pytest
 
 from circuitgen.cli import main
 from circuitgen.core.series import SERIES
+from circuitgen.model.circuit import STAGES
+from conftest import cli_without_schematics
+
+#: the one test here that reads what a build draws; every other one builds
+#: without the schematics (drawing is most of a build's time)
+DRAWS = {"test_build_writes_every_file"}
+
+
+@pytest.fixture(autouse=True)
+def _schematics_only_where_read(request):
+    if request.function.__name__ in DRAWS:
+        yield
+    else:
+        with cli_without_schematics():
+            yield
 
 
 def run(argv):
@@ -24,8 +39,9 @@ def test_build_writes_every_file(tmp_path):
     out = tmp_path / "b"
     code, stdout, err = run(["build", "--alpha", "7700", "--fc", "10", "--out", str(out)])
     assert code == 0, err
-    names = {"board.cir", "channel.cir", "models.lib", "design.json", "bom.csv"}
-    assert names <= {p.name for p in out.iterdir()}
+    names = {"board.cir", "channel.cir", "bench.cir", "models.lib", "design.json", "bom.csv",
+             "schematic.svg"} | {f"schematic_{key}.svg" for key, _ in STAGES}
+    assert {p.name for p in out.iterdir()} == names
     assert "alpha" in stdout and "1/s" in stdout and "Hz" in stdout
 
 
