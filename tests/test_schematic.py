@@ -2,6 +2,7 @@
 net by its netlist name, are readable (no overlapping or rotated text, no
 crossing wires) and draw exactly the netlist's connectivity."""
 
+import bisect
 import dataclasses
 import itertools
 import math
@@ -298,6 +299,196 @@ def scope(ckt, key):
     return [c for c in ckt.components if key == "schematic" or c.stage == key]
 
 
+# ---------------------------------------------------------------- connectivity read from the SVG
+
+#: fill colours of the texts that name a net (circuitgen/emit/schematic/records.py
+#: NET, RAIL); a port's name is a black text beside its open circle
+NAME_FILLS = {"#1a4f9c", "#9c1a1a"}
+#: a name belongs to the conductor point nearest its text box, within this
+#: (drawing units; the drawer sets a label 0.12 from the point it names)
+NAME_REACH = 0.35
+
+
+def _slanted(a, b):
+    return abs(a[0] - b[0]) > TOL and abs(a[1] - b[1]) > TOL
+
+
+def svg_conductors(svg):
+    """The drawing's conductors as a reader of the SVG sees them: every
+    straight stroke of its <path>, <polyline> and <line> elements (drawing
+    units, y up), but the part symbols' own strokes: <polygon> outlines
+    (amplifier and diode triangles, the reference's box, the off-board box)
+    are never conductors, nor a resistor's zigzag (a run of three or more
+    slanted strokes between its two straight leads). Returns [(a, b)]."""
+    runs = []
+    for el in ET.fromstring(svg).iter():
+        tag = el.tag[len(NS):] if el.tag.startswith(NS) else el.tag
+        if "stroke:white" in el.get("style", "") or "stroke:none" in el.get("style", ""):
+            continue
+        if tag == "path":
+            for part in re.split(r"M", el.get("d")):
+                nums = [float(v) for v in re.findall(r"-?\d+(?:\.\d+)?(?:e-?\d+)?", part)]
+                runs.append([(nums[i], nums[i + 1]) for i in range(0, len(nums) - 1, 2)])
+        elif tag == "polyline":
+            nums = [float(v) for v in re.findall(r"-?\d+(?:\.\d+)?(?:e-?\d+)?", el.get("points"))]
+            runs.append([(nums[i], nums[i + 1]) for i in range(0, len(nums) - 1, 2)])
+        elif tag == "line":
+            runs.append([(float(el.get("x1")), float(el.get("y1"))),
+                         (float(el.get("x2")), float(el.get("y2")))])
+    out = []
+    for pts in runs:
+        pts = [(x / PT_PER_UNIT, -y / PT_PER_UNIT) for x, y in pts]
+        segs = list(zip(pts, pts[1:]))
+        keep = [True] * len(segs)
+        i = 0
+        while i < len(segs):
+            j = i
+            while j < len(segs) and _slanted(*segs[j]):
+                j += 1
+            if j - i >= 3:                      # a zigzag
+                keep[i:j] = [False] * (j - i)
+            i = max(j, i + 1)
+        out += [s for s, k in zip(segs, keep) if k and not close(*s)]
+    return out
+
+
+def svg_ground_anchors(svg):
+    """The points a ground symbol is drawn at: a <path> whose first stroke
+    is a stub ending in a bar across it, centred on it, followed by two or
+    more shorter parallel bars further on, each centred on the stub's line
+    (schemdraw's Ground)."""
+    out = []
+    for p in ET.fromstring(svg).iter(NS + "path"):
+        parts = []
+        for part in re.split(r"M", p.get("d")):
+            nums = [float(v) for v in re.findall(r"-?\d+(?:\.\d+)?(?:e-?\d+)?", part)]
+            if nums:
+                parts.append([(nums[i] / PT_PER_UNIT, -nums[i + 1] / PT_PER_UNIT)
+                              for i in range(0, len(nums) - 1, 2)])
+        if len(parts) < 3 or len(parts[0]) != 4 or any(len(q) != 2 for q in parts[1:]):
+            continue
+        p0, p1, p2, p3 = parts[0]
+        u = (p1[0] - p0[0], p1[1] - p0[1])              # along the stub
+        n = math.hypot(*u)
+        if n < TOL:
+            continue
+        u = (u[0] / n, u[1] / n)
+        bars = [(p2, p3)] + [tuple(q) for q in parts[1:]]
+        ok, last_len, last_at = True, math.inf, -math.inf
+        for a, b in bars:
+            along = [(q[0] - p0[0]) * u[0] + (q[1] - p0[1]) * u[1] for q in (a, b)]
+            mid = ((a[0] + b[0]) / 2, (a[1] + b[1]) / 2)
+            off = (mid[0] - p0[0]) * -u[1] + (mid[1] - p0[1]) * u[0]      # across the stub
+            length = math.hypot(b[0] - a[0], b[1] - a[1])
+            if (abs(along[0] - along[1]) > TOL or abs(off) > TOL or along[0] < n - TOL
+                    or along[0] <= last_at or length >= last_len):
+                ok = False
+                break
+            last_len, last_at = length, along[0]
+        if ok:
+            out.append(p0)
+    return out
+
+
+def svg_names(svg):
+    """The net names the SVG prints: (text, box) of every net or rail label
+    (NAME_FILLS) and of every black text that is a port's name, but the
+    legend's samples (its four rows, within 3 units under its "Legend"
+    heading)."""
+    texts = svg_texts(svg)
+    legend = [b for s, b, _ in texts if s == "Legend"]
+    out = []
+    for s, box, el in texts:
+        if legend and (box[0] >= legend[0][0] - 0.6 and box[3] <= legend[0][3] + TOL
+                       and box[1] >= legend[0][1] - 3.0):
+            continue
+        if el.get("fill") in NAME_FILLS or (el.get("fill") == "black" and s in PORTS):
+            out.append((s, box))
+    return out
+
+
+def _box_distance(p, box):
+    return math.hypot(max(box[0] - p[0], 0, p[0] - box[2]), max(box[1] - p[1], 0, p[1] - box[3]))
+
+
+def svg_connectivity_errors(svg, terminals, ckt, key):
+    """What a reader of ``svg`` finds wrong with its connectivity against
+    the netlist's: ``terminals`` [(ref, index, xy)] are where the sheet's
+    components have their terminals (their symbols' ends), ``ckt`` the
+    circuit of channel.cir, ``key`` the sheet (``schematic`` or a stage).
+
+    Read from the SVG alone: the conductors (:func:`svg_conductors`) join
+    their ends, and a conductor's end on another's run (a T) joins it; two
+    runs that merely cross do not join. The ground symbols name their point
+    0, the open port circles join the wires ending at their centres, and
+    each printed name joins the conductor point nearest it; same-named
+    points are one net, as a reader joins them. Then each group must hold
+    the terminals of one netlist net and carry that net's name (ground its
+    symbol), and each net's terminals must be one group."""
+    errors = []
+    uf = UnionFind()
+    pts = {}
+
+    def node(p):
+        k = (round(p[0] / TOL), round(p[1] / TOL))
+        for dx, dy in itertools.product((-1, 0, 1), repeat=2):
+            q = (k[0] + dx, k[1] + dy)
+            if q in pts and close(pts[q], p):
+                return ("pt", q)
+        pts[k] = p
+        return ("pt", k)
+
+    segs = svg_conductors(svg)
+    ends = set()
+    for a, b in segs:
+        ends |= {node(a), node(b)}
+        uf.union(node(a), node(b))
+    by_x = sorted((pts[e[1]][0], e) for e in ends)
+    xs = [x for x, _ in by_x]
+    for a, b in segs:                           # a conductor's end on another's run: a T
+        lo = bisect.bisect_left(xs, min(a[0], b[0]) - TOL)
+        hi = bisect.bisect_right(xs, max(a[0], b[0]) + TOL)
+        for _x, e in by_x[lo:hi]:
+            p = pts[e[1]]
+            if not close(p, a) and not close(p, b) and on_segment(p, a, b):
+                uf.union(e, node(a))
+    for g in svg_ground_anchors(svg):
+        uf.union(node(g), ("name", "0"))
+    ports = [c for c, _r, st in svg_circles(svg) if "fill:white" in st]
+    candidates = [pts[e[1]] for e in ends] + ports
+    for p in ports:
+        node(p)
+    for s, box in svg_names(svg):
+        best = min(candidates, key=lambda p: _box_distance(p, box), default=None)
+        if best is None or _box_distance(best, box) > NAME_REACH:
+            errors.append(f"{key}: the name {s} is beside no wire")
+            continue
+        uf.union(node(best), ("name", s))
+    nets = {}
+    for ref, index, xy in terminals:
+        net = ckt[ref].nodes[index]
+        if not any(close(xy, pts[e[1]]) for e in ends):
+            errors.append(f"{key}: no conductor ends at {ref}'s terminal {index}")
+        nets.setdefault(net, set()).add(uf.find(node(xy)))
+    names = {}
+    for x in list(uf.p):
+        if x[0] == "name":
+            names.setdefault(uf.find(x), set()).add(x[1])
+    of_group = {}
+    for net, groups in nets.items():
+        for g in groups:
+            of_group.setdefault(g, set()).add(net)
+        if len(groups) > 1:
+            errors.append(f"{key}: open: net {net} drawn in {len(groups)} unconnected parts")
+    for g, here in of_group.items():
+        shown = names.get(g, set())
+        if len(here | shown) > 1:
+            errors.append(f"{key}: short: nets {sorted(here)} drawn joined, named {sorted(shown)}")
+        elif not shown:
+            errors.append(f"{key}: net {sorted(here)[0]} is drawn without its name")
+    return errors
+
+
 # ---------------------------------------------------------------- files
 
 def test_render_svgs_gives_the_channel_and_every_stage(syn, svgs):
@@ -479,35 +670,69 @@ def test_ground_symbols_at_ground_terminals(any_sheets):
             assert any(close(pts[0], g) for pts, _ in paths), (key, g)
 
 
+def _netlist_circuit(syn):
+    """The circuit of channel.cir's text, read back as verify reads it."""
+    from circuitgen.io.bom import component_records
+    from circuitgen.io.readback import parse_channel
+    return parse_channel(channel_text(syn), component_records(syn.circuit))
+
+
+def _terminals(sheet):
+    return [(t.ref, t.index, t.xy) for t in sheet.terminals if not t.offboard]
+
+
 def test_drawn_connectivity_equals_the_netlist(any_sheets):
+    """Read from each SVG (svg_connectivity_errors: its strokes, ground
+    symbols, port circles and printed names), every sheet of every gain
+    topology joins exactly the terminals channel.cir's nets join, each net
+    named (a net that goes on elsewhere by the name it has there), and every
+    terminal of the sheet's components is drawn once."""
     syn, sheets = any_sheets
-    ckt = syn.circuit
+    ckt = _netlist_circuit(syn)
     for key, sheet in sheets.items():
-        comps = scope(ckt, key)
-        drawn = [(t.ref, t.index) for t in sheet.terminals if not t.offboard]
-        want = [(c.ref, i) for c in comps for i in range(len(c.nodes))]
+        drawn = [(ref, i) for ref, i, _ in _terminals(sheet)]
+        want = [(c.ref, i) for c in scope(ckt, key) for i in range(len(c.nodes))]
         assert sorted(drawn) == sorted(want), key                 # every terminal once
-        for t in sheet.terminals:
-            if not t.offboard:
-                assert t.net == ckt[t.ref].nodes[t.index]
-        uf, node = drawn_groups(sheet)
-        group_nets = {}
-        for t in sheet.terminals:
-            group_nets.setdefault(uf.find(node(t.xy)), set()).add(t.net)
-        for g, n in group_nets.items():
-            assert len(n) == 1, (key, "short", n)
-        net_groups = {}
-        for t in sheet.terminals:
-            net_groups.setdefault(t.net, set()).add(uf.find(node(t.xy)))
-        for net, g in net_groups.items():
-            assert len(g) == 1, (key, "open", net)
-        # a net that continues on another sheet (or leaves the board) is named here
-        if key != "schematic":
-            here = {c.ref for c in comps}
-            for net, members in ckt.nets().items():
-                inside = [m for m in members if m[0] in here]
-                if inside and net != "0" and (len(inside) < len(members) or net in PORTS):
-                    assert any(t.net == net for t in sheet.labels), (key, net)
+        assert svg_connectivity_errors(sheet.svg, _terminals(sheet), ckt, key) == [], key
+
+
+def _wire(a, b):
+    """An SVG path from ``a`` to ``b`` (drawing units), as the drawer's wires are."""
+    return (f'<path d="M {a[0] * PT_PER_UNIT:g},{-a[1] * PT_PER_UNIT:g} '
+            f'L {b[0] * PT_PER_UNIT:g},{-b[1] * PT_PER_UNIT:g}" '
+            'style="stroke:black;fill:none;stroke-width:2;" />')
+
+
+def test_the_svg_reading_sees_an_extra_and_a_missing_wire(syn, sheets):
+    """The reading of test_drawn_connectivity_equals_the_netlist fails a
+    drawing that differs from the netlist: the filter sheet with one wire
+    more, from R_filter's A terminal to C_filter's B terminal (A and B
+    shorted), and with the wire that joins C_filter's X terminal to R_filter's
+    taken out (X open, the cut-off part unnamed)."""
+    ckt = _netlist_circuit(syn)
+    sheet = sheets["filter"]
+    at = {(ref, i): xy for ref, i, xy in _terminals(sheet)}
+    r, c = ckt.by_role("filter.r").ref, ckt.by_role("filter.c").ref
+    a_end, b_end = at[r, ckt[r].nodes.index("A")], at[c, ckt[c].nodes.index("B")]
+    extra = sheet.svg.replace("</svg>", _wire(a_end, b_end) + "</svg>")
+    errors = svg_connectivity_errors(extra, _terminals(sheet), ckt, "filter")
+    assert [e for e in errors if "short" in e and "'A'" in e and "'B'" in e], errors
+    # the wire from C_filter's X end: the one <path> element with a run
+    # from there that reaches neither part's other terminal
+    x_end = at[c, ckt[c].nodes.index("X")]
+
+    def ends(element):
+        runs = svg_conductors(f'<svg xmlns="http://www.w3.org/2000/svg">{element}</svg>')
+        return [p for seg in runs for p in seg]
+    wires = [el for el in re.findall(r"<path [^>]*/>", sheet.svg)
+             if any(close(p, x_end) for p in ends(el))
+             and not any(close(p, a_end) or close(p, b_end) for p in ends(el))]
+    assert len(wires) == 1, wires
+    cut = sheet.svg.replace(wires[0], "")
+    errors = svg_connectivity_errors(cut, _terminals(sheet), ckt, "filter")
+    assert "filter: open: net X drawn in 2 unconnected parts" in errors, errors
+    assert "filter: net X is drawn without its name" in errors, errors
+    assert svg_connectivity_errors(sheet.svg, _terminals(sheet), ckt, "filter") == []
 
 
 def test_wire_geometry_is_what_the_svg_draws(any_sheets):
