@@ -71,6 +71,26 @@ def ref_build(tmp_path_factory, ref_design):
     return out, build(ref_design, out).syn
 
 
+@pytest.fixture(scope="session")
+def ref_verified(tmp_path_factory, ref_design):
+    """The reference design built (without schematics, which verify does not
+    read) and ``circuitgen verify``'d, its decks kept in the build folder's
+    sibling ``decks/``: (verify's exit status, stdout, stderr, folder). Once
+    per worker for tests/test_verify.py, tests/test_limits.py and
+    tests/test_faults.py (the xdist group ``ref_verified``); read only: a
+    test that edits it works on a copy."""
+    import io
+    from circuitgen.build import build
+    from circuitgen.cli import main
+    _require_ngspice()
+    out = tmp_path_factory.mktemp("ref_verified") / "build"
+    build(ref_design, out, schematics=False)
+    stdout, stderr = io.StringIO(), io.StringIO()
+    code = main(["verify", str(out), "--decks", str(out.parent / "decks")],
+                stdout=stdout, stderr=stderr)
+    return code, stdout.getvalue(), stderr.getvalue(), out
+
+
 #: the issue-9 grid of designs: α (1/s) × f_c (Hz)
 GRID = [(a, fc) for a in (50.0, 1000.0, 7700.0, 30000.0) for fc in (0.6, 1.0, 3.0, 10.0, 100.0)]
 

@@ -17,12 +17,14 @@ again with subckt_text.
 import pytest
 
 from circuitgen.verify import faults
-from circuitgen.build import build
-from circuitgen.model.design import Design
 from circuitgen.verify import verify
 from conftest import group_checks
 
 pytestmark = pytest.mark.ngspice
+
+#: with tests/test_verify.py and tests/test_limits.py, which read the same
+#: verified build of the reference design (conftest.ref_verified)
+XDIST_GROUP = "ref_verified"
 
 def _scaled(role, factor):
     return lambda ckt: faults.scaled(ckt, ckt.by_role(role).ref, factor)
@@ -53,9 +55,9 @@ NOISE_DECKS = {"channel_strain", "channel_force", "loop_closed", "loop_noise_pos
 #: multiplies g_H by ≈ 5; R3 of the difference amplifier ×10 unbalances it
 #: (REF and POS gains differ). Those the values read back show fail verify's
 #: netlist group, which runs no deck; a FAIL check there is a failed verify.
-#: Shorts and swapped inputs spoil the simulated figures (gains, loop,
-#: transients): any FAIL check will do, so each of those is a whole verify,
-#: which must also reach its checks on the broken board. Faults seen by the
+#: Swapped inputs spoil the simulated figures (gains, loop, transients): any
+#: FAIL check will do, so each of those is a whole verify, which must also
+#: reach its checks on the broken board. Faults seen by the
 #: values read back alone (α, f_hp) are tests/test_verify.py's edited
 #: netlist and the campaign's. The RFI filter's C_D ÷ 10 (a catalogued value:
 #: the read-back's orderable check does not see it) only its own check sees.
@@ -63,7 +65,9 @@ MUTANTS = [
     ("int.c-x10", _scaled("int.c", 10), "alpha", ("netlist", ())),  # α ÷ 10: the integrator
     ("filter.r-div10", _scaled("filter.r", 0.1), "fc", ("netlist", ())),
     ("ina.rg-open", _open("ina.rg"), "bridge_gain", ("netlist", ())),  # (every other open: the campaign)
-    ("filter.c-shorted", _shorted("filter.c"), None, None),
+    # C_filter shorted ties X to B: POS is the force path alone at every
+    # frequency, nothing of the strain path is left
+    ("filter.c-shorted", _shorted("filter.c"), "strain_path", ("AC stages", AC_DECKS)),
     ("gain_h.rf-x10", _scaled("gain_h.rf", 10), "g_h", ("netlist", ())),
     ("err.r3-x10", _scaled("err.r3", 10), "diff_balance", ("netlist", ())),
     ("exc.amp-swapped", _swapped("exc.amp"), None, None),
@@ -94,31 +98,40 @@ RULE_MUTANTS = [
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory, ngspice):
-    """The reference design, built once for every mutant of this module."""
-    out = tmp_path_factory.mktemp("faults") / "build"
-    build(Design(alpha=7700.0, fc_hz=10.0), out, schematics=False)
-    return out
-
-
-def _verify_mutant(built, tmp_path, name, mutate):
-    return verify(faults.write_mutant(built, tmp_path / "mutant", name, mutate))
+def built(ref_verified):
+    """The reference design, built and verified once (conftest.ref_verified):
+    every mutant is a copy of that folder."""
+    return ref_verified[3]
 
 
 @pytest.fixture(scope="module")
-def unchanged(built, tmp_path_factory):
-    """The reference read back and written again, verified: (folder, result)."""
-    folder = faults.write_mutant(built, tmp_path_factory.mktemp("unchanged") / "mutant",
-                                 "unchanged", None)
-    return folder, verify(folder)
+def unchanged(ref_verified):
+    """The reference board as built and verified: (folder, verify's result)."""
+    from circuitgen.verify.checks import VerifyResult
+    code, _, err, out = ref_verified
+    assert code == 0, err
+    return out, VerifyResult.load(out / "verify.json")
 
 
-def test_unchanged_folder_passes(unchanged):
+def _elements(folder):
+    """channel.cir's lines but its comments."""
+    return [ln for ln in (folder / "channel.cir").read_text(encoding="utf-8").splitlines()
+            if not ln.startswith("*")]
+
+
+def test_unchanged_folder_passes(built, unchanged, tmp_path):
     """Read back and written again through the Circuit, the board is the same
-    board. (A decoupling capacitor ×10, which must pass too, is
-    tests/test_verify.py::test_a_harmless_substitution_passes_with_an_info_row.)"""
+    board: every element line of channel.cir comes back as the build wrote
+    it (only the header comments differ), with the build's other files, and
+    that board passes verify. (A decoupling capacitor ×10, which must pass
+    too, is tests/test_verify.py::test_a_harmless_substitution_passes_with_an_info_row.)"""
+    folder = faults.write_mutant(built, tmp_path / "mutant", "unchanged", None)
+    assert len(_elements(built)) > 80
+    assert _elements(folder) == _elements(built)
+    for name in ("design.json", "models.lib"):
+        assert (folder / name).read_bytes() == (built / name).read_bytes()
     res = unchanged[1]
-    assert res.passed, [c.id for c in res.failed]
+    assert res.checks and res.passed, [c.id for c in res.failed]
 
 
 @pytest.mark.parametrize("name,mutate,check_id,group",

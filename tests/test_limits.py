@@ -11,6 +11,10 @@ from circuitgen.cli import main
 from circuitgen.model.design import Design, Plant
 from circuitgen.sim.benches import plant_lines
 
+#: with tests/test_verify.py and tests/test_faults.py, which read the same
+#: verified build of the reference design (conftest.ref_verified)
+XDIST_GROUP = "ref_verified"
+
 
 def _tran(ngspice, design, drive_src, tstop, step="0.1u"):
     lines = ["* HV amplifier bench", f"VDRV DRIVE 0 {drive_src}"] + plant_lines(design) + [
@@ -59,9 +63,11 @@ def test_bad_limits_are_one_line_exit_2(tmp_path, capsys, key, value, word):
     assert code == 2 and len(err) == 1 and word in err[0], err
 
 
-def test_limits_checks_on_the_reference_design(tmp_path, ngspice):
-    out = tmp_path / "b"
-    assert main(["build", "--alpha", "7700", "--fc", "10", "--out", str(out), "--no-report"]) == 0
+def test_limits_checks_on_the_reference_design(ref_verified):
+    """verify's limits checks on the reference design (conftest.ref_verified:
+    built, then ``circuitgen verify``, exit 0)."""
+    code, _, err, out = ref_verified
+    assert code == 0, err
     rec = json.loads((out / "verify.json").read_text())
     ins = json.loads((out / "design.json").read_text())["inputs"]["plant"]
     assert (ins["hv_output_min_v"], ins["hv_output_max_v"]) == (-30.0, 200.0)

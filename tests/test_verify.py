@@ -25,6 +25,10 @@ def _run(argv):
     return code, out.getvalue(), err.getvalue()
 
 
+#: with tests/test_limits.py and tests/test_faults.py, which read the same
+#: verified build of the reference design (conftest.ref_verified)
+XDIST_GROUP = "ref_verified"
+
 _DONE = {}
 
 
@@ -40,16 +44,20 @@ def _verified(tmp_path_factory, alpha, fc):
     return _DONE[alpha, fc]
 
 
+@pytest.fixture(scope="module")
+def paper_verified(ref_verified, ref_design):
+    """The paper's design (conftest.ref_design, α = 7700, f_c = 10 Hz), built
+    and verified the same way, once for the three modules."""
+    return (*ref_verified, ref_design.alpha, ref_design.fc_hz)
+
+
 @pytest.fixture(scope="module", params=[(7700.0, 10.0), (3000.0, 2.0), (12000.0, 30.0),
                                         (2000.0, 0.6)],
                 ids=["paper-7700-10", "3000-2", "12000-30", "edge-fc-0.6"])
 def verified(request, tmp_path_factory, ngspice):
+    if request.param == (7700.0, 10.0):
+        return request.getfixturevalue("paper_verified")
     return _verified(tmp_path_factory, *request.param)
-
-
-@pytest.fixture(scope="module")
-def paper_verified(tmp_path_factory, ngspice):
-    return _verified(tmp_path_factory, 7700.0, 10.0)
 
 
 def _rec(out):
