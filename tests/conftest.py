@@ -2,23 +2,35 @@ import contextlib
 import os
 from pathlib import Path
 
-# one BLAS thread per process, as circuitgen's command line sets it (two
-# xdist workers and their ngspice children share 2 cores; spinning BLAS
-# threads only take CPU from them): before NumPy is imported
-from circuitgen.cli import one_blas_thread  # noqa: E402
-
-one_blas_thread()
-
-import numpy as np  # noqa: E402
 import pytest
 
-from circuitgen.sim.ngspice import Ngspice, have_ngspice
+# Nothing of circuitgen (nor NumPy) is imported here at module level: the
+# xdist controller, which runs no test, would spend circuitgen's 2-3 s of
+# imports before it starts the workers (pytest_configure below).
 
 IN_CI = os.environ.get("CI", "").lower() == "true"
 
 
+def _distributes(config):
+    """Whether this process is the xdist controller (it hands the tests to
+    the workers and runs none)."""
+    return (not hasattr(config, "workerinput") and config.getoption("dist", "no") != "no"
+            and bool(config.getoption("tx", None)))
+
+
+def pytest_configure(config):
+    """One BLAS thread per process that runs tests, as circuitgen's command
+    line sets it (two xdist workers and their ngspice children share 2
+    cores; spinning BLAS threads only take CPU from them): before NumPy is
+    first imported, which the collection of the test modules does next."""
+    if not _distributes(config):
+        from circuitgen.cli import one_blas_thread
+        one_blas_thread()
+
+
 def _require_ngspice():
     """Skip without ngspice, except under CI=true: there the test fails."""
+    from circuitgen.sim.ngspice import have_ngspice
     if not have_ngspice():
         if IN_CI:
             pytest.fail("ngspice / libngspice0 missing in CI: .ci/run must install them")
@@ -54,6 +66,7 @@ def pytest_runtest_setup(item):
 @pytest.fixture(scope="session")
 def ngspice():
     """The shared ngspice; a skip on a machine without it, a failure in CI."""
+    from circuitgen.sim.ngspice import Ngspice
     _require_ngspice()
     return Ngspice.get()
 
@@ -178,5 +191,6 @@ def ac_plot(ngspice, deck):
 
 def interp_log(f, y, f0):
     """Complex y interpolated at f0 on a log-frequency axis."""
+    import numpy as np
     lf = np.log(f)
     return (np.interp(np.log(f0), lf, y.real) + 1j * np.interp(np.log(f0), lf, y.imag))
