@@ -67,11 +67,20 @@ def _copy(built, tmp_path, name):
 
 
 @pytest.fixture(scope="module")
-def one_worker(built, ngspice):
+def one_worker_run(built, ngspice):
+    """``circuitgen montecarlo`` in this process, RUNS runs of SEED, asking a
+    yield of at least 0.5: (exit status, the record, stdout, stderr)."""
     code, out, err = _run(["montecarlo", str(built), "--runs", str(RUNS), "--seed", str(SEED),
-                           "--no-worst-case"])
-    assert code == 0, err
-    return json.loads((built / "montecarlo.json").read_text()), out
+                           "--no-worst-case", "--min-yield", "0.5"])
+    return code, json.loads((built / "montecarlo.json").read_text()), out, err
+
+
+@pytest.fixture(scope="module")
+def one_worker(one_worker_run):
+    """(the record, stdout) of the module's run."""
+    code, rec, out, err = one_worker_run
+    assert code in (0, 1), err
+    return rec, out
 
 
 def _k_pos(r1, r2, r3, r4):
@@ -119,9 +128,13 @@ def test_alpha_spread_is_the_stated_distribution(built, ref):
     5 % (its standard error is ≈ 1/√(2N) = 1.1 %); a uniform distribution
     of the tolerance would be 73 % off."""
     from circuitgen.io.readback import read_build
+    from circuitgen.model.circuit import Circuit
     ckt = read_build(built).circuit
     n = 4000
-    draws = draw_runs(ckt, n, 123)
+    # the parts of α and f_c only (each part's draw is its own: the others
+    # would only cost time)
+    mine = Circuit(ckt.name, ckt.ports, [ckt[r] for r in ref.values()])
+    draws = draw_runs(mine, n, 123)
     a = np.array([_k_pos_of(d.values, ref) / (d.values[ref["int.r"]] * d.values[ref["int.c"]])
                   for d in draws])
     fc = np.array([1 / (2 * math.pi * d.values[ref["filter.r"]] * d.values[ref["filter.c"]])
@@ -136,8 +149,9 @@ def test_alpha_spread_is_the_stated_distribution(built, ref):
     assert np.std(np.log(a), ddof=1) == pytest.approx(predicted_alpha, rel=0.05)
     assert np.std(np.log(fc), ddof=1) == pytest.approx(predicted_fc, rel=0.05)
     assert SIGMA_TRUNCATED == pytest.approx(0.98658, abs=1e-5)
-    # no value beyond its tolerance plus its temperature drift
-    for d in draws[:200]:
+    # no value of any part beyond its tolerance plus its temperature drift
+    for d in draw_runs(ckt, 200, 123):
+        assert len(d.values) > 60
         for c in ckt.components:
             if c.ref in d.values:
                 assert abs(d.values[c.ref] / c.value - 1) <= c.tolerance + 35e-6 * 10 + 1e-12
@@ -339,15 +353,13 @@ def test_bad_input_is_one_line_and_writes_nothing(built, tmp_path, args, param):
     assert sorted(p.name for p in dst.iterdir()) == before
 
 
-def test_min_yield_not_met_is_exit_1(built, tmp_path, ngspice):
+def test_min_yield_not_met_is_exit_1(one_worker_run):
     """The paper's defaults (no [spec] set) ask ζ ≥ 0.557; this design has
-    0.40, so no run passes and a yield of 0 is below 0.5."""
-    dst = _copy(built, tmp_path, "y")
-    code, out, err = _run(["montecarlo", str(dst), "--runs", "2", "--seed", "1",
-                           "--no-worst-case", "--min-yield", "0.5"])
+    0.40, so no run passes and a yield of 0 is below the module's run's
+    --min-yield 0.5: exit 1, the record written all the same."""
+    code, rec, out, err = one_worker_run
     assert code == 1, err
-    rec = json.loads((dst / "montecarlo.json").read_text())
-    assert rec["yield"] == 0 and rec["failures"]["damping_ratio"] == 2
+    assert rec["yield"] == 0 and rec["failures"]["damping_ratio"] == RUNS
     assert "below --min-yield" in out and "most failed: " in out
 
 
