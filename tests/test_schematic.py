@@ -17,7 +17,7 @@ import pytest
 from circuitgen.model.circuit import PORTS, STAGES
 from circuitgen.model.design import Design, ForceSensor, Plant, StrainBridge, validate
 from circuitgen.io.spice import channel_text
-from circuitgen.emit.schematic import PT_PER_UNIT, draw, render_svgs
+from circuitgen.emit.schematic import PT_PER_UNIT, draw
 from circuitgen.synth.channel import synthesize
 
 NS = "{http://www.w3.org/2000/svg}"
@@ -68,8 +68,12 @@ def syn():
 
 
 @pytest.fixture(scope="module")
-def svgs(syn):
-    return render_svgs(syn)
+def svgs(ref_build):
+    """{name: text} of the schematic files a build of the module's design
+    wrote (conftest.ref_build: α = 7700, f_c = 10 Hz; build draws them with
+    render_svgs)."""
+    out, _ = ref_build
+    return {p.name: p.read_text(encoding="utf-8") for p in sorted(out.glob("schematic*.svg"))}
 
 
 def _sheets(syn):
