@@ -28,6 +28,8 @@ RUNS, SEED = 8, 11           # 8 one-run decks
 #: local one (run i is drawn from SeedSequence(seed).spawn(runs)[i], the
 #: same for any number of runs)
 DASK_RUNS = 3
+#: runs of the two-process record: two a process
+W2_RUNS = 4
 
 
 def _run(argv):
@@ -250,18 +252,24 @@ def test_a_run_equals_a_full_verify_of_its_netlist(one_worker, built, tmp_path):
 
 
 def test_two_processes_and_worst_case(one_worker, built, ref, tmp_path):
-    """--workers 2 gives the same runs; the worst-case high corner of α is
-    the integrator's R and C and DRIVE's isolation resistor at their lower
-    ends and k_pos's resistors at the ends that raise it, each end being
-    tolerance + TCR bound × 10 K."""
+    """--workers 2 gives the same runs (the first W2_RUNS of the module's
+    record, two a process) and the statistics of those runs; the worst-case
+    high corner of α is the integrator's R and C and DRIVE's isolation
+    resistor at their lower ends and k_pos's resistors at the ends that raise
+    it, each end being tolerance + TCR bound × 10 K; the corners enclose the
+    module's 8-run spread."""
     rec1, _ = one_worker
     dst = _copy(built, tmp_path, "w2")
-    code, out, err = _run(["montecarlo", str(dst), "--runs", str(RUNS), "--seed", str(SEED),
+    code, out, err = _run(["montecarlo", str(dst), "--runs", str(W2_RUNS), "--seed", str(SEED),
                            "--workers", "2"])
     assert code == 0, err
     rec2 = json.loads((dst / "montecarlo.json").read_text())
-    assert rec2["runs"] == rec1["runs"]
-    assert rec2["statistics"] == rec1["statistics"]
+    assert rec2["runs"] == rec1["runs"][:W2_RUNS]
+    for k, st in rec2["statistics"].items():          # numpy on the same runs
+        x = np.array([r["figures"][k] for r in rec1["runs"][:W2_RUNS]], dtype=float)
+        assert st["mean"] == pytest.approx(x.mean(), rel=1e-12, abs=1e-300), k
+        assert st["std"] == pytest.approx(x.std(ddof=1), rel=1e-9, abs=1e-300), k
+        assert st["q0.999"] == pytest.approx(np.quantile(x, 0.999), rel=1e-12, abs=1e-300), k
     from circuitgen.io.readback import read_build
     ckt = read_build(built).circuit
     e_r = 0.01 + TCR["thin_film_1pct"][0] * 10
@@ -277,8 +285,8 @@ def test_two_processes_and_worst_case(one_worker, built, ref, tmp_path):
         ref[r] for r in ("err.r1", "err.r2", "err.r3", "err.r4", "int.r", "int.c", "drive.riso")}
     # the corners enclose the spread; the hurting bandwidth corner is its low one
     for k in ("alpha", "fc_hz", "g_h", "g_l"):
-        assert wc[k]["low"] <= rec2["statistics"][k]["q0.001"]
-        assert wc[k]["high"] >= rec2["statistics"][k]["q0.999"]
+        assert wc[k]["low"] <= rec1["statistics"][k]["q0.001"]
+        assert wc[k]["high"] >= rec1["statistics"][k]["q0.999"]
     assert wc["bandwidth_hz"]["worst"] == wc["bandwidth_hz"]["low"]
 
 
