@@ -79,8 +79,23 @@ def ref_design():
 
 @pytest.fixture(scope="session")
 def ref_build(tmp_path_factory, ref_design):
+    """The reference design built (its netlists, records and BOM; no
+    schematics: the tests that read the drawing take ref_drawn):
+    (folder, synthesis)."""
     from circuitgen.build import build
     out = tmp_path_factory.mktemp("ref") / "build"
+    return out, build(ref_design, out, schematics=False).syn
+
+
+@pytest.fixture(scope="session")
+def ref_drawn(tmp_path_factory, ref_design):
+    """The reference design built with its schematic files: (folder,
+    synthesis). For tests/test_schematic.py, in the xdist group
+    ``schematics`` with tests/test_cli.py and tests/test_golden.py, whose
+    builds of the same design draw it too: the drawing is made once
+    (circuitgen.build keeps a process's drawings by the netlist text)."""
+    from circuitgen.build import build
+    out = tmp_path_factory.mktemp("ref_drawn") / "build"
     return out, build(ref_design, out).syn
 
 

@@ -16,6 +16,10 @@ from conftest import cli_without_schematics
 #: without the schematics (drawing is most of a build's time)
 DRAWS = {"test_build_writes_every_file"}
 
+#: with tests/test_schematic.py and tests/test_golden.py, which draw the same
+#: reference design: the drawing is made once a worker (conftest.ref_drawn)
+XDIST_GROUP = "schematics"
+
 
 @pytest.fixture(autouse=True)
 def _schematics_only_where_read(request):

@@ -19,6 +19,10 @@ from circuitgen.sim.ngspice import run_batch
 
 GOLDEN = Path(__file__).resolve().parent.parent / "netlists"
 
+#: with tests/test_schematic.py and tests/test_cli.py, which draw the same
+#: reference design: the drawing is made once a worker (conftest.ref_drawn)
+XDIST_GROUP = "schematics"
+
 
 def test_golden_netlists_unchanged_byte_for_byte():
     """A change detector: any change to the reference build's files shows

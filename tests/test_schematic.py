@@ -20,6 +20,10 @@ from circuitgen.io.spice import channel_text
 from circuitgen.emit.schematic import PT_PER_UNIT, draw
 from circuitgen.synth.channel import synthesize
 
+#: with tests/test_cli.py and tests/test_golden.py, which draw the same
+#: reference design (conftest.ref_drawn)
+XDIST_GROUP = "schematics"
+
 NS = "{http://www.w3.org/2000/svg}"
 ROOT = Path(__file__).resolve().parents[1]
 TOL = 0.01          # drawing units (0.36 pt)
@@ -68,11 +72,11 @@ def syn():
 
 
 @pytest.fixture(scope="module")
-def svgs(ref_build):
+def svgs(ref_drawn):
     """{name: text} of the schematic files a build of the module's design
-    wrote (conftest.ref_build: α = 7700, f_c = 10 Hz; build draws them with
+    wrote (conftest.ref_drawn: α = 7700, f_c = 10 Hz; build draws them with
     render_svgs)."""
-    out, _ = ref_build
+    out, _ = ref_drawn
     return {p.name: p.read_text(encoding="utf-8") for p in sorted(out.glob("schematic*.svg"))}
 
 
@@ -509,11 +513,11 @@ def test_render_svgs_gives_the_channel_and_every_stage(syn, svgs):
             assert t.get("font-family").endswith("sans-serif"), name
 
 
-def test_stage_svgs_show_their_netlist_section(ref_build):
+def test_stage_svgs_show_their_netlist_section(ref_drawn):
     """In a build folder, each schematic_<stage>.svg is headed with a section
     title of channel.cir and labels exactly that section's components, each
     once; schematic.svg labels every component of channel.cir once."""
-    out, _ = ref_build
+    out, _ = ref_drawn
     sections = netlist_labels((out / "channel.cir").read_text(encoding="utf-8"))
     assert sum(map(len, sections.values())) > 40
     files = sorted(out.glob("schematic_*.svg"))
@@ -592,11 +596,11 @@ def test_every_component_shows_its_netlist_value(any_sheets):
         assert sorted(sheet.components) == sorted(c.ref for c in scope(syn.circuit, key))
 
 
-def test_labels_are_the_netlist_values(ref_build):
+def test_labels_are_the_netlist_values(ref_drawn):
     """schematic.svg of a build against its channel.cir, value by value, read
     with the SI prefixes each one prints (M in the drawing is mega, Meg in
     SPICE; u is µ)."""
-    out, _ = ref_build
+    out, _ = ref_drawn
     printed = {"T": 1e12, "G": 1e9, "M": 1e6, "k": 1e3, "": 1.0, "m": 1e-3, "µ": 1e-6,
                "n": 1e-9, "p": 1e-12, "f": 1e-15}
     spice = {"t": 1e12, "g": 1e9, "meg": 1e6, "k": 1e3, "": 1.0, "m": 1e-3, "u": 1e-6,
