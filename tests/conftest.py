@@ -22,10 +22,31 @@ def pytest_configure(config):
     """One BLAS thread per process that runs tests, as circuitgen's command
     line sets it (two xdist workers and their ngspice children share 2
     cores; spinning BLAS threads only take CPU from them): before NumPy is
-    first imported, which the collection of the test modules does next."""
-    if not _distributes(config):
+    first imported, which the collection of the test modules does next.
+
+    The controller hands out the xdist groups in the order of the collection
+    (LONGEST_FIRST), not xdist's default, most tests first."""
+    if _distributes(config):
+        config.option.loadscopereorder = False
+    else:
         from circuitgen.cli import one_blas_thread
         one_blas_thread()
+
+
+#: The xdist groups that take longest (seconds in the suite on the 2-core
+#: machine: Monte Carlo ~26, ref_verified ~22, nonlinear_stage ~14,
+#: schematics ~13, then 7 to 2.5), handed out first so that the two workers
+#: finish together (longest processing time first); the others follow in
+#: collection order. Only an order: a group missing here runs later.
+LONGEST_FIRST = ("tests/test_montecarlo.py", "ref_verified", "nonlinear_stage", "schematics",
+                 "tests/test_identify.py", "tests/test_negative_sensitivity.py",
+                 "tests/test_ngspice_marker.py", "tests/test_protection.py",
+                 "tests/test_modes.py", "tests/test_stages.py")
+
+
+def _group_of(item):
+    mark = item.get_closest_marker("xdist_group")
+    return (mark.args[0] if mark.args else mark.kwargs.get("name")) if mark else None
 
 
 def _require_ngspice():
@@ -46,7 +67,8 @@ def pytest_collection_modifyitems(config, items):
     its file's, so that a file runs on one worker and builds its folders
     once, or the one its module names in ``XDIST_GROUP``, so that files
     sharing a session fixture (an expensive verified build) run on the same
-    worker and make it once."""
+    worker and make it once. The groups of LONGEST_FIRST come first, in its
+    order (a stable sort: each group's tests keep theirs)."""
     for item in items:
         if "ngspice" in getattr(item, "fixturenames", ()) and not item.get_closest_marker("ngspice"):
             item.add_marker(pytest.mark.ngspice)
@@ -54,6 +76,8 @@ def pytest_collection_modifyitems(config, items):
             module = getattr(item, "module", None)
             group = getattr(module, "XDIST_GROUP", None) or item.nodeid.split("::")[0]
             item.add_marker(pytest.mark.xdist_group(group))
+    rank = {g: i for i, g in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda it: rank.get(_group_of(it), len(rank)))
 
 
 def pytest_runtest_setup(item):
