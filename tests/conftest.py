@@ -205,9 +205,12 @@ VALUE_GROUPS = ("netlist", "DC")
 def group_checks(folder, group, decks):
     """The checks verify's groups of values and its group ``group`` make (the
     functions verify runs, ``verify.GROUPS``, in its order) on the build in
-    ``folder``, with only the decks named in ``decks`` simulated. Not
-    through verify's catch-all: a check that needs a deck not run raises, it
-    cannot pass. A FAIL here is a FAIL of verify."""
+    ``folder``, with only the decks named in ``decks`` simulated (each deck
+    runs alone, so it gives what it gives in a whole verify). Not through
+    verify's catch-all: a check that reads a deck not run raises; where a
+    group passes over a missing deck (limits' DRIVE range over the
+    transients it finds), fewer decks can hide a failure, never make one. A
+    FAIL here is a FAIL of verify."""
     from circuitgen.io.readback import read_build
     from circuitgen.sim.simulate import simulate
     from circuitgen.verify import GROUPS

@@ -57,14 +57,15 @@ NOISE_DECKS = {"channel_strain", "channel_force", "loop_closed", "loop_noise_pos
 #: netlist group, which runs no deck; a FAIL check there is a failed verify.
 #: Swapped inputs spoil the simulated figures (gains, loop, transients): any
 #: FAIL check will do, so each of those is a whole verify, which must also
-#: reach its checks on the broken board. Faults seen by the
-#: values read back alone (α, f_hp) are tests/test_verify.py's edited
-#: netlist and the campaign's. The RFI filter's C_D ÷ 10 (a catalogued value:
+#: reach its checks on the broken board. Faults seen by the values read
+#: back alone (α, f_hp) are tests/test_verify.py's edited netlist and the
+#: campaign's. The RFI filter's C_D ÷ 10 (a catalogued value:
 #: the read-back's orderable check does not see it) only its own check sees.
 MUTANTS = [
     ("int.c-x10", _scaled("int.c", 10), "alpha", ("netlist", ())),  # α ÷ 10: the integrator
     ("filter.r-div10", _scaled("filter.r", 0.1), "fc", ("netlist", ())),
-    ("ina.rg-open", _open("ina.rg"), "bridge_gain", ("netlist", ())),  # (every other open: the campaign)
+    # (every other open: the campaign)
+    ("ina.rg-open", _open("ina.rg"), "bridge_gain", ("netlist", ())),
     # C_filter shorted ties X to B: POS is the force path alone at every
     # frequency, nothing of the strain path is left
     ("filter.c-shorted", _shorted("filter.c"), "strain_path", ("AC stages", AC_DECKS)),

@@ -74,14 +74,14 @@ def one_worker_run(built, ngspice):
     yield of at least 0.5: (exit status, the record, stdout, stderr)."""
     code, out, err = _run(["montecarlo", str(built), "--runs", str(RUNS), "--seed", str(SEED),
                            "--no-worst-case", "--min-yield", "0.5"])
+    assert code in (0, 1), err              # (1: the yield, test_min_yield_not_met_is_exit_1)
     return code, json.loads((built / "montecarlo.json").read_text()), out, err
 
 
 @pytest.fixture(scope="module")
 def one_worker(one_worker_run):
     """(the record, stdout) of the module's run."""
-    code, rec, out, err = one_worker_run
-    assert code in (0, 1), err
+    _code, rec, out, _err = one_worker_run
     return rec, out
 
 
