@@ -55,12 +55,18 @@ def _paths(ngspice, out, design):
     return f, hs, hf
 
 
-def test_path_sensitivities_unity(ngspice, ref_build, ref_design):
+@pytest.fixture(scope="module")
+def paths(ngspice, ref_build, ref_design):
+    """(f, POS per bridge volt, POS per FSENSE volt) of the reference board
+    alone: the two benches the path tests below read, each run once."""
+    return _paths(ngspice, ref_build[0], ref_design)
+
+
+def test_path_sensitivities_unity(paths, ref_design):
     """g_L and g_H make the sensitivity from DRIVE to each path unity (Eq. 26):
     POS per metre of displacement equals 1/(plant DC gain) on both paths."""
-    out, syn = ref_build
     d = ref_design
-    f, hs, hf = _paths(ngspice, out, d)
+    f, hs, hf = paths
     # strain: bridge volts per metre = sensitivity at the amplifier output / A_v
     bridge_v_per_m = d.strain.sensitivity_v_per_m / d.strain.amp_gain
     strain_pos_per_m = abs(interp_log(f, hs, 0.01)) * bridge_v_per_m
@@ -70,9 +76,8 @@ def test_path_sensitivities_unity(ngspice, ref_build, ref_design):
     assert abs(force_pos_per_m / target - 1) < 0.01
 
 
-def test_crossover_and_filters_match_ideal(ngspice, ref_build, ref_design):
-    out, syn = ref_build
-    f, hs, hf = _paths(ngspice, out, ref_design)
+def test_crossover_and_filters_match_ideal(paths):
+    f, hs, hf = paths
     fl = hs / interp_log(f, hs, 0.01)
     fh = hf / interp_log(f, hf, 5e3)
     # crossover: |F_L| = |F_H|, found by interpolation on the log axis
@@ -103,9 +108,8 @@ def _flatness_db(f, hs, hf):
     return m.max() - m.min()
 
 
-def test_complementary_sum_flat(ngspice, ref_build, ref_design):
-    out, syn = ref_build
-    f, hs, hf = _paths(ngspice, out, ref_design)
+def test_complementary_sum_flat(paths):
+    f, hs, hf = paths
     assert _flatness_db(f, hs, hf) < 0.05
 
 
