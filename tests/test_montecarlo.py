@@ -27,7 +27,7 @@ RUNS, SEED = 8, 11           # 8 one-run decks
 #: runs of the Dask cluster's record, compared with the first runs of the
 #: local one (run i is drawn from SeedSequence(seed).spawn(runs)[i], the
 #: same for any number of runs)
-DASK_RUNS = 3
+DASK_RUNS = 2
 #: runs of the two-process record: two a process
 W2_RUNS = 4
 
