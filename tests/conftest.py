@@ -13,9 +13,9 @@ IN_CI = os.environ.get("CI", "").lower() == "true"
 
 def _distributes(config):
     """Whether this process is the xdist controller (it hands the tests to
-    the workers and runs none)."""
+    the workers and runs none; with --collect-only it collects them itself)."""
     return (not hasattr(config, "workerinput") and config.getoption("dist", "no") != "no"
-            and bool(config.getoption("tx", None)))
+            and bool(config.getoption("tx", None)) and not config.getoption("collectonly"))
 
 
 def pytest_configure(config):
