@@ -1,23 +1,57 @@
+import contextlib
 import os
 from pathlib import Path
 
-# one BLAS thread per process, as circuitgen's command line sets it (two
-# xdist workers and their ngspice children share 2 cores; spinning BLAS
-# threads only take CPU from them): before NumPy is imported
-from circuitgen.cli import one_blas_thread  # noqa: E402
-
-one_blas_thread()
-
-import numpy as np  # noqa: E402
 import pytest
 
-from circuitgen.sim.ngspice import Ngspice, have_ngspice
+# Nothing of circuitgen (nor NumPy) is imported here at module level: the
+# xdist controller, which runs no test, would spend circuitgen's 2-3 s of
+# imports before it starts the workers (pytest_configure below).
 
 IN_CI = os.environ.get("CI", "").lower() == "true"
 
 
+def _distributes(config):
+    """Whether this process is the xdist controller (it hands the tests to
+    the workers and runs none; with --collect-only it collects them itself)."""
+    return (not hasattr(config, "workerinput") and config.getoption("dist", "no") != "no"
+            and bool(config.getoption("tx", None)) and not config.getoption("collectonly"))
+
+
+def pytest_configure(config):
+    """One BLAS thread per process that runs tests, as circuitgen's command
+    line sets it (two xdist workers and their ngspice children share 2
+    cores; spinning BLAS threads only take CPU from them): before NumPy is
+    first imported, which the collection of the test modules does next.
+
+    The controller hands out the xdist groups in the order of the collection
+    (LONGEST_FIRST), not xdist's default, most tests first."""
+    if _distributes(config):
+        config.option.loadscopereorder = False
+    else:
+        from circuitgen.cli import one_blas_thread
+        one_blas_thread()
+
+
+#: The xdist groups that take longest (seconds in the suite on the 2-core
+#: machine: Monte Carlo ~26, ref_verified ~22, nonlinear_stage ~14,
+#: schematics ~13, then 7 to 2.5), handed out first so that the two workers
+#: finish together (longest processing time first); the others follow in
+#: collection order. Only an order: a group missing here runs later.
+LONGEST_FIRST = ("tests/test_montecarlo.py", "ref_verified", "nonlinear_stage", "schematics",
+                 "tests/test_identify.py", "tests/test_negative_sensitivity.py",
+                 "tests/test_ngspice_marker.py", "tests/test_protection.py",
+                 "tests/test_modes.py", "tests/test_stages.py")
+
+
+def _group_of(item):
+    mark = item.get_closest_marker("xdist_group")
+    return (mark.args[0] if mark.args else mark.kwargs.get("name")) if mark else None
+
+
 def _require_ngspice():
     """Skip without ngspice, except under CI=true: there the test fails."""
+    from circuitgen.sim.ngspice import have_ngspice
     if not have_ngspice():
         if IN_CI:
             pytest.fail("ngspice / libngspice0 missing in CI: .ci/run must install them")
@@ -33,7 +67,8 @@ def pytest_collection_modifyitems(config, items):
     its file's, so that a file runs on one worker and builds its folders
     once, or the one its module names in ``XDIST_GROUP``, so that files
     sharing a session fixture (an expensive verified build) run on the same
-    worker and make it once."""
+    worker and make it once. The groups of LONGEST_FIRST come first, in its
+    order (a stable sort: each group's tests keep theirs)."""
     for item in items:
         if "ngspice" in getattr(item, "fixturenames", ()) and not item.get_closest_marker("ngspice"):
             item.add_marker(pytest.mark.ngspice)
@@ -41,6 +76,8 @@ def pytest_collection_modifyitems(config, items):
             module = getattr(item, "module", None)
             group = getattr(module, "XDIST_GROUP", None) or item.nodeid.split("::")[0]
             item.add_marker(pytest.mark.xdist_group(group))
+    rank = {g: i for i, g in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda it: rank.get(_group_of(it), len(rank)))
 
 
 def pytest_runtest_setup(item):
@@ -53,6 +90,7 @@ def pytest_runtest_setup(item):
 @pytest.fixture(scope="session")
 def ngspice():
     """The shared ngspice; a skip on a machine without it, a failure in CI."""
+    from circuitgen.sim.ngspice import Ngspice
     _require_ngspice()
     return Ngspice.get()
 
@@ -65,9 +103,77 @@ def ref_design():
 
 @pytest.fixture(scope="session")
 def ref_build(tmp_path_factory, ref_design):
+    """The reference design built (its netlists, records and BOM; no
+    schematics: the tests that read the drawing take ref_drawn):
+    (folder, synthesis)."""
     from circuitgen.build import build
     out = tmp_path_factory.mktemp("ref") / "build"
+    return out, build(ref_design, out, schematics=False).syn
+
+
+@pytest.fixture(scope="session")
+def ref_drawn(tmp_path_factory, ref_design):
+    """The reference design built with its schematic files: (folder,
+    synthesis). For tests/test_schematic.py, in the xdist group
+    ``schematics`` with tests/test_cli.py and tests/test_golden.py, whose
+    builds of the same design draw it too: the drawing is made once
+    (circuitgen.build keeps a process's drawings by the netlist text)."""
+    from circuitgen.build import build
+    out = tmp_path_factory.mktemp("ref_drawn") / "build"
     return out, build(ref_design, out).syn
+
+
+@pytest.fixture(scope="session")
+def ref_verified(tmp_path_factory, ref_design):
+    """The reference design built (without schematics, which verify does not
+    read) and ``circuitgen verify``'d, its decks kept in the build folder's
+    sibling ``decks/``: (verify's exit status, stdout, stderr, folder). Once
+    per worker for tests/test_verify.py, tests/test_limits.py and
+    tests/test_faults.py (the xdist group ``ref_verified``); read only: a
+    test that edits it works on a copy."""
+    import io
+    from circuitgen.build import build
+    from circuitgen.cli import main
+    _require_ngspice()
+    out = tmp_path_factory.mktemp("ref_verified") / "build"
+    build(ref_design, out, schematics=False)
+    stdout, stderr = io.StringIO(), io.StringIO()
+    code = main(["verify", str(out), "--decks", str(out.parent / "decks")],
+                stdout=stdout, stderr=stderr)
+    return code, stdout.getvalue(), stderr.getvalue(), out
+
+
+#: the issue-9 grid of designs: α (1/s) × f_c (Hz)
+GRID = [(a, fc) for a in (50.0, 1000.0, 7700.0, 30000.0) for fc in (0.6, 1.0, 3.0, 10.0, 100.0)]
+
+
+@pytest.fixture(scope="session")
+def grid_syntheses():
+    """{(α, f_c): Synthesis} of the 20 designs of GRID: synthesis only (no
+    files, no schematics), once per worker for tests/test_catalog.py and
+    tests/test_dc_budget.py (both in the xdist group ``grid``)."""
+    from circuitgen.model.design import Design, validate
+    from circuitgen.synth.channel import synthesize
+    return {(a, fc): synthesize(validate(Design(alpha=a, fc_hz=fc))) for a, fc in GRID}
+
+
+@contextlib.contextmanager
+def cli_without_schematics():
+    """``circuitgen build`` (``cli.main``) writing every file but the
+    schematic SVGs, for tests that read none: drawing is most of a build's
+    time (circuitgen/build.py). The schematics' own tests draw them."""
+    import functools
+    from circuitgen import build as build_module, cli
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(cli, "build", functools.partial(build_module.build, schematics=False))
+        yield
+
+
+@pytest.fixture
+def no_schematics():
+    """:func:`cli_without_schematics` for one test."""
+    with cli_without_schematics():
+        yield
 
 
 #: the paper's stage with the actuator's hysteresis and creep (docs/nonlinear.md)
@@ -91,6 +197,33 @@ def nonlinear_stage_build(tmp_path_factory):
     return out
 
 
+#: verify's check groups that read the values alone (no deck); a later group
+#: may use their figures (the AC stages take the path-mismatch limit from netlist)
+VALUE_GROUPS = ("netlist", "DC")
+
+
+def group_checks(folder, group, decks):
+    """The checks verify's groups of values and its group ``group`` make (the
+    functions verify runs, ``verify.GROUPS``, in its order) on the build in
+    ``folder``, with only the decks named in ``decks`` simulated (each deck
+    runs alone, so it gives what it gives in a whole verify). Not through
+    verify's catch-all: a check that reads a deck not run raises; where a
+    group passes over a missing deck (limits' DRIVE range over the
+    transients it finds), fewer decks can hide a failure, never make one. A
+    FAIL here is a FAIL of verify."""
+    from circuitgen.io.readback import read_build
+    from circuitgen.sim.simulate import simulate
+    from circuitgen.verify import GROUPS
+    from circuitgen.verify.checks import VerifyResult
+    board = read_build(folder)
+    sim = simulate(board, only=set(decks)) if decks else None
+    res = VerifyResult()
+    for name, fn in GROUPS:
+        if name in VALUE_GROUPS or name == group:
+            fn(board, sim, res)
+    return res
+
+
 def ac_plot(ngspice, deck):
     """Run a deck with one .ac analysis; return (f, vectors)."""
     plots = ngspice.run(deck)
@@ -100,5 +233,6 @@ def ac_plot(ngspice, deck):
 
 def interp_log(f, y, f0):
     """Complex y interpolated at f0 on a log-frequency axis."""
+    import numpy as np
     lf = np.log(f)
     return (np.interp(np.log(f0), lf, y.real) + 1j * np.interp(np.log(f0), lf, y.imag))
