@@ -9,6 +9,7 @@ import re
 import shutil
 import xml.etree.ElementTree as ET
 from html.parser import HTMLParser
+from pathlib import Path
 
 import pytest
 
@@ -291,32 +292,38 @@ def _break_schematic(folder, how):
     return "ValueError"
 
 
-@pytest.mark.ngspice
-@pytest.mark.parametrize("how", ["deleted", "not UTF-8"])
-def test_second_report_keeps_verify_json_and_flags_a_failed_schematic(made, tmp_path, how):
-    """`circuitgen report` again, on a copy of the build whose schematic.svg
-    is gone or unreadable: verify is not run again, the report is written
-    with the schematic as a failed section, and the command says so and
-    exits 4."""
+@pytest.fixture(scope="module")
+def without_schematic(made, tmp_path_factory):
+    """``circuitgen report`` again, on a copy of the build whose schematic.svg
+    is gone (the other ways to break it are test_schematic_failure_is_a_failed_section's,
+    on the section alone): (folder, exit status, stdout, stderr, verify.json's
+    bytes before)."""
     from circuitgen.cli import main
-
-    out = tmp_path / "build"
+    out = tmp_path_factory.mktemp("broken") / "build"
     shutil.copytree(made[0], out)
     (out / "report.html").unlink()
-    exc_name = _break_schematic(out, how)
+    _break_schematic(out, "deleted")
     before = (out / "verify.json").read_bytes()
     stdout, stderr = io.StringIO(), io.StringIO()
     code = main(["report", str(out)], stdout=stdout, stderr=stderr)
+    return out, code, stdout.getvalue(), stderr.getvalue(), before
+
+
+@pytest.mark.ngspice
+def test_second_report_keeps_verify_json_and_flags_a_failed_schematic(without_schematic, made):
+    """The report is written with the schematic as a failed section, verify
+    is not run again, and the command says so in one line and exits 4."""
+    out, code, _stdout, stderr, before = without_schematic
     assert (out / "verify.json").read_bytes() == before
-    assert not any("verify" in m for m in stderr.getvalue().splitlines() if m.startswith("["))
+    assert not any("verify" in m for m in stderr.splitlines() if m.startswith("["))
     assert code == 4
-    errors = [ln for ln in stderr.getvalue().splitlines() if ln.startswith("circuitgen: error")]
-    assert len(errors) == 1 and "schematic" in errors[0] and exc_name in errors[0]
+    errors = [ln for ln in stderr.splitlines() if ln.startswith("circuitgen: error")]
+    assert len(errors) == 1 and "schematic" in errors[0] and "FileNotFoundError" in errors[0]
     text = (out / "report.html").read_text(encoding="utf-8")
     page = _Page()
     page.feed(text)
     assert [(tag, a.get("id")) for tag, a in page.failed] == [("p", None), ("div", "schematic")]
-    assert f"{exc_name}: " in text and "<svg" not in text
+    assert "FileNotFoundError: " in text and "<svg" not in text
     assert page.tables["bom"] == made[3].tables["bom"]       # the rest is all there
     # the stage sheets are still linked
     links = [v for tag, _a, v in page.links if tag == "a"]
@@ -324,44 +331,66 @@ def test_second_report_keeps_verify_json_and_flags_a_failed_schematic(made, tmp_
 
 
 @pytest.mark.ngspice
-def test_failed_schematic_raises_report_incomplete(made, tmp_path):
-    """From Python: the report is written, then ReportIncomplete names the
-    schematic section."""
-    out = tmp_path / "build"
-    shutil.copytree(made[0], out)
-    (out / "report.html").unlink()
-    _break_schematic(out, "a folder")
+def test_failed_schematic_raises_report_incomplete(made, monkeypatch):
+    """From Python: report() writes the page, then ReportIncomplete names the
+    schematic section (the CLI above turns it into exit 4): the section's
+    failure as the page records it, without drawing the page again."""
+    from circuitgen.report import page as report_page
+    from circuitgen.report.html import schematic_html as real
+
+    calls = []
+
+    def failing(folder, failed):
+        calls.append(folder)
+        return real(Path(folder) / "no such folder", failed)
+
+    written = {}
+    monkeypatch.setattr(report_page, "schematic_html", failing, raising=False)
+    monkeypatch.setattr(report_page, "write_build",
+                        lambda out, files: written.update(files) or out)
+    monkeypatch.setattr(report_page, "render_pngs", lambda figs: {k: b"" for k in figs})
     with pytest.raises(ReportIncomplete) as info:
-        rp.report(out)
-    assert info.value.path == out / "report.html" and info.value.path.exists()
+        rp.report(made[0])
+    assert info.value.path == made[0] / "report.html"
     assert list(info.value.failed) == ["schematic"]
-    assert info.value.failed["schematic"].startswith("IsADirectoryError: ")
+    assert info.value.failed["schematic"].startswith("FileNotFoundError: ")
+    assert "report.html" in written and 'class="failed"' in written["report.html"]
 
 
 @pytest.mark.ngspice
-def test_report_draws_no_schematic(made, tmp_path, monkeypatch):
+def test_report_draws_no_schematic_and_reads_no_csv(made, tmp_path, monkeypatch):
     """The report embeds the schematic.svg of the folder and draws none: with
     the drawer broken it still succeeds, and what it shows is the folder's
     file (a mark added to it is on the page). No module of circuitgen.report
-    imports circuitgen.emit."""
+    imports circuitgen.emit. The BOM is bom_rows of design.json's
+    components, not bom.csv: with the file deleted and no CSV reader
+    allowed, the section is there, equal to BOM_HEADER and bom_rows row for
+    row, and to the first report's."""
     import ast
-    from pathlib import Path
 
     import circuitgen.emit.schematic as schematic
     from circuitgen.emit.schematic import sheet
+    from circuitgen.io.bom import BOM_HEADER, bom_rows
+    from circuitgen.io.readback import design_circuit, read_build
 
     def broken(*a, **k):
         raise AssertionError("the report drew a schematic")
 
+    def no_csv(*a, **k):
+        raise AssertionError("the report parsed a CSV")
+
     for mod in (sheet, schematic):
         monkeypatch.setattr(mod, "draw", broken)
         monkeypatch.setattr(mod, "render_svgs", broken)
+    for name in ("reader", "DictReader"):
+        monkeypatch.setattr(csv, name, no_csv)
     out = tmp_path / "build"
     shutil.copytree(made[0], out)
     path = out / "schematic.svg"
     svg = path.read_text(encoding="utf-8")
     mark = "<text>this sheet is the folder's file</text>"
     path.write_text(svg.replace("</svg>", mark + "</svg>"), encoding="utf-8")
+    (out / "bom.csv").unlink()
     text = rp.report(out).read_text(encoding="utf-8")
     page = _Page()
     page.feed(text)
@@ -378,27 +407,6 @@ def test_report_draws_no_schematic(made, tmp_path, monkeypatch):
                 imported.append(node.module or "")
     assert "circuitgen.io.bom" in imported                  # the scan sees the imports
     assert not [n for n in imported if n.startswith("circuitgen.emit")]
-
-
-@pytest.mark.ngspice
-def test_report_reads_no_bom_csv(made, tmp_path, monkeypatch):
-    """The BOM is bom_rows of design.json's components, not bom.csv: with the
-    file deleted and no CSV reader allowed, the section is there, equal to
-    BOM_HEADER and bom_rows row for row, and to the first report's."""
-    from circuitgen.io.bom import BOM_HEADER, bom_rows
-    from circuitgen.io.readback import design_circuit, read_build
-
-    def no_csv(*a, **k):
-        raise AssertionError("the report parsed a CSV")
-
-    for name in ("reader", "DictReader"):
-        monkeypatch.setattr(csv, name, no_csv)
-    out = tmp_path / "build"
-    shutil.copytree(made[0], out)
-    (out / "bom.csv").unlink()
-    page = _Page()
-    page.feed(rp.report(out).read_text(encoding="utf-8"))
-    assert page.failed == []
     want = [list(BOM_HEADER)] + bom_rows(design_circuit(read_build(out).record["components"]))
     got = [[cell for _, cell in row] for row in page.tables["bom"]]
     assert got == [[c.strip() for c in row] for row in want] and len(got) > 2

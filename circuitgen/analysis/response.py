@@ -24,9 +24,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import trapezoid
@@ -34,6 +33,11 @@ from scipy.optimize import brentq, least_squares, minimize_scalar
 
 from circuitgen.model import ideal
 from circuitgen.model.design import Design
+# python-control is imported inside the functions that use it: with scipy.signal and
+# matplotlib it takes about a second, which `circuitgen --help`, a build without
+# verify and a worker process need not pay
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["LoopMetrics", "frequency_magnitude", "peak_response",
            "bandwidth_hz", "open_loop_resonance", "damping_db",
@@ -106,6 +110,7 @@ class _Mag:
     stands for DC. One definition of peak and bandwidth serves both."""
 
     def __init__(self, sys: Any) -> None:
+        import control
         if isinstance(sys, control.FrequencyResponseData):
             h = np.abs(np.asarray(sys.complex).reshape(-1))
             self.lf = np.log(np.asarray(sys.omega) / (2 * math.pi))
@@ -364,6 +369,7 @@ def dominant_fit(f: NDArray[np.float64], h_sim: NDArray[np.complex128],
     """ζ and ω_n of the closed loop's least-damped pole pair as seen by
     ngspice: the python-control closed loop with that pair's (ω_n, ζ) freed,
     fitted to the ngspice response by least squares near the resonance."""
+    import control
     poles = control.poles(cl_tf)
     cplx = poles[np.abs(poles.imag) > 1e-6 * np.abs(poles)]
     p0 = cplx[np.argmin(-cplx.real / np.abs(cplx))]

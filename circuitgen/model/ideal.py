@@ -23,15 +23,17 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from functools import lru_cache
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import matrix_balance
-from scipy.optimize import minimize_scalar
 
 from circuitgen.model.design import Design
+# python-control is imported inside the functions that use it: with scipy.signal and
+# matplotlib it takes about a second, which `circuitgen --help`, a build without
+# verify and a worker process need not pay
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["response", "db", "balanced", "as_built", "mode_polynomials", "plant_polynomials",
            "plant_displacement",
@@ -42,8 +44,6 @@ __all__ = ["response", "db", "balanced", "as_built", "mode_polynomials", "plant_
 #: polynomial coefficients, highest power first (numpy.polyval's order)
 Poly = NDArray[Any]
 
-_s = control.tf("s")
-
 #: The plant, estimate and loop functions below are pure functions of a
 #: frozen Design and numbers, and a verify asks for the same ones a dozen
 #: times: they are cached. The systems they return are shared, so callers
@@ -53,6 +53,7 @@ _cached = lru_cache(maxsize=64)
 
 def response(tf: Any, f_hz: ArrayLike) -> NDArray[np.complex128]:
     """Complex frequency response of ``tf`` at the frequencies ``f_hz`` (Hz)."""
+    import control
     return control.frequency_response(tf, 2 * np.pi * np.asarray(f_hz, dtype=float)).complex
 
 
@@ -75,6 +76,8 @@ def balanced(sys: Any) -> control.StateSpace:
     -------
     control.StateSpace
     """
+    import control
+    from scipy.linalg import matrix_balance     # SciPy's linalg and optimize: as control, when used
     s = control.ss(sys)
     a, (scale, _) = matrix_balance(s.A, permute=False, separate=True)
     return control.ss(a, s.B / scale[:, None], s.C * scale[None, :], s.D)
@@ -152,6 +155,7 @@ def plant_displacement(d: Design) -> control.TransferFunction:
     """DRIVE → displacement, m/V (Eq. 15 with the HV amplifier's pole); with
     higher modes (``plant.modes``) the sum of the modes, each with its share
     of the DC gain."""
+    import control
     nd, _nf, den = plant_polynomials(d)
     return control.tf(nd, den)
 
@@ -160,6 +164,7 @@ def plant_displacement(d: Design) -> control.TransferFunction:
 def plant_force(d: Design, high_pass: bool = True) -> control.TransferFunction:
     """DRIVE → force-sensor voltage, V/V (Eqs. 19–20), with the buffer's
     parasitic high-pass (Eq. 11) unless ``high_pass`` is False."""
+    import control
     _nd, nf, den = plant_polynomials(d)
     num = d.force.sensitivity_v_per_m * nf
     if not high_pass:
@@ -170,6 +175,7 @@ def plant_force(d: Design, high_pass: bool = True) -> control.TransferFunction:
 @_cached
 def plant_strain(d: Design) -> control.TransferFunction:
     """DRIVE → bridge-amplifier output, V/V (Eq. 6 with the measured gain)."""
+    import control
     nd, _nf, den = plant_polynomials(d)
     return control.tf(d.strain.sensitivity_v_per_m * nd, den)
 
@@ -177,8 +183,9 @@ def plant_strain(d: Design) -> control.TransferFunction:
 @_cached
 def filters(fc_hz: float) -> tuple[control.TransferFunction, control.TransferFunction]:
     """Normalised complementary filters (F_L, F_H) of Eq. 26 without gains."""
+    import control
     wc = _w(fc_hz)
-    return wc / (_s + wc), _s / (_s + wc)
+    return control.tf([wc], [1.0, wc]), control.tf([1.0, 0.0], [1.0, wc])
 
 
 def _estimate_polynomials(d: Design, g_l: float, g_h: float, fc_hz: float) -> tuple[Poly, Poly]:
@@ -201,12 +208,14 @@ def _est(d: Design, g_l: float | None, g_h: float | None,
 def position_estimate(d: Design, g_l: float | None = None, g_h: float | None = None,
                       fc_hz: float | None = None) -> control.TransferFunction:
     """DRIVE → POS: g_L F_L V_strain + g_H F_H V_force, as one rational function."""
+    import control
     return control.tf(*_estimate_polynomials(d, *_est(d, g_l, g_h, fc_hz)))
 
 
 def loop(d: Design, alpha: float, **est: float) -> control.TransferFunction:
     """Loop gain (α/s)·P of the dual-sensor IFF loop (Fig. 11); ``est`` may
     give the estimate's g_l, g_h, fc_hz (e.g. the realized ones)."""
+    import control
     num, den = _estimate_polynomials(d, *_est(d, est.get("g_l"), est.get("g_h"),
                                               est.get("fc_hz")))
     return control.tf(alpha * num, np.polymul(den, [1.0, 0.0]))
@@ -235,6 +244,7 @@ def closed_loop_polynomials(d: Design, alpha: float, g_l: float | None = None,
 def closed_loop(d: Design, alpha: float,
                 **est: float) -> tuple[control.TransferFunction, control.TransferFunction]:
     """REF → displacement (Eq. 27) and REF → POS."""
+    import control
     num_d, num_pos, den = closed_loop_polynomials(d, alpha, **est)
     return control.tf(num_d, den), control.tf(num_pos, den)
 
@@ -264,6 +274,7 @@ def alpha_iff_formula(d: Design) -> float:
 def optimal_alpha(d: Design) -> tuple[float, float]:
     """The α that maximises the smallest closed-loop damping ratio (root
     locus, §6), searched around Eq. 23. Returns (alpha, damping_ratio)."""
+    from scipy.optimize import minimize_scalar
     a0 = alpha_iff_formula(d)
     res = minimize_scalar(lambda la: -min_damping(d, math.exp(la)),
                           bounds=(math.log(a0 / 20), math.log(a0 * 20)),

@@ -26,7 +26,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-import control
 import numpy as np
 
 from circuitgen.analysis.clamp import rests_at_rail
@@ -43,6 +42,9 @@ from circuitgen.sim.deck import Deck
 from circuitgen.sim.runner import Runner
 from circuitgen.sim.verification_decks import amplifier_outputs, vector_name
 
+# python-control is imported inside the functions that use it: with scipy.signal and
+# matplotlib it takes about a second, which `circuitgen --help`, a build without
+# verify and a worker process need not pay
 __all__ = ["Plan", "make_plan", "batch_deck", "evaluate_batch", "AC_LOOP", "BATCH_SIZE",
            "Batch", "RunFigures", "amp_outputs"]
 
@@ -172,6 +174,7 @@ def _board_of(plan: Plan, tmp: str | Path) -> BuiltBoard:
 def evaluate_batch(plan: Plan, items: Batch) -> list[RunFigures]:
     """Figures of the runs ``items`` [(index, {ref: value})] of a Plan, in
     one ngspice run: a list of (index, figures)."""
+    import control
     with tempfile.TemporaryDirectory(prefix="circuitgen-mc-") as tmp:
         board = _board_of(plan, tmp)
         d, alpha_req = board.design, board.alpha_requested

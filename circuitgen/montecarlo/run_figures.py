@@ -21,10 +21,8 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
-import control
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import lfilter
 
 from circuitgen.analysis.noise_budget import pos_noise_densities, rms_of_psd, strain_white_input_v
 from circuitgen.analysis.realized import Realized
@@ -36,6 +34,9 @@ from circuitgen.model.figures import Figure, figure, montecarlo_figures
 from circuitgen.sim.verification_decks import STEP_T0, TRI_HZ, TRI_PERIODS, TRI_PP_M, step_end_s
 from circuitgen.synth.channel import realized_as_designed
 
+# python-control is imported inside the functions that use it: with scipy.signal and
+# matplotlib it takes about a second, which `circuitgen --help`, a build without
+# verify and a worker process need not pay
 __all__ = ["RUN_FIGURES", "requirements", "spec_limits", "as_built_figures", "loop_figures",
            "OP_HEADROOM_MIN_V"]
 
@@ -105,6 +106,7 @@ def loop_figures(design: Design, circuit: Circuit, realized: Realized, f: NDArra
                  h_cl: NDArray[np.complex128], ol_frd: Any) -> dict[str, float]:
     """Loop figures of one run: ``f`` (Hz) and ``h_cl`` (REF→d, m/V) from
     ngspice, ``ol_frd`` the plant's DRIVE→d (FrequencyResponseData)."""
+    import control
     a, est = ideal.as_built(realized)
     out: dict[str, float] = {}
     w = 2 * np.pi * f
@@ -158,6 +160,7 @@ def _forced_foh(modes: tuple[NDArray[Any], NDArray[Any], float], t: NDArray[Any]
     """Response from rest to ``u`` taken as linear between the samples of the
     uniform grid ``t`` (as python-control's forced_response), mode by mode:
     z[k+1] = e^{λh} z[k] + (g0 − g1) u[k] + g1 u[k+1], exact for that input."""
+    from scipy.signal import lfilter        # scipy.signal: 0.8 s of import, for this alone
     lam, r, dd = modes
     h = float(t[1] - t[0])
     x = lam * h

@@ -13,7 +13,6 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
-import control
 import numpy as np
 
 from circuitgen.analysis.response import triangle_segments
@@ -27,6 +26,9 @@ from circuitgen.verify.checks import VerifyResult
 if TYPE_CHECKING:  # for the annotations only: matplotlib is heavy, imported where it draws
     from matplotlib.figure import Figure
 
+# python-control is imported inside the functions that use it: with scipy.signal and
+# matplotlib it takes about a second, which `circuitgen --help`, a build without
+# verify and a worker process need not pay
 __all__ = ["FIGURES", "OPTIONAL_FIGURES", "figure", "png_bytes", "render_pngs", "stage_figures",
            "loop_figure", "root_locus_figure", "noise_figure", "nonlinear_figures",
            "triangle_figure"]
@@ -150,6 +152,7 @@ def _bode(title: str, f: np.ndarray, pairs: Sequence[tuple[str, np.ndarray, str]
 def stage_figures(sim: Results, board: BuiltBoard) -> dict[str, Figure]:
     """The four stages' Bode plots, ngspice against the ideal transfer
     function."""
+    import control
     d, r = board.design, board.realized
     f, h_int = sim.response("integrator")
     fs, h_br = sim.response("bridge_amp")
@@ -189,6 +192,7 @@ def stage_figures(sim: Results, board: BuiltBoard) -> dict[str, Figure]:
 def loop_figure(sim: Results, board: BuiltBoard) -> dict[str, Figure]:
     """Open- and closed-loop responses to displacement and to the
     force-sensor voltage (Fig. 12)."""
+    import control
     d = board.design
     f, cl_d = sim.response("loop_closed")
     _, ol_d = sim.response("loop_open")

@@ -4,7 +4,6 @@ full-range step, the mid-range triangle."""
 
 from __future__ import annotations
 
-import control
 import numpy as np
 
 from circuitgen.analysis.clamp import CABLE_F, R_ISO_MIN, clamp_figures, drive_range, iso_gain
@@ -18,6 +17,9 @@ from circuitgen.sim.verification_decks import (FULL_STEP_T0, TRI_STROKE_FRACTION
                                                recovery_under_times)
 from circuitgen.verify.checks import VerifyResult
 
+# python-control is imported inside the functions that use it: with scipy.signal and
+# matplotlib it takes about a second, which `circuitgen --help`, a build without
+# verify and a worker process need not pay
 __all__ = ["limits_checks", "DRIVE_DECKS"]
 
 #: closed-loop transients whose DRIVE must stay in range (the DRIVE clamp
@@ -36,6 +38,7 @@ HOLD_SETTLE_S = 20e-6
 
 
 def limits_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
+    import control
     d = board.design
     add = res.add
     lo, hi = drive_range(d)

@@ -5,12 +5,10 @@ tracking and the full-range headroom."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
-
 import math
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
-import control
 import numpy as np
 from numpy.typing import NDArray
 
@@ -24,6 +22,11 @@ from circuitgen.sim.results import Results
 from circuitgen.sim.verification_decks import (FULL_PP_M, STEP_M, STEP_T0, TRI_HZ, TRI_MAX_STEP_S,
                                                TRI_PERIODS, TRI_PP_M, full_triangle)
 from circuitgen.verify.checks import VerifyResult
+# python-control is imported inside the functions that use it: with scipy.signal and
+# matplotlib it takes about a second, which `circuitgen --help`, a build without
+# verify and a worker process need not pay
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["loop_checks", "transient_checks", "triangle_system", "headroom"]
 
@@ -45,6 +48,7 @@ def headroom(board: BuiltBoard, signals: Mapping[str, NDArray[Any]]) -> tuple[fl
 
 
 def loop_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
+    import control
     d = board.design
     add = res.add
     f, h_cl = sim.response("loop_closed")
@@ -139,6 +143,7 @@ def triangle_system(board: BuiltBoard, closed: bool) -> tuple[control.TransferFu
 
 
 def transient_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
+    import control
     d = board.design
     add = res.add
     per = 1 / TRI_HZ

@@ -10,7 +10,6 @@ from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
 
-import control
 import numpy as np
 
 from circuitgen.analysis.noise_budget import (clamp_current_noise, pos_noise_densities, rms_of_psd,
@@ -30,6 +29,9 @@ from circuitgen.synth.channel import realized_as_designed
 from circuitgen.verify.checks import VerifyResult
 from circuitgen.verify.stages import at
 
+# python-control is imported inside the functions that use it: with scipy.signal and
+# matplotlib it takes about a second, which `circuitgen --help`, a build without
+# verify and a worker process need not pay
 __all__ = ["noise_checks"]
 
 
@@ -77,6 +79,7 @@ def _circuit_share(board: BuiltBoard, spd: Spectrum, res: VerifyResult) -> None:
 
 
 def noise_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
+    import control
     d = board.design
     add = res.add
     band = (d.spec.noise_band_min_hz, d.spec.noise_band_max_hz)

@@ -7,7 +7,6 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -22,6 +21,9 @@ from circuitgen.synth.channel import C_RFI_CM, C_RFI_DIFF
 from circuitgen.synth.drive_limits import design_r_iso
 from circuitgen.verify.checks import VerifyResult, realization_limit_pct
 
+# python-control is imported inside the functions that use it: with scipy.signal and
+# matplotlib it takes about a second, which `circuitgen --help`, a build without
+# verify and a worker process need not pay
 __all__ = ["stage_checks", "at", "path_errors"]
 
 
@@ -59,6 +61,7 @@ def _flatness(f: NDArray[Any], fl: NDArray[Any], fh: NDArray[Any]) -> float:
 
 
 def stage_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
+    import control
     d, ckt, r = board.design, board.circuit, board.realized
     add = res.add
     lim = realization_limit_pct(d)
