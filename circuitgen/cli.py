@@ -16,7 +16,7 @@ import os
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import replace
-from typing import TextIO
+from typing import TYPE_CHECKING, TextIO
 
 
 def one_blas_thread() -> None:
@@ -32,7 +32,6 @@ one_blas_thread()            # before the modules below import NumPy
 
 from circuitgen import __version__  # noqa: E402
 from circuitgen.analysis.noise_budget import GROUP_OF  # noqa: E402
-from circuitgen.build import BuildOutput, build  # noqa: E402
 from circuitgen.core.errors import CircuitgenError, ExitStatus, ParameterError  # noqa: E402
 from circuitgen.core.errors import ReportIncomplete  # noqa: E402
 from circuitgen.core.series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series  # noqa: E402
@@ -45,6 +44,9 @@ from circuitgen.montecarlo import montecarlo, summary_text, write  # noqa: E402
 from circuitgen.report import report  # noqa: E402
 from circuitgen.sim.ngspice import find_executable  # noqa: E402
 from circuitgen.verify import table, verify  # noqa: E402
+
+if TYPE_CHECKING:
+    from circuitgen.build import BuildOutput
 
 __all__ = ["main", "ExitStatus", "parser", "one_blas_thread"]
 
@@ -352,6 +354,9 @@ def main(argv: Sequence[str] | None = None, stdout: TextIO | None = None,
         return ExitStatus.BAD_INPUT
     try:
         if args.command == "build":
+            # defers schemdraw, which imports matplotlib (half a second): verify,
+            # report and montecarlo draw no schematic
+            from circuitgen.build import build
             design = _design(args)
             if not args.no_verify:            # say so before anything is written
                 find_executable()

@@ -163,9 +163,10 @@ def cli_without_schematics():
     schematic SVGs, for tests that read none: drawing is most of a build's
     time (circuitgen/build.py). The schematics' own tests draw them."""
     import functools
-    from circuitgen import build as build_module, cli
+    from circuitgen import build as build_module
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(cli, "build", functools.partial(build_module.build, schematics=False))
+        # the CLI imports build from its module when a build is asked for
+        mp.setattr(build_module, "build", functools.partial(build_module.build, schematics=False))
         yield
 
 

@@ -2,7 +2,8 @@
 (docs/architecture.md): layers that import only from the layers before them,
 no import cycle (function-level imports included), no module over 600 lines,
 at most five modules directly in ``circuitgen/``, no two modules or classes
-of one name, and no function-level import of the project's own modules."""
+of one name, and no function-level import of the project's own modules but
+one that defers a heavy optional library, with a comment saying which."""
 
 import ast
 import sys
@@ -143,11 +144,27 @@ def test_no_import_cycle():
     assert not cycles, cycles
 
 
+def _says_why(mod, line):
+    """Whether the import at ``line`` of ``mod`` has a comment, on its line or
+    the comment lines just above it, saying which heavy library it defers."""
+    lines = MODULES[mod].read_text(encoding="utf-8").splitlines()
+    i = line - 1
+    if "# defers" in lines[i]:
+        return True
+    while i > 0 and lines[i - 1].strip().startswith("#"):
+        i -= 1
+        if lines[i].strip().startswith("# defers"):
+            return True
+    return False
+
+
 def test_no_function_level_import_of_the_project():
-    """Imports of circuitgen's own modules sit at the top of a module: one
-    inside a function would hide an edge of the graph above."""
+    """Imports of circuitgen's own modules sit at the top of a module, but
+    where one defers a heavy optional library (``# defers schemdraw ...``):
+    the graph above holds those too."""
     bad = [f"{MODULES[m].relative_to(PACKAGE.parent)}:{line} imports {t}"
-           for m, imps in GRAPH.items() for t, line, in_func in imps if in_func]
+           for m, imps in GRAPH.items() for t, line, in_func in imps
+           if in_func and not _says_why(m, line)]
     assert not bad, "\n".join(bad)
 
 

@@ -24,20 +24,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import trapezoid
-from scipy.optimize import brentq, least_squares, minimize_scalar
 
 from circuitgen.model import ideal
 from circuitgen.model.design import Design
-# python-control is imported inside the functions that use it: with scipy.signal and
-# matplotlib it takes about a second, which `circuitgen --help`, a build without
-# verify and a worker process need not pay
-if TYPE_CHECKING:
-    import control
+
+# python-control and SciPy are imported inside the functions that use them: with
+# scipy.signal and matplotlib python-control takes about a second, which
+# `circuitgen --help`, a build without verify and a worker process need not pay
 
 __all__ = ["LoopMetrics", "frequency_magnitude", "peak_response",
            "bandwidth_hz", "open_loop_resonance", "damping_db",
@@ -172,6 +169,7 @@ def _peak(mag: _Mag, f_lo: float, f_hi: float) -> tuple[float, float]:
         # decreasing from DC: the largest value is the DC value itself
         return 0.0, 1.0
     lo, hi = f[max(i - 1, 0)], f[min(i + 1, len(f) - 1)]
+    from scipy.optimize import minimize_scalar   # SciPy, as python-control: when used
     res = minimize_scalar(lambda lf: -mag(np.array([math.exp(lf)]))[0],
                           bounds=(math.log(lo), math.log(hi)), method="bounded",
                           options={"xatol": 1e-10})
@@ -235,6 +233,7 @@ def bandwidth_hz(sys: Any, level: float = HALF_POWER, f_lo_hz: float = _F_LO_HZ,
     if i == 0:
         raise ValueError(f"|G| is already below the level at {f_lo_hz} Hz")
     g = lambda lf: mag(np.array([math.exp(lf)]))[0] - level  # noqa: E731
+    from scipy.optimize import brentq
     return math.exp(brentq(g, math.log(f[i - 1]), math.log(f[i]), xtol=1e-13))
 
 
@@ -384,6 +383,7 @@ def dominant_fit(f: NDArray[np.float64], h_sim: NDArray[np.complex128],
         e = np.log(h_sim[sel] / model[sel])
         return np.concatenate([e.real, e.imag])
 
+    from scipy.optimize import least_squares
     sol = least_squares(resid, [wn0, z0], x_scale=[wn0, 0.1])
     return float(sol.x[1]), float(sol.x[0]), float(z0), float(wn0)
 
@@ -409,6 +409,7 @@ def deviation(t: NDArray[Any], x: NDArray[Any], period: float,
     """Deviation from linear (p-p, RMS), the worse of the two half periods.
     The RMS is over time (trapezoids), not over samples: ngspice's steps are
     not uniform (it refines them at the triangle's corners)."""
+    from scipy.integrate import trapezoid
     segs = triangle_segments(t, x, period, lag)
     return (max(r.max() - r.min() for _, r in segs),
             max(math.sqrt(trapezoid(r ** 2, ts) / (ts[-1] - ts[0])) for ts, r in segs))

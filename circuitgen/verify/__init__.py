@@ -74,13 +74,27 @@ def verify(build_dir: str | Path, progress: Callable[[str], None] | None = None,
     board = read_build(build_dir)
     say(f"verify: {Path(build_dir) / 'channel.cir'} read back ({len(board.circuit.components)} "
         f"components, {len(board.differences)} differ from the design)")
-    sim = start(board, decks_dir=decks, progress=say).result()
+    # one deck at a time while this process imports what the checks need
+    # (python-control and SciPy, about a second), then two at a time
+    pending = start(board, decks_dir=decks, progress=say, start_jobs=1)
+    _import_check_libraries()
+    pending.widen()
+    sim = pending.result()
     say(f"      simulated in {sim.timing['simulate_s']:.1f} s ({sim.timing['runs']} decks, "
         f"up to {sim.timing['jobs']} at a time)")
     res = check_results(board, sim)
     res.timing = {"total_s": time.perf_counter() - t0, **sim.timing}
     write_build(build_dir, {VERIFY_FILE: res.to_json(), RESULTS_FILE: sim.to_bytes()})
     return res
+
+
+def _import_check_libraries() -> None:
+    """Import the libraries the checks use (they are imported where they are
+    used, so that a process that needs none of them does not pay for them)."""
+    import control  # noqa: F401                    python-control, with matplotlib
+    import scipy.integrate  # noqa: F401
+    import scipy.linalg  # noqa: F401
+    import scipy.optimize  # noqa: F401
 
 
 def table(res: VerifyResult) -> str:

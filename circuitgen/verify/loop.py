@@ -22,6 +22,7 @@ from circuitgen.sim.results import Results
 from circuitgen.sim.verification_decks import (FULL_PP_M, STEP_M, STEP_T0, TRI_HZ, TRI_MAX_STEP_S,
                                                TRI_PERIODS, TRI_PP_M, full_triangle)
 from circuitgen.verify.checks import VerifyResult
+
 # python-control is imported inside the functions that use it: with scipy.signal and
 # matplotlib it takes about a second, which `circuitgen --help`, a build without
 # verify and a worker process need not pay
