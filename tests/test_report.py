@@ -73,18 +73,30 @@ XDIST_GROUP = "nonlinear_stage"
 @pytest.fixture(scope="module")
 def made(ngspice, nonlinear_stage_build):
     """The report of the verified stage, drawn with no process allowed to
-    start: the report runs no simulation (forked PNG workers are not
-    processes started by subprocess)."""
+    start (the report runs no simulation; forked PNG workers are not
+    processes started by subprocess), with the schematic drawer broken (it
+    draws no schematic: it embeds the build's) and no CSV reader allowed
+    (it parses no bom.csv)."""
     import subprocess
+
+    import circuitgen.emit.schematic as schematic
+    from circuitgen.emit.schematic import sheet
     out = nonlinear_stage_build
     lines = []
 
-    def no_process(*a, **k):
-        raise AssertionError("report ran a process")
+    def refused(what):
+        def fn(*a, **k):
+            raise AssertionError(f"the report {what}")
+        return fn
 
     with pytest.MonkeyPatch.context() as mp:
         for name in ("run", "Popen", "call", "check_call", "check_output"):
-            mp.setattr(subprocess, name, no_process)
+            mp.setattr(subprocess, name, refused("ran a process"))
+        for mod in (sheet, schematic):
+            mp.setattr(mod, "draw", refused("drew a schematic"))
+            mp.setattr(mod, "render_svgs", refused("drew a schematic"))
+        for name in ("reader", "DictReader"):
+            mp.setattr(csv, name, refused("parsed a CSV"))
         path = rp.report(out, progress=lines.append)
     text = path.read_text(encoding="utf-8")
     page = _Page()
@@ -274,6 +286,10 @@ def test_nonlinear_sections_and_rows(made):
         assert (out / "report" / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
 
 
+#: a PNG's signature: what a report stands in for a figure where a test reads none
+PNG_STUB = b"\x89PNG\r\n\x1a\n"
+
+
 def _break_schematic(folder, how):
     """Make the folder's schematic.svg fail the report: deleted, not UTF-8,
     a folder in its place, or a file that holds no SVG. Returns the name of
@@ -299,13 +315,16 @@ def without_schematic(made, tmp_path_factory):
     on the section alone): (folder, exit status, stdout, stderr, verify.json's
     bytes before)."""
     from circuitgen.cli import main
+    from circuitgen.report import page as report_page
     out = tmp_path_factory.mktemp("broken") / "build"
     shutil.copytree(made[0], out)
     (out / "report.html").unlink()
     _break_schematic(out, "deleted")
     before = (out / "verify.json").read_bytes()
     stdout, stderr = io.StringIO(), io.StringIO()
-    code = main(["report", str(out)], stdout=stdout, stderr=stderr)
+    with pytest.MonkeyPatch.context() as mp:      # the PNGs are made's: not drawn again
+        mp.setattr(report_page, "render_pngs", lambda figs: {k: PNG_STUB for k in figs})
+        code = main(["report", str(out)], stdout=stdout, stderr=stderr)
     return out, code, stdout.getvalue(), stderr.getvalue(), before
 
 
@@ -348,7 +367,7 @@ def test_failed_schematic_raises_report_incomplete(made, monkeypatch):
     monkeypatch.setattr(report_page, "schematic_html", failing, raising=False)
     monkeypatch.setattr(report_page, "write_build",
                         lambda out, files: written.update(files) or out)
-    monkeypatch.setattr(report_page, "render_pngs", lambda figs: {k: b"" for k in figs})
+    monkeypatch.setattr(report_page, "render_pngs", lambda figs: {k: PNG_STUB for k in figs})
     with pytest.raises(ReportIncomplete) as info:
         rp.report(made[0])
     assert info.value.path == made[0] / "report.html"
@@ -358,46 +377,22 @@ def test_failed_schematic_raises_report_incomplete(made, monkeypatch):
 
 
 @pytest.mark.ngspice
-def test_report_draws_no_schematic_and_reads_no_csv(made, tmp_path, monkeypatch):
-    """The report embeds the schematic.svg of the folder and draws none: with
-    the drawer broken it still succeeds, and what it shows is the folder's
-    file (a mark added to it is on the page). No module of circuitgen.report
-    imports circuitgen.emit. The BOM is bom_rows of design.json's
-    components, not bom.csv: with the file deleted and no CSV reader
-    allowed, the section is there, equal to BOM_HEADER and bom_rows row for
-    row, and to the first report's."""
+def test_report_draws_no_schematic_and_reads_no_csv(made):
+    """``made`` was drawn with the schematic drawer broken and no CSV reader
+    allowed: the schematic on the page is the folder's schematic.svg, text
+    for text; no module of circuitgen.report imports circuitgen.emit; the
+    BOM is BOM_HEADER and bom_rows of design.json's components, row for
+    row (and what bom.csv holds, test_sections_present)."""
     import ast
 
-    import circuitgen.emit.schematic as schematic
-    from circuitgen.emit.schematic import sheet
     from circuitgen.io.bom import BOM_HEADER, bom_rows
     from circuitgen.io.readback import design_circuit, read_build
 
-    def broken(*a, **k):
-        raise AssertionError("the report drew a schematic")
-
-    def no_csv(*a, **k):
-        raise AssertionError("the report parsed a CSV")
-
-    for mod in (sheet, schematic):
-        monkeypatch.setattr(mod, "draw", broken)
-        monkeypatch.setattr(mod, "render_svgs", broken)
-    for name in ("reader", "DictReader"):
-        monkeypatch.setattr(csv, name, no_csv)
-    out = tmp_path / "build"
-    shutil.copytree(made[0], out)
-    path = out / "schematic.svg"
-    svg = path.read_text(encoding="utf-8")
-    mark = "<text>this sheet is the folder's file</text>"
-    path.write_text(svg.replace("</svg>", mark + "</svg>"), encoding="utf-8")
-    (out / "bom.csv").unlink()
-    text = rp.report(out).read_text(encoding="utf-8")
-    page = _Page()
-    page.feed(text)
+    out, _path, text, page = made[:4]
     assert page.failed == []
     m = re.search(r'<div class="schematic" id="schematic">(<svg\b.*?</svg>)\s*</div>', text, re.S)
-    assert m and _svg_texts(m.group(1)) == _svg_texts(path.read_text(encoding="utf-8"))
-    assert mark in m.group(1)
+    svg = (out / "schematic.svg").read_text(encoding="utf-8")
+    assert m and _svg_texts(m.group(1)) == _svg_texts(svg) and len(_svg_texts(svg)) > 50
     imported = []
     for py in Path(rp.__file__).parent.glob("*.py"):
         for node in ast.walk(ast.parse(py.read_text(encoding="utf-8"))):
@@ -410,8 +405,6 @@ def test_report_draws_no_schematic_and_reads_no_csv(made, tmp_path, monkeypatch)
     want = [list(BOM_HEADER)] + bom_rows(design_circuit(read_build(out).record["components"]))
     got = [[cell for _, cell in row] for row in page.tables["bom"]]
     assert got == [[c.strip() for c in row] for row in want] and len(got) > 2
-    assert page.tables["bom"] == made[3].tables["bom"]
-    assert not (out / "bom.csv").exists()
 
 
 @pytest.mark.ngspice
