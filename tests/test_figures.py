@@ -14,7 +14,7 @@ from dataclasses import fields
 import pytest
 
 from circuitgen.model.design import SOURCES, SPEC_SETTINGS, Design, Spec
-from circuitgen.model.figures import (BEYOND_SWEEP, FIGURES, GROUP_OF_PREFIX, Figure, Printed,
+from circuitgen.model.figures import (BEYOND_SWEEP, FIGURES, GROUP_OF_PREFIX, Figure,
                                       evaluation_id, figure, group_of, montecarlo_figures,
                                       spec_default, spec_source)
 from circuitgen.montecarlo.run_figures import OP_HEADROOM_MIN_V, RUN_FIGURES, spec_limits

@@ -59,12 +59,12 @@ def _node_ranges(circuit: Circuit, supply_v: float,
     vmax = supply_v - swing_v
     wide = (-vmax, vmax)
     fixed: dict[str, tuple[float, float]] = {"0": (0.0, 0.0), "VCC": (supply_v, supply_v), "VEE": (-supply_v, -supply_v)}
-    ref = next((c for c in circuit.components if c.role == "exc.ref"), None)
+    ref = circuit.find("exc.ref")
     if ref is not None:
         ref_part = PARTS[str(ref.part)]
         v = ref_part.vout_v if isinstance(ref_part, Reference) else 0.0
         fixed[ref.nodes[1]] = (v, v)
-        exc = next((c for c in circuit.components if c.role == "exc.amp"), None)
+        exc = circuit.find("exc.amp")
         if exc is not None:
             fixed[exc.nodes[2]] = (v, v)
             # the bridge in operation: SGP and SGN at V_b/2 (the in-amp leaves

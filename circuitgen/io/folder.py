@@ -26,8 +26,8 @@ from circuitgen.core.atomic import write_atomic
 
 __all__ = ["OutputFile", "REGISTRY", "register", "entry_of", "stale", "write_build",
            "BOARD_FILE", "CHANNEL_FILE", "MODELS_FILE", "BENCH_FILE", "DESIGN_FILE", "BOM_FILE",
-           "SCHEMATIC_FILE", "SCHEMATIC_STAGE_FILES", "VERIFY_FILE", "RESULTS_FILE",
-           "REPORT_FILE", "REPORT_DIR", "MONTECARLO_FILE", "MONTECARLO_CSV"]
+           "SCHEMATIC_FILE", "SCHEMATIC_STAGE_FILES", "schematic_file", "VERIFY_FILE",
+           "RESULTS_FILE", "REPORT_FILE", "REPORT_DIR", "MONTECARLO_FILE", "MONTECARLO_CSV"]
 
 
 @dataclass(frozen=True)
@@ -79,6 +79,12 @@ REPORT_FILE = register("report.html", "the design report", "report", True)
 REPORT_DIR = register("report/", "the report's plots as PNG", "report", True).rstrip("/")
 MONTECARLO_FILE = register("montecarlo.json", "the Monte Carlo runs and yield", "montecarlo", True)
 MONTECARLO_CSV = register("montecarlo.csv", "one row per Monte Carlo run", "montecarlo", True)
+
+
+def schematic_file(stage: str | None = None) -> str:
+    """The schematic file of the whole channel (``stage`` None) or of one
+    stage: ``schematic_file("filter")`` is ``schematic_filter.svg``."""
+    return SCHEMATIC_FILE if stage is None else SCHEMATIC_STAGE_FILES.replace("*", stage)
 
 
 def entry_of(name: str) -> OutputFile | None:

@@ -99,7 +99,7 @@ def _canon(node: str, ports: Sequence[str]) -> str:
 
 
 def parse_channel(text: str, records: Sequence[Record], models: set[str] | None = None,
-                  path: str = "channel.cir") -> Circuit:
+                  path: str = CHANNEL_FILE) -> Circuit:
     """The Circuit of the ``circuitgen_channel`` subcircuit in ``text``.
 
     ``records`` are design.json's component records; ``models`` the set of

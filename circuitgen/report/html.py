@@ -19,7 +19,8 @@ from typing import Any
 from urllib.parse import quote
 
 from circuitgen.io.bom import BOM_HEADER, bom_rows
-from circuitgen.io.folder import REPORT_DIR, SCHEMATIC_FILE, SCHEMATIC_STAGE_FILES
+from circuitgen.io.folder import (REPORT_DIR, SCHEMATIC_FILE, SCHEMATIC_STAGE_FILES,
+                                  schematic_file)
 from circuitgen.io.readback import BuiltBoard
 from circuitgen.model.circuit import STAGES, Circuit
 from circuitgen.report.plots import FIGURES, OPTIONAL_FIGURES
@@ -209,7 +210,7 @@ def sheet_names(build_dir: str | Path) -> list[str]:
     then each schematic_<stage>.svg present in signal order (STAGES), then
     any other schematic_*.svg by name."""
     folder = Path(build_dir)
-    order = [f"schematic_{key}.svg" for key, _ in STAGES]
+    order = [schematic_file(key) for key, _ in STAGES]
     stages = sorted((p.name for p in folder.glob(SCHEMATIC_STAGE_FILES) if p.is_file()),
                     key=lambda n: (order.index(n) if n in order else len(order), n))
     return ([SCHEMATIC_FILE] if (folder / SCHEMATIC_FILE).is_file() else []) + stages
@@ -219,7 +220,7 @@ def _sheet_links(build_dir: str | Path) -> str:
     """Links to the full-size SVG sheets of the folder (report.html sits in
     it, so each link is the file's name); "" when there are none."""
     titles = {SCHEMATIC_FILE: "the whole channel",
-              **{f"schematic_{key}.svg": title for key, title in STAGES}}
+              **{schematic_file(key): title for key, title in STAGES}}
     items = []
     for name in sheet_names(build_dir):
         what = f" ({esc(titles[name])})" if name in titles else ""

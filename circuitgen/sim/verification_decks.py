@@ -165,7 +165,7 @@ def protection_nodes(circuit: Circuit) -> dict[str, str]:
     out = {}
     for role, key, pin in (("force.amp", "pin", "+IN"), ("force.amp", "vf", "OUT"),
                            ("force.clamp", "clamp", "CA")):
-        c = next((c for c in circuit.components if c.role == role), None)
+        c = circuit.find(role)
         if c is not None and c.part in PARTS and pin in PARTS[c.part].pins:
             out[key] = c.nodes[PARTS[c.part].pins.index(pin)]
     return out

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from circuitgen.io.folder import RESULTS_FILE, VERIFY_FILE, write_build
+from circuitgen.io.folder import CHANNEL_FILE, DESIGN_FILE, RESULTS_FILE, VERIFY_FILE, write_build
 from circuitgen.io.readback import BuiltBoard, read_build
 from circuitgen.model.figures import evaluation_id
 from circuitgen.sim.results import Results
@@ -51,7 +51,7 @@ GROUPS: tuple[tuple[str, Callable[[BuiltBoard, Results, VerifyResult], None]], .
 
 def check_results(board: BuiltBoard, sim: Results) -> VerifyResult:
     """Every check on simulation results ``sim`` of ``board``."""
-    res = VerifyResult(digest=board.digest, design=str(Path(board.folder) / "design.json"))
+    res = VerifyResult(digest=board.digest, design=str(Path(board.folder) / DESIGN_FILE))
     for name, fn in GROUPS:
         try:
             # a broken board's figures overflow or come out empty: they are
@@ -72,7 +72,7 @@ def verify(build_dir: str | Path, progress: Callable[[str], None] | None = None,
     say = progress or (lambda msg: None)
     t0 = time.perf_counter()
     board = read_build(build_dir)
-    say(f"verify: {Path(build_dir) / 'channel.cir'} read back ({len(board.circuit.components)} "
+    say(f"verify: {Path(build_dir) / CHANNEL_FILE} read back ({len(board.circuit.components)} "
         f"components, {len(board.differences)} differ from the design)")
     # one deck at a time while this process imports what the checks need
     # (python-control and SciPy, about a second), then two at a time

@@ -54,7 +54,7 @@ def limits_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     add("limits.drive_range_v", worst, 0.0, lo=lo, hi=hi,
         why=f"[hv_output_min_v, hv_output_max_v]/hv_gain; tightest {where}")
     # the cable: a rule on R_iso (the macro-model cannot show the instability)
-    iso = next((c for c in board.circuit.components if c.role == "drive.riso"), None)
+    iso = board.circuit.find("drive.riso")
     if iso is not None:
         add("limits.drive_isolation_ohm", iso.ohms_or_farads, R_ISO_MIN, ref=iso.ref,
             cable_nf=CABLE_F * 1e9,
@@ -167,7 +167,7 @@ def _hold_check(board: BuiltBoard, res: VerifyResult, tr: Trace,
     moves ERR, which the level follows."""
     ckt = board.circuit
     cf = clamp_figures(board.design, ckt)
-    err_amp = next((c for c in ckt.components if c.role == "err.amp"), None)
+    err_amp = ckt.find("err.amp")
     if cf is None or err_amp is None or err_amp.ref not in tr.signals:
         return
     ri = ckt.value("int.r")

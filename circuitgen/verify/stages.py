@@ -94,7 +94,7 @@ def stage_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     # DRIVE is R_iso away from the op-amp into the bench's HV-amplifier input
     # and 1 nF of cable: that divider's phase at f_top is the board's too
     # (the design's R_iso, so that a wrong one does not widen the limit)
-    iso = design_r_iso(d) if any(c.role == "drive.riso" for c in ckt.components) else 0.0
+    iso = design_r_iso(d) if ckt.find("drive.riso") is not None else 0.0
     z_load = 1 / (1 / d.plant.hv_input_ohm + 1j * 2 * math.pi * f_top * CABLE_F)
     ph_iso = abs(np.angle(z_load / (z_load + iso)))
     ph_lim = math.degrees(math.atan(leak) + 3 * f_top / op.gbw_hz + ph_iso) + 1.0
@@ -123,7 +123,7 @@ def stage_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     # the in-amp's RFI filter on the bridge's own source resistance: the
     # differential corner 1/(2π R_s (2 C_D + C_C)) of the design's values
     # (AD8429 data sheet, RFI suppression), seen at the top of the sweep
-    if any(c.role == "rfi.cd" for c in ckt.components):
+    if ckt.find("rfi.cd") is not None:
         r_s = d.strain.gauge_ohm / 2
         f_d = 1 / (2 * math.pi * r_s * (2 * C_RFI_DIFF + C_RFI_CM))
         f_top = float(fs[-1])

@@ -15,6 +15,7 @@ from schemdraw.segments import Segment, SegmentPoly
 
 from typing import TYPE_CHECKING
 
+from circuitgen.io.folder import schematic_file
 from circuitgen.model.circuit import PORTS, STAGES, Circuit
 from circuitgen.model.design import Design
 from circuitgen.emit.schematic.records import (
@@ -180,7 +181,7 @@ def draw(circuit: Circuit, stage: str | None = None, design: Design | None = Non
     try:
         dr = Drawer(circuit, design)
         dr.full = stage is None
-        name = "schematic" if stage is None else f"schematic_{stage}"
+        name = schematic_file(stage).removesuffix(".svg")
         if stage is None:
             full(dr)
         else:
@@ -252,8 +253,8 @@ def render_svgs(syn: Synthesis) -> dict[str, str]:
         components.
     """
     ckt = syn.circuit
-    out = {"schematic.svg": draw(ckt, design=syn.design).svg}
+    out = {schematic_file(): draw(ckt, design=syn.design).svg}
     for key, _ in STAGES:
         if ckt.stage(key):
-            out[f"schematic_{key}.svg"] = draw(ckt, stage=key, design=syn.design).svg
+            out[schematic_file(key)] = draw(ckt, stage=key, design=syn.design).svg
     return out
