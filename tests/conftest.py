@@ -61,7 +61,8 @@ def _require_ngspice():
 @pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(config, items):
     """A test that takes the ``ngspice`` fixture needs ngspice: mark it, so
-    that ``-m "not ngspice"`` leaves it out as it leaves out the marked ones.
+    that ``-m "not ngspice"`` leaves it out as it leaves out the marked ones
+    (and one that takes ``chromium``, ``browser``).
 
     Each test joins an xdist group (``--dist loadgroup``, pyproject.toml):
     its file's, so that a file runs on one worker and builds its folders
@@ -72,6 +73,8 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "ngspice" in getattr(item, "fixturenames", ()) and not item.get_closest_marker("ngspice"):
             item.add_marker(pytest.mark.ngspice)
+        if "chromium" in getattr(item, "fixturenames", ()) and not item.get_closest_marker("browser"):
+            item.add_marker(pytest.mark.browser)
         if not item.get_closest_marker("xdist_group"):
             module = getattr(item, "module", None)
             group = getattr(module, "XDIST_GROUP", None) or item.nodeid.split("::")[0]
@@ -93,6 +96,26 @@ def ngspice():
     from circuitgen.sim.ngspice import Ngspice
     _require_ngspice()
     return Ngspice.get()
+
+
+def _find_chromium():
+    import shutil
+    return next((p for p in (shutil.which(n) for n in ("chromium", "chromium-browser")) if p),
+                None)
+
+
+@pytest.fixture(scope="session")
+def chromium():
+    """The path of headless Chromium (Debian's package ``chromium``), for
+    the tests marked ``browser`` that lay out the report as a reader's
+    browser does; a skip without it, a failure under CI=true (.ci/run
+    installs it)."""
+    path = _find_chromium()
+    if path is None:
+        if IN_CI:
+            pytest.fail("chromium missing in CI: .ci/run must install it")
+        pytest.skip("chromium not installed (apt-get install chromium)")
+    return path
 
 
 @pytest.fixture(scope="session")

@@ -451,7 +451,8 @@ def test_schematic_failure_is_a_failed_section(tmp_path, how):
 
 def test_schematic_inline_as_the_file_says(tmp_path):
     """The folder's schematic.svg inline: no XML header, no namespace URIs,
-    no fixed size; a folder without sheets gets no links."""
+    its own size kept (drawn at full size in a box that scrolls); a folder
+    without sheets gets no links."""
     (tmp_path / "schematic.svg").write_text(
         '<?xml version="1.0" encoding="utf-8"?>\n<svg xmlns="http://www.w3.org/2000/svg" '
         'xmlns:xlink="http://www.w3.org/1999/xlink" width="80pt" height="40pt" '
@@ -459,9 +460,75 @@ def test_schematic_inline_as_the_file_says(tmp_path):
     failed = {}
     html_text = schematic_html(tmp_path, failed)
     assert failed == {}
-    assert html_text.startswith('<div class="schematic" id="schematic"><svg viewBox="0 0 80 40">'
-                                "<text>R1</text></svg></div>")
+    assert ('<div class="schematic" id="schematic"><svg width="80pt" height="40pt" '
+            'viewBox="0 0 80 40"><text>R1</text></svg></div>') in html_text
     assert 'href="schematic.svg"' in html_text
     empty = tmp_path / "empty"
     empty.mkdir()
     assert "<a " not in schematic_html(empty, {})
+
+
+#: what the page measures of itself once loaded, written into the DOM for
+#: --dump-dom: the document's widths, each table box's, and the size at which
+#: the inline schematic's labels are drawn (font size × the SVG's scale)
+_PROBE = """<script>addEventListener('load', () => {
+  const de = document.documentElement, box = document.getElementById('schematic');
+  const svg = box.querySelector('svg');
+  const px = [...svg.querySelectorAll('text')].map(
+    t => t.getScreenCTM().a * parseFloat(getComputedStyle(t).fontSize));
+  const r = e => e.getBoundingClientRect();
+  const out = {scrollWidth: de.scrollWidth, clientWidth: de.clientWidth,
+    tables: [...document.querySelectorAll('table')].map(t => ({id: t.id,
+      right: r(t.parentElement).right, width: r(t).width,
+      overflow: getComputedStyle(t.parentElement).overflowX})),
+    schematic: {right: r(box).right, overflow: getComputedStyle(box).overflow,
+      scrollWidth: box.scrollWidth, scrollHeight: box.scrollHeight,
+      svgWidth: r(svg).width, svgHeight: r(svg).height, labels: px.length,
+      minLabelPx: Math.min(...px)}};
+  const pre = document.createElement('pre');
+  pre.id = 'probe';
+  pre.textContent = JSON.stringify(out);
+  document.body.appendChild(pre);
+});</script>"""
+
+#: headless Chromium as a closed network allows it (no background connections)
+CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                  "--no-first-run", "--disable-background-networking",
+                  "--disable-component-update", "--disable-sync", "--hide-scrollbars")
+
+
+def chromium_layout(chromium, page, tmp_path, width=1400, height=900):
+    """The report ``page`` (report.html) laid out by headless Chromium in a
+    ``width`` × ``height`` px window: what _PROBE measures, as a dict."""
+    import html as html_lib
+    import subprocess
+    probe = tmp_path / "probe.html"
+    probe.write_text(page.read_text(encoding="utf-8").replace("</body>", _PROBE + "</body>"),
+                     encoding="utf-8")
+    run = subprocess.run([chromium, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
+                          f"--window-size={width},{height}", "--virtual-time-budget=10000",
+                          "--dump-dom", probe.as_uri()],
+                         capture_output=True, text=True, timeout=120)
+    m = re.search(r'<pre id="probe">(.*?)</pre>', run.stdout, re.S)
+    assert m, f"chromium exit {run.returncode}: {run.stderr[-2000:]}"
+    return json.loads(html_lib.unescape(m.group(1)))
+
+
+@pytest.mark.ngspice
+def test_page_fits_1400_px_and_the_schematic_is_readable(made, chromium, tmp_path):
+    """The report in a 1400 px Chromium window: no horizontal scroll of the
+    page (a wide table, the BOM's 17 columns, scrolls inside its own box of
+    the page's width), and the schematic drawn at full size, its smallest
+    label at least 9 px high, in a box of the page's width that scrolls to
+    every part of it."""
+    got = chromium_layout(chromium, made[1], tmp_path)
+    assert got["scrollWidth"] <= got["clientWidth"] <= 1400, got
+    tables = {t["id"]: t for t in got["tables"]}
+    assert {"bom", "verification", "paper-vs-design"} <= set(tables)
+    for t in got["tables"]:
+        assert t["right"] <= got["clientWidth"] and t["overflow"] == "auto", t
+    sch = got["schematic"]
+    assert sch["right"] <= got["clientWidth"] and sch["overflow"] == "auto", sch
+    assert sch["labels"] > 100 and sch["minLabelPx"] >= 9.0, sch
+    # every part of the drawing is within the box's scroll range
+    assert sch["scrollWidth"] >= sch["svgWidth"] - 1 and sch["scrollHeight"] >= sch["svgHeight"] - 1

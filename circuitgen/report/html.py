@@ -81,15 +81,18 @@ def _compared(res: VerifyResult) -> list[Check]:
 
 CSS = """
 body{font-family:system-ui,-apple-system,'Segoe UI',Helvetica,Arial,sans-serif;margin:0 auto;
-max-width:1200px;padding:1em 2em;color:#222;line-height:1.4}
+max-width:1200px;padding:1em 2em;color:#222;line-height:1.4;overflow-wrap:anywhere}
 h1{font-size:1.6em;border-bottom:2px solid #444}h2{font-size:1.25em;margin-top:2em;
-border-bottom:1px solid #bbb}table{border-collapse:collapse;margin:0.5em 0 1em;font-size:0.85em}
+border-bottom:1px solid #bbb}.wide{overflow-x:auto;max-width:100%;margin:0.5em 0 1em}
+table{border-collapse:collapse;font-size:0.85em;overflow-wrap:normal}
 th,td{border:1px solid #ccc;padding:3px 7px;text-align:left;vertical-align:top}
 th{background:#eee}td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
 .PASS{color:#060;font-weight:bold}.FAIL{color:#b00;font-weight:bold}.INFO{color:#555}
 figure{margin:1em 0}figure img{max-width:100%;border:1px solid #ddd}
-figcaption{font-size:0.85em;color:#444}.grid{display:grid;grid-template-columns:1fr 1fr;gap:1em}
-.schematic{border:1px solid #ddd;overflow:auto;background:#fff}.schematic svg{width:100%;height:auto}
+figcaption{font-size:0.85em;color:#444}
+.grid{display:grid;grid-template-columns:minmax(0,1fr) minmax(0,1fr);gap:1em}
+.schematic{border:1px solid #ddd;overflow:auto;max-height:85vh;background:#fff}
+.schematic svg{display:block;max-width:none}
 .note{font-size:0.85em;color:#444}code{background:#f4f4f4;padding:0 3px}
 .failed{border:2px solid #b00;background:#fee;color:#b00;padding:0.5em 1em;font-weight:bold}
 """
@@ -110,14 +113,17 @@ def img(fid: str, png: bytes) -> str:
 
 
 def table(headers: Sequence[str], rows: Iterable[Sequence[str]], attrs: str = "") -> str:
-    """An HTML table: a cell that is already a ``<td ...>`` element is kept
-    as it is, any other is escaped text; ``attrs`` go on the <table>."""
+    """An HTML table in a box of the page's width that scrolls sideways when
+    the table is wider (a BOM of many columns): a cell that is already a
+    ``<td ...>`` element is kept as it is, any other is escaped text;
+    ``attrs`` go on the <table>."""
     h = "".join(f"<th>{esc(c)}</th>" for c in headers)
     body = []
     for r in rows:
         body.append("<tr>" + "".join(c if c.startswith("<td") else f"<td>{esc(c)}</td>" for c in r)
                     + "</tr>")
-    return f"<table{attrs}><thead><tr>{h}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+    return (f'<div class="wide"><table{attrs}><thead><tr>{h}</tr></thead>'
+            f"<tbody>{''.join(body)}</tbody></table></div>")
 
 
 def _num(x: float | None, cls: str = "num", extra: str = "") -> str:
@@ -197,11 +203,10 @@ def bom_html(circuit: Circuit) -> str:
 
 def _inline(svg: str) -> str:
     """An SVG file's text made fit to sit in the page: no XML header, no
-    namespace URIs, no fixed size (the CSS sizes it)."""
+    namespace URIs; its own width and height are kept, so that it is drawn
+    at full size (its labels as large as in the file) in a box that scrolls."""
     svg = re.sub(r"<\?xml[^>]*\?>\s*", "", svg)
     svg = re.sub(r'\s+xmlns(:\w+)?="[^"]*"', "", svg)  # inline SVG needs no namespace URIs
-    svg = re.sub(r'(<svg[^>]*?)\s+height="[^"]*"', r"\1", svg, count=1)
-    svg = re.sub(r'(<svg[^>]*?)\s+width="[^"]*"', r"\1", svg, count=1)
     return svg
 
 
@@ -232,8 +237,10 @@ def _sheet_links(build_dir: str | Path) -> str:
 
 
 def schematic_html(build_dir: str | Path, failed: dict[str, str]) -> str:
-    """The schematic section: the build's schematic.svg inline (the report
-    draws none) and links to every schematic sheet of the folder. A missing
+    """The schematic section: the build's schematic.svg inline at full size
+    in a box that scrolls both ways (the report draws none; shrunk to the
+    page's width its labels would be 3 px high) and links to every
+    schematic sheet of the folder, schematic.svg first. A missing
     or unreadable schematic.svg is a failed section, recorded in ``failed``."""
     path = Path(build_dir) / SCHEMATIC_FILE
     try:
@@ -244,7 +251,9 @@ def schematic_html(build_dir: str | Path, failed: dict[str, str]) -> str:
         body = _failed_html("schematic", f"the build's {SCHEMATIC_FILE} could not be read", exc,
                             failed)
     else:
-        body = f'<div class="schematic" id="schematic">{_inline(svg)}</div>'
+        body = ('<p class="note">Drawn at full size: scroll inside the box (or open the '
+                'sheets linked below it).</p>\n'
+                f'<div class="schematic" id="schematic">{_inline(svg)}</div>')
     links = _sheet_links(build_dir)
     return body + ("\n" + links if links else "")
 
