@@ -14,6 +14,7 @@ import argparse
 import math
 import os
 import sys
+import textwrap
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import TYPE_CHECKING, TextIO
@@ -43,7 +44,7 @@ from circuitgen.model.design import Design  # noqa: E402
 from circuitgen.montecarlo import montecarlo, summary_text, write  # noqa: E402
 from circuitgen.report import report  # noqa: E402
 from circuitgen.sim.ngspice import find_executable  # noqa: E402
-from circuitgen.verify import table, verify  # noqa: E402
+from circuitgen.verify import TABLE_COLUMNS, table, verify  # noqa: E402
 
 if TYPE_CHECKING:
     from circuitgen.build import BuildOutput
@@ -110,6 +111,9 @@ def parser() -> argparse.ArgumentParser:
                    help="skip circuitgen verify (and the report) after the build")
     b.add_argument("--no-report", action="store_true",
                    help="skip circuitgen report after verify")
+    b.add_argument("--wide", action="store_true",
+                   help=f"print verify's table one line per check, its descriptions whole "
+                        f"(default: wrapped to {TABLE_COLUMNS} columns)")
     v = sub.add_parser("verify", help="prove the netlist of a build folder in ngspice",
                        parents=[common],
                        description="Read DIR/channel.cir back (a netlist edited by hand is "
@@ -125,6 +129,9 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("--decks", metavar="DECKDIR", default=None,
                    help="also write every deck run into DECKDIR: plain ngspice files that "
                         "'ngspice -b NAME.cir' runs alone there (raw files out)")
+    v.add_argument("--wide", action="store_true",
+                   help=f"print the table one line per check, its descriptions whole "
+                        f"(default: wrapped to {TABLE_COLUMNS} columns)")
     r = sub.add_parser("report", help="write DIR/report.html: the design against the paper",
                        parents=[common],
                        description="Write DIR/report.html (self-contained, plots embedded) and "
@@ -266,27 +273,33 @@ def _report(out: str, stdout: TextIO, stderr: TextIO) -> ExitStatus:
     return ExitStatus.OK
 
 
-def _verify(out: str, stdout: TextIO, stderr: TextIO, decks: str | None = None) -> ExitStatus:
+def _verify(out: str, stdout: TextIO, stderr: TextIO, decks: str | None = None,
+            wide: bool = False) -> ExitStatus:
     res = verify(out, progress=lambda m: print(m, file=stderr, flush=True), decks=decks)
-    print(table(res), file=stdout)
+    width = None if wide else TABLE_COLUMNS
+
+    def say(text: str) -> None:          # a long line wrapped to the table's width
+        print(text if width is None else textwrap.fill(text, width, subsequent_indent="  ",
+                                                        break_on_hyphens=False,
+                                                        break_long_words=False), file=stdout)
+
+    print(table(res, width), file=stdout)
     noise = res.figures.get("closed_loop_noise", {})
     top = list(noise.get("contributions_rms_m", {}).items())[:5]
     if top:
-        print("largest contributions to the closed-loop position noise: " +
-              ", ".join(f"{k} {v * 1e12:.3g} pm" for k, v in top), file=stdout)
+        say("largest contributions to the closed-loop position noise: " +
+            ", ".join(f"{k} {v * 1e12:.3g} pm" for k, v in top))
     n_fail = sum(not c.passed for c in res.checks)
     t = res.timing
-    print(f"verify: {len(res.checks)} checks, {n_fail} failed; {t['total_s']:.1f} s "
-          f"({t['simulate_s']:.1f} s simulating {t['runs']} decks); {out}/verify.json",
-          file=stdout)
+    say(f"verify: {len(res.checks)} checks, {n_fail} failed; {t['total_s']:.1f} s "
+        f"({t['simulate_s']:.1f} s simulating {t['runs']} decks); {out}/verify.json")
     if decks:
-        print(f"verify: decks written to {decks}/ (ngspice -b NAME.cir there)", file=stdout)
+        say(f"verify: decks written to {decks}/ (ngspice -b NAME.cir there)")
     failed = [c for c in res.checks if not c.passed]
     if failed:
-        print("FAILED: " + "; ".join(
+        say("FAILED: " + "; ".join(
             f"{c.id} ({c.why})" if c.id.endswith(".evaluation") else
-            f"{c.id} ({c.name}: {c.value:.4g} {c.unit}, limit {c.limit:.4g})" for c in failed),
-            file=stdout)
+            f"{c.id} ({c.name}: {c.value:.4g} {c.unit}, limit {c.limit:.4g})" for c in failed))
     return ExitStatus.OK if res.passed else ExitStatus.CHECK_FAILED
 
 
@@ -362,13 +375,13 @@ def main(argv: Sequence[str] | None = None, stdout: TextIO | None = None,
                 find_executable()
             _report_build(build(design, args.out), args.out.rstrip("/"), stdout)
             if not args.no_verify:
-                status = _verify(args.out.rstrip("/"), stdout, stderr)
+                status = _verify(args.out.rstrip("/"), stdout, stderr, wide=args.wide)
                 if not args.no_report:
                     r = _report(args.out.rstrip("/"), stdout, stderr)
                     status = status or r          # a failed check outranks the report
                 return status
         elif args.command == "verify":
-            return _verify(args.dir.rstrip("/"), stdout, stderr, decks=args.decks)
+            return _verify(args.dir.rstrip("/"), stdout, stderr, decks=args.decks, wide=args.wide)
         elif args.command == "report":
             return _report(args.dir.rstrip("/"), stdout, stderr)
         elif args.command == "identify":

@@ -526,7 +526,7 @@ def test_build_exit_status_of_verify_and_report(tmp_path, monkeypatch, verify_st
     from circuitgen.sim import ngspice as spice
     monkeypatch.setattr(spice, "find_library", lambda: "libngspice.so")
     monkeypatch.setattr(spice, "find_executable", lambda: "ngspice")
-    monkeypatch.setattr(cli, "_verify", lambda out, so, se: cli.ExitStatus(verify_status))
+    monkeypatch.setattr(cli, "_verify", lambda out, so, se, **kw: cli.ExitStatus(verify_status))
     monkeypatch.setattr(cli, "_report", lambda out, so, se: cli.ExitStatus(report_status))
     out = tmp_path / "b"
     code = main(["build", "--alpha", "7700", "--fc", "10", "--out", str(out)],

@@ -184,6 +184,43 @@ def test_a_harmless_substitution_passes_with_an_info_row(paper_verified, tmp_pat
     assert diffs == ["netlist.diff.C7.value"]
 
 
+def _fits(stdout, rec, columns=120):
+    """verify's terminal output fits ``columns``; its table has one row per
+    check (a line ending in the check's status), every word of each check's
+    description in it."""
+    lines = stdout.splitlines()
+    assert max(len(line) for line in lines) <= columns, max(lines, key=len)
+    rows = [line for line in lines if line.rstrip().endswith((" PASS", " FAIL", " INFO"))]
+    assert [r.split()[-1] for r in rows] == [c["status"] for c in rec["checks"]]
+    def words(text):
+        return {w.rstrip(":") for w in text.split()}
+    for c in rec["checks"]:
+        assert words(c["name"]) <= words(stdout), c["name"]
+
+
+def test_terminal_table_fits_120_columns_and_wide_is_whole(paper_verified, tmp_path):
+    """The table verify prints fits 120 columns (the descriptions wrapped in
+    their column; 221 characters before), the FAILED line and an INFO row of
+    an edited part too; ``--wide`` (verify and build) prints one line per
+    check with its description whole."""
+    from circuitgen.cli import parser
+    from circuitgen.verify import VerifyResult, table
+    code, stdout, _err, src, *_ = paper_verified
+    rec = _rec(src)
+    _fits(stdout, rec)
+    out = _copy(src, tmp_path)
+    ch = out / "channel.cir"
+    ch.write_text(ch.read_text().replace("R9 A X 59k\n", "R9 A X 60k\n"))
+    code, stdout, err = _run(["verify", str(out)])
+    assert code == 1 and "FAILED: netlist.fc_error_pct" in stdout
+    _fits(stdout, _rec(out))
+    wide = table(VerifyResult.load(src / "verify.json"), None).splitlines()
+    assert len(wide) == 1 + len(rec["checks"]) and max(len(line) for line in wide) > 120
+    assert all(c["name"] in line for c, line in zip(rec["checks"], wide[1:]))
+    for cmd in (["verify", "DIR", "--wide"], ["build", "--wide"]):
+        assert parser().parse_args(cmd).wide
+
+
 @pytest.mark.parametrize("edit, what", [
     (lambda t: re.sub(r"R14 ERR int_n \S+\n", "", t), "R14"),
     (lambda t: t.replace(" POS VCC VEE\n", " VCC VEE\n", 1), "POS"),

@@ -10,6 +10,7 @@ figures, the user's [spec] and the paper. ``verify.json`` and
 
 from __future__ import annotations
 
+import textwrap
 import time
 import warnings
 from collections.abc import Callable
@@ -33,7 +34,7 @@ from circuitgen.verify.paper import PAPER, paper_checks, spec_checks
 from circuitgen.verify.protection import protection_checks
 from circuitgen.verify.stages import stage_checks
 
-__all__ = ["Check", "VerifyResult", "verify", "check_results", "GROUPS", "table",
+__all__ = ["Check", "VerifyResult", "verify", "check_results", "GROUPS", "table", "TABLE_COLUMNS",
            "VERIFY_FILE", "PAPER"]
 
 #: The check groups in order: (name, function(board, sim, res)); the names
@@ -97,16 +98,29 @@ def _import_check_libraries() -> None:
     import scipy.optimize  # noqa: F401
 
 
-def table(res: VerifyResult) -> str:
-    """The verification table as text: every check, its value and limit."""
-    w = max(len(c.name) for c in res.checks)
+#: the width of the terminal table verify prints (``--wide``: no limit)
+TABLE_COLUMNS = 120
+
+
+def table(res: VerifyResult, width: int | None = TABLE_COLUMNS) -> str:
+    """The verification table as text: every check, its value and limit.
+
+    With a ``width`` (characters, default :data:`TABLE_COLUMNS`) each line
+    fits it: a check's description is wrapped in its column, the value,
+    limit and status on its first line. ``width=None`` (``--wide``): one
+    line per check, the description whole."""
+    full = max(len(c.name) for c in res.checks)
+    # group, value, limit, unit and status take 51 characters of a line
+    w = full if width is None else max(20, min(full, width - 51))
     rows = [f"{'group':<12} {'check':<{w}} {'value':>12} {'limit':>12}  status"]
     for c in res.checks:
         op = {"max": "≤", "min": "≥", "info": "~"}[c.kind]
         unit = f" {c.unit}" if c.unit else ""
         if c.id.startswith("netlist.diff."):
-            rows.append(f"{c.group:<12} {c.name:<{w}} {c.why}  INFO")
-            continue
-        rows.append(f"{c.group:<12} {c.name:<{w}} {c.value:>12.4g} {op}{c.limit:>10.4g}"
-                    f"{unit:<8} {c.status}")
+            text, tail = f"{c.name}: {c.why}", f"{'':>12} {'':>11}{'':<8} INFO"
+        else:
+            text, tail = c.name, f"{c.value:>12.4g} {op}{c.limit:>10.4g}{unit:<8} {c.status}"
+        lines = [text] if width is None else textwrap.wrap(text, w) or [""]
+        rows.append(f"{c.group:<12} {lines[0]:<{w}} {tail}")
+        rows.extend(f"{'':<12} {line}" for line in lines[1:])
     return "\n".join(rows)
