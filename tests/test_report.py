@@ -89,7 +89,16 @@ def made(ngspice, nonlinear_stage_build):
             raise AssertionError(f"the report {what}")
         return fn
 
+    from circuitgen.report import page as report_page
+    figs = {}
+
+    def render(fs):                      # the figures as drawn, kept for their axes
+        figs.update(fs)
+        return real_render(fs)
+
+    real_render = report_page.render_pngs
     with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(report_page, "render_pngs", render)
         for name in ("run", "Popen", "call", "check_call", "check_output"):
             mp.setattr(subprocess, name, refused("ran a process"))
         for mod in (sheet, schematic):
@@ -102,7 +111,7 @@ def made(ngspice, nonlinear_stage_build):
     page = _Page()
     page.feed(text)
     vj = json.loads((out / "verify.json").read_text(encoding="utf-8"))
-    return out, path, text, page, vj, lines
+    return out, path, text, page, vj, lines, figs
 
 
 # the figures the report promises (its docstring, docs/report.md)
@@ -117,7 +126,7 @@ def test_figure_list_is_the_promised_one():
 
 @pytest.mark.ngspice
 def test_report_written_with_pngs(made):
-    out, path, text, page, vj, lines = made
+    out, path, text, page, vj, lines, _figs = made
     assert path == out / "report.html"
     drawn = FIGURE_IDS | set(rp.OPTIONAL_FIGURES)          # the stage has both tables
     assert {p.stem for p in (out / "report").glob("*.png")} == drawn
@@ -532,3 +541,96 @@ def test_page_fits_1400_px_and_the_schematic_is_readable(made, chromium, tmp_pat
     assert sch["labels"] > 100 and sch["minLabelPx"] >= 9.0, sch
     # every part of the drawing is within the box's scroll range
     assert sch["scrollWidth"] >= sch["svgWidth"] - 1 and sch["scrollHeight"] >= sch["svgHeight"] - 1
+
+
+#: a plain tick label: a decimal number (thin spaces between thousands), no
+#: SI prefix, no power of ten, no offset
+PLAIN = re.compile(r"^(\u2212?\d{1,3}(\u2009\d{3})+|\u2212?\d+(\.\d+)?)?$")
+
+
+def _tick_labels(axis):
+    """The major tick labels of a matplotlib axis as its formatter writes
+    them at its ticks (and the formatter's offset text), without drawing."""
+    fmt = axis.get_major_formatter()
+    labels = fmt.format_ticks(axis.get_majorticklocs())
+    return labels, fmt.get_offset()
+
+
+@pytest.mark.ngspice
+def test_every_figure_has_plain_ticks_and_a_caption_that_reads_it(made):
+    """Every axis of every figure of the report is labelled with plain
+    numbers in the unit of its label (the noise density's were "100m",
+    "1µ" against pm/√Hz), no offset; each figure's caption says what to look
+    at in it, not its title again."""
+    from circuitgen.report import plots
+    text, figs = made[2], made[6]
+    assert set(figs) >= FIGURE_IDS
+    for fid, fig in figs.items():
+        plots.plain_ticks(fig)            # as png_bytes does before it draws
+        for ax in fig.axes:
+            if not ax.get_visible():
+                continue
+            for axis in (ax.xaxis, ax.yaxis):
+                labels, offset = _tick_labels(axis)
+                bad = [t for t in labels if not PLAIN.match(t)]
+                assert not bad and offset == "", (fid, axis.get_label_text(), bad, offset)
+    caps = dict(re.findall(r'<img id="fig-([\w-]+)" alt="([^"]*)"', text))
+    for fid, cap in re.findall(r'<img id="fig-([\w-]+)"[^>]*><figcaption>(.*?) \(<code>', text):
+        assert cap != caps[fid] and caps[fid] not in cap and len(cap) > 80, (fid, cap)
+
+
+def _mc_record(n=300, seed=3):
+    """A Monte Carlo record as montecarlo.json has it, of hand-made figures:
+    damping_db normal about 32.05 dB with two runs at 4.13 and 2.74 dB (the
+    runs 95 and 484 of issue 18) and one with no figure, the bandwidth with
+    one run at 3894 Hz, a strain-noise density that moves by 1e-6 of itself,
+    a settling time on a 5 µs grid."""
+    import numpy as np
+    from circuitgen.model.figures import FIGURES
+    rng = np.random.default_rng(seed)
+    keys = ("damping_db", "bandwidth_hz", "strain_noise_m_per_rthz", "step_settling_s")
+    cols = {"damping_db": list(32.05 + 0.15 * rng.standard_normal(n - 3)) + [4.13, 2.74, None],
+            "bandwidth_hz": list(2095 + 4 * rng.standard_normal(n - 1)) + [3894.0],
+            "strain_noise_m_per_rthz": list(1.41164e-11 * (1 + 1e-6 * rng.standard_normal(n))),
+            "step_settling_s": list(835e-6 + 5e-6 * rng.integers(-4, 5, n))}
+    runs = [{"figures": {k: cols[k][i] for k in keys}, "requirements": {}} for i in range(n)]
+    return {"runs": runs, "units": {k: FIGURES[f"montecarlo.{k}"].unit for k in keys},
+            "requirements": {"damping_db": {"kind": "min", "limit": 33.0, "unit": "dB"},
+                             "bandwidth_hz": {"kind": "min", "limit": 1800.0, "unit": "Hz"}},
+            "worst_case": {}}
+
+
+def test_montecarlo_histograms_count_runs_and_name_outliers():
+    """The Monte Carlo histograms: runs counted on the y axis, plain tick
+    labels that do not overlap, the bins over the bulk of the runs so that
+    two outlying runs do not squash the other 297 into one bar, and a note
+    that counts the runs outside (2 of 299, by hand) and those with no figure
+    (1), and names the limit that lies off the chart (1800 Hz)."""
+    from circuitgen.report.montecarlo_yield import histogram_figure
+    from circuitgen.report.plots import png_bytes
+    fig = histogram_figure(_mc_record())
+    png_bytes(fig)                                 # drawn: the labels have their extents
+    renderer = fig.canvas.get_renderer()
+    axes = {ax.get_xlabel().split()[0]: ax for ax in fig.axes if ax.get_visible()}
+    assert len(axes) == 4
+    for key, ax in axes.items():
+        assert ax.get_ylabel() == "runs"
+        for axis in (ax.xaxis, ax.yaxis):
+            labels, offset = _tick_labels(axis)
+            assert offset == "" and all(PLAIN.match(t) for t in labels), (key, labels)
+        boxes = sorted((t.get_window_extent(renderer) for t in ax.get_xticklabels()
+                        if t.get_visible() and t.get_text()), key=lambda b: b.x0)
+        assert all(a.x1 < b.x0 for a, b in zip(boxes, boxes[1:])), (key, "overlapping ticks")
+    notes = {key: " ".join(t.get_text() for t in ax.texts) for key, ax in axes.items()}
+    damp = axes["damping_db"]
+    lo, hi = damp.get_xlim()
+    assert 31 < lo and hi < 34                         # the bulk and the 33 dB limit
+    heights = [p.get_height() for p in damp.patches]
+    assert sum(heights) == 297 and max(heights) < 0.2 * 297
+    assert "2 of 299 runs outside" in notes["damping_db"] and "1 run with no figure" in \
+        notes["damping_db"]
+    assert "1 of 300 runs outside" in notes["bandwidth_hz"]
+    assert "min limit 1.8 kHz: off the chart, left" in notes["bandwidth_hz"]
+    assert "−" in axes["strain_noise_m_per_rthz"].get_xlabel()    # drawn as its deviation
+    # the settling time on its 5 µs grid: one bar per value
+    assert len(axes["step_settling_s"].patches) == 9

@@ -23,7 +23,7 @@ from circuitgen.io.folder import (REPORT_DIR, SCHEMATIC_FILE, SCHEMATIC_STAGE_FI
                                   schematic_file)
 from circuitgen.io.readback import BuiltBoard
 from circuitgen.model.circuit import STAGES, Circuit
-from circuitgen.report.plots import FIGURES, OPTIONAL_FIGURES
+from circuitgen.report.plots import FIGURES, OPTIONAL_FIGURES, READING
 from circuitgen.model import figures as vocabulary
 from circuitgen.verify.checks import Check, VerifyResult
 
@@ -103,12 +103,15 @@ def esc(x: object) -> str:
     return html.escape(str(x), quote=True)
 
 
-def img(fid: str, png: bytes) -> str:
-    """The <figure> of the report's figure ``fid``: its PNG as a data URI,
-    its caption (FIGURES, OPTIONAL_FIGURES) and the name of its file."""
+def img(fid: str, png: bytes, reading: str | None = None) -> str:
+    """The <figure> of the report's figure ``fid``: its PNG as a data URI
+    (its title, FIGURES or OPTIONAL_FIGURES, as the alternative text), a
+    caption that says what to look at in it (``reading``, by default
+    READING's) and the name of its file."""
     b64 = base64.b64encode(png).decode("ascii")
-    cap = FIGURES.get(fid) or OPTIONAL_FIGURES[fid]
-    return (f'<figure><img id="fig-{fid}" alt="{esc(cap)}" src="data:image/png;base64,{b64}">'
+    title = FIGURES.get(fid) or OPTIONAL_FIGURES.get(fid, fid)
+    cap = reading if reading is not None else READING[fid]
+    return (f'<figure><img id="fig-{fid}" alt="{esc(title)}" src="data:image/png;base64,{b64}">'
             f'<figcaption>{esc(cap)} (<code>{REPORT_DIR}/{fid}.png</code>)</figcaption></figure>')
 
 

@@ -29,12 +29,13 @@ if TYPE_CHECKING:  # for the annotations only: matplotlib is heavy, imported whe
 # python-control is imported inside the functions that use it: with scipy.signal and
 # matplotlib it takes about a second, which `circuitgen --help`, a build without
 # verify and a worker process need not pay
-__all__ = ["FIGURES", "OPTIONAL_FIGURES", "figure", "png_bytes", "render_pngs", "stage_figures",
+__all__ = ["FIGURES", "OPTIONAL_FIGURES", "READING", "plain_number", "plain_ticks", "figure",
+           "png_bytes", "render_pngs", "stage_figures",
            "loop_figure", "root_locus_figure", "noise_figure", "nonlinear_figures",
            "triangle_figure"]
 
 
-#: Every figure of the report: id of its <img> (also the PNG's file name) and caption.
+#: Every figure of the report: id of its <img> (also the PNG's file name) and title.
 FIGURES = {
     "stage-integrator": "Integrator C(s) = α/s: DRIVE/(REF − POS)",
     "stage-bridge": "Bridge amplifier: V(SG)/(V(SGP) − V(SGN))",
@@ -50,6 +51,127 @@ OPTIONAL_FIGURES = {
     "hysteresis": "10 Hz sine to 150 V p-p: displacement against input, open and closed "
                   "loop (cf. Fig. 16)",
     "creep": "196 V step held 50 s: open against closed loop (cf. Fig. 17)",
+}
+
+
+#: What to look at in each figure: its caption in the report (the title is on the figure).
+READING = {
+    "stage-integrator": "The solid ngspice curve should lie on the dashed α/s line: −20 dB per "
+                        "decade and −90° over the whole band; a gap between them is the error of "
+                        "the integrator's R and C (verify's stages.alpha rows).",
+    "stage-bridge": "Flat at 1 + K/RG: the solid ngspice curve on the dashed line means the "
+                    "gain resistor gives the designed gain; a fall at the right edge would be "
+                    "the in-amp's own bandwidth.",
+    "stage-strain": "A low pass at f_c: flat at A_v·g_L below it, −20 dB per decade and −90° "
+                    "above; where the solid curve leaves the dashed ideal the strain path is no "
+                    "longer the filter the blend needs.",
+    "stage-force": "A high pass at f_c: flat at g_H above it, +20 dB per decade and +90° "
+                   "below; the two path plots together make the complementary blend.",
+    "loop-response": "Open- and closed-loop responses to displacement and force-sensor voltage (cf. Fig. 12)",
+    "root-locus": "Root locus of the closed-loop poles over α (cf. Fig. 13)",
+    "noise": "Noise densities and cumulative RMS of the closed-loop position (cf. Fig. 5, Eqs. 28–29)",
+    "triangle": "130 Hz, 600 nm p-p triangle: open against closed loop (cf. Fig. 15)",
+}
+#: figures drawn only when the design has [plant.hysteresis] or [plant.creep]
+OPTIONAL_FIGURES = {
+    "hysteresis": "10 Hz sine to 150 V p-p: displacement against input, open and closed "
+                  "loop (cf. Fig. 16)",
+    "creep": "196 V step held 50 s: open against closed loop (cf. Fig. 17)",
+}
+
+
+#: What to look at in each figure: its caption in the report (the title is on the figure).
+READING = {
+    "stage-integrator": "The solid ngspice curve should lie on the dashed α/s line: −20 dB per "
+                        "decade and −90° over the whole band; a gap between them is the error of "
+                        "the integrator's R and C (verify's stages.alpha rows).",
+    "stage-bridge": "Flat at 1 + K/RG from 0.01 Hz up to where the in-amp's own bandwidth bends "
+                    "it down; the ngspice curve on the dashed line means the gain resistor "
+                    "gives the designed gain.",
+    "stage-strain": "A low pass at f_c: flat at A_v·g_L below it, −20 dB per decade above; "
+                    "where the solid curve leaves the dashed ideal the strain path is no longer "
+                    "the filter the blend needs.",
+    "stage-force": "A high pass at f_c: flat at g_H above it, rising at +20 dB per decade "
+                   "below; the sensor's own high pass f_hp bends it further at the left edge.",
+    "loop-response": "Compare the resonance peak of the open loop (dashed) with the closed loop "
+                     "(solid): the peak is damped away and the response is flat up to the "
+                     "closed-loop bandwidth; the dotted python-control curve lying on the solid "
+                     "one shows the netlist is the model.",
+    "root-locus": "The further left of the imaginary axis the resonance's poles sit, the more "
+                  "damped the loop: the red squares are this design's poles, the green star the "
+                  "α that damps the resonance most, the dotted line its damping ratio.",
+    "noise": "Top: each path's noise referred to displacement (solid) and weighted by its "
+             "filter (dashed: the strain path by F_L, the force path by F_H); the black "
+             "closed-loop total follows the higher dashed curve. Bottom: where the RMS "
+             "accumulates; it levels off at σ (red), to be read against the paper's 0.11 nm "
+             "(green).",
+    "triangle": "130 Hz, 600 nm p-p triangle: open against closed loop (cf. Fig. 15)",
+}
+#: figures drawn only when the design has [plant.hysteresis] or [plant.creep]
+OPTIONAL_FIGURES = {
+    "hysteresis": "10 Hz sine to 150 V p-p: displacement against input, open and closed "
+                  "loop (cf. Fig. 16)",
+    "creep": "196 V step held 50 s: open against closed loop (cf. Fig. 17)",
+}
+
+
+#: What to look at in each figure: its caption in the report (the title is on the figure).
+READING = {
+    "stage-integrator": "The solid ngspice curve should lie on the dashed α/s line: −20 dB per "
+                        "decade and −90° over the whole band; a gap between them is the error of "
+                        "the integrator's R and C (verify's stages.alpha rows).",
+    "stage-bridge": "Flat at 1 + K/RG: the solid ngspice curve on the dashed line means the "
+                    "gain resistor gives the designed gain; a fall at the right edge would be "
+                    "the in-amp's own bandwidth.",
+    "stage-strain": "A low pass at f_c: flat at A_v·g_L below it, −20 dB per decade and −90° "
+                    "above; where the solid curve leaves the dashed ideal the strain path is no "
+                    "longer the filter the blend needs.",
+    "stage-force": "A high pass at f_c: flat at g_H above it, +20 dB per decade and +90° "
+                   "below; the two path plots together make the complementary blend.",
+    "loop-response": "Open- and closed-loop responses to displacement and force-sensor voltage (cf. Fig. 12)",
+    "root-locus": "Root locus of the closed-loop poles over α (cf. Fig. 13)",
+    "noise": "Noise densities and cumulative RMS of the closed-loop position (cf. Fig. 5, Eqs. 28–29)",
+    "triangle": "130 Hz, 600 nm p-p triangle: open against closed loop (cf. Fig. 15)",
+}
+#: figures drawn only when the design has [plant.hysteresis] or [plant.creep]
+OPTIONAL_FIGURES = {
+    "hysteresis": "10 Hz sine to 150 V p-p: displacement against input, open and closed "
+                  "loop (cf. Fig. 16)",
+    "creep": "196 V step held 50 s: open against closed loop (cf. Fig. 17)",
+}
+
+
+#: What to look at in each figure: its caption in the report (the title is on the figure).
+READING = {
+    "stage-integrator": "The solid ngspice curve should lie on the dashed α/s line: −20 dB per "
+                        "decade and −90° over the whole band; a gap between them is the error of "
+                        "the integrator's R and C (verify's stages.alpha rows).",
+    "stage-bridge": "Flat at 1 + K/RG from 0.01 Hz up to where the in-amp's own bandwidth bends "
+                    "it down; the ngspice curve on the dashed line means the gain resistor "
+                    "gives the designed gain.",
+    "stage-strain": "A low pass at f_c: flat at A_v·g_L below it, −20 dB per decade above; "
+                    "where the solid curve leaves the dashed ideal the strain path is no longer "
+                    "the filter the blend needs.",
+    "stage-force": "A high pass at f_c: flat at g_H above it, rising at +20 dB per decade "
+                   "below; the sensor's own high pass f_hp bends it further at the left edge.",
+    "loop-response": "Compare the resonance peak of the open loop (dashed) with the closed loop "
+                     "(solid): the peak is damped away and the response is flat up to the "
+                     "closed-loop bandwidth; the dotted python-control curve lying on the solid "
+                     "one shows the netlist is the model.",
+    "root-locus": "The further left of the imaginary axis the resonance's poles sit, the more "
+                  "damped the loop: the red squares are this design's poles, the green star the "
+                  "α that damps the resonance most, the dotted line its damping ratio.",
+    "noise": "Top: which path sets the noise at each frequency (dashed: each path weighted by "
+             "its filter, the strain path below f_c, the force path above) and the closed-loop "
+             "total (black). Bottom: where the RMS accumulates; it levels off at σ (red), to "
+             "be read against the paper's 0.11 nm.",
+    "triangle": "a) the closed loop follows the triangle where the open loop rings at the "
+                "resonance; b, c) the deviation from a straight line over each half period: "
+                "smaller, and decaying sooner after each corner, is better tracking.",
+    "hysteresis": "The width of each loop is the hysteresis: the closed loop's should be "
+                  "close to a straight line where the open loop's is a wide ellipse.",
+    "creep": "After the step the open loop keeps drifting (creep); the closed loop should "
+             "stay flat at its level.",
 }
 
 
@@ -101,22 +223,45 @@ def render_pngs(figs: Mapping[str, Figure]) -> dict[str, bytes]:
     return {k: png_bytes(f) for k, f in figs.items()}
 
 
-def _plain_ticks(fig: Figure) -> None:
-    """Log axes labelled 1, 10, 100, 1k … (engineering prefixes) instead of
-    mathtext powers of ten: as readable, and the PNG draws twice as fast."""
+def plain_number(x: float, _pos: object = None) -> str:
+    """A tick label as a plain decimal number: 0.01, 1, 1000, 100 000 (a
+    thin space between thousands), never a prefix, a power of ten or an
+    offset; the unit is the axis label's."""
+    if x == 0:
+        return "0"
+    if abs(x) >= 1:
+        text = f"{x:,.{max(0, 3 - len(str(int(abs(x)))))}f}"
+        if "." in text:
+            text = text.rstrip("0").rstrip(".")
+        if abs(x) < 1e4:                 # 1000, 2094: four digits stay together
+            text = text.replace(",", "")
+        return text.replace(",", "\u2009").replace("-", "\u2212")
+    return np.format_float_positional(float(f"{x:.3g}"), trim="-").replace("-", "\u2212")
+
+
+def plain_ticks(fig: Figure) -> None:
+    """Every axis of ``fig`` labelled with plain numbers, in the one unit of
+    its axis label: a log axis at its decades (0.1, 1, 10, …: no "100m" or
+    "1k" against a unit of its own), a linear axis with no offset ("+9.9")
+    and no power-of-ten multiplier. The PNG draws twice as fast as with
+    mathtext powers of ten."""
     # matplotlib is a heavy optional dependency: imported here, when a report is drawn
-    from matplotlib.ticker import EngFormatter, NullFormatter
+    from matplotlib.ticker import FuncFormatter, NullFormatter, ScalarFormatter
     for ax in fig.axes:
         for axis, scale in ((ax.xaxis, ax.get_xscale()), (ax.yaxis, ax.get_yscale())):
             if scale == "log":
-                axis.set_major_formatter(EngFormatter(sep=""))
+                axis.set_major_formatter(FuncFormatter(plain_number))
                 axis.set_minor_formatter(NullFormatter())
+            elif scale == "linear" and isinstance(axis.get_major_formatter(), ScalarFormatter):
+                fmt = ScalarFormatter(useOffset=False)
+                fmt.set_scientific(False)
+                axis.set_major_formatter(fmt)
 
 
 def png_bytes(fig: Figure) -> bytes:
     """The PNG of a Figure (log axes with plain tick labels, no software
     tag, so the same figure gives the same bytes)."""
-    _plain_ticks(fig)
+    plain_ticks(fig)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", metadata={"Software": None})
     return buf.getvalue()
@@ -298,6 +443,8 @@ def noise_figure(sim: Results, board: BuiltBoard, res: VerifyResult) -> dict[str
     a.loglog(f, force * gfh * 1e12, "--", lw=1, label="force path × |F_H|")
     a.loglog(fn, pos * 1e12, "k", lw=2, label="closed-loop position (ngspice .noise at d)")
     a.set_ylabel("density (pm/√Hz)")
+    lo, hi = a.get_ylim()
+    a.set_ylim(max(lo, 1e-3), hi)     # below 1 fm/√Hz (the far tail) adds nothing
     a.set_title(FIGURES["noise"], fontsize=10)
     a.grid(True, which="both", alpha=0.3)
     a.legend(fontsize=7.5, loc="lower left")
