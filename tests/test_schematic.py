@@ -360,11 +360,12 @@ def svg_conductors(svg):
     return out
 
 
-def svg_ground_anchors(svg):
-    """The points a ground symbol is drawn at: a <path> whose first stroke
-    is a stub ending in a bar across it, centred on it, followed by two or
-    more shorter parallel bars further on, each centred on the stub's line
-    (schemdraw's Ground)."""
+def svg_ground_symbols(svg):
+    """The ground symbols an SVG draws: (anchor, box) of every <path> whose
+    first stroke is a stub ending in a bar across it, centred on it,
+    followed by two or more shorter parallel bars further on, each centred
+    on the stub's line (schemdraw's Ground); the anchor is the stub's free
+    end, the box (xmin, ymin, xmax, ymax) holds every stroke."""
     out = []
     for p in ET.fromstring(svg).iter(NS + "path"):
         parts = []
@@ -394,8 +395,15 @@ def svg_ground_anchors(svg):
                 break
             last_len, last_at = length, along[0]
         if ok:
-            out.append(p0)
+            every = [q for run in parts for q in run]
+            out.append((p0, (min(q[0] for q in every), min(q[1] for q in every),
+                             max(q[0] for q in every), max(q[1] for q in every))))
     return out
+
+
+def svg_ground_anchors(svg):
+    """The points a ground symbol is drawn at (:func:`svg_ground_symbols`)."""
+    return [anchor for anchor, _box in svg_ground_symbols(svg)]
 
 
 def svg_names(svg):
@@ -676,6 +684,71 @@ def test_ground_symbols_at_ground_terminals(any_sheets):
             at = [t for t in sheet.terminals if close(t.xy, g)]
             assert at and all(t.net == "0" for t in at), (key, g)
             assert any(close(pts[0], g) for pts, _ in paths), (key, g)
+
+
+#: a ground symbol touches a wire that comes this close to its strokes (drawing units)
+GROUND_CLEARANCE = 0.1
+
+
+def test_ground_symbols_touch_only_ground_wires(any_sheets):
+    """Each ground symbol drawn in the SVG (its stub and bars) touches no
+    wire but of net 0: a ground drawn across another net's wire reads as
+    that net grounded (C2's on SGEXC inside the OFF BOARD box did). The
+    wires with their nets are the drawer's, the same as the SVG's
+    (test_wire_geometry_is_what_the_svg_draws)."""
+    _, sheets = any_sheets
+    for key, sheet in sheets.items():
+        symbols = svg_ground_symbols(sheet.svg)
+        assert len(symbols) == len(sheet.grounds), key
+        for anchor, (x0, y0, x1, y1) in symbols:
+            near = (x0 - GROUND_CLEARANCE, y0 - GROUND_CLEARANCE, x1 + GROUND_CLEARANCE,
+                    y1 + GROUND_CLEARANCE)
+            bad = sorted({w.net for w in sheet.wires
+                          if w.net != "0" and segment_hits_box(w.a, w.b, near)})
+            assert not bad, (key, anchor, bad)
+
+
+def svg_titles(svg):
+    """The block titles an SVG prints (font size FS_TITLE in the title
+    colour), a title of two stacked lines as one: [(text, box)]."""
+    from circuitgen.emit.schematic.records import FS_TITLE, TITLE
+    lines = sorted(((s, box) for s, box, el in svg_texts(svg)
+                    if el.get("fill") == TITLE and float(el.get("font-size")) == FS_TITLE),
+                   key=lambda t: -t[1][3])
+    out = []
+    for s, box in lines:
+        for i, (ms, mb) in enumerate(out):
+            if abs(mb[0] - box[0]) < TOL and 0 <= mb[1] - box[3] < 0.6:     # the next line
+                out[i] = (f"{ms} {s}", (mb[0], box[1], max(mb[2], box[2]), mb[3]))
+                break
+        else:
+            out.append((s, box))
+    return out
+
+
+def test_every_part_lies_in_a_titled_block(any_sheets):
+    """On the whole-channel sheet every component is in one block, its
+    stage's or its own (the DRIVE clamp, the in-amps' RFI filter:
+    records.BLOCK_TITLES); each block's title is printed once in the SVG,
+    above the labels of all its parts and over their horizontal span."""
+    from circuitgen.emit.schematic.records import block_title
+    syn, sheets = any_sheets
+    sheet = sheets["schematic"]
+    comps = {c.ref: c for c in syn.circuit.components}
+    blocks = dict(sheet.blocks)
+    assert sorted(r for refs in blocks.values() for r in refs) == sorted(sheet.components)
+    for title, refs in blocks.items():
+        assert {block_title(comps[r].role, comps[r].stage) for r in refs} == {title}
+    printed = svg_titles(sheet.svg)
+    labels = {s.split()[0]: box for s, box, _ in svg_texts(sheet.svg)
+              if _COMPONENT_LABEL.fullmatch(s)}
+    for title, refs in blocks.items():
+        at = [box for s, box in printed if s == title]
+        assert len(at) == 1, (title, [s for s, _ in printed])
+        (tx0, ty0, tx1, _ty1), = at
+        boxes = [labels[r] for r in refs]
+        assert ty0 >= max(b[3] for b in boxes) - TOL, title          # above every label
+        assert tx0 <= max(b[2] for b in boxes) and tx1 >= min(b[0] for b in boxes), title
 
 
 def _netlist_circuit(syn):

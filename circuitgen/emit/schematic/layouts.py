@@ -19,7 +19,8 @@ from circuitgen.model.roles import gain_stage
 from circuitgen.model.parts import PARTS
 from circuitgen.core.units import eng
 from circuitgen.emit.schematic.records import (
-    FS_NOTE, FS_PART, FS_PIN, FS_TITLE, GROUND, TITLE, TITLES, Body, Point, add, pt)
+    BLOCK_TITLES, CHAR_EM, FS_NOTE, FS_PART, FS_PIN, FS_TITLE, GROUND, PT_PER_UNIT, TITLE, TITLES,
+    Body, Point, add, block_title, pt)
 from circuitgen.emit.schematic.symbols import Drawer
 
 __all__ = ["full", "stage_sheet", "leftovers"]
@@ -105,8 +106,9 @@ def _stage_bridge(dr, o):
     dr.wire(sgexc, pe, (cx, y + 5))
     dr.wire(sgp, pp, (cx, y + 2))
     dr.wire(sgn, pn, (cx, y - 2))
-    # 5 V excitation: reference, its capacitor and the buffer
-    ye = y + 9
+    # 5 V excitation: reference, its capacitor and the buffer, high enough
+    # that the NR capacitor's ground sits clear above SGEXC and the off-board box
+    ye = y + 10.5
     rpos = dr.part(ref, (x - 5, ye))
     dr.ground(rpos["GND"])
     cnr = dr.role("exc.cnr")
@@ -275,8 +277,9 @@ def _gain(dr, prefix, o, title=None):
         out = _follower_loop(dr, dst, pos, below=True)
         inp = pos["+IN"]
     dr.hint(dst, amp, 2, 0.12, 0.12, "left", "bottom")
-    if title:
-        dr.text(title, (x - 0.5, y + 2.6), "left", "bottom", FS_TITLE, "title", TITLE)
+    if title:                   # above the inverting stage's feedback resistor and its label
+        ty = y + (3.0 if top == "inverting" else 2.6)
+        dr.text(title, (x - 0.5, ty), "left", "bottom", FS_TITLE, "title", TITLE)
     return {src: inp}, {dst: out}
 
 
@@ -379,6 +382,8 @@ def _drive_clamp(dr, o_hi, o_lo):
              for s in ("hi", "lo")}
     if any(None in v.values() for v in sides.values()):
         return
+    top = max(o_hi, o_lo, key=lambda o: o[1])
+    dr.title(BLOCK_TITLES["clamp_hi"], (top[0] - 0.5, top[1] + 3.4))
     for side, (X, y0) in (("hi", o_hi), ("lo", o_lo)):
         c = sides[side]
         amp, p, n = c["amp"], c["r1"].nodes[1], c["r4"].nodes[0]
@@ -440,30 +445,41 @@ def _stage_supply(dr, o):
 # ---------------------------------------------------------------- fallback
 
 def leftovers(dr: Drawer, comps: Sequence[Component], o: Point) -> None:
-    """Components no stage layout knows: in a row, every terminal named."""
+    """Components no stage layout knows: in a row, every terminal named,
+    under the title of their block (records.block_title), block by block."""
     x, y = o
+    blocks: dict[str, list[Component]] = {}
     for c in comps:
-        if c.kind in ("R", "C"):
-            p0, p1 = dr.passive(c, (x, y), (x, y - 2), "right")
-            for i, p in enumerate((p0, p1)):
-                if c.nodes[i] == GROUND:
-                    dr.ground(p)
-            x += 3.5
-        else:
-            pins = PARTS[c.part_name].pins
-            h = 0.8 * len(pins)
-            box = [(x + 0.5, y), (x + 2.5, y), (x + 2.5, y - h), (x + 0.5, y - h)]
-            dr.shape(SegmentPoly([pt(*p) for p in box], closed=True))
-            for i, name in enumerate(pins):
-                py = y - 0.4 - 0.8 * i
-                dr.shape(Segment([pt(x, py), pt(x + 0.5, py)]))
-                dr.terminal(c, i, (x, py), (-1, 0))
-                dr.text(name, (x + 0.6, py), "left", "center", FS_PIN, "pin", TITLE)
-            dr.bodies.append(Body(c.ref, tuple(pt(*p) for p in box)))
-            dr.drawn.append(c.ref)
-            dr.text(c.label, (x + 0.5, y + 0.1), "left", "bottom", FS_PART, "component",
-                    ref=c.ref)
-            x += 6.0
+        blocks.setdefault(block_title(c.role, c.stage), []).append(c)
+    for title, group in blocks.items():
+        dr.title(title, (x - 0.2, y + 1.3))
+        x0 = x
+        for c in group:
+            x = _leftover(dr, c, x, y)
+        x = max(x, x0 + len(title) * FS_TITLE * CHAR_EM / PT_PER_UNIT + 1.0)   # clear of the title
+
+
+def _leftover(dr: Drawer, c: Component, x: float, y: float) -> float:
+    """One component of :func:`leftovers` at ``(x, y)``; returns the x of the next."""
+    if c.kind in ("R", "C"):
+        p0, p1 = dr.passive(c, (x, y), (x, y - 2), "right")
+        for i, p in enumerate((p0, p1)):
+            if c.nodes[i] == GROUND:
+                dr.ground(p)
+        return x + 3.5
+    pins = PARTS[c.part_name].pins
+    h = 0.8 * len(pins)
+    box = [(x + 0.5, y), (x + 2.5, y), (x + 2.5, y - h), (x + 0.5, y - h)]
+    dr.shape(SegmentPoly([pt(*p) for p in box], closed=True))
+    for i, name in enumerate(pins):
+        py = y - 0.4 - 0.8 * i
+        dr.shape(Segment([pt(x, py), pt(x + 0.5, py)]))
+        dr.terminal(c, i, (x, py), (-1, 0))
+        dr.text(name, (x + 0.6, py), "left", "center", FS_PIN, "pin", TITLE)
+    dr.bodies.append(Body(c.ref, tuple(pt(*p) for p in box)))
+    dr.drawn.append(c.ref)
+    dr.text(c.label, (x + 0.5, y + 0.1), "left", "bottom", FS_PART, "component", ref=c.ref)
+    return x + 6.0
 
 
 # ---------------------------------------------------------------- sheets

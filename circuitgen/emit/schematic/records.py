@@ -24,7 +24,7 @@ Point = tuple[float, float]
 __all__ = ["Point", "PT_PER_UNIT", "CHAR_EM", "GROUND", "Terminal", "Wire", "Text", "Body",
            "Sheet", "text_box", "pt", "add", "on_segment", "Clusters", "FS_PART", "FS_NET",
            "FS_RAIL", "FS_PIN", "FS_TITLE", "FS_NOTE", "BLACK", "OFF", "NET", "RAIL", "TITLE",
-           "TITLES", "FONT"]
+           "TITLES", "BLOCK_TITLES", "block_title", "FONT"]
 
 #: SVG points per drawing unit (schemdraw's default 0.5 inch per unit).
 PT_PER_UNIT = 36.0
@@ -36,6 +36,20 @@ GROUND = "0"
 FS_PART, FS_NET, FS_RAIL, FS_PIN, FS_TITLE, FS_NOTE = 11, 10, 9, 7.5, 13, 10
 BLACK, OFF, NET, RAIL, TITLE = "black", "#808080", "#1a4f9c", "#9c1a1a", "#404040"
 TITLES = dict(STAGES)
+#: the titles of the blocks drawn apart within a stage, by the first part of
+#: their components' roles (``clamp_hi.r1``, ``rfi.cd``)
+BLOCK_TITLES = {
+    "clamp_hi": "DRIVE clamp (integrator): DRIVE held inside the HV amplifier's input range",
+    "clamp_lo": "DRIVE clamp (integrator): DRIVE held inside the HV amplifier's input range",
+    "rfi": "RFI filter at the in-amp inputs (bridge amplifier)",
+}
+
+
+def block_title(role: str, stage: str) -> str:
+    """The title of the block a component of ``role`` in ``stage`` is drawn
+    in on the whole-channel sheet: its own block's (BLOCK_TITLES), else its
+    stage's."""
+    return BLOCK_TITLES.get(role.split(".")[0], TITLES.get(stage, stage))
 #: CSS font list: a generic family last, so every browser picks a sans font
 FONT = "DejaVu Sans, Arial, Helvetica, sans-serif"
 
@@ -104,8 +118,9 @@ class Sheet:
     ``connections`` lists (net, xy) for every terminal of a circuit
     component on the sheet; ``grounds`` are the anchors of ground symbols,
     ``ports`` (net, xy) the port circles, ``dots`` the junction dots,
-    ``bodies`` the part outlines and ``outlines`` the segments of the
-    off-board box.
+    ``bodies`` the part outlines, ``outlines`` the segments of the
+    off-board box and ``blocks`` the titled blocks, each with the references
+    of its components (:func:`block_title`).
     """
 
     name: str
@@ -119,6 +134,8 @@ class Sheet:
     dots: tuple[Point, ...]
     bodies: tuple[Body, ...]
     outlines: tuple[tuple[Point, Point], ...] = ()
+    #: (title, refs) of every titled block of the sheet (the whole channel's)
+    blocks: tuple[tuple[str, tuple[str, ...]], ...] = ()
 
     @property
     def connections(self) -> list[tuple[str, Point]]:

@@ -20,7 +20,7 @@ from circuitgen.model.circuit import PORTS, STAGES, Circuit
 from circuitgen.model.design import Design
 from circuitgen.emit.schematic.records import (
     BLACK, FS_NET, FS_NOTE, FS_RAIL, FS_TITLE, GROUND, NET, OFF, RAIL, TITLE, TITLES, Clusters,
-    Sheet, add, on_segment, pt, text_box)
+    Sheet, add, block_title, on_segment, pt, text_box)
 from circuitgen.emit.schematic.symbols import Drawer
 from circuitgen.emit.schematic.layouts import full, leftovers, stage_sheet
 
@@ -215,9 +215,15 @@ def draw(circuit: Circuit, stage: str | None = None, design: Design | None = Non
         svg = '<?xml version="1.0" encoding="UTF-8"?>\n' + svg
     if not svg.endswith("\n"):
         svg += "\n"
+    blocks: dict[str, list[str]] = {}
+    if stage is None:                    # the whole channel's blocks, each under its title
+        comps = {c.ref: c for c in circuit.components}
+        for ref in dr.drawn:
+            blocks.setdefault(block_title(comps[ref].role, comps[ref].stage), []).append(ref)
     return Sheet(name, svg, tuple(dr.drawn), tuple(dr.terminals), tuple(dr.wires),
                  tuple(dr.texts), tuple(dr.grounds), tuple(dr.ports), dots,
-                 tuple(dr.bodies), tuple(dr.outlines))
+                 tuple(dr.bodies), tuple(dr.outlines),
+                 tuple((t, tuple(refs)) for t, refs in blocks.items()))
 
 
 def _legend(dr):
