@@ -26,7 +26,8 @@ MONTECARLO_PNG = "montecarlo-histograms"
 #: the Monte Carlo figure's caption: what to look at in it
 MONTECARLO_READING = (
     "Where the bulk of the runs lies against its [spec] limit (red): runs beyond the line fail "
-    "it; the dashed grey line is the worst-case corner, the bound no run can pass (not drawn "
+    "it, and the gap between the bulk and the line is the margin; the dashed grey line is the "
+    "worst-case corner, every toleranced part at the end that worsens the figure (not drawn "
     "where that corner's board is latched). Each histogram spans the bulk of its runs; the "
     "note under it counts the runs outside that span and names a line that lies off it.")
 
