@@ -349,7 +349,9 @@ def _report_build(built: BuildOutput, out: str, stream: TextIO) -> None:
           f"{b['displacement_rms_m']['circuit'] * 1e12:.3g} pm RMS (adds "
           f"{b['circuit_adds_pct']:.3g} %; largest: {top})", file=stream)
     n = len(syn.circuit.components)
-    print(f"  {n} components per channel; files: {' '.join(files)}", file=stream)
+    print(textwrap.fill(f"  {n} components per channel; files: {' '.join(files)}", TABLE_COLUMNS,
+                        subsequent_indent="    ", break_on_hyphens=False,
+                        break_long_words=False), file=stream)
 
 
 def main(argv: Sequence[str] | None = None, stdout: TextIO | None = None,

@@ -47,6 +47,10 @@ def test_build_writes_every_file(tmp_path):
              "schematic.svg"} | {f"schematic_{key}.svg" for key, _ in STAGES}
     assert {p.name for p in out.iterdir()} == names
     assert "alpha" in stdout and "1/s" in stdout and "Hz" in stdout
+    # what it prints fits a 120-column terminal (the file list was 296 characters), every
+    # file named
+    assert max(len(line) for line in stdout.splitlines()) <= 120, stdout
+    assert names <= set(stdout.split())
 
 
 def test_design_json_components_orderable(tmp_path):
