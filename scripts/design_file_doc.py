@@ -86,6 +86,8 @@ def text():
              "key's name. `--alpha`, `--fc`, `--series`, `--cap-series` and `--supply`",
              "override the file. Series names may be written in any case (`e24` is E24);",
              "a `[tolerances]` value is a fraction in (0, 0.2], 0.01 being ±1 %.",
+             "The file is UTF-8 (a byte-order mark is accepted; a byte that is not UTF-8",
+             "is refused by line and column).",
              "This page is written by `scripts/design_file_doc.py`.", "",
              "The `[spec]` table holds your requirements on the board with its stage. A",
              "`[spec]` key you set becomes a requirement: `circuitgen verify` checks it",

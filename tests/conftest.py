@@ -130,12 +130,14 @@ def ref_verified(tmp_path_factory, ref_design):
     sibling ``decks/``: (verify's exit status, stdout, stderr, folder). Once
     per worker for tests/test_verify.py, tests/test_limits.py and
     tests/test_faults.py (the xdist group ``ref_verified``); read only: a
-    test that edits it works on a copy."""
+    test that edits it works on a copy. The folder's path has spaces and
+    non-ASCII letters (``ref vérifié…/böard dir``), as a user's may: every
+    deck verify runs and writes includes it (tests/test_inputs.py)."""
     import io
     from circuitgen.build import build
     from circuitgen.cli import main
     _require_ngspice()
-    out = tmp_path_factory.mktemp("ref_verified") / "build"
+    out = tmp_path_factory.mktemp("ref vérifié") / "böard dir"
     build(ref_design, out, schematics=False)
     stdout, stderr = io.StringIO(), io.StringIO()
     code = main(["verify", str(out), "--decks", str(out.parent / "decks")],

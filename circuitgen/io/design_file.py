@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from circuitgen.core.errors import DesignFileError, ParameterError
+from circuitgen.core.textfile import read_text
 from circuitgen.model.design import (MODE_KEYS, PLANT_TABLES, SPEC_SETTINGS, Board, Design,
                                      ForceSensor, Limits, Mode, Parts, Plant, Spec, StrainBridge,
                                      Tolerances, spec_keys)
@@ -48,8 +49,9 @@ def load_design(path: str | Path) -> Design:
     """Read a TOML design file over the defaults; DesignFileError if it is
     malformed or names an unknown key."""
     try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
+        # UTF-8, a byte-order mark accepted (tomllib takes neither a BOM nor
+        # another encoding, and says so as "Invalid statement" or a traceback)
+        data = tomllib.loads(read_text(path, DesignFileError, label=f"--config {path}"))
     except FileNotFoundError:
         raise DesignFileError(f"--config {path}: no such file") from None
     except (OSError, tomllib.TOMLDecodeError) as exc:

@@ -3,7 +3,8 @@ FRF.csv``).
 
 The CSV has a header row, a ``frequency_hz`` column and, for each measured
 response, either ``<name>_re,<name>_im`` or ``<name>_db,<name>_deg``
-columns; the responses (``force``, ``strain``, ``displacement``, all from
+columns, separated by ``,``, ``;`` (a ``;`` file may write decimal commas)
+or tabs, in UTF-8 (a byte-order mark is accepted); the responses (``force``, ``strain``, ``displacement``, all from
 DRIVE) and what they mean are :mod:`circuitgen.identify.fit`'s. ``force``
 and one of the others are required. Data that cannot be read is refused
 with :class:`~circuitgen.core.errors.IdentifyError` naming the file and the
@@ -22,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from circuitgen.core.errors import IdentifyError
+from circuitgen.core.textfile import read_text
 
 __all__ = ["FRF", "read_frf", "NAMES", "MIN_POINTS"]
 
@@ -49,6 +51,13 @@ def _float(text: str, where: str) -> float:
     return v
 
 
+def _delimiter(header: str) -> str:
+    """The field separator of a CSV file from its header row: ',' or ';'
+    (as a spreadsheet set to a decimal comma writes it) or a tab, whichever
+    the header has most of."""
+    return max((",", ";", "\t"), key=header.count)
+
+
 def read_frf(path: str | Path) -> FRF:
     """Read a measured FRF from a CSV file (format: module docstring).
 
@@ -67,10 +76,14 @@ def read_frf(path: str | Path) -> FRF:
     """
     path = Path(path)
     try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise IdentifyError(f"{path}: cannot be read ({exc})") from None
+        text = read_text(path, IdentifyError)
+    except OSError as exc:
+        raise IdentifyError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    lines = text.splitlines()
+    delim = _delimiter(lines[0] if lines else "")
+    rows = [r for r in csv.reader(lines, delimiter=delim) if r and any(c.strip() for c in r)]
+    if delim == ";":                # a ';' file may write decimal commas: 1,5e3
+        rows = [[c.replace(",", ".") for c in r] for r in rows]
     if not rows:
         raise IdentifyError(f"{path}: empty, a header row is needed")
     head = [h.strip().lower() for h in rows[0]]

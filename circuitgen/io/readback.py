@@ -28,6 +28,7 @@ from typing import Any
 
 from circuitgen.analysis.realized import Realized
 from circuitgen.core.errors import BuildFolderError, ReadbackError
+from circuitgen.core.textfile import read_text
 from circuitgen.core.units import parse_value, short
 from circuitgen.io.design_file import design_from_dict
 from circuitgen.io.folder import CHANNEL_FILE, DESIGN_FILE, MODELS_FILE
@@ -241,8 +242,9 @@ def read_build(folder: str | Path) -> BuiltBoard:
         raise BuildFolderError(f"DIR = {d}: no such folder (run circuitgen build first)")
     if not path.exists():
         raise BuildFolderError(f"DIR = {d}: no design.json there (run circuitgen build --out {d})")
+    text = read_text(path, BuildFolderError)
     try:
-        rec = json.loads(path.read_text(encoding="utf-8"))
+        rec = json.loads(text)
         design = design_from_dict(rec["inputs"], origin=str(path))
         alpha = rec["realized"]["alpha"]["requested"]
         design = validate(replace(design, alpha=alpha))
@@ -252,8 +254,8 @@ def read_build(folder: str | Path) -> BuiltBoard:
     for name in (CHANNEL_FILE, MODELS_FILE):
         if not (d / name).exists():
             raise BuildFolderError(f"DIR = {d}: {name} missing")
-    models = model_names((d / MODELS_FILE).read_text(encoding="utf-8"))
-    ckt = parse_channel((d / CHANNEL_FILE).read_text(encoding="utf-8"), records, models,
+    models = model_names(read_text(d / MODELS_FILE, ReadbackError))
+    ckt = parse_channel(read_text(d / CHANNEL_FILE, ReadbackError), records, models,
                         path=str(d / CHANNEL_FILE))
     try:
         realized = realized_as_designed(design, ckt, alpha)

@@ -4,8 +4,9 @@ A deck is plain ngspice: ``ngspice -b NAME.cir`` in its folder runs its
 analyses (commands of its ``.control`` block) and writes each plot as a raw
 file ``NAME.<plot>.raw`` (binary, every saved vector; ``.noise`` gives two plots, the spectrum and the
 integrated totals). Files are included by a path relative to the deck's
-folder. ``text()`` without a folder gives the circuit and its analyses
-alone, with absolute includes, for the shared ngspice.
+folder, in quotes (a folder with a space is one path). ``text()`` without a
+folder gives the circuit and its analyses alone, with absolute includes, for
+the shared ngspice.
 """
 
 from __future__ import annotations
@@ -14,7 +15,22 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["Deck"]
+__all__ = ["Deck", "include_path"]
+
+
+def include_path(path: str | Path) -> str:
+    """``path`` as the argument of an ngspice ``.include`` line: in double
+    quotes, so that a folder with a space or a non-ASCII character is one
+    path (ngspice 39 splits an unquoted path at the first space and takes
+    a quoted one whole, relative to the deck's own folder when relative).
+
+    >>> include_path(Path("../with space/channel.cir"))
+    '"../with space/channel.cir"'
+    """
+    text = Path(path).as_posix()
+    if '"' in text:                  # ngspice has no escape inside quotes
+        return f"'{text}'"
+    return f'"{text}"'
 
 
 def _plot_kind(analysis: str) -> str:
@@ -44,7 +60,7 @@ class Deck:
         if base is not None:
             inc = [Path(os.path.relpath(p, Path(base).resolve())) for p in inc]
         out = [f"* circuitgen deck {self.name}: {self.title}"]
-        out += [f".include {p.as_posix()}" for p in inc]
+        out += [f".include {include_path(p)}" for p in inc]
         out += list(self.lines)
         if self.saves:
             out.append(".save " + " ".join(self.saves))

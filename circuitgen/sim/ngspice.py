@@ -148,7 +148,8 @@ def run_batch(path: str | Path, timeout: float = 600.0) -> tuple[int, str]:
     p = Path(path)
     try:
         proc = subprocess.run([exe, "-b", p.name], cwd=p.parent, capture_output=True,
-                              text=True, timeout=timeout)
+                              text=True, encoding="utf-8", errors="replace",
+                              timeout=timeout)
     except subprocess.TimeoutExpired:
         raise SimulationError(f"ngspice: {p} ran over {timeout:g} s") from None
     return proc.returncode, proc.stdout + proc.stderr

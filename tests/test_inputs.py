@@ -1,0 +1,133 @@
+"""Inputs a user may give (issue 18): folders with spaces and non-ASCII
+letters, files with a byte-order mark, a Latin-1 byte or ';' separators,
+broken netlist lines. Each ends in a result or in one line naming the file,
+the line or key, its value and what is accepted, exit 2, nothing written."""
+
+import io
+import shutil
+
+import numpy as np
+import pytest
+
+from circuitgen.cli import main
+from circuitgen.io.design_file import load_design
+from circuitgen.io.frf_csv import read_frf
+from circuitgen.sim.ngspice import fatal_lines, run_batch
+from test_identify import _csv
+
+#: the spaces test reads the verified reference build (conftest.ref_verified)
+#: and the netlist tests copy the reference build: one worker makes both
+XDIST_GROUP = "ref_verified"
+
+
+def _run(argv):
+    out, err = io.StringIO(), io.StringIO()
+    code = main(argv, stdout=out, stderr=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+def _one_error_line(err, *words):
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("circuitgen: error: "), err
+    for w in words:
+        assert w in lines[0], err
+    return lines[0]
+
+
+def _tree(path):
+    """Every path under ``path`` with its bytes (None for folders)."""
+    return {str(p.relative_to(path)): (None if p.is_dir() else p.read_bytes())
+            for p in sorted(path.rglob("*"))}
+
+
+# --- paths with spaces and non-ASCII letters -----------------------------------
+
+@pytest.mark.ngspice
+def test_verify_and_its_decks_work_in_a_folder_with_spaces(ref_verified):
+    """The reference build sits in 'ref vérifié…/böard dir' (conftest): verify
+    simulated every deck (ngspice takes a quoted .include path whole), and a
+    deck written by --decks runs alone in plain ngspice from its folder."""
+    code, stdout, err, out = ref_verified
+    assert " " in str(out) and not str(out).isascii()
+    assert code == 0, stdout[-2000:] + err
+    deck = out.parent / "decks" / "channel_ref.cir"
+    includes = [ln for ln in deck.read_text(encoding="utf-8").splitlines()
+                if ln.startswith(".include")]
+    assert includes and all(" " in ln and ln.endswith('"') for ln in includes), includes
+    work = out.parent / "decks"
+    for raw in work.glob("channel_ref.*.raw"):
+        raw.unlink()
+    status, log = run_batch(deck)
+    assert status == 0 and not fatal_lines(log.splitlines()), log[-2000:]
+    assert list(work.glob("channel_ref.*.raw"))
+
+
+# --- encodings and separators ---------------------------------------------------
+
+def test_design_file_with_a_byte_order_mark_is_read(tmp_path):
+    """A UTF-8 design file saved with a BOM (as some editors on Windows do)
+    is read as the same file without it."""
+    text = "fc_hz = 20.0\n[strain]\nexcitation_v = 4.0\n"
+    plain, bom = tmp_path / "plain.toml", tmp_path / "bom.toml"
+    plain.write_text(text, encoding="utf-8")
+    bom.write_bytes(b"\xef\xbb\xbf" + text.encode())
+    assert load_design(bom) == load_design(plain)
+    assert load_design(bom).fc_hz == 20.0
+
+
+def test_design_file_with_a_latin1_byte_names_the_line(tmp_path):
+    cfg = tmp_path / "stage.toml"
+    cfg.write_bytes(b"fc_hz = 20.0\n# gain r\xe9gl\xe9e\n")
+    out = tmp_path / "b"
+    code, _, err = _run(["build", "--config", str(cfg), "--no-verify", "--out", str(out)])
+    assert code == 2
+    _one_error_line(err, str(cfg), "line 2", "column 9", "0xe9", "UTF-8")
+    assert not out.exists()
+
+
+def test_frf_csv_with_bom_and_semicolons_reads_as_the_plain_one(tmp_path):
+    """A CSV as a spreadsheet with decimal commas exports it (BOM, ';'
+    between fields, ',' as the decimal mark) holds the same data."""
+    plain = _csv(tmp_path / "plain.csv", n=40)
+    rows = plain.read_text(encoding="utf-8").splitlines()
+    euro = tmp_path / "euro.csv"
+    euro.write_bytes(b"\xef\xbb\xbf" + "\r\n".join(
+        r.replace(",", ";").replace(".", ",") for r in rows).encode() + b"\r\n")
+    a, b = read_frf(plain), read_frf(euro)
+    np.testing.assert_array_equal(a.f_hz, b.f_hz)
+    assert a.responses.keys() == b.responses.keys()
+    for k in a.responses:
+        np.testing.assert_array_equal(a.responses[k], b.responses[k])
+
+
+def test_frf_csv_with_a_latin1_byte_names_the_line(tmp_path):
+    plain = _csv(tmp_path / "plain.csv", n=40)
+    bad = tmp_path / "bad.csv"
+    lines = plain.read_bytes().split(b"\n")
+    lines[3] = lines[3] + b"\xb0"
+    bad.write_bytes(b"\n".join(lines))
+    code, _, err = _run(["identify", str(bad), "--out", str(tmp_path / "s.toml")])
+    assert code == 2
+    _one_error_line(err, str(bad), "line 4", "0xb0", "UTF-8")
+    assert not (tmp_path / "s.toml").exists()
+
+
+@pytest.fixture
+def board(ref_build, tmp_path):
+    """A copy of the reference build (netlists, no verify) to edit."""
+    out = tmp_path / "b"
+    shutil.copytree(ref_build[0], out)
+    return out
+
+
+def test_channel_cir_with_a_latin1_byte_names_the_line(board):
+    path = board / "channel.cir"
+    lines = path.read_bytes().split(b"\n")
+    lines.insert(2, b"* r\xe9sistance chang\xe9e")
+    path.write_bytes(b"\n".join(lines))
+    before = _tree(board)
+    code, _, err = _run(["verify", str(board)])
+    assert code == 2
+    _one_error_line(err, str(path), "line 3", "column 4", "0xe9", "UTF-8")
+    assert _tree(board) == before
+
