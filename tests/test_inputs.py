@@ -131,3 +131,50 @@ def test_channel_cir_with_a_latin1_byte_names_the_line(board):
     _one_error_line(err, str(path), "line 3", "column 4", "0xe9", "UTF-8")
     assert _tree(board) == before
 
+
+# --- channel.cir lines that are not the board's ---------------------------------
+
+def _edit_line(path, ref, edit):
+    """Apply ``edit`` to the line of ``ref`` in channel.cir; its line number."""
+    lines = path.read_text(encoding="utf-8").split("\n")
+    i = next(k for k, ln in enumerate(lines) if ln.split()[:1] == [ref])
+    lines[i] = edit(lines[i])
+    path.write_text("\n".join(lines), encoding="utf-8")
+    return i + 1
+
+
+def _insert_after(path, ref, text):
+    lines = path.read_text(encoding="utf-8").split("\n")
+    i = next(k for k, ln in enumerate(lines) if ln.split()[:1] == [ref])
+    lines.insert(i + 1, text)
+    path.write_text("\n".join(lines), encoding="utf-8")
+    return i + 2
+
+
+@pytest.mark.parametrize("case", ["not_spice", "negative", "zero", "unknown_option",
+                                  "extra_field"])
+def test_a_channel_cir_line_it_cannot_read_is_refused_by_line(board, case):
+    """Each broken line: exit 2 before any simulation, one line naming the
+    file, the line number, the text and what is accepted; the folder as it
+    was (on 75a1af3: a TypeError traceback, 'float division by zero', or a
+    fatal ngspice error on a deleted temporary deck)."""
+    path = board / "channel.cir"
+    if case == "not_spice":
+        text = "this is not spice at all !!"
+        number = _insert_after(path, "R10", text)
+        words = ["not an element line"]
+    else:
+        new = {"negative": lambda ln: " ".join(ln.split()[:3] + ["-10k"]),
+               "zero": lambda ln: " ".join(ln.split()[:3] + ["0"]),
+               "unknown_option": lambda ln: ln + " foo=bar",
+               "extra_field": lambda ln: ln + " 5"}[case]
+        number = _edit_line(path, "R10", new)
+        text = path.read_text(encoding="utf-8").split("\n")[number - 1]
+        words = {"negative": ["-10k", "must be > 0"], "zero": ["must be > 0"],
+                 "unknown_option": ["'foo=bar'"], "extra_field": ["'5'"]}[case]
+    before = _tree(board)
+    code, stdout, err = _run(["verify", str(board)])
+    assert code == 2, stdout[-1500:] + err
+    _one_error_line(err, f"{path}: line {number}: {text!r}", "accepted: 'Rname node node value",
+                    *words)
+    assert "simulate" not in err and _tree(board) == before

@@ -39,26 +39,38 @@ from circuitgen.model.parts import PARTS
 from circuitgen.model.roles import KEY_ROLES
 from circuitgen.synth.channel import realized_as_designed
 
-__all__ = ["parse_channel", "model_names", "differences", "Difference", "BuiltBoard",
+__all__ = ["parse_channel", "ACCEPTED_LINES", "model_names", "differences", "Difference", "BuiltBoard",
            "read_build", "digest_of", "design_circuit"]
 
 #: a component record of design.json
 Record = Mapping[str, Any]
 
 
-def _logical_lines(text: str) -> list[str]:
-    """Lines with '+' continuations joined and comments removed."""
-    out: list[str] = []
-    for raw in text.splitlines():
+#: the element lines the subcircuit may hold, as a refusal says them
+ACCEPTED_LINES = ("accepted: 'Rname node node value [noisy=0|noisy=1]', 'Cname node node value' "
+                  "(value a SPICE number > 0: 10k, 4.7n, 12.7kOhm), 'Xname node... model' (a "
+                  "model of models.lib), comments (*) and dot lines")
+
+
+def _numbered_lines(text: str) -> list[tuple[int, str]]:
+    """(line number of its first line, line) of every logical line: '+'
+    continuations joined, comments removed."""
+    out: list[tuple[int, str]] = []
+    for number, raw in enumerate(text.splitlines(), start=1):
         line = re.split(r"\s;|\s\$\s|^;", raw, maxsplit=1)[0].rstrip()
         s = line.strip()
         if not s or s.startswith("*"):
             continue
         if s.startswith("+") and out:
-            out[-1] += " " + s[1:].strip()
+            out[-1] = (out[-1][0], out[-1][1] + " " + s[1:].strip())
         else:
-            out.append(s)
+            out.append((number, s))
     return out
+
+
+def _logical_lines(text: str) -> list[str]:
+    """Lines with '+' continuations joined and comments removed."""
+    return [s for _, s in _numbered_lines(text)]
 
 
 def model_names(models_text: str) -> set[str]:
@@ -67,16 +79,17 @@ def model_names(models_text: str) -> set[str]:
             if ln.lower().startswith(".subckt") and len(ln.split()) > 1}
 
 
-def _subckt(lines: list[str], path: str) -> tuple[tuple[str, ...], list[str]]:
-    start = next((i for i, ln in enumerate(lines) if ln.lower().startswith(".subckt")
+def _subckt(lines: list[tuple[int, str]], path: str) -> tuple[tuple[str, ...],
+                                                              list[tuple[int, str]]]:
+    start = next((i for i, (_, ln) in enumerate(lines) if ln.lower().startswith(".subckt")
                   and len(ln.split()) > 1 and ln.split()[1].lower() == CHANNEL), None)
     if start is None:
         raise ReadbackError(f"{path}: no .subckt {CHANNEL} (not a circuitgen channel)")
-    end = next((i for i in range(start + 1, len(lines)) if lines[i].lower().startswith(".ends")),
-               None)
+    end = next((i for i in range(start + 1, len(lines))
+                if lines[i][1].lower().startswith(".ends")), None)
     if end is None:
         raise ReadbackError(f"{path}: .subckt {CHANNEL} has no .ends")
-    ports = tuple(lines[start].split()[2:])
+    ports = tuple(lines[start][1].split()[2:])
     upper = [p.upper() for p in ports]
     missing = [p for p in PORTS if p not in upper]
     if missing:
@@ -85,12 +98,34 @@ def _subckt(lines: list[str], path: str) -> tuple[tuple[str, ...], list[str]]:
     return tuple(PORTS[PORTS.index(p)] for p in upper if p in PORTS), lines[start + 1:end]
 
 
-def _value(tok: str, name: str, path: str) -> float:
-    text = tok.split("=", 1)[1] if "=" in tok else tok
+def _refuse(path: str, number: int, line: str, why: str) -> ReadbackError:
+    """The one-line refusal of an element line: file, line, text, why and
+    what is accepted."""
+    return ReadbackError(f"{path}: line {number}: {line!r}: {why}; {ACCEPTED_LINES}")
+
+
+def _passive(tok: list[str], path: str, number: int, line: str) -> tuple[float, bool]:
+    """(value, noisy) of an R or C line 'Xname node node value [options]',
+    or the refusal naming what is wrong with it."""
+    letter = tok[0][0].upper()
+    if len(tok) < 4:
+        raise _refuse(path, number, line, f"{tok[0]}: expected '{tok[0]} node node value'")
     try:
-        return parse_value(text)
+        value = parse_value(tok[3])
     except ValueError:
-        raise ReadbackError(f"{path}: {name}: value {tok!r} is not a number") from None
+        raise _refuse(path, number, line, f"{tok[0]}: value {tok[3]!r} is not a SPICE "
+                      "number") from None
+    if not value > 0:
+        raise _refuse(path, number, line, f"{tok[0]}: value {tok[3]} must be > 0 "
+                      f"({'ohm' if letter == 'R' else 'F'})")
+    noisy = True
+    for t in tok[4:]:
+        if letter == "R" and t.lower() in ("noisy=0", "noisy=1"):
+            noisy = t.lower() == "noisy=1"
+            continue
+        raise _refuse(path, number, line, f"{tok[0]}: {t!r} is not an option circuitgen "
+                      "reads")
+    return value, noisy
 
 
 def _canon(node: str, ports: Sequence[str]) -> str:
@@ -104,13 +139,15 @@ def parse_channel(text: str, records: Sequence[Record], models: set[str] | None 
     """The Circuit of the ``circuitgen_channel`` subcircuit in ``text``.
 
     ``records`` are design.json's component records; ``models`` the set of
-    model names of models.lib (checked when given).
+    model names of models.lib (checked when given). An element line that
+    is not one of :data:`ACCEPTED_LINES` is a ReadbackError naming the
+    file, the line and its text.
     """
-    ports, body = _subckt(_logical_lines(text), path)
+    ports, body = _subckt(_numbered_lines(text), path)
     by_ref = {r["ref"].upper(): r for r in records}
     comps: list[Component] = []
     seen: set[str] = set()
-    for ln in body:
+    for number, ln in body:
         tok = ln.split()
         name = tok[0]
         letter = name[0].upper()
@@ -119,30 +156,23 @@ def parse_channel(text: str, records: Sequence[Record], models: set[str] | None 
         value: float | None
         part: str | None
         if letter in "RC":
-            if len(tok) < 4:
-                raise ReadbackError(f"{path}: {name}: expected '{name} node node value'")
             ref, kind = name.upper(), letter
+            value, noisy = _passive(tok, path, number, ln)
             nodes = tuple(_canon(n, ports) for n in tok[1:3])
-            # 'Rname a b value [noisy=0]' or 'Rname a b model r=value'
-            key = f"{letter.lower()}="
-            value = _value(next((t for t in tok[3:] if t.lower().startswith(key)), tok[3]),
-                           name, path)
-            noisy = not any(t.lower() == "noisy=0" for t in tok[3:])
             part = None
         elif letter == "X":
             if len(tok) < 3:
-                raise ReadbackError(f"{path}: {name}: expected 'X... nodes... model'")
+                raise _refuse(path, number, ln, f"{name}: expected '{name} node... model'")
             ref, kind = name[1:].upper(), "U"
             nodes = tuple(_canon(n, ports) for n in tok[1:-1])
             part, value, noisy = tok[-1], None, True
             if models is not None and part.lower() not in models:
-                raise ReadbackError(f"{path}: {name} uses the model {part}, which models.lib "
-                                    "does not define")
+                raise _refuse(path, number, ln, f"{name} uses the model {part}, which "
+                              "models.lib does not define")
         else:
-            ref, kind = name.upper(), letter
-            nodes, value, part, noisy = tuple(tok[1:3]), None, None, True
+            raise _refuse(path, number, ln, f"{name}: not an element line circuitgen reads")
         if ref in seen:
-            raise ReadbackError(f"{path}: {name} appears twice")
+            raise _refuse(path, number, ln, f"{name} appears twice")
         seen.add(ref)
         rec = by_ref.get(ref)
         if rec is not None and rec["kind"] == kind:
