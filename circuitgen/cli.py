@@ -5,7 +5,11 @@ library's.
 Expected errors print one line ``circuitgen: error: ...`` on stderr and exit
 with the status of their class (:class:`~circuitgen.core.errors.ExitStatus`:
 2 bad input, 3 simulator missing or failing, 4 report.html written with a
-failed section); a traceback only with ``--traceback``.
+failed section); a traceback only with ``--traceback``. A SIGINT (Ctrl-C)
+prints ``circuitgen: interrupted (SIGINT)`` and exits 130. The build folder a
+command writes is locked for it (:func:`~circuitgen.core.atomic.locked_folder`):
+a second command writing the same folder meanwhile is refused, exit 2,
+``folder in use``.
 """
 
 from __future__ import annotations
@@ -13,10 +17,13 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import signal
 import sys
+import threading
 from collections.abc import Callable, Sequence
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import replace
-from typing import TYPE_CHECKING, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 
 def one_blas_thread() -> None:
@@ -32,6 +39,7 @@ one_blas_thread()            # before the modules below import NumPy
 
 from circuitgen import __version__  # noqa: E402
 from circuitgen.analysis.noise_budget import GROUP_OF  # noqa: E402
+from circuitgen.core.atomic import locked_folder  # noqa: E402
 from circuitgen.core.errors import CircuitgenError, ExitStatus, ParameterError  # noqa: E402
 from circuitgen.core.errors import ReportIncomplete  # noqa: E402
 from circuitgen.core.series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series  # noqa: E402
@@ -352,33 +360,82 @@ def main(argv: Sequence[str] | None = None, stdout: TextIO | None = None,
               "or montecarlo",
               file=stderr)
         return ExitStatus.BAD_INPUT
+    previous = _quiet_sigint()
     try:
-        if args.command == "build":
-            # defers schemdraw, which imports matplotlib (half a second): verify,
-            # report and montecarlo draw no schematic
-            from circuitgen.build import build
-            design = _design(args)
-            if not args.no_verify:            # say so before anything is written
-                find_executable()
-            _report_build(build(design, args.out), args.out.rstrip("/"), stdout)
-            if not args.no_verify:
-                status = _verify(args.out.rstrip("/"), stdout, stderr)
-                if not args.no_report:
-                    r = _report(args.out.rstrip("/"), stdout, stderr)
-                    status = status or r          # a failed check outranks the report
-                return status
-        elif args.command == "verify":
-            return _verify(args.dir.rstrip("/"), stdout, stderr, decks=args.decks)
-        elif args.command == "report":
-            return _report(args.dir.rstrip("/"), stdout, stderr)
-        elif args.command == "identify":
-            ident = identify(args.frf, args.out)
-            print("\n".join(summary_lines(ident, args.frf, args.out)), file=stdout)
-        elif args.command == "montecarlo":
-            return _montecarlo(args, stdout, stderr)
-        return ExitStatus.OK
+        with _lock(args):
+            return _command(args, stdout, stderr)
+    except KeyboardInterrupt:
+        if args.traceback:
+            raise
+        print("circuitgen: interrupted (SIGINT)", file=stderr)
+        return ExitStatus.INTERRUPTED
     except CircuitgenError as exc:
         if args.traceback:
             raise
         print(f"circuitgen: error: {exc}", file=stderr)
         return exc.exit_status
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+
+
+#: what each command writes into its folder, for the lock's refusal
+_WRITES = {"build": "its netlists", "verify": "verify.json and results.npz",
+           "report": "report.html and report/", "montecarlo": "montecarlo.json and .csv"}
+
+
+def _lock(args: argparse.Namespace) -> AbstractContextManager[object]:
+    """The build folder a command writes, held for it alone (exit 2
+    'folder in use' for a second writer), its writability checked before
+    anything is simulated. verify, report and montecarlo on a folder that
+    does not exist take no lock: they refuse it themselves."""
+    if args.command == "build":
+        return locked_folder(args.out, "build", "--out", _WRITES["build"])
+    if args.command in _WRITES and os.path.isdir(args.dir):
+        return locked_folder(args.dir, args.command, "DIR", _WRITES[args.command])
+    return nullcontext()
+
+
+def _quiet_sigint() -> Any:
+    """A SIGINT handler for the command (the previous one returned, None
+    off the main thread): KeyboardInterrupt in this process; a Monte Carlo
+    worker process forked from it exits at once, quietly (its
+    KeyboardInterrupt traceback would go to the same terminal)."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    pid = os.getpid()
+
+    def handler(signum: int, frame: object) -> None:
+        if os.getpid() != pid:
+            os._exit(ExitStatus.INTERRUPTED)
+        raise KeyboardInterrupt
+
+    return signal.signal(signal.SIGINT, handler)
+
+
+def _command(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
+    """Run the subcommand of ``args``; its exit status."""
+    if args.command == "build":
+        # defers schemdraw, which imports matplotlib (half a second): verify,
+        # report and montecarlo draw no schematic
+        from circuitgen.build import build
+        design = _design(args)
+        if not args.no_verify:            # say so before anything is written
+            find_executable()
+        _report_build(build(design, args.out), args.out.rstrip("/"), stdout)
+        if not args.no_verify:
+            status = _verify(args.out.rstrip("/"), stdout, stderr)
+            if not args.no_report:
+                r = _report(args.out.rstrip("/"), stdout, stderr)
+                status = status or r          # a failed check outranks the report
+            return status
+    elif args.command == "verify":
+        return _verify(args.dir.rstrip("/"), stdout, stderr, decks=args.decks)
+    elif args.command == "report":
+        return _report(args.dir.rstrip("/"), stdout, stderr)
+    elif args.command == "identify":
+        ident = identify(args.frf, args.out)
+        print("\n".join(summary_lines(ident, args.frf, args.out)), file=stdout)
+    elif args.command == "montecarlo":
+        return _montecarlo(args, stdout, stderr)
+    return ExitStatus.OK

@@ -4,12 +4,19 @@ broken netlist lines. Each ends in a result or in one line naming the file,
 the line or key, its value and what is accepted, exit 2, nothing written."""
 
 import io
+import os
 import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
 
 import numpy as np
 import pytest
 
 from circuitgen.cli import main
+from circuitgen.core.atomic import LOCK_FILE
 from circuitgen.io.design_file import load_design
 from circuitgen.io.frf_csv import read_frf
 from circuitgen.sim.ngspice import fatal_lines, run_batch
@@ -178,3 +185,106 @@ def test_a_channel_cir_line_it_cannot_read_is_refused_by_line(board, case):
     _one_error_line(err, f"{path}: line {number}: {text!r}", "accepted: 'Rname node node value",
                     *words)
     assert "simulate" not in err and _tree(board) == before
+
+
+# --- SIGINT and the folder lock -------------------------------------------------
+
+def _start(argv):
+    """``circuitgen argv`` as a process of its own session (a terminal's
+    Ctrl-C reaches its whole process group), stderr collected as it comes."""
+    proc = subprocess.Popen([sys.executable, "-m", "circuitgen", *argv], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, encoding="utf-8",
+                            start_new_session=True)
+    err: list[str] = []
+    reader = threading.Thread(target=lambda: err.extend(iter(proc.stderr.readline, "")))
+    reader.start()
+    return proc, err, reader
+
+
+def _wait_for(cond, timeout=60.0):
+    t0 = time.monotonic()
+    while not cond():
+        assert time.monotonic() - t0 < timeout, "timed out"
+        time.sleep(0.05)
+
+
+def _finish(proc, reader):
+    with proc:                  # closes the pipes
+        out = proc.stdout.read()
+        proc.wait(timeout=120)
+        reader.join()
+    return out
+
+
+@pytest.fixture
+def verified_board(ref_verified, tmp_path):
+    """A copy of the verified reference build (verify.json, results.npz)."""
+    out = tmp_path / "v"
+    shutil.copytree(ref_verified[3], out)
+    return out
+
+
+@pytest.mark.ngspice
+@pytest.mark.parametrize("command", ["build", "report", "montecarlo"])
+def test_sigint_is_one_line_exit_130_and_the_folder_stays_whole(command, tmp_path,
+                                                                verified_board):
+    """Ctrl-C (SIGINT to the process group: ngspice and the Monte Carlo
+    workers get it too) while build simulates, report draws or montecarlo
+    runs its batches: one line, exit 130, no traceback from any process;
+    the folder holds what the finished steps wrote and no lock (75a1af3: a
+    KeyboardInterrupt traceback, from each worker too)."""
+    if command == "build":
+        folder = tmp_path / "new"
+        argv, ready = ["build", "--out", str(folder), "--no-report"], "simulate:"
+        before = None
+    else:
+        folder = verified_board
+        argv = (["report", str(folder)] if command == "report" else
+                ["montecarlo", str(folder), "--runs", "100", "--workers", "2"])
+        ready = "report" if command == "report" else "montecarlo"
+        before = _tree(folder)
+    proc, err, reader = _start(argv)
+    _wait_for(lambda: ready in "".join(err))
+    time.sleep(1.0 if command == "montecarlo" else 0.3)    # into the batches / the plots
+    os.killpg(proc.pid, signal.SIGINT)
+    _finish(proc, reader)
+    text = "".join(err)
+    assert proc.returncode == 130, text[-2000:]
+    assert "Traceback" not in text and "KeyboardInterrupt" not in text, text[-3000:]
+    assert text.rstrip().splitlines()[-1] == "circuitgen: interrupted (SIGINT)", text[-2000:]
+    assert not (folder / LOCK_FILE).exists()
+    if before is not None:
+        assert _tree(folder) == before
+    else:                          # the netlists written whole, verify's results not
+        names = {p.name for p in folder.iterdir()}
+        assert {"design.json", "channel.cir", "bench.cir"} <= names
+        assert "verify.json" not in names and "results.npz" not in names
+
+
+@pytest.mark.ngspice
+def test_a_second_writer_gets_folder_in_use_and_a_killed_holder_leaves_no_lock(board):
+    """While verify writes a build folder, a build or report into it is
+    refused (exit 2, 'folder in use', the folder untouched) instead of
+    rewriting the netlists under the running verify (75a1af3: the first of
+    two builds reported '102 checks, 10 failed' for a fine design). A holder
+    killed by SIGKILL leaves its lock file but no lock: the next command
+    takes it and removes the file."""
+    proc, err, reader = _start(["verify", str(board)])
+    lock = board / LOCK_FILE
+    _wait_for(lambda: lock.exists() and "verify" in lock.read_text(encoding="utf-8"))
+    before = {n: (board / n).read_bytes() for n in ("design.json", "channel.cir")}
+    try:
+        for argv in (["build", "--alpha", "5000", "--out", str(board), "--no-verify"],
+                     ["report", str(board)], ["verify", str(board)]):
+            code, stdout, e = _run(argv)
+            assert code == 2, stdout + e
+            _one_error_line(e, str(board), "folder in use", f"pid {proc.pid}")
+        assert {n: (board / n).read_bytes() for n in before} == before
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        _finish(proc, reader)
+    assert lock.exists()                       # the killed holder's file, no lock held
+    code, _, e = _run(["build", "--alpha", "5000", "--out", str(board), "--no-verify"])
+    assert code == 0, e
+    assert not lock.exists()
+    assert (board / "design.json").read_bytes() != before["design.json"]

@@ -122,4 +122,6 @@ def write_build(folder: str | Path, files: Mapping[str, str | bytes],
     if unknown:
         raise ValueError(f"not a registered file of a build folder: {', '.join(unknown)} "
                          "(circuitgen.io.folder.register it)")
-    return write_atomic(folder, files, remove=tuple(remove))
+    # a later command's files (verify, report, montecarlo) go into DIR, a build's into --out
+    param = "DIR" if all(entry_of(n).derived for n in files) else "--out"  # type: ignore[union-attr]
+    return write_atomic(folder, files, remove=tuple(remove), param=param)
