@@ -288,3 +288,80 @@ def test_a_second_writer_gets_folder_in_use_and_a_killed_holder_leaves_no_lock(b
     assert code == 0, e
     assert not lock.exists()
     assert (board / "design.json").read_bytes() != before["design.json"]
+
+
+# --- a design key refused by its own name; an unwritable folder before simulating
+
+@pytest.mark.parametrize("text,key,accepted", [
+    ("[strain]\nsensitivity_v_per_m = 1e-30\n", "strain.sensitivity_v_per_m = 1e-30 V/m",
+     "accepted: |S| from"),
+    ("[force]\nsensitivity_v_per_m = 1e30\n", "force.sensitivity_v_per_m = 1e+30 V/m",
+     "accepted: |S| from"),
+    ("[plant]\ndc_gain_m_per_v = 1e-30\n", "plant.dc_gain_m_per_v = 1e-30 m/V",
+     "accepted with these sensors"),
+    ("[force]\nbias_resistor_ohm = 1\n", "force.bias_resistor_ohm = 1 Ω", "1 MΩ to 1 GΩ"),
+    ("[force]\ncapacitance_f = 1e-15\n", "force.capacitance_f = 1e-15 F", "at least"),
+])
+def test_a_sensor_key_out_of_range_is_refused_by_its_own_name(tmp_path, text, key, accepted):
+    """75a1af3 blamed strain.gauge_tolerance = 0.003 (a key not set) for the
+    sensitivity, the path gain g_h for the force sensitivity, and fc's bounds
+    for the bias resistor and the sensor capacitance."""
+    cfg = tmp_path / "stage.toml"
+    cfg.write_text(text, encoding="utf-8")
+    out = tmp_path / "b"
+    code, _, err = _run(["build", "--config", str(cfg), "--no-verify", "--out", str(out)])
+    assert code == 2
+    line = _one_error_line(err, f"circuitgen: error: {key}: ", accepted)
+    assert "gauge_tolerance" not in line
+    assert not out.exists()
+
+
+def test_the_stated_sensitivity_bound_is_where_the_board_starts_to_build():
+    """A strain sensor inside validate's coarse range but too weak for the
+    g_L stage (its gain over 100 after the in-amp's largest first stage) is
+    refused by strain.sensitivity_v_per_m with a bound |S| ≥ B; 1 % above B
+    the board is synthesised, 1 % below it is refused: the bound is the
+    physics of the stage (gain ∝ 1/S), not a guess."""
+    import re
+    from circuitgen.build import render
+    from circuitgen.model.design import Design, StrainBridge
+
+    def design(s):
+        return Design(alpha=7700.0, strain=StrainBridge(sensitivity_v_per_m=s))
+    with pytest.raises(ValueError, match=r"^strain\.sensitivity_v_per_m = 14000 V/m: ") as e:
+        render(design(1.4e4), schematics=False)
+    bound = float(re.search(r"accepted: \|S\| ≥ ([0-9.e+-]+) V/m", str(e.value)).group(1))
+    render(design(bound * 1.01), schematics=False)
+    with pytest.raises(ValueError, match="strain.sensitivity_v_per_m"):
+        render(design(bound * 0.99), schematics=False)
+
+
+def _unwritable(path):
+    """Make ``path`` a folder this process cannot write (chmod as a user,
+    chattr +i as root); the undo, or None where neither works."""
+    if os.geteuid() != 0:
+        path.chmod(0o555)
+        return lambda: path.chmod(0o755)
+    exe = shutil.which("chattr")
+    if exe and subprocess.run([exe, "+i", str(path)], capture_output=True).returncode == 0:
+        return lambda: subprocess.run([exe, "-i", str(path)], capture_output=True)
+    return None
+
+
+@pytest.mark.parametrize("command", ["verify", "report", "montecarlo"])
+def test_an_unwritable_folder_is_refused_by_name_before_simulating(verified_board, command):
+    """75a1af3 simulated for 5 s, then blamed --out, an option verify does
+    not have; now DIR is named, with what the command would write, at once."""
+    undo = _unwritable(verified_board)
+    if undo is None:
+        pytest.skip("cannot make a folder unwritable here")
+    try:
+        argv = [command, str(verified_board)] + (["--runs", "10"] if command == "montecarlo"
+                                                 else [])
+        code, stdout, err = _run(argv)
+    finally:
+        undo()
+    assert code == 2, stdout + err
+    line = _one_error_line(err, f"DIR = {verified_board}: the folder cannot be written",
+                           f"{command} writes")
+    assert "--out" not in line and "simulate" not in err

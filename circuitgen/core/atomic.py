@@ -29,7 +29,8 @@ _ACCEPTED = "must be a folder that exists or can be created, and can be written"
 def _fail(out: Path, what: str, exc: BaseException | None = None,
           param: str = "--out") -> BuildFolderError:
     why = f" ({exc.strerror or exc})" if isinstance(exc, OSError) else ""
-    return BuildFolderError(f"{param} = {out}: {what}{why}; {_ACCEPTED}")
+    accepted = _ACCEPTED if param == "--out" else "must be a build folder that can be written"
+    return BuildFolderError(f"{param} = {out}: {what}{why}; {accepted}")
 
 
 def _missing_ancestors(path: Path) -> list[Path]:

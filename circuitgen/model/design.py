@@ -309,6 +309,45 @@ def _positive(name: str, value: float, unit: str = "") -> None:
         raise ParameterError(name, value, f"must be > 0{unit}")
 
 
+#: the force buffer's bias resistor, Ω: the 100 MΩ class from 1 MΩ to 1 GΩ
+#: (synth.values.R_BIAS, the values the part library holds)
+BIAS_RESISTOR_OHM = (1e6, 1e9)
+#: a path gain stage's range |g| (gain-stage resistors 1 kΩ–100 kΩ)
+PATH_GAIN = (0.01, 100.0)
+
+
+def _sensor_keys(d: Design) -> None:
+    """The sensor keys a file may set wrongly, each refused by its own name
+    and its accepted range: the bias resistor, and each sensitivity (or
+    the plant's DC gain, when both paths are off the same way) through its
+    path gain g = 1/(S·K), which a gain stage realizes within PATH_GAIN."""
+    lo, hi = BIAS_RESISTOR_OHM
+    rb = d.force.bias_resistor_ohm
+    if not lo <= rb <= hi:
+        raise ParameterError("force.bias_resistor_ohm", f"{rb:g} Ω",
+                             f"must be {lo / 1e6:g} MΩ to {hi / 1e9:g} GΩ (the force buffer's "
+                             "bias resistor, with force.capacitance_f the sensor's high-pass)")
+    k = d.plant.dc_gain_m_per_v
+    glo, ghi = PATH_GAIN
+    gains = {"strain": abs(d.g_l), "force": abs(d.g_h)}
+    low = [n for n, g in gains.items() if g < glo]
+    high = [n for n, g in gains.items() if g > ghi]
+    if len(low) == 2 or len(high) == 2:
+        s_max = max(abs(getattr(d, n).sensitivity_v_per_m) for n in gains)
+        s_min = min(abs(getattr(d, n).sensitivity_v_per_m) for n in gains)
+        raise ParameterError("plant.dc_gain_m_per_v", f"{k:g} m/V",
+                             f"gives path gains g_L = {d.g_l:.3g}, g_H = {d.g_h:.3g} (1/(S·K)), "
+                             f"outside {glo:g} to {ghi:g}; accepted with these sensors: "
+                             f"{1 / (ghi * s_min):.3g} to {1 / (glo * s_max):.3g} m/V")
+    for n in low + high:
+        s = getattr(d, n).sensitivity_v_per_m
+        raise ParameterError(f"{n}.sensitivity_v_per_m", f"{s:g} V/m",
+                             f"gives the {n} path gain {'g_L' if n == 'strain' else 'g_H'} = "
+                             f"1/(S·K) = {1 / (s * k):.3g} with plant.dc_gain_m_per_v = {k:g} "
+                             f"m/V, outside {glo:g} to {ghi:g}; accepted: |S| from "
+                             f"{1 / (ghi * k):.3g} to {1 / (glo * k):.3g} V/m (either sign)")
+
+
 def validate(d: Design) -> Design:
     """Check a design; raise ParameterError naming the first bad parameter."""
     if d.alpha is not None:
@@ -410,16 +449,27 @@ def validate(d: Design) -> Design:
         raise ParameterError("supply", b.supply_v,
                              f"must be at least {ref.vout_v + ref.dropout_v + 0.5} V for the "
                              f"{ref.name} and its buffer")
+    _sensor_keys(d)
     # crossover against the force sensor's high-pass and the resonance
     phase = math.degrees(math.atan(d.f_hp_hz / d.fc_hz))
     lim = d.limits.max_phase_error_deg
+    fmax = d.limits.max_fc_fraction * p.resonance_hz
     if phase > lim:
         fmin = d.f_hp_hz / math.tan(math.radians(lim))
+        fs = d.force
+        if fmin > fmax:            # no crossover would do: the sensor's R·C is the cause
+            cmin = 1 / (2 * math.pi * fs.bias_resistor_ohm * fmax * math.tan(math.radians(lim)))
+            raise ParameterError(
+                "force.capacitance_f", f"{fs.capacitance_f:g} F",
+                f"with force.bias_resistor_ohm = {fs.bias_resistor_ohm:g} Ω the force sensor's "
+                f"high-pass f_hp = {d.f_hp_hz:.3g} Hz leads {lim:g}° at every crossover up to "
+                f"{fmax:.4g} Hz; accepted: at least {cmin:.3g} F with this bias resistor")
         raise ParameterError(
             "fc", f"{d.fc_hz:g} Hz",
-            f"force-sensor phase lead {phase:.2f}° there exceeds {lim:g}°; "
-            f"accepted: {fmin:.3g} Hz ≤ fc ≤ {d.limits.max_fc_fraction * p.resonance_hz:.4g} Hz")
-    fmax = d.limits.max_fc_fraction * p.resonance_hz
+            f"force-sensor phase lead {phase:.2f}° there exceeds {lim:g}° (f_hp = "
+            f"{d.f_hp_hz:.3g} Hz from force.bias_resistor_ohm = {fs.bias_resistor_ohm:g} Ω and "
+            f"force.capacitance_f = {fs.capacitance_f:g} F); "
+            f"accepted: {fmin:.3g} Hz ≤ fc ≤ {fmax:.4g} Hz")
     if d.fc_hz > fmax:
         raise ParameterError(
             "fc", f"{d.fc_hz:g} Hz",

@@ -15,7 +15,7 @@ from circuitgen.core.series import nearest, values
 from circuitgen.model import ideal
 from circuitgen.model.circuit import Circuit
 from circuitgen.model.dc_figures import TRIM_OHM
-from circuitgen.model.design import Design
+from circuitgen.model.design import Design, StrainBridge
 from circuitgen.model.parts import InAmp, Reference, part
 from circuitgen.synth.bridge_amp import balance_resistor, design_offset_v, first_stage_gain
 from circuitgen.synth.drive_limits import design_clamp, design_r_iso
@@ -175,6 +175,15 @@ def synthesize(d: Design) -> Synthesis:
     #    up A_v/(G1·k_load), the realized first stage and R_bal's loading.
     g_l_req, g_h_req = d.g_l, d.g_h
     g_stage = g_l_req * d.strain.amp_gain / (amp_gain * k_load)
+    s_s = d.strain.sensitivity_v_per_m
+    if abs(g_stage) > 100 and s_s != StrainBridge().sensitivity_v_per_m:
+        # the sensitivity the file set is what asks for the gain: the stage
+        # gain is inversely proportional to it, so |S| × |g_stage|/100 is enough
+        raise ParameterError("strain.sensitivity_v_per_m", f"{s_s:g} V/m",
+                             f"leaves the g_L stage a gain of {g_stage:.3g} (over 100: g_L = "
+                             f"{g_l_req:.3g} × A_v/(G1·k_load) with the in-amp's first stage at "
+                             f"G1 = {amp_gain:.4g}, its most for these gauges); accepted: |S| "
+                             f"≥ {abs(s_s) * abs(g_stage) / 100:.4g} V/m with these gauges")
     if abs(g_stage) > 100:
         raise ParameterError("strain.gauge_tolerance", f"{d.strain.gauge_tolerance:g}",
                              f"the untrimmed bridge offset ({1e3 * design_offset_v(d):.3g} "
