@@ -34,11 +34,12 @@ def pytest_configure(config):
 
 
 #: The xdist groups that take longest (seconds in the suite on the 2-core
-#: machine: Monte Carlo ~26, ref_verified ~22, nonlinear_stage ~14,
+#: machine: the README's examples ~150, Monte Carlo ~26, ref_verified ~22, nonlinear_stage ~14,
 #: schematics ~13, then 7 to 2.5), handed out first so that the two workers
 #: finish together (longest processing time first); the others follow in
 #: collection order. Only an order: a group missing here runs later.
-LONGEST_FIRST = ("tests/test_montecarlo.py", "ref_verified", "nonlinear_stage", "schematics",
+LONGEST_FIRST = ("tests/test_examples.py", "tests/test_montecarlo.py", "ref_verified",
+                 "nonlinear_stage", "schematics",
                  "tests/test_identify.py", "tests/test_negative_sensitivity.py",
                  "tests/test_ngspice_marker.py", "tests/test_protection.py",
                  "tests/test_modes.py", "tests/test_stages.py")

@@ -91,6 +91,18 @@ def channel_text(syn: Synthesis) -> str:
         f"* needs the models of {MODELS_FILE}"])
 
 
+def _pivot_lines(syn: Synthesis) -> list[str]:
+    """The option (with why) that lets ngspice find a board's operating point
+    by its first Newton solve, as board.cir and bench.cir need it."""
+    if not any(c.role.startswith("clamp_") for c in syn.circuit.components):
+        return []
+    return ["* the DRIVE clamps' resting diodes (circuitgen/limits.py) carry mA beside",
+            "* 25 TOhm leakage resistances and the integrator's open-loop gain: with",
+            "* ngspice's default relative pivot threshold (1e-3) the first Newton solve",
+            "* picks a pivot that fails and falls back to gmin stepping",
+            ".options pivrel=0.1"]
+
+
 def board_text(syn: Synthesis) -> str:
     """Both channels with the ± supplies, the models and, on each channel's
     input ports, the sensors at rest; no stimulus."""
@@ -121,12 +133,7 @@ def board_text(syn: Synthesis) -> str:
                 f"RGAUGE2_{ch} SGEXC_{ch} SGN_{ch} {rg}",
                 f"CFORCE_{ch} FSENSE_{ch} 0 {cf}",
                 f"VREF_{ch} REF_{ch} 0 DC 0"]
-    if any(c.role.startswith("clamp_") for c in syn.circuit.components):
-        out += ["* the DRIVE clamps' resting diodes (circuitgen/limits.py) carry mA beside",
-                "* 25 TOhm leakage resistances and the integrator's open-loop gain: with",
-                "* ngspice's default relative pivot threshold (1e-3) the first Newton solve",
-                "* picks a pivot that fails and falls back to gmin stepping",
-                ".options pivrel=0.1"]
+    out += _pivot_lines(syn)
     out += ["* run alone, the deck computes the board's DC operating point",
             ".op", ".end", ""]
     return "\n".join(out)
@@ -152,6 +159,9 @@ def bench_text(syn: Synthesis) -> str:
         f"RGAUGE2 SGEXC g2 {rg}",
         "VGAUGE2 g2 SGN DC 0 AC 0",
         f"X1 REF FSENSE SGP SGN SGEXC DRIVE POS VCC VEE {CHANNEL}",
+        # (without it ngspice prints some 40 lines of failed gmin and source
+        # steps before the same results)
+        *_pivot_lines(syn),
         ".control",
         "ac dec 50 0.01 100k",
         "meas ac drive100 find vm(drive) at=100",

@@ -18,12 +18,16 @@ from circuitgen.model.parts import PARTS, InAmp
 from circuitgen.synth.values import AVG_SOURCE_OHM, scaler_realized
 
 __all__ = ["G1_MAX", "SWING_MARGIN", "R_BAL_MIN", "INA_COUNT", "design_offset_v",
-           "first_stage_gain", "balance_resistor"]
+           "first_stage_gain", "first_stage_rgs", "PAIR_SPREAD", "balance_resistor"]
 
 #: Largest first-stage gain: RG ≥ 10 Ω with the AD8429's 6 kΩ (issue 9).
 G1_MAX = 601.0
 #: Untrimmed, the in-amp output uses at most this fraction of its swing.
 SWING_MARGIN = 0.5
+#: The two in-amps' RG differ by at most this ratio (their gains by about as
+#: much): the averaging resistors' 1 % then weights them within 0.5 % × the
+#: difference (docs/stages.md section 3).
+PAIR_SPREAD = 1.25
 #: Smallest balance resistor R_bal, Ω.
 R_BAL_MIN = 1e3
 #: In-amps in parallel on the bridge (model.roles.INA_ROLES): their bias and
@@ -40,13 +44,27 @@ def design_offset_v(d: Design) -> float:
 
 
 @functools.lru_cache(maxsize=64)
-def first_stage_gain(d: Design) -> float:
-    """G1 of the in-amp: at most G1_MAX and the total gain, and low enough that
-    the untrimmed worst case (× G1, + VOSO) stays within SWING_MARGIN of the
-    output swing, so the technician can read SG while trimming. G1 is
-    1 + K/RG with RG a value of the design's series from K/(G1 − 1) (and at
-    least 10 Ω) up to three times that, chosen so that the g_L and g_H stages'
-    E-series realizations match (the paths' gain mismatch)."""
+def first_stage_rgs(d: Design) -> tuple[float, float, float]:
+    """(RG of the first in-amp, RG of the second, aim): G1 of each is 1 + K/RG,
+    at most G1_MAX and the total gain, and low enough that the untrimmed
+    worst case (× G1, + VOSO) stays within SWING_MARGIN of the output swing,
+    so the technician can read SG while trimming. SG is the mean of the two
+    outputs (equal averaging resistors), so the bridge gain is the mean of
+    their G1 (:func:`first_stage_gain`).
+
+    The RG are values of the design's series from K/(G1 − 1) (at least
+    10 Ω) up to three times that, chosen so that the g_L stage's E-series
+    realization matches the g_H stage's own (the paths' gain mismatch,
+    ``dc.gain_mismatch_pct``): one RG for both in-amps when one matches
+    within 0.01 % (the smallest: least noise; aim 0); otherwise two values
+    within PAIR_SPREAD of each other whose mean gain lets the g_L stage,
+    asked for the g_H stage's realization error ``aim`` (a log ratio) at
+    once, realize it within 0.01 % (the highest gain that does), or
+    failing that the best match. A
+    coarse series needs the pair: with E24 every ratio is a step of about
+    10 %, and one RG left the paths of ``--alpha 3000 --fc 2 --series E24``
+    1.0 % apart (1.41 % worst case against the 0.577 % limit; the mismatch
+    is a tail ε·e^(−2π f_c t) in every step, docs/stages.md section 5)."""
     p = PARTS[d.parts.bridge_amp]
     assert isinstance(p, InAmp)
     swing = d.board.supply_v - p.swing_v
@@ -64,20 +82,49 @@ def first_stage_gain(d: Design) -> float:
     # an inverting g_H stage may need the wider search),
     # the smallest (least noise) with which the g_L stage's E-series ratio
     # matches the g_H stage's own realization within 0.01 % (the paths'
-    # mismatch); failing that, the best match
+    # mismatch); failing that, the pair of RG that matches best
     series = d.board.resistor_series
     k_load = load_factor(d.strain.gauge_ohm, balance_resistor(d, series), TRIM_OHM)
     gh_err = math.log(scaler_realized(d.g_h, series) / d.g_h) if 0.01 <= abs(d.g_h) <= 100 else 0.0
 
-    def err(rg: float) -> float:
-        want = d.g_l * d.strain.amp_gain / ((1 + p.gain_k_ohm / rg) * k_load)
+    def err(ra: float, rb: float) -> float:
+        g1 = 1 + p.gain_k_ohm * (1 / ra + 1 / rb) / 2
+        want = d.g_l * d.strain.amp_gain / (g1 * k_load)
         if not 0.01 <= abs(want) <= 100:
             return math.inf
         return abs(math.log(scaler_realized(want, series, AVG_SOURCE_OHM) / want) - gh_err)
-    errs = [(err(v), v) for v in cands]
+    errs = [(err(v, v), v) for v in cands]
     good = [v for e, v in errs if e <= 1e-4]
-    rg = min(good) if good else min(errs)[1]
-    return 1 + p.gain_k_ohm / rg
+    if good:
+        return min(good), min(good), 0.0
+
+    def aimed(ra: float, rb: float) -> float:
+        # the g_L stage asked for g_H's realization error at once: how close
+        # its own E-series ratio comes to that
+        g1 = 1 + p.gain_k_ohm * (1 / ra + 1 / rb) / 2
+        want = d.g_l * d.strain.amp_gain * math.exp(gh_err) / (g1 * k_load)
+        if not 0.01 <= abs(want) <= 100:
+            return math.inf
+        return abs(math.log(scaler_realized(want, series, AVG_SOURCE_OHM) / want))
+    pairs = [(aimed(a, b), a + b, a, b) for i, a in enumerate(cands)
+             for b in cands[i:] if b <= a * PAIR_SPREAD * (1 + 1e-9)]
+    matched = [(s_, a, b) for e, s_, a, b in pairs if e <= 1e-4]
+    if matched:                       # the highest gain (least noise) that matches
+        _s, ra, rb = min(matched)
+        return ra, rb, gh_err
+    e_pair, _s, ra, rb = min(pairs)
+    e_one, rg = min(errs)
+    return (ra, rb, gh_err) if e_pair < e_one else (rg, rg, 0.0)
+
+
+@functools.lru_cache(maxsize=64)
+def first_stage_gain(d: Design) -> float:
+    """The bridge amplifier's first-stage gain G1: the mean of the two
+    in-amps' 1 + K/RG (:func:`first_stage_rgs`)."""
+    p = PARTS[d.parts.bridge_amp]
+    assert isinstance(p, InAmp)
+    ra, rb, _aim = first_stage_rgs(d)
+    return 1 + p.gain_k_ohm * (1 / ra + 1 / rb) / 2
 
 
 @functools.lru_cache(maxsize=64)

@@ -17,7 +17,8 @@ from circuitgen.model.circuit import Circuit
 from circuitgen.model.dc_figures import TRIM_OHM
 from circuitgen.model.design import Design, StrainBridge
 from circuitgen.model.parts import InAmp, Reference, part
-from circuitgen.synth.bridge_amp import balance_resistor, design_offset_v, first_stage_gain
+from circuitgen.synth.bridge_amp import (balance_resistor, design_offset_v, first_stage_gain,
+                                         first_stage_rgs)
 from circuitgen.synth.drive_limits import design_clamp, design_r_iso
 from circuitgen.synth.values import (AVG_SOURCE_OHM, R_AVG, R_BIAS, rc_pair, stage_values)
 
@@ -161,20 +162,22 @@ def synthesize(d: Design) -> Synthesis:
     #    output into SG through R_AVG: their uncorrelated e_n and RG noise
     #    fall by √2 in the average (docs/stages.md, section 3).
     g1 = first_stage_gain(d)
-    rg = ina.gain_k_ohm / (g1 - 1)
+    rg, rg_b, aim = first_stage_rgs(d)
     ckt.add("U", ("SGP", "SGN", "rg1", "rg2", "0", "sga", "VCC", "VEE"), "bridge_amp",
             "ina.amp", part=ina.name)
     tg = d.tolerances.gain_resistor
     ckt.add("R", ("rg1", "rg2"), "bridge_amp", "ina.rg", value=rg, series=rs,
             tolerance=RG_TOLERANCE)
-    amp_gain = 1 + ina.gain_k_ohm / rg
+    amp_gain = g1                   # SG: the mean of the two in-amps' outputs
     k_load = load_factor(gauge, r_bal, TRIM_OHM)
 
     # 4. path gains: A = g_L·SG, B = g_H·VF. g_L is referred to the strain
     #    signal at the designed bridge gain strain.amp_gain: the stage makes
     #    up A_v/(G1·k_load), the realized first stage and R_bal's loading.
     g_l_req, g_h_req = d.g_l, d.g_h
-    g_stage = g_l_req * d.strain.amp_gain / (amp_gain * k_load)
+    #    (asked for g_H's E-series error too, ``aim``, where the RG pair is
+    #    chosen for it: the paths' gains then match, first_stage_rgs)
+    g_stage = g_l_req * d.strain.amp_gain * math.exp(aim) / (amp_gain * k_load)
     s_s = d.strain.sensitivity_v_per_m
     if abs(g_stage) > 100 and s_s != StrainBridge().sensitivity_v_per_m:
         # the sensitivity the file set is what asks for the gain: the stage
@@ -199,7 +202,7 @@ def synthesize(d: Design) -> Synthesis:
     #    (its noise bound against the strain path with both in-amps: the
     #    second is placed in step 11, so a copy with it is asked)
     probe = Circuit(ckt.name, ckt.ports, list(ckt.components))
-    _second_inamp(probe, ina.name, rg, rs, tr)
+    _second_inamp(probe, ina.name, rg_b, rs, tr)
     rc, cc = rc_pair(1 / wc, d, "crossover", "fc", d.fc_hz, "Hz",
                       lambda tau: 1 / (2 * math.pi * tau),
                       r_max=filter_resistor_max(d, probe, d.fc_hz))
@@ -300,12 +303,13 @@ def synthesize(d: Design) -> Synthesis:
     ckt.add("C", ("SGN", "0"), "bridge_amp", "rfi.ccn", value=C_RFI_CM, series=cs, tolerance=tc)
 
     # 11. the second in-amp (step 3) on the same bridge nodes, after the RFI
-    #     filter, with its own RG of the same value, its decoupling, and the
+    #     filter, with its own RG (the same value, or the pair's other one),
+    #     its decoupling, and the
     #     averaging network: each output through R_AVG into SG. 1 % parts are
     #     enough: their mismatch only weights the two gains (which differ by
     #     their RG and gain errors, < 0.4 %) and the two offsets (whose
     #     average stays within the worst of them); see docs/stages.md.
-    _second_inamp(ckt, ina.name, rg, rs, tr)
+    _second_inamp(ckt, ina.name, rg_b, rs, tr)
     amp_b = ckt.by_role("ina.amp_b")
     for rail in ("VCC", "VEE"):
         ckt.add("C", (rail, "0"), "supply", f"dec.{amp_b.ref}.{rail.lower()}",
