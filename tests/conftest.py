@@ -34,7 +34,7 @@ def pytest_configure(config):
 
 
 #: The xdist groups that take longest (seconds in the suite on the 2-core
-#: machine: the README's examples ~150, Monte Carlo ~26, ref_verified ~22, nonlinear_stage ~14,
+#: machine: the README's examples ~190 (one test), Monte Carlo ~26, ref_verified ~22, nonlinear_stage ~14,
 #: schematics ~13, then 7 to 2.5), handed out first so that the two workers
 #: finish together (longest processing time first); the others follow in
 #: collection order. Only an order: a group missing here runs later.
