@@ -34,11 +34,12 @@ def pytest_configure(config):
 
 
 #: The xdist groups that take longest (seconds in the suite on the 2-core
-#: machine: Monte Carlo ~26, ref_verified ~22, nonlinear_stage ~14,
+#: machine: the README's examples ~190 (one test), Monte Carlo ~26, ref_verified ~22, nonlinear_stage ~14,
 #: schematics ~13, then 7 to 2.5), handed out first so that the two workers
 #: finish together (longest processing time first); the others follow in
 #: collection order. Only an order: a group missing here runs later.
-LONGEST_FIRST = ("tests/test_montecarlo.py", "ref_verified", "nonlinear_stage", "schematics",
+LONGEST_FIRST = ("tests/test_examples.py", "tests/test_montecarlo.py", "ref_verified",
+                 "nonlinear_stage", "schematics",
                  "tests/test_identify.py", "tests/test_negative_sensitivity.py",
                  "tests/test_ngspice_marker.py", "tests/test_protection.py",
                  "tests/test_modes.py", "tests/test_stages.py")
@@ -153,12 +154,14 @@ def ref_verified(tmp_path_factory, ref_design):
     sibling ``decks/``: (verify's exit status, stdout, stderr, folder). Once
     per worker for tests/test_verify.py, tests/test_limits.py and
     tests/test_faults.py (the xdist group ``ref_verified``); read only: a
-    test that edits it works on a copy."""
+    test that edits it works on a copy. The folder's path has spaces and
+    non-ASCII letters (``ref vérifié…/böard dir``), as a user's may: every
+    deck verify runs and writes includes it (tests/test_inputs.py)."""
     import io
     from circuitgen.build import build
     from circuitgen.cli import main
     _require_ngspice()
-    out = tmp_path_factory.mktemp("ref_verified") / "build"
+    out = tmp_path_factory.mktemp("ref vérifié") / "böard dir"
     build(ref_design, out, schematics=False)
     stdout, stderr = io.StringIO(), io.StringIO()
     code = main(["verify", str(out), "--decks", str(out.parent / "decks")],
