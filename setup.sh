@@ -3,8 +3,17 @@
 #   ngspice 39 and libngspice0 from the system packages (when missing),
 #   a virtual environment .venv with circuitgen and its test tools,
 #   then: circuitgen build --alpha 7700 --fc 10   (output in build/)
+# ./setup.sh --kicad also installs KiCad 6 and KiAuto (scripts/install_kicad.sh),
+# which the tests marked `kicad` need (docs/kicad.md); without it they skip.
 set -euo pipefail
 cd "$(dirname "$0")"
+WITH_KICAD=0
+for arg in "$@"; do
+  case "$arg" in
+    --kicad) WITH_KICAD=1 ;;
+    *) echo "setup: unknown option $arg (accepted: --kicad)" >&2; exit 2 ;;
+  esac
+done
 
 have_ngspice() {
   command -v ngspice >/dev/null 2>&1 || return 1
@@ -36,5 +45,10 @@ if [ ! -x .venv/bin/python ]; then
   "$PY" -m venv .venv
 fi
 .venv/bin/python -m pip install -q --disable-pip-version-check -e '.[test]'
+if [ "$WITH_KICAD" -eq 1 ]; then
+  bash scripts/install_kicad.sh
+elif ! command -v eeschema >/dev/null 2>&1; then
+  echo "setup: KiCad not installed: the KiCad tests will skip (./setup.sh --kicad installs it)"
+fi
 echo "setup: running circuitgen build --alpha 7700 --fc 10"
 .venv/bin/circuitgen build --alpha 7700 --fc 10

@@ -58,6 +58,33 @@ def _require_ngspice():
         pytest.skip("ngspice not installed (apt-get install ngspice libngspice0)")
 
 
+#: KiAuto's eeschema_do: $CIRCUITGEN_EESCHEMA_DO, else the one scripts/install_kicad.sh puts in
+#: .venv-kicad, else one on PATH
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def eeschema_do():
+    """The path of KiAuto's eeschema_do, or None where it or KiCad 6 (eeschema and its
+    standard libraries) is missing."""
+    import shutil
+    found = (os.environ.get("CIRCUITGEN_EESCHEMA_DO")
+             or (str(ROOT / ".venv-kicad/bin/eeschema_do")
+                 if (ROOT / ".venv-kicad/bin/eeschema_do").exists() else None)
+             or shutil.which("eeschema_do"))
+    if not found or not shutil.which("eeschema") or not Path("/usr/share/kicad/symbols").is_dir():
+        return None
+    return found
+
+
+def _require_kicad():
+    """Skip without KiCad 6 and KiAuto, except under CI=true: there the test fails."""
+    if eeschema_do() is None:
+        if IN_CI:
+            pytest.fail("KiCad 6 / KiAuto missing in CI: .ci/run must install them "
+                        "(scripts/install_kicad.sh)")
+        pytest.skip("KiCad 6 or KiAuto not installed (./setup.sh --kicad)")
+
+
 @pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(config, items):
     """A test that takes the ``ngspice`` fixture needs ngspice: mark it, so
@@ -82,9 +109,12 @@ def pytest_collection_modifyitems(config, items):
 
 def pytest_runtest_setup(item):
     """Every test marked ``ngspice`` (simulating through verify, report or
-    ``ngspice -b`` as well as through the fixture) skips or fails here."""
+    ``ngspice -b`` as well as through the fixture) skips or fails here; so
+    does every test marked ``kicad`` (KiCad 6 and KiAuto's eeschema_do)."""
     if item.get_closest_marker("ngspice"):
         _require_ngspice()
+    if item.get_closest_marker("kicad"):
+        _require_kicad()
 
 
 @pytest.fixture(scope="session")
