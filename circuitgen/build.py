@@ -10,7 +10,7 @@ What is derived from what::
       │            v                               v                      v
       │   io.spice: board.cir, channel.cir,   emit.models:       emit.schematic:
       │             bench.cir                 models.lib         schematic*.svg
-      │   io.bom: bom.csv (and design.json's components)
+      │   io.bom: bom.csv (and design.json's components)   emit.kicad: kicad/ (KiCad 6)
       └─> design.json: inputs, realized, analysis.noise_budget, analysis.dc_budget
 """
 
@@ -25,6 +25,8 @@ from typing import Any
 from circuitgen import __version__
 from circuitgen.analysis.dc_budget import dc_budget
 from circuitgen.analysis.noise_budget import budget, round_figures
+from circuitgen.emit.kicad import TITLE as KICAD_TITLE
+from circuitgen.emit.kicad import have_symbols, kicad_files
 from circuitgen.emit.models import models_text
 from circuitgen.emit.schematic import render_svgs
 from circuitgen.io.bom import bom_csv, component_records
@@ -93,7 +95,8 @@ def _svgs(syn: Synthesis, key: tuple[str, str]) -> dict[str, str]:
 
 def render(design: Design, schematics: bool = True) -> BuildOutput:
     """Validate, synthesise and make every file (in memory); ``schematics``
-    False leaves the SVGs out (a caller that reads none)."""
+    False leaves the SVGs out (a caller that reads none). The KiCad project
+    (kicad/) is made where KiCad's symbol libraries are installed."""
     syn = synthesize(validate(design))
     record = design_record(syn)
     files = {
@@ -106,6 +109,8 @@ def render(design: Design, schematics: bool = True) -> BuildOutput:
     }
     if schematics:
         files.update(_svgs(syn, (files[CHANNEL_FILE], files[DESIGN_FILE])))
+    if have_symbols():
+        files.update(kicad_files(syn.circuit, KICAD_TITLE))
     return BuildOutput(syn, files, record)
 
 

@@ -1,5 +1,5 @@
 """Command line: ``circuitgen build``, ``verify``, ``report``, ``identify``,
-``montecarlo``: argparse and exit statuses, nothing else; every step is the
+``montecarlo``, ``kicad``: argparse and exit statuses, nothing else; every step is the
 library's.
 
 Expected errors print one line ``circuitgen: error: ...`` on stderr and exit
@@ -35,9 +35,10 @@ from circuitgen.analysis.noise_budget import GROUP_OF  # noqa: E402
 from circuitgen.core.errors import CircuitgenError, ExitStatus, ParameterError  # noqa: E402
 from circuitgen.core.errors import ReportIncomplete  # noqa: E402
 from circuitgen.core.series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series  # noqa: E402
+from circuitgen.emit.kicad import have_symbols, write_project  # noqa: E402
 from circuitgen.identify.fit import identify, summary_lines  # noqa: E402
 from circuitgen.io.design_file import load_design  # noqa: E402
-from circuitgen.io.folder import MONTECARLO_CSV, MONTECARLO_FILE  # noqa: E402
+from circuitgen.io.folder import KICAD_DIR, MONTECARLO_CSV, MONTECARLO_FILE  # noqa: E402
 from circuitgen.io.readback import read_build  # noqa: E402
 from circuitgen.model.design import Design  # noqa: E402
 from circuitgen.montecarlo import montecarlo, summary_text, write  # noqa: E402
@@ -149,6 +150,17 @@ def parser() -> argparse.ArgumentParser:
     i.add_argument("frf", metavar="FRF.csv", help="the measured frequency response")
     i.add_argument("--out", metavar="FILE.toml", default="stage.toml",
                    help="design file to write (default stage.toml); the PNG is FILE.png")
+    k = sub.add_parser("kicad", help="write DIR/kicad/: the board's KiCad 6 project",
+                       parents=[common],
+                       description="Write the KiCad 6 project of the two-channel board that "
+                                   "DIR/channel.cir holds (an edited netlist as it stands) into "
+                                   "DIR/kicad/: the project, a root sheet with two instances of "
+                                   "the channel sheet, the channel sheet and the project symbol "
+                                   "library (docs/kicad.md); circuitgen build writes it too. "
+                                   "Exit status: 0 written, 2 DIR is not a readable build, 3 "
+                                   "KiCad's symbol libraries are not installed.")
+    k.add_argument("dir", nargs="?", default="build", metavar="DIR",
+                   help="build folder (default build/)")
     m = sub.add_parser("montecarlo", help="yield over the parts' tolerances and temperature",
                        parents=[common],
                        description="Draw every resistor's and capacitor's value from its "
@@ -336,7 +348,11 @@ def _report_build(built: BuildOutput, out: str, stream: TextIO) -> None:
           f"{b['displacement_rms_m']['circuit'] * 1e12:.3g} pm RMS (adds "
           f"{b['circuit_adds_pct']:.3g} %; largest: {top})", file=stream)
     n = len(syn.circuit.components)
-    print(f"  {n} components per channel; files: {' '.join(files)}", file=stream)
+    top = list(dict.fromkeys(f.split("/", 1)[0] + ("/" if "/" in f else "") for f in files))
+    print(f"  {n} components per channel; files: {' '.join(top)}", file=stream)
+    if not have_symbols():
+        print(f"  {KICAD_DIR}/ not written: KiCad 6's symbol libraries are not installed "
+              "(./setup.sh --kicad)", file=stream)
 
 
 def main(argv: Sequence[str] | None = None, stdout: TextIO | None = None,
@@ -348,8 +364,8 @@ def main(argv: Sequence[str] | None = None, stdout: TextIO | None = None,
     args = p.parse_args(argv)
     if args.command is None:                 # bare `circuitgen`: say what it can do
         print(p.format_help().rstrip(), file=stderr)
-        print("circuitgen: error: a subcommand is required: build, verify, report, identify "
-              "or montecarlo",
+        print("circuitgen: error: a subcommand is required: build, verify, report, identify, "
+              "montecarlo or kicad",
               file=stderr)
         return ExitStatus.BAD_INPUT
     try:
@@ -376,6 +392,10 @@ def main(argv: Sequence[str] | None = None, stdout: TextIO | None = None,
             print("\n".join(summary_lines(ident, args.frf, args.out)), file=stdout)
         elif args.command == "montecarlo":
             return _montecarlo(args, stdout, stderr)
+        elif args.command == "kicad":
+            names = write_project(args.dir.rstrip("/"))
+            print(f"circuitgen: KiCad project written to {args.dir.rstrip('/')}/{KICAD_DIR}/: "
+                  f"{' '.join(n.split('/', 1)[1] for n in names)}", file=stdout)
         return ExitStatus.OK
     except CircuitgenError as exc:
         if args.traceback:

@@ -10,6 +10,7 @@ import pytest
 from circuitgen.cli import main
 from circuitgen.core.series import SERIES
 from circuitgen.model.circuit import STAGES
+from circuitgen.emit.kicad import have_symbols
 from conftest import cli_without_schematics
 
 #: the one test here that reads what a build draws; every other one builds
@@ -45,6 +46,8 @@ def test_build_writes_every_file(tmp_path):
     assert code == 0, err
     names = {"board.cir", "channel.cir", "bench.cir", "models.lib", "design.json", "bom.csv",
              "schematic.svg"} | {f"schematic_{key}.svg" for key, _ in STAGES}
+    if have_symbols():                     # the KiCad project, where KiCad's libraries are
+        names.add("kicad")
     assert {p.name for p in out.iterdir()} == names
     assert "alpha" in stdout and "1/s" in stdout and "Hz" in stdout
 
@@ -188,10 +191,10 @@ def _sysexit(argv):
 def test_bad_input_keeps_existing_dir_untouched(tmp_path):
     out = tmp_path / "b"
     assert run(["build", "--alpha", "7700", "--fc", "10", "--out", str(out)])[0] == 0
-    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    before = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
     code, _, err = run(["build", "--alpha", "7700", "--fc", "0", "--out", str(out)])
     assert code == 2
-    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 
@@ -330,10 +333,13 @@ def test_out_folder_and_files_have_the_umask_permissions(tmp_path):
         os.umask(old)
     assert stat.S_IMODE(out.stat().st_mode) == 0o777 & ~0o027
     assert stat.S_IMODE(out.parent.stat().st_mode) == 0o777 & ~0o027
-    files = [p for p in out.iterdir()]
-    assert len(files) > 5 and all(p.is_file() for p in files)
+    files = [p for p in out.rglob("*") if p.is_file()]     # kicad/ a folder of files
+    assert len(files) > 5
     for p in files:
         assert stat.S_IMODE(p.stat().st_mode) == 0o666 & ~0o027, p
+    for p in out.rglob("*"):
+        if p.is_dir():
+            assert stat.S_IMODE(p.stat().st_mode) == 0o777 & ~0o027, p
 
 
 #: what verify, report and montecarlo write into a build folder (the README's

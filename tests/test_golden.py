@@ -28,7 +28,10 @@ def test_golden_netlists_unchanged_byte_for_byte():
     """A change detector: any change to the reference build's files shows
     here, to be reviewed and the files regenerated. Not a proof that they
     are right."""
-    files = render(Design(alpha=7700.0, fc_hz=10.0)).files
+    # kicad/ embeds the symbols of the KiCad libraries installed (and is absent
+    # without them): tests/test_kicad.py checks it against channel.cir instead
+    files = {n: t for n, t in render(Design(alpha=7700.0, fc_hz=10.0)).files.items()
+             if "/" not in n}
     # verify.json and report.html are simulation results (with timings), checked
     # by tolerance in their own tests, and not kept in netlists/
     on_disk = {p.name for p in GOLDEN.iterdir() if p.is_file()} - {"verify.json", "report.html"}
@@ -114,7 +117,10 @@ def test_docs_schematic_is_the_current_drawing():
     """docs/schematic.svg (shown by the README and docs) is the reference
     design's schematic as the build draws it today: a staleness check, not a
     check of the drawing (test_schematic.py does that)."""
-    files = render(Design(alpha=7700.0, fc_hz=10.0)).files
+    # kicad/ embeds the symbols of the KiCad libraries installed (and is absent
+    # without them): tests/test_kicad.py checks it against channel.cir instead
+    files = {n: t for n, t in render(Design(alpha=7700.0, fc_hz=10.0)).files.items()
+             if "/" not in n}
     docs = GOLDEN.parent / "docs" / "schematic.svg"
     assert docs.read_text(encoding="utf-8") == files["schematic.svg"], (
         "docs/schematic.svg is stale: copy netlists/schematic.svg over it")

@@ -19,7 +19,7 @@ from pathlib import Path
 
 __all__ = ["ExitStatus", "CircuitgenError", "ParameterError", "DesignFileError",
            "BuildFolderError", "ReadbackError", "CatalogError", "IdentifyError",
-           "SimulatorMissing", "SimulationError", "ReportIncomplete"]
+           "SimulatorMissing", "SimulationError", "ReportIncomplete", "KicadLibraryMissing"]
 
 
 class ExitStatus(IntEnum):
@@ -28,7 +28,7 @@ class ExitStatus(IntEnum):
     OK = 0
     CHECK_FAILED = 1        # a verify check (or --min-yield) failed
     BAD_INPUT = 2           # a parameter, design file, build folder or data file refused
-    SIMULATOR = 3           # ngspice missing or failing
+    SIMULATOR = 3           # ngspice (or KiCad's libraries) missing or failing
     REPORT_INCOMPLETE = 4   # report.html written with a failed section
     INTERRUPTED = 130       # SIGINT (128 + 2, the shell's convention)
 
@@ -82,6 +82,12 @@ class IdentifyError(CircuitgenError, ValueError):
 
 class SimulatorMissing(CircuitgenError, RuntimeError):
     """ngspice or its shared library is not installed."""
+
+    exit_status = ExitStatus.SIMULATOR
+
+
+class KicadLibraryMissing(CircuitgenError, FileNotFoundError):
+    """KiCad 6's symbol libraries (or a symbol in them) are not installed."""
 
     exit_status = ExitStatus.SIMULATOR
 

@@ -26,7 +26,7 @@ from circuitgen.core.atomic import write_atomic
 
 __all__ = ["OutputFile", "REGISTRY", "register", "entry_of", "stale", "write_build",
            "BOARD_FILE", "CHANNEL_FILE", "MODELS_FILE", "BENCH_FILE", "DESIGN_FILE", "BOM_FILE",
-           "SCHEMATIC_FILE", "SCHEMATIC_STAGE_FILES", "schematic_file", "VERIFY_FILE",
+           "SCHEMATIC_FILE", "SCHEMATIC_STAGE_FILES", "schematic_file", "KICAD_DIR", "VERIFY_FILE",
            "RESULTS_FILE", "REPORT_FILE", "REPORT_DIR", "MONTECARLO_FILE", "MONTECARLO_CSV"]
 
 
@@ -73,6 +73,7 @@ DESIGN_FILE = register("design.json", "inputs, realized values, budgets, compone
 BOM_FILE = register("bom.csv", "bill of materials of the two-channel board", "build")
 SCHEMATIC_FILE = register("schematic.svg", "the channel's schematic", "build")
 SCHEMATIC_STAGE_FILES = register("schematic_*.svg", "one stage's schematic", "build")
+KICAD_DIR = register("kicad/", "the board's KiCad 6 project (docs/kicad.md)", "build").rstrip("/")
 VERIFY_FILE = register("verify.json", "every verification check and figure", "verify", True)
 RESULTS_FILE = register("results.npz", "the simulation results verify checked", "verify", True)
 REPORT_FILE = register("report.html", "the design report", "report", True)
@@ -96,17 +97,24 @@ def entry_of(name: str) -> OutputFile | None:
 
 
 def stale(folder: str | Path, keep: Iterable[str]) -> list[str]:
-    """The registered entries present in ``folder`` (top-level names) that
-    are not among the files ``keep``: what a build of a new design removes."""
+    """The registered entries present in ``folder`` that are not among the
+    files ``keep``: what a build of a new design removes. Top-level names,
+    but for a folder entry some of whose files are kept (``kicad/``): its
+    other files, by their names in ``folder`` (``kicad/old.kicad_sch``)."""
     out = Path(folder)
     if not out.is_dir():
         return []
     kept = set(keep)
+    kept_tops = {n.split("/", 1)[0] for n in kept if "/" in n}
     found = []
     for p in sorted(out.iterdir()):
         name = p.name + ("/" if p.is_dir() else "")
         entry = entry_of(name)
         if entry is None or p.name in kept:
+            continue
+        if p.is_dir() and p.name in kept_tops:
+            found += [n for n in (f.relative_to(out).as_posix() for f in sorted(p.rglob("*"))
+                                  if not f.is_dir()) if n not in kept]
             continue
         found.append(p.name)
     return found

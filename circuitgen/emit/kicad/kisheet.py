@@ -1,0 +1,300 @@
+"""The channel sheet and the root sheet of the KiCad project, as kiutils
+schematics.
+
+The channel sheet draws every symbol of :func:`kiparts.kicad_parts` once,
+stage by stage in the order of ``circuit.STAGES`` (the SVG schematic's
+order), each stage a titled block; a symbol's pads are joined by a label of
+their SPICE node at the pin's end (a power symbol for the supplies and
+ground, a hierarchical label for a port of the subcircuit), so that KiCad's
+nets are channel.cir's nodes. Every coordinate is on KiCad's 50 mil grid
+(1.27 mm). The root sheet holds two instances of the channel sheet, their
+ports as sheet pins, and the power flags of the supplies.
+"""
+
+from __future__ import annotations
+
+import math
+import uuid
+from dataclasses import dataclass
+
+from kiutils.items.common import Effects, Font, Justify, PageSettings, Position, Property
+from kiutils.items.common import Stroke, TitleBlock
+from kiutils.items.schitems import (Connection, HierarchicalLabel, HierarchicalPin, HierarchicalSheet,
+                                    HierarchicalSheetInstance, LocalLabel, NoConnect, PolyLine,
+                                    SchematicSymbol, SymbolInstance, Text)
+from kiutils.schematic import Schematic
+from kiutils.symbol import Symbol
+
+from circuitgen.emit.kicad.kilib import symbol_of
+from circuitgen.emit.kicad.kiparts import FIELDS, POWER_NETS, KicadPart
+from circuitgen.model.circuit import STAGES
+
+__all__ = ["GRID_MM", "ChannelSheet", "channel_sheet", "root_sheet", "stable_uuid",
+           "CHANNEL_SHEET_FILE"]
+
+#: KiCad's schematic grid, 50 mil, mm
+GRID_MM = 1.27
+#: The channel sheet's file name in kicad/
+CHANNEL_SHEET_FILE = "channel.kicad_sch"
+#: One cell of a block (a symbol with its labels), mm: 1800 × 1200 mil
+CELL_W, CELL_H = 45.72, 30.48
+#: Symbols drawn turned by 90° (resistors and capacitors lie along the signal)
+TURNED = {"Device:R": 90, "Device:C": 90}
+_NS = uuid.UUID("8a1c2f4e-3b5d-4e6f-9a0b-1c2d3e4f5a6b")
+
+
+def stable_uuid(*key: str) -> str:
+    """A UUID that depends only on ``key``: the same project, the same file."""
+    return str(uuid.uuid5(_NS, "/".join(key)))
+
+
+def _snap(v: float) -> float:
+    return round(round(v / GRID_MM) * GRID_MM, 4)
+
+
+def _effects(hide: bool = False, justify: str | None = None, size: float = 1.27) -> Effects:
+    return Effects(font=Font(width=size, height=size), hide=hide,
+                   justify=Justify(horizontally=justify))
+
+
+def _rotate(x: float, y: float, angle: float) -> tuple[float, float]:
+    """(x, y) of a symbol's (y-up) coordinates turned by ``angle`` degrees."""
+    a = math.radians(angle)
+    return (round(x * math.cos(a) - y * math.sin(a), 4),
+            round(x * math.sin(a) + y * math.cos(a), 4))
+
+
+@dataclass(frozen=True)
+class PinEnd:
+    """Where a pin of a placed symbol connects (sheet coordinates, mm) and
+    the direction (degrees, KiCad's: 0 right, 90 up) that leads away from
+    the symbol's body."""
+
+    number: str
+    x: float
+    y: float
+    away: float
+    visible_nc: bool
+
+
+def _pins(sym: Symbol) -> list:
+    return [p for u in sym.units for p in u.pins if u.unitId in (0, 1, None)]
+
+
+def pin_ends(sym: Symbol, x: float, y: float, angle: float) -> list[PinEnd]:
+    """The pin ends of ``sym`` placed at (x, y) turned by ``angle``."""
+    out = []
+    for p in _pins(sym):
+        dx, dy = _rotate(p.position.X, p.position.Y, angle)
+        away = (p.position.angle + angle + 180) % 360
+        out.append(PinEnd(p.number, round(x + dx, 4), round(y - dy, 4), away,
+                          p.electricalType != "no_connect" and not p.hide))
+    return out
+
+
+class _Sheet:
+    """A schematic being filled: its symbols, labels and embedded library."""
+
+    def __init__(self, key: str, title: str) -> None:
+        self.key = key
+        self.sch = Schematic.create_new()
+        self.sch.version = "20211014"
+        self.sch.generator = "circuitgen"
+        self.sch.uuid = stable_uuid(key)
+        self.sch.titleBlock = TitleBlock(title=title)
+        self.symbols: dict[str, Symbol] = {}
+        self.n_power = 0
+        #: (symbol uuid, reference) of every symbol placed, for the root's instances
+        self.placed: list[tuple[str, str, str, str]] = []
+
+    def library(self, lib_id: str) -> Symbol:
+        if lib_id not in self.symbols:
+            self.symbols[lib_id] = symbol_of(lib_id)
+            self.sch.libSymbols.append(self.symbols[lib_id])
+        return self.symbols[lib_id]
+
+    def place(self, lib_id: str, ref: str, value: str, footprint: str, x: float, y: float,
+              angle: float = 0, fields: dict[str, str] | None = None,
+              in_bom: bool = True) -> SchematicSymbol:
+        sym = self.library(lib_id)
+        s = SchematicSymbol()
+        s.libId = lib_id
+        s.position = Position(x, y, angle)
+        s.unit, s.inBom, s.onBoard = 1, in_bom, in_bom
+        s.uuid = stable_uuid(self.key, "symbol", ref)
+        hidden_ref = ref.startswith("#")
+        tx = x + (CELL_W / 2 - 12.7 if angle == 0 and lib_id not in TURNED else 0)
+        s.properties = [
+            Property(key="Reference", value=ref, id=0,
+                     position=Position(_snap(tx), _snap(y - 7.62), 0),
+                     effects=_effects(hide=hidden_ref)),
+            Property(key="Value", value=value, id=1,
+                     position=Position(_snap(tx), _snap(y + 7.62 if in_bom else y - 5.08), 0),
+                     effects=_effects()),
+            Property(key="Footprint", value=footprint, id=2, position=Position(x, y, 0),
+                     effects=_effects(hide=True)),
+            Property(key="Datasheet", value="", id=3, position=Position(x, y, 0),
+                     effects=_effects(hide=True)),
+        ]
+        for i, (k, v) in enumerate((fields or {}).items()):
+            s.properties.append(Property(key=k, value=v, id=4 + i, position=Position(x, y, 0),
+                                         effects=_effects(hide=True)))
+        s.pins = {p.number: stable_uuid(self.key, "pin", ref, p.number) for p in _pins(sym)}
+        self.sch.schematicSymbols.append(s)
+        self.placed.append((s.uuid, ref, value, footprint))
+        return s
+
+    def power(self, net: str, end: PinEnd, tag: str) -> None:
+        """A power symbol of ``net`` on the pin end, its body away from the part."""
+        lib_id = f"power:{net}"
+        sym = self.library(lib_id)
+        body = _pins(sym)[0].position.angle           # the way its pin points: its body
+        self.n_power += 1
+        self.place(lib_id, f"#PWR{self.n_power:03d}", net, "", end.x, end.y,
+                   (end.away - body) % 360, in_bom=False)
+
+    def label(self, net: str, end: PinEnd, hierarchical: bool = False) -> None:
+        just = "right" if end.away in (180, 270) else None
+        pos = Position(end.x, end.y, end.away)
+        key = stable_uuid(self.key, "label", net, str(end.x), str(end.y))
+        if hierarchical:
+            self.sch.hierarchicalLabels.append(HierarchicalLabel(
+                text=net, shape="passive", position=pos, effects=_effects(justify=just),
+                uuid=key))
+        else:
+            self.sch.labels.append(LocalLabel(text=net, position=pos,
+                                              effects=_effects(justify=just), uuid=key))
+
+    def text(self, s: str, x: float, y: float, size: float = 2.54) -> None:
+        self.sch.texts.append(Text(text=s, position=Position(_snap(x), _snap(y), 0),
+                                   effects=_effects(justify="left", size=size),
+                                   uuid=stable_uuid(self.key, "text", s, str(x), str(y))))
+
+    def box(self, x0: float, y0: float, x1: float, y1: float) -> None:
+        """A dashed frame; KiCad 6's schematic lines have two points each."""
+        corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
+        for (xa, ya), (xb, yb) in zip(corners, corners[1:]):
+            self.sch.graphicalItems.append(PolyLine(
+                points=[Position(xa, ya), Position(xb, yb)], stroke=Stroke(width=0, type="dash"),
+                uuid=stable_uuid(self.key, "box", str(xa), str(ya), str(xb), str(yb))))
+
+
+@dataclass
+class ChannelSheet:
+    """The channel sheet's schematic and what the root needs of it: its
+    symbols (uuid, reference, value, footprint) and its ports in order."""
+
+    sch: Schematic
+    placed: list[tuple[str, str, str, str]]
+    ports: list[str]
+    size: tuple[float, float]
+
+
+def _columns(n: int) -> int:
+    return 1 if n <= 1 else 2 if n <= 8 else 3 if n <= 15 else 4
+
+
+def channel_sheet(parts: list[KicadPart], ports: tuple[str, ...], title: str) -> ChannelSheet:
+    """The channel sheet: ``parts`` stage by stage, titled blocks in rows."""
+    sheet = _Sheet("channel", title)
+    port_nets = {p for p in ports if p not in POWER_NETS}
+    margin, row_w_max = 12.7, 520.0
+    x0, y0, row_h = margin, margin + 10.16, 0.0
+    stage_titles = dict(STAGES)
+    order = [k for k, _ in STAGES] + sorted({p.stage for p in parts} - set(stage_titles))
+    width = 0.0
+    for stage in order:
+        members = [p for p in parts if p.stage == stage]
+        if not members:
+            continue
+        cols = _columns(len(members))
+        rows = math.ceil(len(members) / cols)
+        bw, bh = cols * CELL_W, rows * CELL_H + 10.16
+        if x0 > margin and x0 + bw > row_w_max:
+            x0, y0, row_h = margin, y0 + row_h + 7.62, 0.0
+        sheet.box(x0, y0, x0 + bw, y0 + bh)
+        sheet.text(stage_titles.get(stage, stage), x0 + 2.54, y0 + 5.08)
+        for i, p in enumerate(members):
+            cx = _snap(x0 + (i % cols + 0.5) * CELL_W)
+            cy = _snap(y0 + 10.16 + (i // cols + 0.5) * CELL_H)
+            angle = TURNED.get(p.lib_id, 0)
+            fields = {k: p.fields[k] for k in FIELDS}
+            sheet.place(p.lib_id, p.ref, p.value, p.footprint, cx, cy, angle, fields)
+            for end in pin_ends(sheet.symbols[p.lib_id], cx, cy, angle):
+                net = p.pads.get(end.number)
+                if net is None:
+                    if end.visible_nc:
+                        sheet.sch.noConnects.append(NoConnect(
+                            position=Position(end.x, end.y),
+                            uuid=stable_uuid("channel", "nc", p.ref, end.number)))
+                elif net in POWER_NETS:
+                    sheet.power(POWER_NETS[net], end, p.ref)
+                else:
+                    sheet.label(net, end, hierarchical=net in port_nets)
+        x0 += bw + 7.62
+        width = max(width, x0)
+        row_h = max(row_h, bh)
+    size = (_snap(width + margin), _snap(y0 + row_h + margin))
+    sheet.sch.paper = PageSettings(paperSize="User", width=size[0], height=size[1])
+    return ChannelSheet(sheet.sch, sheet.placed, [p for p in ports if p in port_nets], size)
+
+
+def root_sheet(channel: ChannelSheet, name: str, channels: int, title: str) -> Schematic:
+    """The root sheet: ``channels`` instances of the channel sheet and the
+    supplies' power flags; its symbol and sheet instances give each
+    instance's symbols their references (R7 of channel 2 is R207)."""
+    root = _Sheet(name, title)
+    sheet_uuids = []
+    pin_step = 5.08
+    h = _snap(max(len(channel.ports) * pin_step + 10.16, 30.48))
+    w = 50.8
+    for n in range(1, channels + 1):
+        x, y = 50.8, _snap(25.4 + (n - 1) * (h + 25.4))
+        sh = HierarchicalSheet(position=Position(x, y), width=w, height=h,
+                               uuid=stable_uuid(name, "sheet", str(n)))
+        sh.sheetName = Property(key="Sheet name", value=f"channel_{n}", id=0,
+                                position=Position(x, y - 0.7116, 0),
+                                effects=_effects(justify="left"))
+        sh.fileName = Property(key="Sheet file", value=CHANNEL_SHEET_FILE, id=1,
+                               position=Position(x, _snap(y + h) + 0.5846, 0),
+                               effects=_effects(justify="left"))
+        for i, port in enumerate(channel.ports):
+            py = _snap(y + 7.62 + i * pin_step)
+            sh.pins.append(HierarchicalPin(
+                name=port, connectionType="passive", position=Position(x, py, 180),
+                effects=_effects(justify="left"), uuid=stable_uuid(name, "pin", str(n), port)))
+            # the board's net of the port, named as board.cir names it (REF_1)
+            root.sch.graphicalItems.append(Connection(
+                type="wire", points=[Position(x, py), Position(x - 12.7, py)],
+                uuid=stable_uuid(name, "wire", str(n), port)))
+            root.label(f"{port}_{n}", PinEnd(port, x - 12.7, py, 180, True))
+        root.sch.sheets.append(sh)
+        sheet_uuids.append(sh.uuid)
+    # the supplies enter the board here: each power net flagged as driven
+    for i, net in enumerate(sorted(set(POWER_NETS.values()))):
+        x, y = _snap(152.4 + i * 25.4), 25.4
+        end = PinEnd("1", x, y, 90 if net != "GND" else 270, True)
+        root.power(net, end, "root")
+        flag = _pins(root.library("power:PWR_FLAG"))[0].position.angle
+        root.place("power:PWR_FLAG", f"#FLG{i + 1:02d}", "PWR_FLAG", "", x, y,
+                   (270 if net != "GND" else 90) - flag, in_bom=False)
+    root.sch.paper = PageSettings(paperSize="A4")
+    root.sch.sheetInstances = [HierarchicalSheetInstance("/", "1")] + [
+        HierarchicalSheetInstance(f"/{u}", str(n + 2)) for n, u in enumerate(sheet_uuids)]
+    inst = [SymbolInstance(f"/{u}", ref, 1, value, fp) for u, ref, value, fp in root.placed]
+    for n, su in enumerate(sheet_uuids, start=1):
+        inst += [SymbolInstance(f"/{su}/{u}", channel_ref(ref, n), 1, value, fp)
+                 for u, ref, value, fp in channel.placed]
+    root.sch.symbolInstances = sorted(inst, key=lambda s: s.path)
+    return root.sch
+
+
+def channel_ref(ref: str, channel: int) -> str:
+    """The board reference of a channel's ``ref``: R7 of channel 2 is R207,
+    #PWR003 of channel 1 #PWR1003."""
+    head = ref.rstrip("0123456789")
+    num = int(ref[len(head):])
+    width = 3 if head.startswith("#") else 2
+    if num >= 10 ** width:
+        width = len(str(num))
+    return f"{head}{channel}{num:0{width}d}"
