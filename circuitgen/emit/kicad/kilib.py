@@ -21,7 +21,7 @@ import os
 from functools import lru_cache
 from pathlib import Path
 
-from kiutils.items.common import Effects, Fill, Font, Position, Property, Stroke
+from kiutils.items.common import Effects, Fill, Font, Justify, Position, Property, Stroke
 from kiutils.items.syitems import SyPolyLine
 from kiutils.symbol import Symbol, SymbolLib, SymbolPin
 from kiutils.utils.sexpr import parse_sexp
@@ -101,9 +101,11 @@ def _pin(number: str, name: str, kind: str, x: float, y: float, angle: float,
                      nameEffects=_font(), number=number, numberEffects=_font(), hide=hide)
 
 
-def _prop(key: str, value: str, pid: int, x: float, y: float, hide: bool = False) -> Property:
+def _prop(key: str, value: str, pid: int, x: float, y: float, hide: bool = False,
+          justify: str | None = None) -> Property:
     eff = _font()
     eff.hide = hide
+    eff.justify = Justify(horizontally=justify)
     return Property(key=key, value=value, id=pid, position=Position(x, y, 0), effects=eff)
 
 
@@ -115,8 +117,9 @@ def project_symbol(part: str) -> Symbol:
     sym = Symbol()
     sym.libId = part
     sym.inBom, sym.onBoard = True, True
-    sym.properties = [_prop("Reference", "U", 0, 2.54, 6.35),
-                      _prop("Value", part, 1, 2.54, -6.35),
+    sym.pinNames, sym.pinNamesOffset = True, 0.254      # "+" and "-" inside the triangle
+    sym.properties = [_prop("Reference", "U", 0, 3.81, 5.08, justify="left"),
+                      _prop("Value", part, 1, 3.81, -5.08, justify="left"),
                       _prop("Footprint", "", 2, 0, -10.16, hide=True),
                       _prop("Datasheet", p.source, 3, 0, -12.7, hide=True)]
     body = Symbol()
@@ -129,8 +132,8 @@ def project_symbol(part: str) -> Symbol:
     pins.pins = [_pin(pads["+IN"], "+", "input", -7.62, 2.54, 0),
                  _pin(pads["-IN"], "-", "input", -7.62, -2.54, 0),
                  _pin(pads["OUT"], "~", "output", 7.62, 0, 180),
-                 _pin(pads["V+"], "V+", "power_in", -2.54, 7.62, 270),
-                 _pin(pads["V-"], "V-", "power_in", -2.54, -7.62, 90)]
+                 _pin(pads["V+"], "~", "power_in", -2.54, 7.62, 270),
+                 _pin(pads["V-"], "~", "power_in", -2.54, -7.62, 90)]
     # hidden inside the body, each at its own point (pins on one point are joined)
     pins.pins += [_pin(pad, name, "no_connect", -2.54, 1.27 * (i - 1), 0, hide=True)
                   for i, (pad, name) in enumerate(sorted(p.unused.items()))]

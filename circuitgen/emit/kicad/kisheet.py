@@ -13,6 +13,7 @@ ports as sheet pins, and the power flags of the supplies.
 
 from __future__ import annotations
 
+import copy
 import math
 import uuid
 from dataclasses import dataclass
@@ -122,20 +123,12 @@ class _Sheet:
         s.position = Position(x, y, angle)
         s.unit, s.inBom, s.onBoard = 1, in_bom, in_bom
         s.uuid = stable_uuid(self.key, "symbol", ref)
-        hidden_ref = ref.startswith("#")
-        tx = x + (CELL_W / 2 - 12.7 if angle == 0 and lib_id not in TURNED else 0)
-        s.properties = [
-            Property(key="Reference", value=ref, id=0,
-                     position=Position(_snap(tx), _snap(y - 7.62), 0),
-                     effects=_effects(hide=hidden_ref)),
-            Property(key="Value", value=value, id=1,
-                     position=Position(_snap(tx), _snap(y + 7.62 if in_bom else y - 5.08), 0),
-                     effects=_effects()),
-            Property(key="Footprint", value=footprint, id=2, position=Position(x, y, 0),
-                     effects=_effects(hide=True)),
-            Property(key="Datasheet", value="", id=3, position=Position(x, y, 0),
-                     effects=_effects(hide=True)),
-        ]
+        s.properties = [self._field(sym, "Reference", ref, 0, x, y, angle, ref.startswith("#")),
+                        self._field(sym, "Value", value, 1, x, y, angle),
+                        Property(key="Footprint", value=footprint, id=2,
+                                 position=Position(x, y, 0), effects=_effects(hide=True)),
+                        Property(key="Datasheet", value="", id=3, position=Position(x, y, 0),
+                                 effects=_effects(hide=True))]
         for i, (k, v) in enumerate((fields or {}).items()):
             s.properties.append(Property(key=k, value=v, id=4 + i, position=Position(x, y, 0),
                                          effects=_effects(hide=True)))
@@ -143,6 +136,26 @@ class _Sheet:
         self.sch.schematicSymbols.append(s)
         self.placed.append((s.uuid, ref, value, footprint))
         return s
+
+    @staticmethod
+    def _field(sym: Symbol, key: str, value: str, pid: int, x: float, y: float, angle: float,
+               hide: bool = False) -> Property:
+        """A visible field where the library puts it, turned with the symbol
+        (KiCad keeps a field's text angle relative to its symbol and reads it
+        upright), as KiCad places it."""
+        lib = next(p for p in sym.properties if p.key == key)
+        if sym.libId in TURNED:           # lying resistors, capacitors: above and below
+            off = 2.54 if sym.libId == "Device:R" else 3.81
+            return Property(key=key, value=value, id=pid,
+                            position=Position(x, _snap(y + (-off if pid == 0 else off)),
+                                              angle), effects=_effects(hide=hide))
+        dx, dy = _rotate(lib.position.X, lib.position.Y, angle)
+        eff = copy.deepcopy(lib.effects) if lib.effects is not None else _effects()
+        eff.hide = hide or eff.hide
+        return Property(key=key, value=value, id=pid,
+                        position=Position(round(x + dx, 4), round(y - dy, 4),
+                                          lib.position.angle or 0),
+                        effects=eff)
 
     def power(self, net: str, end: PinEnd, tag: str) -> None:
         """A power symbol of ``net`` on the pin end, its body away from the part."""
