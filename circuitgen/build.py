@@ -25,6 +25,7 @@ from typing import Any
 from circuitgen import __version__
 from circuitgen.analysis.dc_budget import dc_budget
 from circuitgen.analysis.noise_budget import budget, round_figures
+from circuitgen.core.errors import CatalogError
 from circuitgen.emit.kicad import TITLE as KICAD_TITLE
 from circuitgen.emit.kicad import have_symbols, kicad_files
 from circuitgen.emit.models import models_text
@@ -47,6 +48,9 @@ class BuildOutput:
     syn: Synthesis
     files: dict[str, str]
     record: dict[str, Any]
+    #: why an output was left out (kicad/ without KiCad's libraries, or with a
+    #: part the KiCad tables do not know), for the command line to say
+    notes: tuple[str, ...] = ()
 
 
 def design_record(syn: Synthesis) -> dict[str, Any]:
@@ -109,9 +113,16 @@ def render(design: Design, schematics: bool = True) -> BuildOutput:
     }
     if schematics:
         files.update(_svgs(syn, (files[CHANNEL_FILE], files[DESIGN_FILE])))
-    if have_symbols():
-        files.update(kicad_files(syn.circuit, KICAD_TITLE))
-    return BuildOutput(syn, files, record)
+    notes: list[str] = []
+    if not have_symbols():
+        notes.append("kicad/ not written: KiCad 6's symbol libraries are not installed "
+                     "(./setup.sh --kicad)")
+    else:
+        try:
+            files.update(kicad_files(syn.circuit, KICAD_TITLE))
+        except CatalogError as exc:       # a part the KiCad tables lack: the rest is built
+            notes.append(f"kicad/ not written: {exc}")
+    return BuildOutput(syn, files, record, tuple(notes))
 
 
 def build(design: Design, out_dir: str | Path, schematics: bool = True) -> BuildOutput:

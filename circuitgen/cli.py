@@ -35,7 +35,7 @@ from circuitgen.analysis.noise_budget import GROUP_OF  # noqa: E402
 from circuitgen.core.errors import CircuitgenError, ExitStatus, ParameterError  # noqa: E402
 from circuitgen.core.errors import ReportIncomplete  # noqa: E402
 from circuitgen.core.series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series  # noqa: E402
-from circuitgen.emit.kicad import have_symbols, write_project  # noqa: E402
+from circuitgen.emit.kicad import write_project  # noqa: E402
 from circuitgen.identify.fit import identify, summary_lines  # noqa: E402
 from circuitgen.io.design_file import load_design  # noqa: E402
 from circuitgen.io.folder import KICAD_DIR, MONTECARLO_CSV, MONTECARLO_FILE  # noqa: E402
@@ -350,9 +350,8 @@ def _report_build(built: BuildOutput, out: str, stream: TextIO) -> None:
     n = len(syn.circuit.components)
     top = list(dict.fromkeys(f.split("/", 1)[0] + ("/" if "/" in f else "") for f in files))
     print(f"  {n} components per channel; files: {' '.join(top)}", file=stream)
-    if not have_symbols():
-        print(f"  {KICAD_DIR}/ not written: KiCad 6's symbol libraries are not installed "
-              "(./setup.sh --kicad)", file=stream)
+    for note in built.notes:
+        print(f"  {note}", file=stream)
 
 
 def main(argv: Sequence[str] | None = None, stdout: TextIO | None = None,

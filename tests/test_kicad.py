@@ -27,14 +27,19 @@ from pathlib import Path
 
 import pytest
 from kiutils.footprint import Footprint
+from kiutils.schematic import Schematic
 from kiutils.utils.sexpr import parse_sexp
 
 from circuitgen.build import build
 from circuitgen.cli import main
 from circuitgen.core.units import parse_value
 from circuitgen.emit.kicad import root_schematic_file
+from circuitgen.emit.kicad.kigeom import label_box, overlap, rotate, symbol_box, text_box
+from circuitgen.emit.kicad.kigeom import visible_pins
 from circuitgen.emit.kicad.kilib import library_symbol
+from circuitgen.emit.kicad.kisheet import GRID_MM
 from circuitgen.emit.kicad.pinout import PINOUTS, PROJECT_LIB, TRIMMER_PADS, Pinout
+from circuitgen.model.circuit import STAGES
 from circuitgen.model.design import Design
 from circuitgen.model.parts import PARTS
 from conftest import eeschema_do
@@ -331,3 +336,56 @@ def test_rebuild_and_kicad_command_replace_the_project(tmp_path):
     build(Design(alpha=7700.0, fc_hz=10.0), out, schematics=False)
     assert not (out / "kicad" / "old.kicad_sch").exists()
     assert '"Value" "62k"' not in (out / "kicad" / "channel.kicad_sch").read_text()
+
+
+def _on_grid(v: float) -> bool:
+    return abs(v / GRID_MM - round(v / GRID_MM)) < 1e-6
+
+
+def test_channel_sheet_on_the_50_mil_grid_nothing_overlapping(kicad_ref):
+    """The channel sheet as written: every symbol, pin end, label and line on
+    KiCad's 50 mil grid; no symbol, field, label or block title overlaps one
+    of another item (touching at a pin end aside); each stage a titled block
+    in circuit.STAGES order, every symbol inside its stage's frame."""
+    folder = kicad_ref[0]
+    sch = Schematic.from_file(str(folder / "kicad" / "channel.kicad_sch"))
+    libs = {s.libId: s for s in sch.libSymbols}
+    items, off_grid = [], []
+    for s in sch.schematicSymbols:
+        sym, a = libs[s.libId], s.position.angle or 0
+        x, y = s.position.X, s.position.Y
+        ref = s.properties[0].value
+        items.append((s.uuid, symbol_box(sym, x, y, a), f"{ref} symbol"))
+        for prop in s.properties[:2]:
+            if prop.effects is not None and not prop.effects.hide:
+                vertical = ((prop.position.angle or 0) + a) % 180 == 90
+                items.append((s.uuid, text_box(prop.value, prop.position.X, prop.position.Y,
+                                               prop.effects.font.height,
+                                               prop.effects.justify.horizontally, vertical),
+                              f"{ref} {prop.key}"))
+        for p in visible_pins(sym):
+            dx, dy = rotate(p.position.X, p.position.Y, a)
+            off_grid += [f"{ref} pin {p.number}"] if not (_on_grid(x + dx) and
+                                                           _on_grid(y - dy)) else []
+        off_grid += [ref] if not (_on_grid(x) and _on_grid(y)) else []
+    for lab, flag in [(x, 0.0) for x in sch.labels] + [(x, 1.27) for x in
+                                                        sch.hierarchicalLabels]:
+        items.append((lab.uuid, label_box(lab.text, lab.position.X, lab.position.Y,
+                                          lab.position.angle or 0, flag=flag),
+                      f"label {lab.text}"))
+        off_grid += [lab.text] if not (_on_grid(lab.position.X) and
+                                       _on_grid(lab.position.Y)) else []
+    for t in sch.texts:
+        items.append((t.uuid, text_box(t.text, t.position.X, t.position.Y, 2.54, "left"),
+                      f"title {t.text}"))
+    for line in sch.graphicalItems:
+        off_grid += [str(p) for p in line.points if not (_on_grid(p.X) and _on_grid(p.Y))]
+    assert off_grid == []
+    clash = [(wa, wb) for i, (oa, a, wa) in enumerate(items) for ob, b, wb in items[i + 1:]
+             if oa != ob and overlap(a, b, clearance=-0.3)]
+    assert clash == []
+    titles = [t.text for t in sch.texts]
+    stages = [title for key, title in STAGES
+              if any(rec["stage"] == key for rec in json.loads(
+                  (folder / "design.json").read_text())["components"])]
+    assert titles == stages

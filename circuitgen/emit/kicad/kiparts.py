@@ -89,6 +89,9 @@ def kicad_parts(circuit: Circuit) -> list[KicadPart]:
                                  _footprint("R", package), c.stage, fields, pads,
                                  tuple(x.ref for x in comps)))
             continue
+        if c.kind not in ("U", "R", "C"):
+            raise CatalogError(f"{c.ref} ({c.role}): no KiCad symbol for a component of kind "
+                               f"{c.kind!r} (circuitgen/emit/kicad/kiparts.py)")
         fields, package = _order_fields([c])
         if c.kind == "U":
             p = pinout_of(c.part_name)

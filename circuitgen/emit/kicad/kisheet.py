@@ -26,6 +26,7 @@ from kiutils.items.schitems import (Connection, HierarchicalLabel, HierarchicalP
 from kiutils.schematic import Schematic
 from kiutils.symbol import Symbol
 
+from circuitgen.emit.kicad.kigeom import Box, label_box, overlap, rotate, symbol_box, text_box
 from circuitgen.emit.kicad.kilib import symbol_of
 from circuitgen.emit.kicad.kiparts import FIELDS, POWER_NETS, KicadPart
 from circuitgen.model.circuit import STAGES
@@ -53,16 +54,18 @@ def _snap(v: float) -> float:
     return round(round(v / GRID_MM) * GRID_MM, 4)
 
 
+def field_box(prop: Property, symbol_angle: float) -> Box:
+    """The box of a shown field's text (KiCad reads it upright: along x, or
+    bottom to top when it and its symbol turn it by 90°)."""
+    vertical = ((prop.position.angle or 0) + symbol_angle) % 180 == 90
+    just = prop.effects.justify.horizontally if prop.effects is not None else None
+    size = prop.effects.font.height if prop.effects is not None else 1.27
+    return text_box(prop.value, prop.position.X, prop.position.Y, size, just, vertical)
+
+
 def _effects(hide: bool = False, justify: str | None = None, size: float = 1.27) -> Effects:
     return Effects(font=Font(width=size, height=size), hide=hide,
                    justify=Justify(horizontally=justify))
-
-
-def _rotate(x: float, y: float, angle: float) -> tuple[float, float]:
-    """(x, y) of a symbol's (y-up) coordinates turned by ``angle`` degrees."""
-    a = math.radians(angle)
-    return (round(x * math.cos(a) - y * math.sin(a), 4),
-            round(x * math.sin(a) + y * math.cos(a), 4))
 
 
 @dataclass(frozen=True)
@@ -86,7 +89,7 @@ def pin_ends(sym: Symbol, x: float, y: float, angle: float) -> list[PinEnd]:
     """The pin ends of ``sym`` placed at (x, y) turned by ``angle``."""
     out = []
     for p in _pins(sym):
-        dx, dy = _rotate(p.position.X, p.position.Y, angle)
+        dx, dy = rotate(p.position.X, p.position.Y, angle)
         away = (p.position.angle + angle + 180) % 360
         out.append(PinEnd(p.number, round(x + dx, 4), round(y - dy, 4), away,
                           p.electricalType != "no_connect" and not p.hide))
@@ -149,7 +152,7 @@ class _Sheet:
             return Property(key=key, value=value, id=pid,
                             position=Position(x, _snap(y + (-off if pid == 0 else off)),
                                               angle), effects=_effects(hide=hide))
-        dx, dy = _rotate(lib.position.X, lib.position.Y, angle)
+        dx, dy = rotate(lib.position.X, lib.position.Y, angle)
         eff = copy.deepcopy(lib.effects) if lib.effects is not None else _effects()
         eff.hide = hide or eff.hide
         return Property(key=key, value=value, id=pid,
@@ -157,16 +160,21 @@ class _Sheet:
                                           lib.position.angle or 0),
                         effects=eff)
 
-    def power(self, net: str, end: PinEnd, tag: str) -> None:
-        """A power symbol of ``net`` on the pin end, its body away from the part."""
+    def power(self, net: str, end: PinEnd, tag: str) -> list[Box]:
+        """A power symbol of ``net`` on the pin end, its body away from the
+        part; returns the boxes of its drawing and of its name."""
         lib_id = f"power:{net}"
         sym = self.library(lib_id)
         body = _pins(sym)[0].position.angle           # the way its pin points: its body
         self.n_power += 1
-        self.place(lib_id, f"#PWR{self.n_power:03d}", net, "", end.x, end.y,
-                   (end.away - body) % 360, in_bom=False)
+        angle = (end.away - body) % 360
+        s = self.place(lib_id, f"#PWR{self.n_power:03d}", net, "", end.x, end.y, angle,
+                       in_bom=False)
+        return [symbol_box(sym, end.x, end.y, angle), field_box(s.properties[1], angle)]
 
-    def label(self, net: str, end: PinEnd, hierarchical: bool = False) -> None:
+    def label(self, net: str, end: PinEnd, hierarchical: bool = False) -> Box:
+        """A label (a hierarchical one for a port) of ``net`` at the pin end,
+        its text running away from the part; returns its box."""
         just = "right" if end.away in (180, 270) else None
         pos = Position(end.x, end.y, end.away)
         key = stable_uuid(self.key, "label", net, str(end.x), str(end.y))
@@ -177,6 +185,7 @@ class _Sheet:
         else:
             self.sch.labels.append(LocalLabel(text=net, position=pos,
                                               effects=_effects(justify=just), uuid=key))
+        return label_box(net, end.x, end.y, end.away, flag=1.27 if hierarchical else 0.0)
 
     def text(self, s: str, x: float, y: float, size: float = 2.54) -> None:
         self.sch.texts.append(Text(text=s, position=Position(_snap(x), _snap(y), 0),
@@ -222,18 +231,23 @@ def channel_sheet(parts: list[KicadPart], ports: tuple[str, ...], title: str) ->
             continue
         cols = _columns(len(members))
         rows = math.ceil(len(members) / cols)
-        bw, bh = cols * CELL_W, rows * CELL_H + 10.16
+        title = stage_titles.get(stage, stage)
+        title_w = text_box(title, 0, 0, 2.54, "left")[2] + 5.08
+        bw, bh = max(cols * CELL_W, _snap(title_w + GRID_MM)), rows * CELL_H + 10.16
         if x0 > margin and x0 + bw > row_w_max:
             x0, y0, row_h = margin, y0 + row_h + 7.62, 0.0
         sheet.box(x0, y0, x0 + bw, y0 + bh)
-        sheet.text(stage_titles.get(stage, stage), x0 + 2.54, y0 + 5.08)
+        sheet.text(title, x0 + 2.54, y0 + 5.08)
         for i, p in enumerate(members):
             cx = _snap(x0 + (i % cols + 0.5) * CELL_W)
             cy = _snap(y0 + 10.16 + (i // cols + 0.5) * CELL_H)
             angle = TURNED.get(p.lib_id, 0)
             fields = {k: p.fields[k] for k in FIELDS}
-            sheet.place(p.lib_id, p.ref, p.value, p.footprint, cx, cy, angle, fields)
-            for end in pin_ends(sheet.symbols[p.lib_id], cx, cy, angle):
+            s = sheet.place(p.lib_id, p.ref, p.value, p.footprint, cx, cy, angle, fields)
+            sym = sheet.symbols[p.lib_id]
+            body = symbol_box(sym, cx, cy, angle)
+            taken = [body]
+            for end in pin_ends(sym, cx, cy, angle):
                 net = p.pads.get(end.number)
                 if net is None:
                     if end.visible_nc:
@@ -241,15 +255,40 @@ def channel_sheet(parts: list[KicadPart], ports: tuple[str, ...], title: str) ->
                             position=Position(end.x, end.y),
                             uuid=stable_uuid("channel", "nc", p.ref, end.number)))
                 elif net in POWER_NETS:
-                    sheet.power(POWER_NETS[net], end, p.ref)
+                    taken += sheet.power(POWER_NETS[net], end, p.ref)
                 else:
-                    sheet.label(net, end, hierarchical=net in port_nets)
+                    taken.append(sheet.label(net, end, hierarchical=net in port_nets))
+            if p.lib_id not in TURNED:
+                cell = (cx - CELL_W / 2, cy - CELL_H / 2, cx + CELL_W / 2, cy + CELL_H / 2)
+                _place_fields(s, body, taken, cell)
         x0 += bw + 7.62
         width = max(width, x0)
         row_h = max(row_h, bh)
     size = (_snap(width + margin), _snap(y0 + row_h + margin))
     sheet.sch.paper = PageSettings(paperSize="User", width=size[0], height=size[1])
     return ChannelSheet(sheet.sch, sheet.placed, [p for p in ports if p in port_nets], size)
+
+
+def _place_fields(s: SchematicSymbol, body: Box, taken: list[Box], cell: Box) -> None:
+    """Reference and value one above the other, beside the symbol where they
+    meet nothing of it (its labels, power symbols) and stay in its cell: to
+    the right at the top, at the bottom, above, below, to the left."""
+    ref, val = s.properties[0], s.properties[1]
+    x0, y0, x1, y1 = body
+    xm = _snap((x0 + x1) / 2)
+    right, left = _snap(x1 + 1.27), _snap(x0 - 1.27)
+    candidates = [(right, _snap(y0 + 0.635), "left"), (right, _snap(y1 - 3.175), "left"),
+                  (xm, _snap(y0 - 4.445), None), (xm, _snap(y1 + 1.905), None),
+                  (left, _snap(y0 + 0.635), "right")]
+    for x, y, just in candidates + [candidates[0]]:
+        for prop, dy in ((ref, 0.0), (val, 2.54)):
+            prop.position = Position(x, _snap(y + dy), 0)
+            prop.effects = _effects(justify=just)
+        boxes = [field_box(ref, 0), field_box(val, 0)]
+        inside = all(b[0] >= cell[0] and b[2] <= cell[2] and b[1] >= cell[1]
+                     and b[3] <= cell[3] for b in boxes)
+        if inside and not any(overlap(b, t, 0.254) for b in boxes for t in taken):
+            return
 
 
 def root_sheet(channel: ChannelSheet, name: str, channels: int, title: str) -> Schematic:
