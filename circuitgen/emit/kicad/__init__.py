@@ -33,8 +33,9 @@ __all__ = ["kicad_files", "have_symbols", "kicad_parts", "KicadPart", "PROJECT_N
 
 #: The project's name (its .kicad_pro and root sheet)
 PROJECT_NAME = "circuitgen_board"
-#: The project's title
+#: The project's title, and its channel sheet's
 TITLE = "circuitgen: strain + force feedback controller, two channels"
+CHANNEL_TITLE = "circuitgen: one channel (circuitgen_channel)"
 
 
 def root_schematic_file() -> str:
@@ -66,7 +67,7 @@ def kicad_files(circuit: Circuit, title: str, channels: int = 2) -> dict[str, st
     """Every file of the KiCad project of ``channels`` instances of
     ``circuit``'s channel (name relative to the build folder → text)."""
     parts = kicad_parts(circuit)
-    channel = channel_sheet(parts, circuit.ports, f"{title}: one channel")
+    channel = channel_sheet(parts, circuit.ports, CHANNEL_TITLE)
     root = root_sheet(channel, PROJECT_NAME, channels, title)
     own = sorted({p.lib_id.split(":", 1)[1] for p in parts
                   if p.lib_id.startswith(PROJECT_LIB + ":")})

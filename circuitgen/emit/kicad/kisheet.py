@@ -220,7 +220,7 @@ def channel_sheet(parts: list[KicadPart], ports: tuple[str, ...], title: str) ->
     """The channel sheet: ``parts`` stage by stage, titled blocks in rows."""
     sheet = _Sheet("channel", title)
     port_nets = {p for p in ports if p not in POWER_NETS}
-    margin, row_w_max = 12.7, 520.0
+    margin, row_w_max = 12.7, 640.0
     x0, y0, row_h = margin, margin + 10.16, 0.0
     stage_titles = dict(STAGES)
     order = [k for k, _ in STAGES] + sorted({p.stage for p in parts} - set(stage_titles))
@@ -264,7 +264,8 @@ def channel_sheet(parts: list[KicadPart], ports: tuple[str, ...], title: str) ->
         x0 += bw + 7.62
         width = max(width, x0)
         row_h = max(row_h, bh)
-    size = (_snap(width + margin), _snap(y0 + row_h + margin))
+    # below the last row: room for the title block (KiCad draws it in the corner)
+    size = (_snap(width + margin), _snap(y0 + row_h + margin + 38.1))
     sheet.sch.paper = PageSettings(paperSize="User", width=size[0], height=size[1])
     return ChannelSheet(sheet.sch, sheet.placed, [p for p in ports if p in port_nets], size)
 
