@@ -34,11 +34,13 @@ def pytest_configure(config):
 
 
 #: The xdist groups that take longest (seconds in the suite on the 2-core
-#: machine: Monte Carlo ~26, ref_verified ~22, nonlinear_stage ~14,
+#: machine: Monte Carlo ~26, ref_verified ~22, the KiCad tests ~40 (four
+#: eeschema runs, mostly waiting on KiCad), nonlinear_stage ~14,
 #: schematics ~13, then 7 to 2.5), handed out first so that the two workers
 #: finish together (longest processing time first); the others follow in
 #: collection order. Only an order: a group missing here runs later.
-LONGEST_FIRST = ("tests/test_montecarlo.py", "ref_verified", "nonlinear_stage", "schematics",
+LONGEST_FIRST = ("tests/test_montecarlo.py", "ref_verified", "tests/test_kicad.py",
+                 "nonlinear_stage", "schematics",
                  "tests/test_identify.py", "tests/test_negative_sensitivity.py",
                  "tests/test_ngspice_marker.py", "tests/test_protection.py",
                  "tests/test_modes.py", "tests/test_stages.py")
@@ -67,11 +69,14 @@ def eeschema_do():
     """The path of KiAuto's eeschema_do, or None where it or KiCad 6 (eeschema and its
     standard libraries) is missing."""
     import shutil
-    found = (os.environ.get("CIRCUITGEN_EESCHEMA_DO")
-             or (str(ROOT / ".venv-kicad/bin/eeschema_do")
-                 if (ROOT / ".venv-kicad/bin/eeschema_do").exists() else None)
-             or shutil.which("eeschema_do"))
-    if not found or not shutil.which("eeschema") or not Path("/usr/share/kicad/symbols").is_dir():
+    if os.environ.get("CIRCUITGEN_EESCHEMA_DO"):
+        found = os.environ["CIRCUITGEN_EESCHEMA_DO"]
+    elif (ROOT / ".venv-kicad/bin/eeschema_do").exists():
+        found = str(ROOT / ".venv-kicad/bin/eeschema_do")
+    else:
+        found = shutil.which("eeschema_do")
+    if (not found or not Path(found).exists() or not shutil.which("eeschema")
+            or not Path("/usr/share/kicad/symbols").is_dir()):
         return None
     return found
 

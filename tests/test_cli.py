@@ -539,3 +539,19 @@ def test_build_exit_status_of_verify_and_report(tmp_path, monkeypatch, verify_st
                 stdout=io.StringIO(), stderr=io.StringIO())
     assert code == want
     assert (out / "channel.cir").exists()
+
+
+def test_build_without_kicad_libraries_leaves_kicad_out(tmp_path, monkeypatch):
+    """Without KiCad's symbol libraries the build writes everything else, says
+    so, and removes an old kicad/; `circuitgen kicad` exits 3 naming them."""
+    out = tmp_path / "b"
+    (out / "kicad").mkdir(parents=True)
+    (out / "kicad" / "circuitgen_board.kicad_sch").write_text("(kicad_sch)")
+    monkeypatch.setenv("KICAD6_SYMBOL_DIR", str(tmp_path / "no-kicad"))
+    with cli_without_schematics():
+        code, stdout, err = run(["build", "--alpha", "7700", "--fc", "10", "--out", str(out)])
+    assert code == 0, err
+    assert "kicad/ not written" in stdout and not (out / "kicad").exists()
+    assert (out / "channel.cir").exists()
+    code, _, err = run(["kicad", str(out)])
+    assert code == 3 and "symbol libraries" in err and len(err.strip().splitlines()) == 1

@@ -1,6 +1,6 @@
 """The suite's rule for ngspice (pyproject.toml): a test that needs it is
 marked ``ngspice``; it skips where ngspice is missing, except under CI=true,
-where it fails. Checked by running pytest, with this suite's conftest.py, on
+where it fails; the same for ``kicad`` (KiCad 6 and KiAuto). Checked by running pytest, with this suite's conftest.py, on
 three small tests in a process that cannot find the ngspice program: one
 session with CI unset, one with CI=true, one with -m "not ngspice"."""
 
@@ -28,6 +28,11 @@ def test_takes_the_fixture(ngspice):
 
 
 def test_plain():
+    pass
+
+
+@pytest.mark.kicad
+def test_kicad_marked():
     pass
 '''
 
@@ -59,9 +64,11 @@ def outcomes(tmp_path_factory):
         "mod = importlib.util.module_from_spec(spec)\n"
         "spec.loader.exec_module(mod)\n"
         "globals().update({k: v for k, v in vars(mod).items() if not k.startswith('__')})\n")
-    (tmp_path / "pytest.ini").write_text("[pytest]\nmarkers =\n    ngspice: needs ngspice\n")
+    (tmp_path / "pytest.ini").write_text("[pytest]\nmarkers =\n    ngspice: needs ngspice\n"
+                                         "    kicad: needs KiCad\n")
     (tmp_path / "test_cases.py").write_text(CASES)
-    # no ngspice on PATH: have_ngspice() is False, whatever the machine has
+    # no ngspice on PATH: have_ngspice() is False, whatever the machine has (and no
+    # eeschema: the kicad marker's test skips or fails the same way)
     env = dict(os.environ, PATH="/nonexistent")
     subprocess.run([sys.executable, "-c", DRIVER, json.dumps(RUNS)], cwd=tmp_path, env=env,
                    capture_output=True, text=True, timeout=120)
@@ -78,14 +85,14 @@ def outcomes(tmp_path_factory):
 def test_needs_ngspice_skips_without_it(outcomes):
     assert outcomes["ci-unset"] == {"test_marked": "skipped",
                                     "test_takes_the_fixture": "skipped",
-                                    "test_plain": "passed"}
+                                    "test_plain": "passed", "test_kicad_marked": "skipped"}
 
 
 def test_needs_ngspice_fails_without_it_in_ci(outcomes):
     assert outcomes["ci-true"] == {"test_marked": "failed",
                                    "test_takes_the_fixture": "failed",
-                                   "test_plain": "passed"}
+                                   "test_plain": "passed", "test_kicad_marked": "failed"}
 
 
 def test_not_ngspice_leaves_out_every_test_that_needs_it(outcomes):
-    assert outcomes["not-ngspice"] == {"test_plain": "passed"}
+    assert outcomes["not-ngspice"] == {"test_plain": "passed", "test_kicad_marked": "skipped"}
