@@ -88,6 +88,7 @@ class Comp:
     footprint: str
     fields: dict
     channel: int
+    path: str = ""
 
 
 def kicad_comps(net) -> list[Comp]:
@@ -97,8 +98,9 @@ def kicad_comps(net) -> list[Comp]:
             if _children(c, "fields") else {}
         sheet = _one(_one(c, "sheetpath"), "names")[1]
         m = re.fullmatch(r"/channel_(\d+)/", sheet)
+        path = _one(_one(c, "sheetpath"), "tstamps")[1] + _one(c, "tstamps")[1]
         out.append(Comp(_one(c, "ref")[1], _one(c, "value")[1], _one(c, "footprint")[1],
-                        fields, int(m.group(1)) if m else 0))
+                        fields, int(m.group(1)) if m else 0, path))
     return out
 
 
@@ -389,3 +391,54 @@ def test_channel_sheet_on_the_50_mil_grid_nothing_overlapping(kicad_ref):
               if any(rec["stage"] == key for rec in json.loads(
                   (folder / "design.json").read_text())["components"])]
     assert titles == stages
+
+
+#: run by Debian's python3, for which KiCad's pcbnew module is built
+PCBNEW_READ = """import json, sys, pcbnew
+b = pcbnew.LoadBoard(sys.argv[1])
+bb = b.GetBoardEdgesBoundingBox()
+print(json.dumps({"outline": [bb.GetX() / 1e6, bb.GetY() / 1e6, bb.GetRight() / 1e6,
+                              bb.GetBottom() / 1e6],
+                  "edges": sum(d.GetLayerName() == "Edge.Cuts" for d in b.GetDrawings()),
+                  "footprints": [{"ref": f.GetReference(), "fpid": f.GetFPIDAsString(),
+                                  "props": dict(f.GetProperties()), "path": f.GetPath().AsString(),
+                                  "box": [f.GetBoundingBox().GetX() / 1e6,
+                                          f.GetBoundingBox().GetY() / 1e6,
+                                          f.GetBoundingBox().GetRight() / 1e6,
+                                          f.GetBoundingBox().GetBottom() / 1e6],
+                                  "pads": [[p.GetNumber(), p.GetNetname()] for p in f.Pads()]}
+                                 for f in b.GetFootprints()]}))
+"""
+
+
+def test_pcb_loads_in_pcbnew_every_pad_on_its_net(kicad_ref):
+    """kicad/circuitgen_board.kicad_pcb, read by KiCad's own pcbnew: every
+    footprint of the netlist once, linked to its symbol (the path KiCad's
+    netlist gives it), every pad on the net channel.cir and the pin table
+    say, all inside the board outline, four mounting holes."""
+    folder, _, net = kicad_ref
+    proc = subprocess.run(["/usr/bin/python3", "-c", PCBNEW_READ,
+                           str(folder / "kicad" / "circuitgen_board.kicad_pcb")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    board = json.loads(proc.stdout.strip().splitlines()[-1])
+    comps = {c.ref: c for c in kicad_comps(net) if not c.ref.startswith("#")}
+    fps = {f["ref"]: f for f in board["footprints"]}
+    holes = [r for r, f in fps.items() if f["fpid"].startswith("MountingHole:")]
+    assert len(holes) == 4 and set(fps) - set(holes) == set(comps)
+    expected = expected_pads(folder, PINOUTS)
+    x0, y0, x1, y1 = board["outline"]
+    assert board["edges"] == 4
+    for ref, c in comps.items():
+        f = fps[ref]
+        assert (f["fpid"], f["path"]) == (c.footprint, c.path), ref
+        cg = f["props"]["circuitgen_ref"]
+        for pad, name in f["pads"]:
+            node = expected.get((cg, pad))
+            if node is None:
+                assert name == "", (ref, pad, name)
+            else:
+                want = (0, node) if node in GLOBAL.values() else (c.channel, node)
+                assert net_key(name) == want, (ref, pad, name)
+        bx0, by0, bx1, by1 = f["box"]
+        assert x0 <= bx0 and bx1 <= x1 and y0 <= by0 and by1 <= y1, ref

@@ -8,7 +8,10 @@ Files (names relative to the build folder):
   the channel sheet and the supplies' power flags;
 - ``kicad/channel.kicad_sch``: one channel, stage by stage;
 - ``kicad/circuitgen.kicad_sym`` and ``kicad/sym-lib-table``: the project
-  symbol library of the parts KiCad 6's libraries lack (OPA140, OPA192).
+  symbol library of the parts KiCad 6's libraries lack (OPA140, OPA192);
+- ``kicad/circuitgen_board.kicad_pcb``: a first board, every footprint
+  placed by stage and on its nets, outline and mounting holes (where
+  KiCad's footprint libraries are installed).
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from circuitgen.io.folder import KICAD_DIR, stale, write_build
 from circuitgen.io.readback import read_build
 
 from circuitgen.emit.kicad.kilib import have_symbols, project_library
+from circuitgen.emit.kicad.kipcb import board_pcb, footprint_dir
 from circuitgen.emit.kicad.kiparts import KicadPart, kicad_parts
 from circuitgen.emit.kicad.kisheet import CHANNEL_SHEET_FILE, channel_sheet, root_sheet
 from circuitgen.emit.kicad.pinout import PROJECT_LIB
@@ -75,13 +79,18 @@ def kicad_files(circuit: Circuit, title: str, channels: int = 2) -> dict[str, st
     table.libs.append(Library(name=PROJECT_LIB, type="KiCad",
                               uri=f"${{KIPRJMOD}}/{PROJECT_LIB}.kicad_sym",
                               description="circuitgen: parts KiCad 6's libraries lack"))
-    return {
+    files = {
         f"{KICAD_DIR}/{PROJECT_NAME}.kicad_pro": _project_json(),
         root_schematic_file(): root.to_sexpr(),
         f"{KICAD_DIR}/{CHANNEL_SHEET_FILE}": channel.sch.to_sexpr(),
         f"{KICAD_DIR}/{PROJECT_LIB}.kicad_sym": project_library(own).to_sexpr(),
         f"{KICAD_DIR}/sym-lib-table": table.to_sexpr(),
     }
+    if footprint_dir().is_dir():          # the board, where KiCad's footprints are installed
+        files[f"{KICAD_DIR}/{PROJECT_NAME}.kicad_pcb"] = board_pcb(
+            parts, circuit.ports, [s.uuid for s in root.sheets],
+            {ref: u for u, ref, _, _ in channel.placed})
+    return files
 
 
 def write_project(folder: str | Path) -> list[str]:
