@@ -73,16 +73,22 @@ def net_name(node: str, channel: int, ports: tuple[str, ...]) -> str:
 
 
 def _placed(fp_id: str, ref: str, value: str, x: float, y: float) -> Footprint:
-    fp = copy.deepcopy(_library_footprint(fp_id))
+    """A copy of the library footprint at (x, y): what is changed here (its
+    texts, pads, position, fields) is copied, its drawing shared."""
+    fp = copy.copy(_library_footprint(fp_id))
     fp.libId = fp_id
     fp.version = fp.generator = None
     fp.position = Position(round(x, 3), round(y, 3))
     fp.tstamp = stable_uuid("pcb", ref)
+    fp.properties = {}
+    fp.pads = [copy.copy(p) for p in fp.pads]
+    items = []
     for g in fp.graphicItems:
-        if isinstance(g, FpText) and g.type == "reference":
-            g.text = ref
-        elif isinstance(g, FpText) and g.type == "value":
-            g.text = value
+        if isinstance(g, FpText) and g.type in ("reference", "value"):
+            g = copy.copy(g)
+            g.text = ref if g.type == "reference" else value
+        items.append(g)
+    fp.graphicItems = items
     return fp
 
 
