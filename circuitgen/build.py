@@ -10,7 +10,7 @@ What is derived from what::
       │            v                               v                      v
       │   io.spice: board.cir, channel.cir,   emit.models:       emit.schematic:
       │             bench.cir                 models.lib         schematic*.svg
-      │   io.bom: bom.csv (and design.json's components)
+      │   io.bom: bom.csv (and design.json's components)   emit.kicad: kicad/ (KiCad 6)
       └─> design.json: inputs, realized, analysis.noise_budget, analysis.dc_budget
 """
 
@@ -25,6 +25,9 @@ from typing import Any
 from circuitgen import __version__
 from circuitgen.analysis.dc_budget import dc_budget
 from circuitgen.analysis.noise_budget import budget, round_figures
+from circuitgen.core.errors import CatalogError
+from circuitgen.emit.kicad import TITLE as KICAD_TITLE
+from circuitgen.emit.kicad import have_symbols, kicad_files
 from circuitgen.emit.models import models_text
 from circuitgen.emit.schematic import render_svgs
 from circuitgen.io.bom import bom_csv, component_records
@@ -45,6 +48,9 @@ class BuildOutput:
     syn: Synthesis
     files: dict[str, str]
     record: dict[str, Any]
+    #: why an output was left out (kicad/ without KiCad's libraries, or with a
+    #: part the KiCad tables do not know), for the command line to say
+    notes: tuple[str, ...] = ()
 
 
 def design_record(syn: Synthesis) -> dict[str, Any]:
@@ -93,7 +99,8 @@ def _svgs(syn: Synthesis, key: tuple[str, str]) -> dict[str, str]:
 
 def render(design: Design, schematics: bool = True) -> BuildOutput:
     """Validate, synthesise and make every file (in memory); ``schematics``
-    False leaves the SVGs out (a caller that reads none)."""
+    False leaves the SVGs out (a caller that reads none). The KiCad project
+    (kicad/) is made where KiCad's symbol libraries are installed."""
     syn = synthesize(validate(design))
     record = design_record(syn)
     files = {
@@ -106,7 +113,16 @@ def render(design: Design, schematics: bool = True) -> BuildOutput:
     }
     if schematics:
         files.update(_svgs(syn, (files[CHANNEL_FILE], files[DESIGN_FILE])))
-    return BuildOutput(syn, files, record)
+    notes: list[str] = []
+    if not have_symbols():
+        notes.append("kicad/ not written: KiCad 6's symbol libraries are not installed "
+                     "(./setup.sh --kicad)")
+    else:
+        try:
+            files.update(kicad_files(syn.circuit, KICAD_TITLE))
+        except CatalogError as exc:       # a part the KiCad tables lack: the rest is built
+            notes.append(f"kicad/ not written: {exc}")
+    return BuildOutput(syn, files, record, tuple(notes))
 
 
 def build(design: Design, out_dir: str | Path, schematics: bool = True) -> BuildOutput:

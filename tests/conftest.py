@@ -34,11 +34,13 @@ def pytest_configure(config):
 
 
 #: The xdist groups that take longest (seconds in the suite on the 2-core
-#: machine: the README's examples ~190 (one test), Monte Carlo ~26, ref_verified ~22, nonlinear_stage ~14,
+#: machine: the README's examples ~190 (one test), Monte Carlo ~26, ref_verified ~22,
+#: the KiCad tests ~40 (four eeschema runs, mostly waiting on KiCad), nonlinear_stage ~14,
 #: schematics ~13, then 7 to 2.5), handed out first so that the two workers
 #: finish together (longest processing time first); the others follow in
 #: collection order. Only an order: a group missing here runs later.
 LONGEST_FIRST = ("tests/test_examples.py", "tests/test_montecarlo.py", "ref_verified",
+                 "tests/test_kicad.py",
                  "nonlinear_stage", "schematics",
                  "tests/test_identify.py", "tests/test_negative_sensitivity.py",
                  "tests/test_ngspice_marker.py", "tests/test_protection.py",
@@ -57,6 +59,36 @@ def _require_ngspice():
         if IN_CI:
             pytest.fail("ngspice / libngspice0 missing in CI: .ci/run must install them")
         pytest.skip("ngspice not installed (apt-get install ngspice libngspice0)")
+
+
+#: KiAuto's eeschema_do: $CIRCUITGEN_EESCHEMA_DO, else the one scripts/install_kicad.sh puts in
+#: .venv-kicad, else one on PATH
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def eeschema_do():
+    """The path of KiAuto's eeschema_do, or None where it or KiCad 6 (eeschema and its
+    standard libraries) is missing."""
+    import shutil
+    if os.environ.get("CIRCUITGEN_EESCHEMA_DO"):
+        found = os.environ["CIRCUITGEN_EESCHEMA_DO"]
+    elif (ROOT / ".venv-kicad/bin/eeschema_do").exists():
+        found = str(ROOT / ".venv-kicad/bin/eeschema_do")
+    else:
+        found = shutil.which("eeschema_do")
+    if (not found or not Path(found).exists() or not shutil.which("eeschema")
+            or not Path("/usr/share/kicad/symbols").is_dir()):
+        return None
+    return found
+
+
+def _require_kicad():
+    """Skip without KiCad 6 and KiAuto, except under CI=true: there the test fails."""
+    if eeschema_do() is None:
+        if IN_CI:
+            pytest.fail("KiCad 6 / KiAuto missing in CI: .ci/run must install them "
+                        "(scripts/install_kicad.sh)")
+        pytest.skip("KiCad 6 or KiAuto not installed (./setup.sh --kicad)")
 
 
 @pytest.hookimpl(tryfirst=True)
@@ -86,9 +118,12 @@ def pytest_collection_modifyitems(config, items):
 
 def pytest_runtest_setup(item):
     """Every test marked ``ngspice`` (simulating through verify, report or
-    ``ngspice -b`` as well as through the fixture) skips or fails here."""
+    ``ngspice -b`` as well as through the fixture) skips or fails here; so
+    does every test marked ``kicad`` (KiCad 6 and KiAuto's eeschema_do)."""
     if item.get_closest_marker("ngspice"):
         _require_ngspice()
+    if item.get_closest_marker("kicad"):
+        _require_kicad()
 
 
 @pytest.fixture(scope="session")
