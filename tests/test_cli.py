@@ -53,7 +53,7 @@ def test_build_writes_every_file(tmp_path):
     # what it prints fits a 120-column terminal (the file list was 296 characters), every
     # file named
     assert max(len(line) for line in stdout.splitlines()) <= 120, stdout
-    assert names <= set(stdout.split())
+    assert {n + "/" if n == "kicad" else n for n in names} <= set(stdout.split())
 
 
 def test_design_json_components_orderable(tmp_path):
