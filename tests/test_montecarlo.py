@@ -129,8 +129,8 @@ def test_alpha_and_fc_are_each_runs_own_values(one_worker, built, ref):
     head = rows[0].split(",")
     assert len(rows) == RUNS + 1
     assert float(rows[4].split(",")[head.index("alpha")]) == rec["runs"][3]["figures"]["alpha"]
-    # no [spec] key in this design: the paper's defaults, said so
-    assert "paper's defaults" in rec["requirements_source"] and "paper's defaults" in out
+    # no [spec] key in this design: the paper's figures are INFO, said so
+    assert "no [spec] key set" in rec["criteria_source"] and "no [spec] key set" in out
     assert rec["yield"] == sum(r["passed"] for r in rec["runs"]) / RUNS
 
 
@@ -374,13 +374,70 @@ def test_bad_input_is_one_line_and_writes_nothing(built, tmp_path, args, param):
 
 
 def test_min_yield_not_met_is_exit_1(one_worker_run):
-    """The paper's defaults (no [spec] set) ask ζ ≥ 0.557; this design has
-    0.40, so no run passes and a yield of 0 is below the module's run's
-    --min-yield 0.5: exit 1, the record written all the same."""
+    """--min-yield 0.5 against the module's yield: exit 1 below it, the
+    record written all the same."""
     code, rec, out, err = one_worker_run
-    assert code == 1, err
-    assert rec["yield"] == 0 and rec["failures"]["damping_ratio"] == RUNS
-    assert "below --min-yield" in out and "most failed: " in out
+    assert (code == 1) == (rec["yield"] < 0.5), err
+    if code == 1:
+        assert "below --min-yield" in out and "most failed: " in out
+
+
+def test_the_criteria_are_verifys_pass_fail_checks(one_worker, built, ref):
+    """With no [spec] set the runs are held to verify's PASS/FAIL checks by
+    their ids, no paper figure (INFO in verify) among them, and the yield
+    is not 0; α's realization fails exactly the runs whose α, by hand from
+    their own R, C and k_pos, is more than 1 % from the request (verify's
+    E96 limit)."""
+    from circuitgen.io.readback import read_build
+    from circuitgen.model.figures import check_figure
+    from circuitgen.verify.checks import realization_limit_pct
+    rec, _ = one_worker
+    crit = rec["criteria"]
+    for cid, c in crit.items():
+        f = check_figure(cid)                       # a check id of verify's
+        assert c["kind"] == f.kind != "info" and c["unit"] == f.unit
+    assert not [cid for cid in crit if cid.startswith(("spec.", "paper."))]
+    for cid in ("loop.max_pole_real", "loop.op_headroom_v", "netlist.alpha_error_pct",
+                "netlist.fc_error_pct", "stages.path_mismatch_pct", "noise.circuit_adds_pct",
+                "limits.clamp_margin_v", "closed.evaluation"):
+        assert cid in crit
+    assert rec["yield"] > 0
+    board = read_build(built)
+    lim = realization_limit_pct(board.design)
+    a_req = board.alpha_requested
+    for r in rec["runs"]:
+        v = r["values"]
+        alpha = (_k_pos_of(v, ref) * _iso(v[ref["drive.riso"]])
+                 / (v[ref["int.r"]] * v[ref["int.c"]]))
+        assert r["checks"]["netlist.alpha_error_pct"] == (abs(alpha / a_req - 1) * 100 <= lim)
+        assert r["passed"] == all(r["checks"].values()) == (not r["failed"])
+    for cid, n in rec["failures"].items():
+        assert n == sum(not r["checks"][cid] for r in rec["runs"])
+
+
+def test_a_spec_key_set_fails_runs(built, tmp_path):
+    """[spec] bandwidth_hz set (as a design file's key: design.json's
+    spec_required) to the median of the module's 8 runs: spec.bandwidth_hz
+    becomes a criterion, and fails exactly the runs below it."""
+    dst = _copy(built, tmp_path, "spec")
+    rec0 = json.loads((built / "montecarlo.json").read_text())
+    bw = sorted(r["figures"]["bandwidth_hz"] for r in rec0["runs"])
+    limit = (bw[3] + bw[4]) / 2
+    dj = json.loads((dst / "design.json").read_text())
+    dj["inputs"]["spec"]["bandwidth_hz"] = limit
+    dj["inputs"]["spec_required"] = ["bandwidth_hz"]
+    (dst / "design.json").write_text(json.dumps(dj, indent=1))
+    code, out, err = _run(["montecarlo", str(dst), "--runs", str(RUNS), "--seed", str(SEED),
+                           "--no-worst-case"])
+    assert code == 0, err
+    rec = json.loads((dst / "montecarlo.json").read_text())
+    assert rec["criteria"]["spec.bandwidth_hz"]["limit"] == limit
+    assert "bandwidth_hz" in rec["criteria_source"]
+    low = [r["figures"]["bandwidth_hz"] < limit for r in rec["runs"]]
+    assert sum(low) == 4
+    assert [not r["checks"]["spec.bandwidth_hz"] for r in rec["runs"]] == low
+    assert rec["failures"]["spec.bandwidth_hz"] == 4
+    assert all(not r["passed"] for r, lo in zip(rec["runs"], low) if lo)
 
 
 def test_report_section_from_montecarlo_json(one_worker, built):
@@ -392,8 +449,8 @@ def test_report_section_from_montecarlo_json(one_worker, built):
     rec, _ = one_worker
     html_text, pngs = montecarlo_section(built, read_build(built).digest)
     assert f"yield {rec['yield']:.1%}" in html_text
-    for k in rec["requirements"]:
-        failing = sum(not r["requirements"][k] for r in rec["runs"])
+    for k in rec["criteria"]:
+        failing = sum(not r["checks"][k] for r in rec["runs"])
         assert f"<td>{k}</td>" in html_text
         assert f"<td>{failing}</td>" in html_text
     [png] = pngs.values()
@@ -401,3 +458,47 @@ def test_report_section_from_montecarlo_json(one_worker, built):
     # a record of other netlists is named, not drawn
     other, none = montecarlo_section(built, "0" * 64)
     assert "other netlists" in other and none == {}
+
+
+@pytest.fixture(scope="module")
+def plan(built, ngspice):
+    from circuitgen.io.readback import read_build
+    from circuitgen.montecarlo.batch import make_plan
+    return make_plan(read_build(built))
+
+
+def test_a_run_held_by_the_drive_clamp_has_no_loop_figures(built, ref, plan):
+    """Runs 95 and 484 of seed 1 (issue 18: damping 4.1 / 2.7 dB, ζ 1.21 /
+    1.51, bandwidth ≈ 3.9 kHz, counted as passing ζ ≥ 0.557): their
+    completion resistors' imbalance asks, by the bridge formula, for a
+    DRIVE below the lower DRIVE clamp's threshold at REF = 0, so the clamp
+    holds the loop there and ngspice's small-signal REF→d is the clamp's,
+    not the loop's. Their bandwidth, damping and ζ are NaN with the reason,
+    and the run fails; run 3 (inside the window) keeps its figures."""
+    from circuitgen.analysis.clamp import clamp_figures
+    from circuitgen.io.readback import read_build
+    from circuitgen.montecarlo.batch import evaluate_batch
+    board = read_build(built)
+    d = board.design
+    draws = draw_runs(board.circuit, 485, 1)
+    cf = clamp_figures(d, board.circuit)
+    lo_drive = cf["window_v"][0] * cf["iso_gain"]          # the lower threshold at DRIVE
+    v_b, r_g, s_b = 5.0, 350.0, 0.3633e6 / 2000
+    for i, held in ((95, True), (484, True), (3, False)):
+        v = draws[i].values
+        r_a, r_b = v[ref["bridge.dummy1"]], v[ref["bridge.dummy2"]]
+        d_bridge = -v_b * (r_g / (r_a + r_g) - r_b / (r_g + r_b)) / s_b
+        assert (d_bridge / d.plant.dc_gain_m_per_v < lo_drive) == held
+        [(index, figs, notes, checks)] = evaluate_batch(plan, [(i, v)])
+        assert index == i
+        # verify's row for figures that could not be computed fails the run
+        assert ("closed.evaluation" in {c.id for c in checks if not c.passed}) == held
+        for k in ("bandwidth_hz", "damping_db", "damping_ratio"):
+            if held:
+                assert math.isnan(figs[k]), (i, k, figs[k])
+                assert "clamp_lo.amp" in notes[k] and "engaged" in notes[k]
+            else:
+                assert math.isfinite(figs[k]) and not notes
+        if not held:
+            assert figs["damping_ratio"] == pytest.approx(0.44, abs=0.03)
+            assert figs["damping_db"] == pytest.approx(32.0, abs=1.0)

@@ -28,7 +28,8 @@ from circuitgen.io.folder import MONTECARLO_CSV, MONTECARLO_FILE, write_build
 from circuitgen.io.readback import read_build
 from circuitgen.montecarlo.batch import BATCH_SIZE, make_plan
 from circuitgen.model.figures import figure
-from circuitgen.montecarlo.run_figures import RUN_FIGURES, requirements, spec_limits
+from circuitgen.montecarlo.criteria import LOOP_EVALUATION
+from circuitgen.montecarlo.run_figures import RUN_FIGURES
 from circuitgen.montecarlo.sampling import DEFAULT_TEMPERATURE_C, SIGMA_TRUNCATED, draw_runs
 from circuitgen.montecarlo.scale import BatchRunner
 from circuitgen.montecarlo.worstcase import sensitivity_worst_case
@@ -83,20 +84,30 @@ def _montecarlo(runner: BatchRunner, folder: str | Path, runs: int, seed: int,
     runner.set_plan(make_plan(board))
     items = [(dr.index, dr.values) for dr in draws]
     results = runner(_batches(items, BATCH_SIZE), progress)
-    limits, user = spec_limits(d)
     t_runs = time.perf_counter() - t0
     out_runs: list[dict[str, Any]] = []
     fails: dict[str, int] = {}
-    for dr, (index, figs) in zip(draws, results):
+    ev = figure(LOOP_EVALUATION)
+    criteria: dict[str, dict[str, Any]] = {
+        LOOP_EVALUATION: {"name": ev.name(), "kind": ev.kind, "limit": 0.0, "unit": ev.unit,
+                          "figure": None}}
+    for dr, (index, figs, notes, checks) in zip(draws, results):
         assert index == dr.index
-        req = requirements(figs, limits)
-        for k, ok in req.items():
-            if not ok:
-                fails[k] = fails.get(k, 0) + 1
+        held = [c for c in checks if c.kind != "info"]
+        for c in held:
+            criteria.setdefault(c.id, {"name": c.name, "kind": c.kind, "limit": c.limit,
+                                       "unit": c.unit, "figure": _figure_of(c.id)})
+        failed = {c.id: c.why if c.id == LOOP_EVALUATION else c.value
+                  for c in held if not c.passed}
+        for k in failed:
+            fails[k] = fails.get(k, 0) + 1
         out_runs.append({"index": index, "temperature_k": dr.temperature_k,
-                         "values": dr.values, "figures": figs, "requirements": req,
-                         "passed": all(req.values())})
+                         "values": dr.values, "figures": figs,
+                         "checks": {LOOP_EVALUATION: True, **{c.id: c.passed for c in held}},
+                         "failed": failed,
+                         "not_extracted": notes, "passed": not failed})
     n_pass = sum(r["passed"] for r in out_runs)
+    user = [k for k in d.spec_required if f"spec.{k}" in criteria]
     rec = {
         "seed": seed, "n_runs": runs, "folder": str(folder), "digest": board.digest,
         "temperature_k": [t + 273.15 for t in temperature_c],
@@ -109,10 +120,10 @@ def _montecarlo(runner: BatchRunner, folder: str | Path, runs: int, seed: int,
             "not_drawn": "op-amp offsets and other model spreads (the models carry none; "
                          "issue #9), sensor sensitivities (no stated uncertainty in the "
                          "design), the plant"},
-        "requirements": {k: {"kind": kind, "limit": lim, "unit": _unit_of_spec(k)}
-                         for k, (kind, lim) in limits.items()},
-        "requirements_source": "design file [spec]" if user else
-        "no [spec] key set in the design file: the paper's defaults are the yield criteria",
+        "criteria": criteria,
+        "criteria_source": "verify's PASS/FAIL checks of each run's board (docs/montecarlo.md), "
+        + ("with the design file's [spec] " + ", ".join(user) if user else
+           "no [spec] key set: the paper's figures are INFO, as in verify"),
         "yield": n_pass / runs if runs else float("nan"),
         "failures": dict(sorted(fails.items(), key=lambda kv: -kv[1])),
         "units": {k: f.unit for k, f in RUN_FIGURES.items()},
@@ -128,8 +139,16 @@ def _montecarlo(runner: BatchRunner, folder: str | Path, runs: int, seed: int,
     return rec
 
 
-def _unit_of_spec(key: str) -> str:
-    return figure(f"spec.{key}").unit
+#: the run figure a criterion holds to its limit, in its own unit (the
+#: report draws the limit on that figure's histogram)
+_FIGURE_OF = {"loop.max_pole_real": "max_pole_real", "loop.op_headroom_v": "op_headroom_v"}
+
+
+def _figure_of(check_id: str) -> str | None:
+    key = check_id.removeprefix("spec.")
+    if check_id.startswith("spec.") and key in RUN_FIGURES:
+        return key
+    return _FIGURE_OF.get(check_id)
 
 
 def _clean(o: Any) -> Any:
@@ -151,10 +170,10 @@ def json_text(rec: dict[str, Any]) -> str:
 
 def csv_text(rec: dict[str, Any]) -> str:
     """One row per run: index, temperature, passed, the figures, each
-    requirement, each drawn value."""
+    criterion (verify's check id: 1 passed), each drawn value."""
     runs = rec["runs"]
     figs = list(RUN_FIGURES)
-    reqs = list(runs[0]["requirements"]) if runs else []
+    reqs = list(rec["criteria"])
     refs = list(runs[0]["values"]) if runs else []
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -162,7 +181,7 @@ def csv_text(rec: dict[str, Any]) -> str:
     for r in runs:
         w.writerow([r["index"], repr(r["temperature_k"]), int(r["passed"])]
                    + [repr(float(r["figures"][k])) for k in figs]
-                   + [int(r["requirements"][k]) for k in reqs]
+                   + [int(r["checks"].get(k, True)) for k in reqs]
                    + [repr(float(r["values"][k])) for k in refs])
     return buf.getvalue()
 
@@ -176,8 +195,8 @@ def summary_text(rec: dict[str, Any]) -> str:
     """The last lines for the terminal: yield and the most failed."""
     n = rec["n_runs"]
     lines = [f"montecarlo: {n} runs, seed {rec['seed']}: yield {rec['yield']:.1%} "
-             f"({round(rec['yield'] * n)} of {n} meet every requirement; "
-             f"{rec['requirements_source']})"]
+             f"({round(rec['yield'] * n)} of {n} pass every check of {len(rec['criteria'])}; "
+             f"{rec['criteria_source']})"]
     top = list(rec["failures"].items())[:3]
     if top:
         lines.append("most failed: " + ", ".join(f"{k} ({v} of {n} runs)" for k, v in top))

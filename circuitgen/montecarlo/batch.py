@@ -20,6 +20,7 @@ machine (Dask) needs nothing but the plan.
 
 from __future__ import annotations
 
+import math
 import re
 import tempfile
 from collections.abc import Sequence
@@ -36,11 +37,14 @@ from circuitgen.io.spice import CHANNEL, subckt_text
 from circuitgen.model.circuit import Circuit
 from circuitgen.model.design import Design
 from circuitgen.model.parts import amplifier
-from circuitgen.montecarlo.run_figures import as_built_figures, loop_figures
+from circuitgen.montecarlo.criteria import path_mismatch_limit_pct, run_checks
+from circuitgen.montecarlo.run_figures import (LOOP_FIGURES, OP_HEADROOM_MIN_V, as_built_figures,
+                                               loop_figures)
 from circuitgen.sim.benches import UM, gauge_lines, plant_lines
 from circuitgen.sim.deck import Deck
 from circuitgen.sim.runner import Runner
 from circuitgen.sim.verification_decks import amplifier_outputs, vector_name
+from circuitgen.verify.checks import Check
 
 # python-control is imported inside the functions that use it: with scipy.signal and
 # matplotlib it takes about a second, which `circuitgen --help`, a build without
@@ -50,8 +54,9 @@ __all__ = ["Plan", "make_plan", "batch_deck", "evaluate_batch", "AC_LOOP", "BATC
 
 #: a batch of runs: [(run index, {ref: value})]
 Batch = Sequence[tuple[int, dict[str, float]]]
-#: one run's figures: (run index, {figure: value})
-RunFigures = tuple[int, dict[str, float]]
+#: one run's figures: (run index, {figure: value}, {figure: why it is NaN}: the
+#: figures that could not be extracted cleanly, verify's checks of the run)
+RunFigures = tuple[int, dict[str, float], dict[str, str], list[Check]]
 
 AC_LOOP = ".ac dec 200 1 100k"          # verify's loop_closed sweep
 ANALYSES = (".op", AC_LOOP)
@@ -73,6 +78,7 @@ class Plan:
 
     files: dict[str, str]
     nodeset: dict[str, float]
+    mismatch_limit_pct: float = math.nan
 
 
 def _key(j: int) -> str:
@@ -162,7 +168,7 @@ def make_plan(board: BuiltBoard) -> Plan:
                                                               MODELS_FILE)}
     with tempfile.TemporaryDirectory(prefix="circuitgen-mc-") as tmp:
         nodeset = _nominal_op(board, tmp)
-    return Plan(files, nodeset)
+    return Plan(files, nodeset, path_mismatch_limit_pct(board))
 
 
 def _board_of(plan: Plan, tmp: str | Path) -> BuiltBoard:
@@ -173,8 +179,7 @@ def _board_of(plan: Plan, tmp: str | Path) -> BuiltBoard:
 
 def evaluate_batch(plan: Plan, items: Batch) -> list[RunFigures]:
     """Figures of the runs ``items`` [(index, {ref: value})] of a Plan, in
-    one ngspice run: a list of (index, figures)."""
-    import control
+    one ngspice run: a list of (index, figures, {figure: why it is NaN})."""
     with tempfile.TemporaryDirectory(prefix="circuitgen-mc-") as tmp:
         board = _board_of(plan, tmp)
         d, alpha_req = board.design, board.alpha_requested
@@ -185,16 +190,28 @@ def evaluate_batch(plan: Plan, items: Batch) -> list[RunFigures]:
         plots = Runner(work, jobs=1).run_all([deck])["mc_batch"]
         op, ac = plots["op"][0], plots["ac"][0]
     f = np.real(ac["frequency"])
-    ol = control.frd(ac["pol_d"] * UM, 2 * np.pi * f)
+    h_ol = ac["pol_d"] * UM
     out: list[RunFigures] = []
     for j, ((index, _), ckt) in enumerate(zip(items, circuits)):
         realized, figs = as_built_figures(d, ckt, alpha_req)
         h_cl = ac[f"p{_key(j)}_d"] * UM          # REF is 1 V AC
-        figs.update(loop_figures(d, ckt, realized, f, h_cl, ol))
+        loop, fault = loop_figures(d, ckt, realized, f, h_cl, h_ol)
+        figs.update(loop)
         figs["dc_displacement_m"] = float(np.real(op[f"p{_key(j)}_d"][0])) * UM
-        figs["op_headroom_v"] = min(
-            d.board.supply_v - amplifier(ckt[ref].part_name).swing_v
-            - abs(float(np.real(op[v][0])))
-            for ref, v in amp_outputs(ckt, _key(j)).items() if not rests_at_rail(ckt[ref]))
-        out.append((index, figs))
+        outs = {ref: float(np.real(op[v][0])) for ref, v in amp_outputs(ckt, _key(j)).items()}
+        room = {ref: d.board.supply_v - amplifier(ckt[ref].part_name).swing_v - abs(v)
+                for ref, v in outs.items()}
+        figs["op_headroom_v"] = min(r for ref, r in room.items() if not rests_at_rail(ckt[ref]))
+        notes: dict[str, str] = {}
+        if fault:
+            # a DRIVE clamp amplifier off its rail holds DRIVE at its limit:
+            # the untrimmed offset asks the stage beyond the clamp's threshold
+            held = [f"DRIVE clamp {ref} ({ckt[ref].role}) engaged at the operating point "
+                    f"(output {outs[ref]:.3g} V, off its rail; d = "
+                    f"{figs['dc_displacement_m'] * 1e6:.3g} µm)"
+                    for ref in outs if rests_at_rail(ckt[ref]) and room[ref] > OP_HEADROOM_MIN_V]
+            why = "; ".join(held + [fault])
+            notes = {k: why for k in LOOP_FIGURES}
+        checks = run_checks(board, ckt, realized, figs, notes, plan.mismatch_limit_pct).checks
+        out.append((index, figs, notes, checks))
     return out

@@ -1,5 +1,5 @@
-"""The figures of one Monte Carlo run, by the definitions verify uses, and
-the [spec] requirements they are held to.
+"""The figures of one Monte Carlo run, by the definitions verify uses (what
+a run is held to is :mod:`.criteria`: verify's checks).
 
 From ngspice (the run's closed loop REF→d, the plant's DRIVE→d): the
 closed-loop −3 dB bandwidth and the damping of the resonance
@@ -18,7 +18,7 @@ triangle against ngspice within 5 %).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -26,19 +26,20 @@ from numpy.typing import NDArray
 
 from circuitgen.analysis.noise_budget import pos_noise_densities, rms_of_psd, strain_white_input_v
 from circuitgen.analysis.realized import Realized
-from circuitgen.analysis.response import deviation, dominant_fit, response_metrics, tri_wave
+from circuitgen.analysis.response import deviation, tri_wave
 from circuitgen.model import ideal
 from circuitgen.model.circuit import Circuit
 from circuitgen.model.design import Design
 from circuitgen.model.figures import Figure, figure, montecarlo_figures
 from circuitgen.sim.verification_decks import STEP_T0, TRI_HZ, TRI_PERIODS, TRI_PP_M, step_end_s
 from circuitgen.synth.channel import realized_as_designed
+from circuitgen.verify.loop import closed_loop_figures, extraction_fault
 
 # python-control is imported inside the functions that use it: with scipy.signal and
 # matplotlib it takes about a second, which `circuitgen --help`, a build without
 # verify and a worker process need not pay
-__all__ = ["RUN_FIGURES", "requirements", "spec_limits", "as_built_figures", "loop_figures",
-           "OP_HEADROOM_MIN_V"]
+__all__ = ["RUN_FIGURES", "as_built_figures", "loop_figures",
+           "OP_HEADROOM_MIN_V", "LOOP_FIGURES"]
 
 #: the figures of one run, {key as montecarlo.json names it: Figure}: the
 #: figures' vocabulary's montecarlo.<key> (unit, label, kind: the worst
@@ -49,34 +50,6 @@ RUN_FIGURES: dict[str, Figure] = montecarlo_figures()
 #: amplifier closer to its rail is latched, and the run's figures are not a
 #: working board's
 OP_HEADROOM_MIN_V: float = figure("loop.op_headroom_v").default_limit
-
-
-def spec_limits(design: Design) -> tuple[dict[str, tuple[str, float]], bool]:
-    """The requirements the runs are held to: {spec key: (kind, limit)} and
-    whether they are the design file's (True) or, none being set, the
-    paper's defaults (False). The [spec] keys are those that limit a run's
-    figure (not the circuit's noise share): the design file's in its order,
-    or every one in the order of Spec."""
-    limited = {f.spec_key for f in RUN_FIGURES.values() if f.spec_key}
-    ordered = [fd.name for fd in fields(design.spec) if fd.name in limited]
-    keys = [k for k in design.spec_required if k in limited]
-    user = bool(keys)
-    if not user:
-        keys = ordered
-    return {k: (figure(f"spec.{k}").kind, float(getattr(design.spec, k))) for k in keys}, user
-
-
-def requirements(figures: dict[str, float],
-                 limits: dict[str, tuple[str, float]]) -> dict[str, bool]:
-    """{spec key: held} for one run's figures, 'stable' (closed-loop poles
-    in the left half plane) and 'op_headroom' (no amplifier latched at the
-    operating point, verify's limit)."""
-    out = {"stable": bool(figures["max_pole_real"] < 0),
-           "op_headroom": bool(figures["op_headroom_v"] >= OP_HEADROOM_MIN_V)}
-    for k, (kind, lim) in limits.items():
-        v = figures[k]
-        out[k] = bool(np.isfinite(v) and (v <= lim if kind == "max" else v >= lim))
-    return out
 
 
 def as_built_figures(design: Design, circuit: Circuit,
@@ -102,27 +75,31 @@ class _Run:
     realized: Realized
 
 
+#: the figures a run reads from its ngspice loop through verify's extraction
+#: (circuitgen.verify.loop.closed_loop_figures): NaN, with the reason, in a
+#: run whose loop ngspice solved is not the model's
+LOOP_FIGURES = ("bandwidth_hz", "damping_db", "damping_ratio")
+
+
 def loop_figures(design: Design, circuit: Circuit, realized: Realized, f: NDArray[np.float64],
-                 h_cl: NDArray[np.complex128], ol_frd: Any) -> dict[str, float]:
-    """Loop figures of one run: ``f`` (Hz) and ``h_cl`` (REF→d, m/V) from
-    ngspice, ``ol_frd`` the plant's DRIVE→d (FrequencyResponseData)."""
+                 h_cl: NDArray[np.complex128],
+                 h_ol: NDArray[np.complex128]) -> tuple[dict[str, float], str | None]:
+    """Loop figures of one run and, when its ngspice figures are none, why:
+    ``f`` (Hz), ``h_cl`` (REF→d, m/V) and ``h_ol`` (the plant's DRIVE→d)
+    from ngspice. Bandwidth, damping and ζ are verify's
+    (:func:`circuitgen.verify.loop.closed_loop_figures`); where
+    :func:`circuitgen.verify.loop.extraction_fault` finds the ngspice loop
+    is not the model's, they are NaN and the reason is returned."""
     import control
     a, est = ideal.as_built(realized)
-    out: dict[str, float] = {}
-    w = 2 * np.pi * f
-    m = response_metrics(ol_frd, control.frd(h_cl, w), float(f[0]), float(f[-1]))
-    out["bandwidth_hz"] = float(m["bandwidth_hz"])
-    out["damping_db"] = float(m["damping_db"])
-    # the model as built: ideal.closed_loop's polynomials (python-control's
-    # systems are only made for the fit)
+    # the model as built: ideal.closed_loop's polynomials
     num, _n_pos, den = ideal.closed_loop_polynomials(design, a, **est)
     gcl = control.tf(num, den)
+    m = closed_loop_figures(f, h_ol, h_cl, gcl)
+    fault = extraction_fault(m)
+    out: dict[str, float] = {k: math.nan if fault else float(m[k]) for k in LOOP_FIGURES}
     poles = np.roots(den)
     out["max_pole_real"] = float(poles.real.max())
-    try:
-        out["damping_ratio"] = float(dominant_fit(f, h_cl, gcl)[0])
-    except (ValueError, ArithmeticError, np.linalg.LinAlgError):
-        out["damping_ratio"] = float("nan")
     sp = design.spec
     fg = np.logspace(math.log10(sp.noise_band_min_hz), math.log10(sp.noise_band_max_hz), 4000)
     jw = 2j * np.pi * fg
@@ -144,7 +121,7 @@ def loop_figures(design: Design, circuit: Circuit, realized: Realized, f: NDArra
     ys = _forced_foh(modes, ts, np.ones_like(ts)) / design.plant.dc_gain_m_per_v
     late = np.where(np.abs(ys - 1) > 0.02)[0]
     out["step_settling_s"] = float(ts[late[-1]]) if len(late) else 0.0
-    return out
+    return out, fault
 
 
 def _modes(num: NDArray[Any], den: NDArray[Any],

@@ -64,7 +64,7 @@ def _moved(delta, largest):
 def sensitivity_worst_case(circuit: Circuit, figures: Sequence[str],
                            temperature_c: tuple[float, float],
                            evaluate: Callable[[list[tuple[int, dict[str, float]]]],
-                                              list[tuple[int, dict[str, float]]]]
+                                              list[tuple[Any, ...]]]
                            ) -> dict[str, dict[str, Any]]:
     """{figure: {nominal, low, high, worst, worst_latched, direction, low_values,
     high_values, low_op_headroom_v, high_op_headroom_v, sensitivity}};
@@ -76,7 +76,7 @@ def sensitivity_worst_case(circuit: Circuit, figures: Sequence[str],
     ext = {c.ref: extreme_fraction(c, temperature_c) for c in comps}
     items: list[tuple[int, dict[str, float]]] = [(0, {})]
     items += [(i + 1, {c.ref: c.ohms_or_farads * (1 + ext[c.ref])}) for i, c in enumerate(comps)]
-    res = dict(evaluate(items))
+    res = {i: figs for i, figs, *_ in evaluate(items)}
     nom = res[0]
     sens = {k: {c.ref: res[i + 1][k] - nom[k] for i, c in enumerate(comps)} for k in figures}
     largest = {k: max([abs(v) for v in sens[k].values() if math.isfinite(v)] or [0.0])
@@ -93,7 +93,7 @@ def sensitivity_worst_case(circuit: Circuit, figures: Sequence[str],
                     vals[c.ref] = c.ohms_or_farads * (1 + (ext[c.ref] if up else -ext[c.ref]))
             corners.append((len(corners), vals))
             keys.append((k, side))
-    cres = dict(evaluate(corners))
+    cres = {i: figs for i, figs, *_ in evaluate(corners)}
     out: dict[str, dict[str, Any]] = {}
     for i, (k, side) in enumerate(keys):
         e = out.setdefault(k, {"nominal": nom[k], "direction": DIRECTION.get(k),

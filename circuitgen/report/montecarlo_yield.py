@@ -34,7 +34,9 @@ def montecarlo_section(build_dir: str | Path, digest: str) -> tuple[str, dict[st
     if mc.get("digest") != digest:
         return (head + f"<p class=\"failed\">{esc(path.name)} was made from other netlists than "
                 "the folder's: run circuitgen montecarlo again.</p>"), {}
-    runs, units, req = mc["runs"], mc["units"], mc["requirements"]
+    runs, units, crit = mc["runs"], mc["units"], mc["criteria"]
+    # the criteria that hold a run figure to a limit in its own unit
+    req = {v["figure"]: v for v in crit.values() if v.get("figure")}
     keys = [k for k in units if any(r["figures"].get(k) is not None for r in runs)]
     ncols = 4
     nrows = max(1, math.ceil(len(keys) / ncols))
@@ -59,19 +61,16 @@ def montecarlo_section(build_dir: str | Path, digest: str) -> tuple[str, dict[st
     png = png_bytes(fig)
     n = len(runs)
     rows = [[k, v["kind"], fmt(v["limit"]), v["unit"], str(mc["failures"].get(k, 0)),
-             f"{1 - mc['failures'].get(k, 0) / n:.1%}" if n else ""] for k, v in req.items()]
-    for k in ("stable", "op_headroom"):
-        rows.append([k, "", "", "", str(mc["failures"].get(k, 0)),
-                     f"{1 - mc['failures'].get(k, 0) / n:.1%}" if n else ""])
+             f"{1 - mc['failures'].get(k, 0) / n:.1%}" if n else ""] for k, v in crit.items()]
     b64 = base64.b64encode(png).decode("ascii")
     cap = ("Monte Carlo: each figure's runs, its [spec] limit and its worst-case corner "
            "(not drawn where that corner's board is latched)")
     text = "".join([
         head,
         f"<p>{n} runs, seed {mc['seed']}: <b>yield {mc['yield']:.1%}</b> "
-        f"({esc(mc['requirements_source'])}). Distributions, figures and the worst case: "
+        f"({esc(mc['criteria_source'])}). Distributions, figures and the worst case: "
         "docs/montecarlo.md; every run in montecarlo.json and montecarlo.csv.</p>",
-        table(["requirement", "kind", "limit", "unit", "runs failing", "runs passing"], rows),
+        table(["verify check", "kind", "limit", "unit", "runs failing", "runs passing"], rows),
         f'<figure><img id="fig-{MONTECARLO_PNG}" alt="{esc(cap)}" '
         f'src="data:image/png;base64,{b64}"><figcaption>{esc(cap)} '
         f"(<code>{REPORT_DIR}/{MONTECARLO_PNG}.png</code>)</figcaption></figure>"])

@@ -20,7 +20,7 @@ from circuitgen.verify.checks import VerifyResult
 # python-control is imported inside the functions that use it: with scipy.signal and
 # matplotlib it takes about a second, which `circuitgen --help`, a build without
 # verify and a worker process need not pay
-__all__ = ["limits_checks", "DRIVE_DECKS"]
+__all__ = ["limits_checks", "DRIVE_DECKS", "value_limits_checks"]
 
 #: closed-loop transients whose DRIVE must stay in range (the DRIVE clamp
 #: holds it there even with REF beyond the range: full_step, recovery)
@@ -38,7 +38,6 @@ HOLD_SETTLE_S = 20e-6
 
 
 def limits_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
-    import control
     d = board.design
     add = res.add
     lo, hi = drive_range(d)
@@ -53,6 +52,16 @@ def limits_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
             worst, where = m, f"{name}: DRIVE {np.min(x):.4g} V … {np.max(x):.4g} V"
     add("limits.drive_range_v", worst, 0.0, lo=lo, hi=hi,
         why=f"[hv_output_min_v, hv_output_max_v]/hv_gain; tightest {where}")
+    value_limits_checks(board, res)
+    # full-range step: settles inside the range
+    _full_step_checks(board, sim, res, lo, hi, worst)
+
+
+def value_limits_checks(board: BuiltBoard, res: VerifyResult) -> None:
+    """The limits checks that follow from the values alone: DRIVE's
+    isolation resistor and the clamp's levels, window, phase margin and
+    leakage."""
+    add = res.add
     # the cable: a rule on R_iso (the macro-model cannot show the instability)
     iso = board.circuit.find("drive.riso")
     if iso is not None:
@@ -61,7 +70,14 @@ def limits_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
             why=f"at least {R_ISO_MIN:g} Ω: the OPA192's overshoot into a capacitive load stays "
                 "under 25 % (circuitgen.analysis.clamp.R_ISO_MIN, a value read from TI's curves in a "
                 "secondary source); its gain error into the HV input is in the realized α")
-    # full-range step: settles inside the range
+    _clamp_checks(board, res)
+
+
+def _full_step_checks(board: BuiltBoard, sim: Results, res: VerifyResult, lo: float,
+                      hi: float, worst: float) -> None:
+    import control
+    d = board.design
+    add = res.add
     bottom, top = full_step(d, board.circuit)
     st = sim.traces["full_step"]
     t, x = st.t, st["d"]
@@ -98,7 +114,6 @@ def limits_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     # as a fraction of the step): f_c near f_hp leaves one (α = 50, f_c = 0.6)
     tail = abs(float(y[-1]) - target) / size
     _recovery_checks(board, sim, res, lo, hi, tail)
-    _clamp_checks(board, res)
     add("limits.full_step_final_error_pct", err, 2.0, bottom=bottom, top=top,
         why=f"the stroke less 5 % at each end (and inside the DRIVE clamps' thresholds); the model as built (linear) gives the step's "
             f"own tail, the limits and any windup the difference; within 2 % of the target "

@@ -29,7 +29,18 @@ from circuitgen.verify.checks import VerifyResult
 if TYPE_CHECKING:
     import control
 
-__all__ = ["loop_checks", "transient_checks", "triangle_system", "headroom"]
+__all__ = ["loop_checks", "transient_checks", "triangle_system", "headroom",
+           "closed_loop_figures", "extraction_fault", "REF_TO_D_MAG_DB_MAX",
+           "REF_TO_D_PHASE_DEG_MAX", "MODEL_BAND_HZ"]
+
+#: loop.ref_to_d_mag_db's and loop.ref_to_d_phase_deg's limits: how far the
+#: ngspice closed loop REF→d may be from the model as built over
+#: MODEL_BAND_HZ; beyond them the loop ngspice solved is not the model's (an
+#: amplifier or a DRIVE clamp holding the loop at the operating point), and
+#: its resonance, damping, bandwidth and ζ are no figures of the loop
+REF_TO_D_MAG_DB_MAX = 0.3
+REF_TO_D_PHASE_DEG_MAX = 3.0
+MODEL_BAND_HZ = 2e4
 
 
 def headroom(board: BuiltBoard, signals: Mapping[str, NDArray[Any]]) -> tuple[float, str]:
@@ -57,21 +68,19 @@ def loop_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     a_b, est = ideal.as_built(board.realized)
     gcl, _ = ideal.closed_loop(d, a_b, **est)
     gol = ideal.plant_displacement(d)
-    i_cl = ideal.response(gcl, f)
+    m = closed_loop_figures(f, h_ol, h_cl, gcl)
+    m_sim = {k: m[k] for k in _METRIC_KEYS}
     band_hz = (float(f[0]), float(f[-1]))
-    m_sim = response_metrics(sim.responses["loop_open"], sim.responses["loop_closed"], *band_hz)
     # python-control sampled where ngspice was: the same definitions on the
     # same grid (both normalised at the sweep's lowest frequency)
     w = 2 * np.pi * f
-    m_id = response_metrics(control.frd(ideal.response(gol, f), w), control.frd(i_cl, w),
-                            *band_hz)
+    m_id = response_metrics(control.frd(ideal.response(gol, f), w),
+                            control.frd(ideal.response(gcl, f), w), *band_hz)
     res.figures["closed_loop"] = {"ngspice": m_sim, "python_control": m_id}
-    band = f <= 2e4
-    add("loop.ref_to_d_mag_db", float(np.max(np.abs(ideal.db(h_cl[band] / i_cl[band])))), 0.3,
+    add("loop.ref_to_d_mag_db", m["ref_to_d_mag_db"], REF_TO_D_MAG_DB_MAX,
         why="python-control with the α, f_c, g read back; what differs is the op-amps' "
             "finite gain and bandwidth")
-    add("loop.ref_to_d_phase_deg",
-        float(np.max(np.abs(np.angle(h_cl[band] / i_cl[band], deg=True)))), 3.0,
+    add("loop.ref_to_d_phase_deg", m["ref_to_d_phase_deg"], REF_TO_D_PHASE_DEG_MAX,
         why="as above; the integrator's and buffers' GBW add ≈1° at 20 kHz")
     for key, tol, rel in (("resonance_hz", 1.0, True), ("damping_db", 1.0, False),
                           ("bandwidth_hz", 2.0, True)):
@@ -82,7 +91,8 @@ def loop_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
         add(cid, err, tol, reference=iv,
             why=f"ngspice {sv_:.5g} {unit}, python-control {iv:.5g} {unit}")
     add("loop.bandwidth_hz", m_sim["bandwidth_hz"], m_id["bandwidth_hz"])
-    z_sim, wn_sim, z_id, wn_id = dominant_fit(f, h_cl, gcl)
+    z_sim, wn_sim, z_id, wn_id = (m["damping_ratio"], m["wn_rad_s"], m["model_damping_ratio"],
+                                  m["model_wn_rad_s"])
     res.figures["damping_ratio"] = {"ngspice_fit": z_sim, "python_control": z_id,
                                     "wn_ngspice_hz": wn_sim / 2 / math.pi,
                                     "wn_python_control_hz": wn_id / 2 / math.pi}
@@ -132,6 +142,57 @@ def loop_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     hw, who = headroom(board, st.signals)
     add("loop.step_headroom_v", hw, 0.5,
         why=f"tightest: {who}; a stage with positive feedback runs to a rail when disturbed")
+
+
+#: the keys of response_metrics (verify.json's closed_loop.ngspice)
+_METRIC_KEYS = ("resonance_hz", "open_loop_peak_db", "closed_loop_at_resonance_db",
+                "closed_loop_peak_db", "damping_db", "damping_at_resonance_db", "bandwidth_hz")
+
+
+def closed_loop_figures(f: NDArray[np.float64], h_ol: NDArray[np.complex128],
+                        h_cl: NDArray[np.complex128], gcl: Any) -> dict[str, float]:
+    """verify's closed-loop figures of an ngspice sweep ``f`` (Hz): the
+    plant's DRIVE→d ``h_ol`` and the loop's REF→d ``h_cl``, against the model
+    as built ``gcl`` (python-control): resonance, damping and −3 dB
+    bandwidth (:func:`circuitgen.analysis.response.response_metrics`), ζ and
+    ω_n of the least-damped pair fitted to ngspice with the model's own
+    (:func:`circuitgen.analysis.response.dominant_fit`), and how far ngspice's
+    REF→d is from the model up to MODEL_BAND_HZ (dB, °). The one
+    extraction of these figures: verify's loop checks and every Monte Carlo
+    run read them here (:func:`extraction_fault` says when they are none)."""
+    import control
+    w = 2 * np.pi * f
+    out = dict(response_metrics(control.frd(h_ol, w), control.frd(h_cl, w), float(f[0]),
+                                float(f[-1])))
+    i_cl = ideal.response(gcl, f)
+    band = f <= MODEL_BAND_HZ
+    out["ref_to_d_mag_db"] = float(np.max(np.abs(ideal.db(h_cl[band] / i_cl[band]))))
+    out["ref_to_d_phase_deg"] = float(np.max(np.abs(np.angle(h_cl[band] / i_cl[band],
+                                                             deg=True))))
+    try:
+        z, wn, z0, wn0 = dominant_fit(f, h_cl, gcl)
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError):
+        z = wn = z0 = wn0 = math.nan
+    out.update(damping_ratio=z, wn_rad_s=wn, model_damping_ratio=z0, model_wn_rad_s=wn0)
+    return out
+
+
+def extraction_fault(m: Mapping[str, float]) -> str | None:
+    """Why the figures of :func:`closed_loop_figures` ``m`` are no figures of
+    the loop, or None when they are: a figure that is not finite, or an
+    ngspice REF→d beyond loop.ref_to_d_mag_db's or loop.ref_to_d_phase_deg's
+    limit from the model as built (the loop ngspice solved is another
+    one)."""
+    bad = [k for k in ("bandwidth_hz", "damping_db", "damping_ratio") if not math.isfinite(m[k])]
+    if bad:
+        return f"{', '.join(bad)} could not be computed from the ngspice response"
+    mag, ph = m["ref_to_d_mag_db"], m["ref_to_d_phase_deg"]
+    if not (mag <= REF_TO_D_MAG_DB_MAX and ph <= REF_TO_D_PHASE_DEG_MAX):
+        return (f"ngspice's REF→d is {mag:.3g} dB / {ph:.3g}° from the model as built up to "
+                f"{MODEL_BAND_HZ:g} Hz (verify's limits {REF_TO_D_MAG_DB_MAX:g} dB, "
+                f"{REF_TO_D_PHASE_DEG_MAX:g}°): the loop at this operating point is not the "
+                "model's")
+    return None
 
 
 def triangle_system(board: BuiltBoard, closed: bool) -> tuple[control.TransferFunction, float]:

@@ -17,7 +17,7 @@ from circuitgen.model.parts import PARTS, Reference
 from circuitgen.model.roles import difference_gains
 from circuitgen.verify.checks import VerifyResult, realization_limit_pct
 
-__all__ = ["netlist_checks"]
+__all__ = ["netlist_checks", "realization_checks"]
 
 #: the realized figures checked against the request (netlist.<key>_error_pct)
 _REALIZED = ("alpha", "fc", "g_h", "g_l", "bridge_gain", "f_hp")
@@ -29,7 +29,8 @@ def _balance(ckt: Circuit) -> float:
     return k_ref / k_pos - 1
 
 
-def netlist_checks(board: BuiltBoard, res: VerifyResult) -> None:
+def realization_checks(board: BuiltBoard, res: VerifyResult) -> None:
+    """netlist.<key>_error_pct: what the values realize against the request."""
     d, r = board.design, board.realized
     lim = realization_limit_pct(d)
     for key in _REALIZED:
@@ -39,6 +40,11 @@ def netlist_checks(board: BuiltBoard, res: VerifyResult) -> None:
         res.add(cid, abs(v["error_pct"]), lim, reference=v["requested"],
                 why=f"from the values in channel.cir: {v['realized']:.6g} {unit} for "
                     f"{v['requested']:.6g} {unit}; E-series realization ≤ {lim:g} %")
+
+
+def netlist_checks(board: BuiltBoard, res: VerifyResult) -> None:
+    d, r = board.design, board.realized
+    realization_checks(board, res)
     gen = design_circuit(board.record["components"])
     bal_lim = 100 * corner_worst(_balance, gen, [gen.by_role(f"err.r{i}").ref for i in (1, 2, 3, 4)])
     res.add("netlist.diff_balance_pct", abs(r["diff_balance"]["error_pct"]), bal_lim + 1e-9,

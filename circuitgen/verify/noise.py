@@ -20,7 +20,7 @@ from circuitgen.io.folder import CHANNEL_FILE, MODELS_FILE
 from circuitgen.io.readback import BuiltBoard, design_circuit
 from circuitgen.io.spice import subckt_text
 from circuitgen.model import ideal
-from circuitgen.model.design import StrainBridge
+from circuitgen.model.design import Design, StrainBridge
 from circuitgen.model.parts import PARTS, OpAmp
 from circuitgen.model.roles import force_bias_ohm, protection_series_ohm
 from circuitgen.sim.results import Results, Spectrum
@@ -32,11 +32,17 @@ from circuitgen.verify.stages import at
 # python-control is imported inside the functions that use it: with scipy.signal and
 # matplotlib it takes about a second, which `circuitgen --help`, a build without
 # verify and a worker process need not pay
-__all__ = ["noise_checks"]
+__all__ = ["noise_checks", "circuit_adds_required", "SHARE_AT_HZ"]
 
 
 #: where issue 9's criterion is taken: the white region of the strain path
 SHARE_AT_HZ = 100.0
+
+
+def circuit_adds_required(d: Design) -> bool:
+    """Whether noise.circuit_adds_pct is PASS/FAIL (the design file's [spec]
+    sets it, or the bridge is the paper's) rather than INFO."""
+    return "circuit_noise_adds_pct" in d.spec_required or d.strain.gauge_ohm == StrainBridge().gauge_ohm
 
 
 def _circuit_share(board: BuiltBoard, spd: Spectrum, res: VerifyResult) -> None:
@@ -74,7 +80,7 @@ def _circuit_share(board: BuiltBoard, spd: Spectrum, res: VerifyResult) -> None:
             if paper_bridge else
             f"INFO: a {d.strain.gauge_ohm:g} Ω bridge was not asked for it (set "
             "[spec] circuit_noise_adds_pct to require it)")
-    res.add("noise.circuit_adds_pct", pct, lim, kind=None if asked or paper_bridge else "info",
+    res.add("noise.circuit_adds_pct", pct, lim, kind=None if circuit_adds_required(d) else "info",
             reference=lim, why=why, at_hz=SHARE_AT_HZ)
 
 
