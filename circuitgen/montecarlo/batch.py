@@ -25,11 +25,12 @@ import re
 import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 from pathlib import Path
 
 import numpy as np
 
-from circuitgen.analysis.clamp import rests_at_rail
+from circuitgen.analysis.clamp import clamp_figures, rests_at_rail
 from circuitgen.core.units import spice_value as sv
 from circuitgen.io.folder import CHANNEL_FILE, DESIGN_FILE, MODELS_FILE
 from circuitgen.io.readback import BuiltBoard, read_build
@@ -67,7 +68,7 @@ ANALYSES = (".op", AC_LOOP)
 #: 20-run batches of seed 1, at 5–8 s a batch; with 1, 2, 4 or 5 loops a
 #: deck every one of 100 runs had the offset the bridge gives, at ≈ 28 ms a
 #: run (4), 34 ms (1)
-BATCH_SIZE = 1
+BATCH_SIZE = 16
 _NODESET_KEY = "r000"
 
 
@@ -177,41 +178,140 @@ def _board_of(plan: Plan, tmp: str | Path) -> BuiltBoard:
     return read_build(tmp)
 
 
+class _SweepDeck(Deck):
+    """One loop, its runs one after another in one ngspice process: before
+    each run's ``.op`` and ``.ac`` its values are set (``alter``), so every
+    run's operating point is its own circuit's Newton system, as in a deck
+    of its own, and the process, the parsing and the models are shared."""
+
+    alters: list[list[str]]
+
+    def _control(self) -> list[str]:
+        out = [".control", "set filetype=binary", *self.setup]
+        per_run = len(self.analyses) // max(len(self.alters), 1)
+        for i, (an, names) in enumerate(self._analysis_plots()):
+            if i % per_run == 0:
+                out += self.alters[i // per_run]
+            out.append(an.lstrip("."))
+            for plot in names:
+                out += [f"setplot {plot}", f"write {self.name}.{plot}.raw"]
+        out += ["quit", ".endc"]
+        return out
+
+
+def _alter(ref: str, kind: str, value: float, key: str) -> str:
+    param = "resistance" if kind == "R" else "capacitance"
+    return f"alter @{kind.lower()}.x{key}.{ref.lower()}[{param}] = {value:.12g}"
+
+
+def sweep_deck(folder: str | Path, design: Design, base: Circuit, runs: Sequence[dict[str, float]],
+               nodeset: dict[str, float] | None = None) -> Deck:
+    """The deck of a batch as one loop (``base``'s) and the plant alone,
+    each run's values ``runs`` [{ref: value}] set before its own ``.op`` and
+    ``.ac`` (:class:`_SweepDeck`). Plots op1, ac1, op2, ac2, ... a run each."""
+    d0 = batch_deck(folder, design, [base], nodeset)
+    refs = sorted({ref for vals in runs for ref in vals})
+    key = _key(0)
+    deck = _SweepDeck(d0.name, "Monte Carlo batch: the runs one after another in one loop",
+                      d0.includes, d0.lines, list(ANALYSES) * len(runs), d0.saves)
+    deck.alters = [[_alter(ref, base[ref].kind, vals.get(ref, base[ref].ohms_or_farads), key)
+                    for ref in refs] for vals in runs]
+    return deck
+
+
+#: a run's operating-point displacement matches its bridge formula within
+#: this (relative, absolute m): the gauges' δ·V product leaves ≈ k·d
+#: (≈ 1e-4 here), ngspice's tolerances ≈ 10 nm
+OP_MATCH = (1e-3, 2e-8)
+
+
+def bridge_offset_m(design: Design, circuit: Circuit) -> float | None:
+    """The displacement at which the loop nulls the bridge (REF = 0): the
+    completion resistors' imbalance over the bridge sensitivity,
+    d = −V_b·(R_g/(R_a + R_g) − R_b/(R_g + R_b))/S_b; None when the DRIVE
+    it asks is outside the DRIVE clamps' window (the clamp holds the loop)
+    or the board has no completion resistors."""
+    ra, rb = circuit.find("bridge.dummy1"), circuit.find("bridge.dummy2")
+    if ra is None or rb is None:
+        return None
+    s = design.strain
+    r_g = s.gauge_ohm
+    d = (-s.excitation_v * (r_g / (ra.ohms_or_farads + r_g) - rb.ohms_or_farads
+                            / (r_g + rb.ohms_or_farads)) / (s.sensitivity_v_per_m / s.amp_gain))
+    cf = clamp_figures(design, circuit)
+    if cf is not None:
+        lo, hi = (v * cf.get("iso_gain", 1.0) for v in cf["window_v"])
+        if not lo < d / design.plant.dc_gain_m_per_v < hi:
+            return None
+    return d
+
+
+def _op_false(design: Design, circuit: Circuit, d_op: float) -> str | None:
+    want = bridge_offset_m(design, circuit)
+    if want is None or abs(d_op - want) <= OP_MATCH[0] * abs(want) + OP_MATCH[1]:
+        return None
+    return (f"operating point d = {d_op * 1e6:.4g} µm, its bridge formula {want * 1e6:.4g} µm: "
+            "ngspice's .op is not this board's")
+
+
 def evaluate_batch(plan: Plan, items: Batch) -> list[RunFigures]:
-    """Figures of the runs ``items`` [(index, {ref: value})] of a Plan, in
-    one ngspice run: a list of (index, figures, {figure: why it is NaN})."""
+    """Figures of the runs ``items`` [(index, {ref: value})] of a Plan, one
+    ngspice process for the batch (:func:`sweep_deck`): a list of (index,
+    figures, {figure: why it is NaN}, verify's checks). A run whose
+    operating point is not its bridge's is run again in a deck of its own;
+    if it is still not, its figures are NaN with the reason."""
     with tempfile.TemporaryDirectory(prefix="circuitgen-mc-") as tmp:
         board = _board_of(plan, tmp)
-        d, alpha_req = board.design, board.alpha_requested
         circuits = [board.circuit.with_values(vals) for _, vals in items]
         work = Path(tmp) / "decks"
         work.mkdir()
-        deck = batch_deck(tmp, d, circuits, plan.nodeset)
+        deck = sweep_deck(tmp, board.design, board.circuit, [vals for _, vals in items],
+                          plan.nodeset)
         plots = Runner(work, jobs=1).run_all([deck])["mc_batch"]
-        op, ac = plots["op"][0], plots["ac"][0]
+        out: list[RunFigures] = []
+        for j, ((index, _), ckt) in enumerate(zip(items, circuits)):
+            op, ac = plots["op"][j], plots["ac"][j]
+            d_op = float(np.real(op[f"p{_key(0)}_d"][0])) * UM
+            if len(items) > 1 and _op_false(board.design, ckt, d_op):
+                alone = Path(tmp) / f"alone{j}"
+                alone.mkdir()
+                one = Runner(alone, jobs=1).run_all(
+                    [batch_deck(tmp, board.design, [ckt], plan.nodeset)])["mc_batch"]
+                op, ac = one["op"][0], one["ac"][0]
+            out.append(_run_figures(plan, board, index, ckt, op, ac))
+    return out
+
+
+def _run_figures(plan: Plan, board: BuiltBoard, index: int, ckt: Circuit, op: dict[str, Any],
+                 ac: dict[str, Any]) -> RunFigures:
+    """One run's figures, notes and checks from its ngspice .op and .ac."""
+    d, alpha_req = board.design, board.alpha_requested
+    key = _key(0)
     f = np.real(ac["frequency"])
     h_ol = ac["pol_d"] * UM
-    out: list[RunFigures] = []
-    for j, ((index, _), ckt) in enumerate(zip(items, circuits)):
-        realized, figs = as_built_figures(d, ckt, alpha_req)
-        h_cl = ac[f"p{_key(j)}_d"] * UM          # REF is 1 V AC
-        loop, fault = loop_figures(d, ckt, realized, f, h_cl, h_ol)
-        figs.update(loop)
-        figs["dc_displacement_m"] = float(np.real(op[f"p{_key(j)}_d"][0])) * UM
-        outs = {ref: float(np.real(op[v][0])) for ref, v in amp_outputs(ckt, _key(j)).items()}
-        room = {ref: d.board.supply_v - amplifier(ckt[ref].part_name).swing_v - abs(v)
-                for ref, v in outs.items()}
-        figs["op_headroom_v"] = min(r for ref, r in room.items() if not rests_at_rail(ckt[ref]))
-        notes: dict[str, str] = {}
-        if fault:
-            # a DRIVE clamp amplifier off its rail holds DRIVE at its limit:
-            # the untrimmed offset asks the stage beyond the clamp's threshold
-            held = [f"DRIVE clamp {ref} ({ckt[ref].role}) engaged at the operating point "
-                    f"(output {outs[ref]:.3g} V, off its rail; d = "
-                    f"{figs['dc_displacement_m'] * 1e6:.3g} µm)"
-                    for ref in outs if rests_at_rail(ckt[ref]) and room[ref] > OP_HEADROOM_MIN_V]
-            why = "; ".join(held + [fault])
-            notes = {k: why for k in LOOP_FIGURES}
-        checks = run_checks(board, ckt, realized, figs, notes, plan.mismatch_limit_pct).checks
-        out.append((index, figs, notes, checks))
-    return out
+    realized, figs = as_built_figures(d, ckt, alpha_req)
+    h_cl = ac[f"p{key}_d"] * UM          # REF is 1 V AC
+    loop, fault = loop_figures(d, ckt, realized, f, h_cl, h_ol)
+    figs.update(loop)
+    figs["dc_displacement_m"] = float(np.real(op[f"p{key}_d"][0])) * UM
+    outs = {ref: float(np.real(op[v][0])) for ref, v in amp_outputs(ckt, key).items()}
+    room = {ref: d.board.supply_v - amplifier(ckt[ref].part_name).swing_v - abs(v)
+            for ref, v in outs.items()}
+    figs["op_headroom_v"] = min(r for ref, r in room.items() if not rests_at_rail(ckt[ref]))
+    notes: dict[str, str] = {}
+    false_op = _op_false(d, ckt, figs["dc_displacement_m"])
+    if false_op:
+        notes = {k: false_op for k in (*LOOP_FIGURES, "dc_displacement_m", "op_headroom_v")}
+        for k in notes:
+            figs[k] = math.nan
+    elif fault:
+        # a DRIVE clamp amplifier off its rail holds DRIVE at its limit:
+        # the untrimmed offset asks the stage beyond the clamp's threshold
+        held = [f"DRIVE clamp {ref} ({ckt[ref].role}) engaged at the operating point "
+                f"(output {outs[ref]:.3g} V, off its rail; d = "
+                f"{figs['dc_displacement_m'] * 1e6:.3g} µm)"
+                for ref in outs if rests_at_rail(ckt[ref]) and room[ref] > OP_HEADROOM_MIN_V]
+        why = "; ".join(held + [fault])
+        notes = {k: why for k in LOOP_FIGURES}
+    checks = run_checks(board, ckt, realized, figs, notes, plan.mismatch_limit_pct).checks
+    return index, figs, notes, checks
