@@ -169,7 +169,8 @@ def parser() -> argparse.ArgumentParser:
     where.add_argument("--scheduler", metavar="ADDRESS", default=None,
                        help="a running Dask distributed scheduler, tcp://HOST:PORT")
     m.add_argument("--temperature", metavar="TMIN,TMAX", default="15,35",
-                   help="board temperature range in °C (default 15,35)")
+                   help="board temperature range in °C (default 15,35; below 0 °C as "
+                        "--temperature -20,60 or --temperature=-20,60)")
     m.add_argument("--min-yield", metavar="Y", default=None,
                    help="exit 1 if the yield (a fraction, 0 to 1) is below Y")
     m.add_argument("--no-worst-case", action="store_true",
@@ -339,13 +340,34 @@ def _report_build(built: BuildOutput, out: str, stream: TextIO) -> None:
     print(f"  {n} components per channel; files: {' '.join(files)}", file=stream)
 
 
+#: options whose value may start with a minus sign followed by a digit
+#: (argparse takes "-20,60" for an option: it is no plain negative number)
+_NEGATIVE_VALUED = ("--temperature",)
+
+
+def _joined_negative_values(argv: list[str]) -> list[str]:
+    """``--temperature -20,60`` as ``--temperature=-20,60``."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if (a in _NEGATIVE_VALUED and i + 1 < len(argv) and argv[i + 1].startswith("-")
+                and argv[i + 1][1:2].isdigit()):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 def main(argv: Sequence[str] | None = None, stdout: TextIO | None = None,
          stderr: TextIO | None = None) -> int:
     """Run the command line; returns the exit status."""
     stdout = stdout or sys.stdout
     stderr = stderr or sys.stderr
     p = parser()
-    args = p.parse_args(argv)
+    args = p.parse_args(_joined_negative_values(sys.argv[1:] if argv is None else list(argv)))
     if args.command is None:                 # bare `circuitgen`: say what it can do
         print(p.format_help().rstrip(), file=stderr)
         print("circuitgen: error: a subcommand is required: build, verify, report, identify "

@@ -23,12 +23,12 @@ from circuitgen.cli import main
 from circuitgen.montecarlo.sampling import SIGMA_TRUNCATED, draw_runs
 from circuitgen.model.passives import TCR
 
-RUNS, SEED = 8, 11           # 8 one-run decks
+RUNS, SEED = 8, 11           # one batch (BATCH_SIZE 16): one ngspice process
 #: runs of the Dask cluster's record, compared with the first runs of the
 #: local one (run i is drawn from SeedSequence(seed).spawn(runs)[i], the
 #: same for any number of runs)
 DASK_RUNS = 2
-#: runs of the two-process record: two a process
+#: runs of the two-process record (one batch)
 W2_RUNS = 4
 
 
@@ -502,3 +502,29 @@ def test_a_run_held_by_the_drive_clamp_has_no_loop_figures(built, ref, plan):
         if not held:
             assert figs["damping_ratio"] == pytest.approx(0.44, abs=0.03)
             assert figs["damping_db"] == pytest.approx(32.0, abs=1.0)
+
+
+def test_an_unreachable_scheduler_fails_within_5_s(built, tmp_path):
+    """Nothing listens on the port: one line, exit 2, within the 5 s the
+    issue allows (it took 31 s), nothing written."""
+    import time
+    dst = _copy(built, tmp_path, "nosched")
+    before = sorted(p.name for p in dst.iterdir())
+    addr = f"tcp://127.0.0.1:{_free_port()}"
+    t0 = time.monotonic()
+    code, out, err = _run(["montecarlo", str(dst), "--runs", "2", "--scheduler", addr])
+    assert time.monotonic() - t0 < 5.0
+    assert code == 2 and err.startswith(f"circuitgen: error: --scheduler = {addr}: ")
+    assert err.count("\n") == 1 and sorted(p.name for p in dst.iterdir()) == before
+
+
+def test_a_temperature_below_zero_is_accepted_as_written():
+    """--temperature -20,60 (argparse alone takes -20,60 for an option) and
+    --temperature=-20,60 both give −20 … 60 °C; the help says so."""
+    from circuitgen.cli import _joined_negative_values, _montecarlo_args, parser
+    for argv in (["montecarlo", "b", "--temperature", "-20,60"],
+                 ["montecarlo", "b", "--temperature=-20,60"]):
+        args = parser().parse_args(_joined_negative_values(argv))
+        assert _montecarlo_args(args)[4] == (-20.0, 60.0)
+    assert "--temperature -20,60" in parser()._subparsers._group_actions[0].choices[
+        "montecarlo"].format_help().replace("\n", " ").replace("  ", " ")

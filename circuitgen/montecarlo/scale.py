@@ -6,14 +6,19 @@ too.
 
 from __future__ import annotations
 
+import socket
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
 from circuitgen.montecarlo.batch import Batch, Plan, RunFigures, evaluate_batch
 
-__all__ = ["BatchRunner", "SCHEDULER_TIMEOUT_S"]
+__all__ = ["BatchRunner", "SCHEDULER_TIMEOUT_S", "CONNECT_TIMEOUT_S"]
 
+#: how long a scheduler's address may take to accept a TCP connection (one
+#: where nothing listens is refused at once), then how long the scheduler
+#: that accepted it may take to answer dask's handshake
+CONNECT_TIMEOUT_S = 4.0
 SCHEDULER_TIMEOUT_S = 30.0
 
 
@@ -38,6 +43,10 @@ class BatchRunner:
 
     def __enter__(self) -> BatchRunner:
         if self.scheduler is not None:
+            host, port = self.scheduler.removeprefix("tcp://").rsplit(":", 1)
+            # nothing listening: refused (OSError) before dask retries for its timeout
+            socket.create_connection((host.strip("[]"), int(port)),
+                                     timeout=CONNECT_TIMEOUT_S).close()
             from distributed import Client          # dask: a heavy optional import
             self._client = Client(self.scheduler, timeout=SCHEDULER_TIMEOUT_S)
             if self.plan is not None:
