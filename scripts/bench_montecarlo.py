@@ -6,7 +6,8 @@ design (α = 7700, f_c = 10 Hz), with 1 and with 2 worker processes.
 Builds the reference design once (--no-verify) and times, as a user sees
 them (whole processes, wall clock), ``circuitgen montecarlo DIR --runs N
 --seed 1 --workers K --no-worst-case`` for each K, then once with the worst
-case. The issue's target: 1000 runs in at most 60 s on the 2-core machine.
+case. The target (issue 18): 1000 runs in at most 20 s with 2 workers on
+the 2-core machine, quiet.
 Prints figures; asserts nothing (speed is shown, not tested). Run it on a
 quiet machine: the load average is printed beside the figures, and the CPU
 time of the process and its children (ngspice, the workers), which a busy
@@ -61,6 +62,13 @@ def main():
                   f"speedup {base / dt:4.2f} × (runs alone {rec['timing']['runs_s']:.1f} s); "
                   f"CPU {cpu:.1f} s ({cpu / a.runs * 1e3:.1f} ms a run: {cpu / k:.1f} s on "
                   f"{k} free core(s)); load average {os.getloadavg()[0]:.2f}")
+            if k == 2 and a.runs == 1000:
+                print(f"    target 1000 runs ≤ 20 s with 2 workers: "
+                      f"{'met' if dt <= 20 else 'not met'} ({dt:.1f} s, on this machine's load)")
+        for k, rec_runs in records.items():
+            bad = sum(bool(r["not_extracted"]) for r in rec_runs)
+            print(f"  --workers {k}: {bad} of {a.runs} runs without loop figures (NaN, with "
+                  "the reason in montecarlo.json)")
         ks = list(records)
         print(f"  same runs for every worker count: "
               f"{all(records[k] == records[ks[0]] for k in ks)}")

@@ -263,6 +263,30 @@ def test_a_run_equals_a_full_verify_of_its_netlist(one_worker, built, tmp_path):
     assert fig["path_mismatch"] == pytest.approx(mm, abs=3e-3)
 
 
+def test_three_runs_agree_with_a_full_verify_within_half_a_percent(one_worker, built,
+                                                                      tmp_path):
+    """The runs of the module with the smallest, the median and the largest
+    ζ, each written as channel.cir and verified from scratch: bandwidth,
+    damping and ζ within 0.5 % of verify's (issue 18)."""
+    from circuitgen.io.spice import CHANNEL, subckt_text
+    from circuitgen.io.readback import read_build
+    from circuitgen.verify import verify
+    rec, _ = one_worker
+    runs = sorted(rec["runs"], key=lambda r: r["figures"]["damping_ratio"])
+    board = read_build(built)
+    for run in (runs[0], runs[len(runs) // 2], runs[-1]):
+        dst = _copy(built, tmp_path, f"run{run['index']}")
+        (dst / "channel.cir").write_text(subckt_text(board.circuit.with_values(run["values"]),
+                                                     CHANNEL, [f"* run {run['index']}"]))
+        res = verify(dst)
+        cl = res.figures["closed_loop"]["ngspice"]
+        fig = run["figures"]
+        assert fig["bandwidth_hz"] == pytest.approx(cl["bandwidth_hz"], rel=5e-3)
+        assert fig["damping_db"] == pytest.approx(cl["damping_db"], rel=5e-3)
+        assert fig["damping_ratio"] == pytest.approx(res.figures["damping_ratio"]["ngspice_fit"],
+                                                     rel=5e-3)
+
+
 def test_two_processes_and_worst_case(one_worker, built, ref, tmp_path):
     """--workers 2 gives the same runs (the first W2_RUNS of the module's
     record, two a process) and the statistics of those runs; the worst-case

@@ -37,10 +37,11 @@ from circuitgen.montecarlo.worstcase import sensitivity_worst_case
 __all__ = ["montecarlo", "write", "summary_text", "MONTECARLO_FILE", "MONTECARLO_CSV",
            "RUN_FIGURES", "DEFAULT_TEMPERATURE_C", "SIGMA_TRUNCATED"]
 QUANTILES = (0.001, 0.999)
-#: runs per deck of the worst case: one. Its corners can latch the board
-#: (an amplifier at its rail), and a latched run's operating point must not
-#: share its Newton system with another's
-WORST_BATCH_SIZE = 1
+#: runs per ngspice process of the worst case: as the runs'. Its corners can
+#: latch the board (an amplifier at its rail); each run of a batch has its
+#: own Newton system (montecarlo.batch.sweep_deck), so a latched corner's
+#: operating point is its own
+WORST_BATCH_SIZE = BATCH_SIZE
 
 
 def _batches(items: list[tuple[int, dict[str, float]]],

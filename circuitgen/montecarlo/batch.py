@@ -172,10 +172,22 @@ def make_plan(board: BuiltBoard) -> Plan:
     return Plan(files, nodeset, path_mismatch_limit_pct(board))
 
 
+#: the board of each plan this process has read back, by its files: a
+#: worker reads it once, not once a batch (read_build's realized figures
+#: cost ≈ 0.2 s, 12 ms a run of a 16-run batch)
+_BOARDS: dict[int, BuiltBoard] = {}
+
+
 def _board_of(plan: Plan, tmp: str | Path) -> BuiltBoard:
+    """The plan's board read back (once a process), its files written into
+    ``tmp`` (the decks include models.lib from there)."""
     for name, text in plan.files.items():
         (Path(tmp) / name).write_text(text, encoding="utf-8")
-    return read_build(tmp)
+    key = hash(tuple(sorted(plan.files.items())))
+    board = _BOARDS.get(key)
+    if board is None:
+        board = _BOARDS[key] = read_build(tmp)
+    return board
 
 
 class _SweepDeck(Deck):
@@ -250,8 +262,9 @@ def _op_false(design: Design, circuit: Circuit, d_op: float) -> str | None:
     want = bridge_offset_m(design, circuit)
     if want is None or abs(d_op - want) <= OP_MATCH[0] * abs(want) + OP_MATCH[1]:
         return None
-    return (f"operating point d = {d_op * 1e6:.4g} µm, its bridge formula {want * 1e6:.4g} µm: "
-            "ngspice's .op is not this board's")
+    return (f"ngspice's .op found d = {d_op * 1e6:.4g} µm where the bridge formula asks "
+            f"{want * 1e6:.4g} µm (DRIVE {want / design.plant.dc_gain_m_per_v:.4g} V): not the "
+            "point the loop holds; its loop figures are not this board's")
 
 
 def evaluate_batch(plan: Plan, items: Batch) -> list[RunFigures]:
