@@ -13,11 +13,11 @@ from dataclasses import fields
 
 import pytest
 
-from circuitgen.model.design import SOURCES, SPEC_SETTINGS, Design, Spec
+from circuitgen.model.design import SOURCES, SPEC_SETTINGS, Spec
 from circuitgen.model.figures import (BEYOND_SWEEP, FIGURES, GROUP_OF_PREFIX, Figure,
                                       evaluation_id, figure, group_of, montecarlo_figures,
                                       spec_default, spec_source)
-from circuitgen.montecarlo.run_figures import OP_HEADROOM_MIN_V, RUN_FIGURES, spec_limits
+from circuitgen.montecarlo.run_figures import OP_HEADROOM_MIN_V, RUN_FIGURES
 from circuitgen.montecarlo.worstcase import DIRECTION
 from circuitgen.verify import GROUPS
 from circuitgen.verify.checks import VerifyResult
@@ -175,8 +175,10 @@ def test_every_monte_carlo_figure_has_an_entry():
     assert units["bandwidth_hz"] == "Hz" and units["noise_6sigma_m"] == "m"
     assert units["strain_noise_m_per_rthz"] == "m/√Hz" and units["max_pole_real"] == "1/s"
     # each [spec] key that limits a run's figure, with its kind and the paper's default
-    limits, user = spec_limits(Design())
-    assert not user and limits == {
+    # (the spec.<key> row a run is held to when the design file sets it)
+    limits = {f.spec_key: (f.kind, spec_default(f.spec_key)) for f in RUN_FIGURES.values()
+              if f.spec_key}
+    assert limits == {
         "strain_noise_m_per_rthz": ("max", 20e-12), "noise_6sigma_m": ("max", 0.67e-9),
         "bandwidth_hz": ("min", 1800.0), "damping_db": ("min", 33.0),
         "damping_ratio": ("min", 0.557), "step_settling_s": ("max", 1e-3),
