@@ -552,3 +552,27 @@ def test_a_temperature_below_zero_is_accepted_as_written():
         assert _montecarlo_args(args)[4] == (-20.0, 60.0)
     assert "--temperature -20,60" in parser()._subparsers._group_actions[0].choices[
         "montecarlo"].format_help().replace("\n", " ").replace("  ", " ")
+
+
+def test_runs_of_one_process_are_the_runs_alone(built, plan):
+    """Runs 0–3 of seed 1 (in one 4-loop deck, one Newton system, ngspice
+    fell to gmin stepping: 12.7 s) evaluated as one batch, one ngspice
+    process whose single loop takes each run's values before its own .op
+    and .ac: the same figures as each run in a deck of its own, and each
+    run's .op displacement its bridge formula's."""
+    from circuitgen.io.readback import read_build
+    from circuitgen.montecarlo.batch import BATCH_SIZE, bridge_offset_m, evaluate_batch, sweep_deck
+    board = read_build(built)
+    draws = draw_runs(board.circuit, 4, 1)
+    items = [(dr.index, dr.values) for dr in draws]
+    together = evaluate_batch(plan, items)
+    for (i, figs, notes, _), item in zip(together, items):
+        [(j, alone, notes1, _)] = evaluate_batch(plan, [item])
+        assert i == j and notes == notes1 == {}
+        assert figs == alone
+        want = bridge_offset_m(board.design, board.circuit.with_values(item[1]))
+        assert figs["dc_displacement_m"] == pytest.approx(want, rel=1e-3, abs=2e-8)
+    text = sweep_deck(built, board.design, board.circuit, [v for _, v in items]).text(built)
+    assert text.count(".subckt") == 1 and text.count("\nop\n") == 4
+    assert text.count("alter @") == 4 * len({r for _, v in items for r in v})
+    assert BATCH_SIZE >= 4
