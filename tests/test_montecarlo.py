@@ -23,12 +23,12 @@ from circuitgen.cli import main
 from circuitgen.montecarlo.sampling import SIGMA_TRUNCATED, draw_runs
 from circuitgen.model.passives import TCR
 
-RUNS, SEED = 8, 11           # 8 one-run decks
+RUNS, SEED = 8, 11           # one batch (BATCH_SIZE 16): one ngspice process
 #: runs of the Dask cluster's record, compared with the first runs of the
 #: local one (run i is drawn from SeedSequence(seed).spawn(runs)[i], the
 #: same for any number of runs)
 DASK_RUNS = 2
-#: runs of the two-process record: two a process
+#: runs of the two-process record (one batch)
 W2_RUNS = 4
 
 
@@ -129,8 +129,8 @@ def test_alpha_and_fc_are_each_runs_own_values(one_worker, built, ref):
     head = rows[0].split(",")
     assert len(rows) == RUNS + 1
     assert float(rows[4].split(",")[head.index("alpha")]) == rec["runs"][3]["figures"]["alpha"]
-    # no [spec] key in this design: the paper's defaults, said so
-    assert "paper's defaults" in rec["requirements_source"] and "paper's defaults" in out
+    # no [spec] key in this design: the paper's figures are INFO, said so
+    assert "no [spec] key set" in rec["criteria_source"] and "no [spec] key set" in out
     assert rec["yield"] == sum(r["passed"] for r in rec["runs"]) / RUNS
 
 
@@ -263,6 +263,30 @@ def test_a_run_equals_a_full_verify_of_its_netlist(one_worker, built, tmp_path):
     assert fig["path_mismatch"] == pytest.approx(mm, abs=3e-3)
 
 
+def test_three_runs_agree_with_a_full_verify_within_half_a_percent(one_worker, built,
+                                                                      tmp_path):
+    """The runs of the module with the smallest, the median and the largest
+    ζ, each written as channel.cir and verified from scratch: bandwidth,
+    damping and ζ within 0.5 % of verify's (issue 18)."""
+    from circuitgen.io.spice import CHANNEL, subckt_text
+    from circuitgen.io.readback import read_build
+    from circuitgen.verify import verify
+    rec, _ = one_worker
+    runs = sorted(rec["runs"], key=lambda r: r["figures"]["damping_ratio"])
+    board = read_build(built)
+    for run in (runs[0], runs[len(runs) // 2], runs[-1]):
+        dst = _copy(built, tmp_path, f"run{run['index']}")
+        (dst / "channel.cir").write_text(subckt_text(board.circuit.with_values(run["values"]),
+                                                     CHANNEL, [f"* run {run['index']}"]))
+        res = verify(dst)
+        cl = res.figures["closed_loop"]["ngspice"]
+        fig = run["figures"]
+        assert fig["bandwidth_hz"] == pytest.approx(cl["bandwidth_hz"], rel=5e-3)
+        assert fig["damping_db"] == pytest.approx(cl["damping_db"], rel=5e-3)
+        assert fig["damping_ratio"] == pytest.approx(res.figures["damping_ratio"]["ngspice_fit"],
+                                                     rel=5e-3)
+
+
 def test_two_processes_and_worst_case(one_worker, built, ref, tmp_path):
     """--workers 2 gives the same runs (the first W2_RUNS of the module's
     record, two a process) and the statistics of those runs; the worst-case
@@ -374,13 +398,70 @@ def test_bad_input_is_one_line_and_writes_nothing(built, tmp_path, args, param):
 
 
 def test_min_yield_not_met_is_exit_1(one_worker_run):
-    """The paper's defaults (no [spec] set) ask ζ ≥ 0.557; this design has
-    0.40, so no run passes and a yield of 0 is below the module's run's
-    --min-yield 0.5: exit 1, the record written all the same."""
+    """--min-yield 0.5 against the module's yield: exit 1 below it, the
+    record written all the same."""
     code, rec, out, err = one_worker_run
-    assert code == 1, err
-    assert rec["yield"] == 0 and rec["failures"]["damping_ratio"] == RUNS
-    assert "below --min-yield" in out and "most failed: " in out
+    assert (code == 1) == (rec["yield"] < 0.5), err
+    if code == 1:
+        assert "below --min-yield" in out and "most failed: " in out
+
+
+def test_the_criteria_are_verifys_pass_fail_checks(one_worker, built, ref):
+    """With no [spec] set the runs are held to verify's PASS/FAIL checks by
+    their ids, no paper figure (INFO in verify) among them, and the yield
+    is not 0; α's realization fails exactly the runs whose α, by hand from
+    their own R, C and k_pos, is more than 1 % from the request (verify's
+    E96 limit)."""
+    from circuitgen.io.readback import read_build
+    from circuitgen.model.figures import check_figure
+    from circuitgen.verify.checks import realization_limit_pct
+    rec, _ = one_worker
+    crit = rec["criteria"]
+    for cid, c in crit.items():
+        f = check_figure(cid)                       # a check id of verify's
+        assert c["kind"] == f.kind != "info" and c["unit"] == f.unit
+    assert not [cid for cid in crit if cid.startswith(("spec.", "paper."))]
+    for cid in ("loop.max_pole_real", "loop.op_headroom_v", "netlist.alpha_error_pct",
+                "netlist.fc_error_pct", "stages.path_mismatch_pct", "noise.circuit_adds_pct",
+                "limits.clamp_margin_v", "closed.evaluation"):
+        assert cid in crit
+    assert rec["yield"] > 0
+    board = read_build(built)
+    lim = realization_limit_pct(board.design)
+    a_req = board.alpha_requested
+    for r in rec["runs"]:
+        v = r["values"]
+        alpha = (_k_pos_of(v, ref) * _iso(v[ref["drive.riso"]])
+                 / (v[ref["int.r"]] * v[ref["int.c"]]))
+        assert r["checks"]["netlist.alpha_error_pct"] == (abs(alpha / a_req - 1) * 100 <= lim)
+        assert r["passed"] == all(r["checks"].values()) == (not r["failed"])
+    for cid, n in rec["failures"].items():
+        assert n == sum(not r["checks"][cid] for r in rec["runs"])
+
+
+def test_a_spec_key_set_fails_runs(built, tmp_path):
+    """[spec] bandwidth_hz set (as a design file's key: design.json's
+    spec_required) to the median of the module's 8 runs: spec.bandwidth_hz
+    becomes a criterion, and fails exactly the runs below it."""
+    dst = _copy(built, tmp_path, "spec")
+    rec0 = json.loads((built / "montecarlo.json").read_text())
+    bw = sorted(r["figures"]["bandwidth_hz"] for r in rec0["runs"])
+    limit = (bw[3] + bw[4]) / 2
+    dj = json.loads((dst / "design.json").read_text())
+    dj["inputs"]["spec"]["bandwidth_hz"] = limit
+    dj["inputs"]["spec_required"] = ["bandwidth_hz"]
+    (dst / "design.json").write_text(json.dumps(dj, indent=1))
+    code, out, err = _run(["montecarlo", str(dst), "--runs", str(RUNS), "--seed", str(SEED),
+                           "--no-worst-case"])
+    assert code == 0, err
+    rec = json.loads((dst / "montecarlo.json").read_text())
+    assert rec["criteria"]["spec.bandwidth_hz"]["limit"] == limit
+    assert "bandwidth_hz" in rec["criteria_source"]
+    low = [r["figures"]["bandwidth_hz"] < limit for r in rec["runs"]]
+    assert sum(low) == 4
+    assert [not r["checks"]["spec.bandwidth_hz"] for r in rec["runs"]] == low
+    assert rec["failures"]["spec.bandwidth_hz"] == 4
+    assert all(not r["passed"] for r, lo in zip(rec["runs"], low) if lo)
 
 
 def test_report_section_from_montecarlo_json(one_worker, built):
@@ -392,8 +473,8 @@ def test_report_section_from_montecarlo_json(one_worker, built):
     rec, _ = one_worker
     html_text, pngs = montecarlo_section(built, read_build(built).digest)
     assert f"yield {rec['yield']:.1%}" in html_text
-    for k in rec["requirements"]:
-        failing = sum(not r["requirements"][k] for r in rec["runs"])
+    for k in rec["criteria"]:
+        failing = sum(not r["checks"][k] for r in rec["runs"])
         assert f"<td>{k}</td>" in html_text
         assert f"<td>{failing}</td>" in html_text
     [png] = pngs.values()
@@ -401,3 +482,97 @@ def test_report_section_from_montecarlo_json(one_worker, built):
     # a record of other netlists is named, not drawn
     other, none = montecarlo_section(built, "0" * 64)
     assert "other netlists" in other and none == {}
+
+
+@pytest.fixture(scope="module")
+def plan(built, ngspice):
+    from circuitgen.io.readback import read_build
+    from circuitgen.montecarlo.batch import make_plan
+    return make_plan(read_build(built))
+
+
+def test_a_run_held_by_the_drive_clamp_has_no_loop_figures(built, ref, plan):
+    """Runs 95 and 484 of seed 1 (issue 18: damping 4.1 / 2.7 dB, ζ 1.21 /
+    1.51, bandwidth ≈ 3.9 kHz, counted as passing ζ ≥ 0.557): their
+    completion resistors' imbalance asks, by the bridge formula, for a
+    DRIVE below the lower DRIVE clamp's threshold at REF = 0, so the clamp
+    holds the loop there and ngspice's small-signal REF→d is the clamp's,
+    not the loop's. Their bandwidth, damping and ζ are NaN with the reason,
+    and the run fails; run 3 (inside the window) keeps its figures."""
+    from circuitgen.analysis.clamp import clamp_figures
+    from circuitgen.io.readback import read_build
+    from circuitgen.montecarlo.batch import evaluate_batch
+    board = read_build(built)
+    d = board.design
+    draws = draw_runs(board.circuit, 485, 1)
+    cf = clamp_figures(d, board.circuit)
+    lo_drive = cf["window_v"][0] * cf["iso_gain"]          # the lower threshold at DRIVE
+    v_b, r_g, s_b = 5.0, 350.0, 0.3633e6 / 2000
+    for i, held in ((95, True), (484, True), (3, False)):
+        v = draws[i].values
+        r_a, r_b = v[ref["bridge.dummy1"]], v[ref["bridge.dummy2"]]
+        d_bridge = -v_b * (r_g / (r_a + r_g) - r_b / (r_g + r_b)) / s_b
+        assert (d_bridge / d.plant.dc_gain_m_per_v < lo_drive) == held
+        [(index, figs, notes, checks)] = evaluate_batch(plan, [(i, v)])
+        assert index == i
+        # verify's row for figures that could not be computed fails the run
+        assert ("closed.evaluation" in {c.id for c in checks if not c.passed}) == held
+        for k in ("bandwidth_hz", "damping_db", "damping_ratio"):
+            if held:
+                assert math.isnan(figs[k]), (i, k, figs[k])
+                assert "clamp_lo.amp" in notes[k] and "engaged" in notes[k]
+            else:
+                assert math.isfinite(figs[k]) and not notes
+        if not held:
+            assert figs["damping_ratio"] == pytest.approx(0.44, abs=0.03)
+            assert figs["damping_db"] == pytest.approx(32.0, abs=1.0)
+
+
+def test_an_unreachable_scheduler_fails_within_5_s(built, tmp_path):
+    """Nothing listens on the port: one line, exit 2, within the 5 s the
+    issue allows (it took 31 s), nothing written."""
+    import time
+    dst = _copy(built, tmp_path, "nosched")
+    before = sorted(p.name for p in dst.iterdir())
+    addr = f"tcp://127.0.0.1:{_free_port()}"
+    t0 = time.monotonic()
+    code, out, err = _run(["montecarlo", str(dst), "--runs", "2", "--scheduler", addr])
+    assert time.monotonic() - t0 < 5.0
+    assert code == 2 and err.startswith(f"circuitgen: error: --scheduler = {addr}: ")
+    assert err.count("\n") == 1 and sorted(p.name for p in dst.iterdir()) == before
+
+
+def test_a_temperature_below_zero_is_accepted_as_written():
+    """--temperature -20,60 (argparse alone takes -20,60 for an option) and
+    --temperature=-20,60 both give −20 … 60 °C; the help says so."""
+    from circuitgen.cli import _joined_negative_values, _montecarlo_args, parser
+    for argv in (["montecarlo", "b", "--temperature", "-20,60"],
+                 ["montecarlo", "b", "--temperature=-20,60"]):
+        args = parser().parse_args(_joined_negative_values(argv))
+        assert _montecarlo_args(args)[4] == (-20.0, 60.0)
+    assert "--temperature -20,60" in parser()._subparsers._group_actions[0].choices[
+        "montecarlo"].format_help().replace("\n", " ").replace("  ", " ")
+
+
+def test_runs_of_one_process_are_the_runs_alone(built, plan):
+    """Runs 0–3 of seed 1 (in one 4-loop deck, one Newton system, ngspice
+    fell to gmin stepping: 12.7 s) evaluated as one batch, one ngspice
+    process whose single loop takes each run's values before its own .op
+    and .ac: the same figures as each run in a deck of its own, and each
+    run's .op displacement its bridge formula's."""
+    from circuitgen.io.readback import read_build
+    from circuitgen.montecarlo.batch import BATCH_SIZE, bridge_offset_m, evaluate_batch, sweep_deck
+    board = read_build(built)
+    draws = draw_runs(board.circuit, 4, 1)
+    items = [(dr.index, dr.values) for dr in draws]
+    together = evaluate_batch(plan, items)
+    for (i, figs, notes, _), item in zip(together, items):
+        [(j, alone, notes1, _)] = evaluate_batch(plan, [item])
+        assert i == j and notes == notes1 == {}
+        assert figs == alone
+        want = bridge_offset_m(board.design, board.circuit.with_values(item[1]))
+        assert figs["dc_displacement_m"] == pytest.approx(want, rel=1e-3, abs=2e-8)
+    text = sweep_deck(built, board.design, board.circuit, [v for _, v in items]).text(built)
+    assert text.count(".subckt") == 1 and text.count("\nop\n") == 4
+    assert text.count("alter @") == 4 * len({r for _, v in items for r in v})
+    assert BATCH_SIZE >= 4

@@ -593,10 +593,12 @@ def _mc_record(n=300, seed=3):
             "bandwidth_hz": list(2095 + 4 * rng.standard_normal(n - 1)) + [3894.0],
             "strain_noise_m_per_rthz": list(1.41164e-11 * (1 + 1e-6 * rng.standard_normal(n))),
             "step_settling_s": list(835e-6 + 5e-6 * rng.integers(-4, 5, n))}
-    runs = [{"figures": {k: cols[k][i] for k in keys}, "requirements": {}} for i in range(n)]
+    runs = [{"figures": {k: cols[k][i] for k in keys}, "failed": {}} for i in range(n)]
     return {"runs": runs, "units": {k: FIGURES[f"montecarlo.{k}"].unit for k in keys},
-            "requirements": {"damping_db": {"kind": "min", "limit": 33.0, "unit": "dB"},
-                             "bandwidth_hz": {"kind": "min", "limit": 1800.0, "unit": "Hz"}},
+            "criteria": {"spec.damping_db": {"kind": "min", "limit": 33.0, "unit": "dB",
+                                             "figure": "damping_db"},
+                         "spec.bandwidth_hz": {"kind": "min", "limit": 1800.0, "unit": "Hz",
+                                               "figure": "bandwidth_hz"}},
             "worst_case": {}}
 
 

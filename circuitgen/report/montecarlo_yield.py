@@ -86,7 +86,9 @@ def histogram_figure(mc: dict[str, Any]) -> Figure:
     it."""
     # matplotlib is a heavy optional dependency: imported here, when a report is drawn
     from matplotlib.ticker import MaxNLocator
-    runs, units, req = mc["runs"], mc["units"], mc["requirements"]
+    runs, units = mc["runs"], mc["units"]
+    # the criteria (verify's check ids) that hold a run figure to a limit in its own unit
+    req = {v["figure"]: v for v in mc["criteria"].values() if v.get("figure")}
 
     def value(r: dict[str, Any], k: str) -> float:
         v = r["figures"].get(k)
@@ -179,24 +181,21 @@ def montecarlo_section(build_dir: str | Path, digest: str) -> tuple[str, dict[st
     if mc.get("digest") != digest:
         return (head + f"<p class=\"failed\">{esc(path.name)} was made from other netlists than "
                 "the folder's: run circuitgen montecarlo again.</p>"), {}
-    runs, req = mc["runs"], mc["requirements"]
+    runs, crit = mc["runs"], mc["criteria"]
     fig = histogram_figure(mc)
     png = png_bytes(fig)
     n = len(runs)
     rows = [[k, v["kind"], fmt(v["limit"]), v["unit"], str(mc["failures"].get(k, 0)),
-             f"{1 - mc['failures'].get(k, 0) / n:.1%}" if n else ""] for k, v in req.items()]
-    for k in ("stable", "op_headroom"):
-        rows.append([k, "", "", "", str(mc["failures"].get(k, 0)),
-                     f"{1 - mc['failures'].get(k, 0) / n:.1%}" if n else ""])
+             f"{1 - mc['failures'].get(k, 0) / n:.1%}" if n else ""] for k, v in crit.items()]
     b64 = base64.b64encode(png).decode("ascii")
     cap = MONTECARLO_READING
     text = "".join([
         head,
         f"<p>{n} runs, seed {mc['seed']}: <b>yield {mc['yield']:.1%}</b> "
-        f"({esc(mc['requirements_source'])}). Distributions, figures and the worst case: "
+        f"({esc(mc['criteria_source'])}). Distributions, figures and the worst case: "
         "docs/montecarlo.md; every run in montecarlo.json and montecarlo.csv.</p>",
-        table(["requirement", "kind", "limit", "unit", "runs failing", "runs passing"], rows),
-        f'<figure><img id="fig-{MONTECARLO_PNG}" alt="Monte Carlo histograms" '
+        table(["verify check", "kind", "limit", "unit", "runs failing", "runs passing"], rows),
+        f'<figure><img id="fig-{MONTECARLO_PNG}" alt="{esc(cap)}" '
         f'src="data:image/png;base64,{b64}"><figcaption>{esc(cap)} '
         f"(<code>{REPORT_DIR}/{MONTECARLO_PNG}.png</code>)</figcaption></figure>"])
     return text, {MONTECARLO_PNG: png}
