@@ -31,6 +31,7 @@ from circuitgen.io.bom import bom_csv, component_records
 from circuitgen.io.folder import (BENCH_FILE, BOARD_FILE, BOM_FILE, CHANNEL_FILE, DESIGN_FILE,
                                   MODELS_FILE, stale, write_build)
 from circuitgen.io.spice import bench_text, board_text, channel_text
+from circuitgen.model.circuit import port_records
 from circuitgen.model.design import SOURCES, Design, placed_parts, validate
 from circuitgen.synth.channel import Synthesis, synthesize
 
@@ -69,7 +70,7 @@ def design_record(syn: Synthesis) -> dict[str, Any]:
         "parts": {p.name: {k: v for k, v in dataclasses.asdict(p).items()}
                   for p in placed_parts(d)},
         "components": component_records(syn.circuit),
-        "ports": list(syn.circuit.ports),
+        "ports": port_records(syn.circuit.ports),
         "files": {"board": BOARD_FILE, "channel": CHANNEL_FILE, "models": MODELS_FILE,
                   "bench": BENCH_FILE, "bom": BOM_FILE},
     }

@@ -20,7 +20,9 @@ EXTRA = {
                    "docs/nonlinear.md",
     "plant.modes": "none: the paper's model is one mode (§4.3); §5.1: higher modes keep the "
                    "zero-pole ordering of the force sensor. See Higher modes below",
-    "board.supply_v": "± rails; 6 V to 18 V accepted (36 V op-amp maximum)",
+    "board.supply_v": "± rails; 6 V ≤ supply < 18 V accepted: at ±18 V the AD8429 (±18 V) and "
+                      "the REF5050 (18 V input) reach their absolute maxima, the op-amps at ±20 V "
+                      "(`model.parts.SUPPLY_RATINGS`); refused naming the part and its limit",
     "board.resistor_series": "E96 1 % (E24 accepted)",
     "board.capacitor_series": "E12 (E6 accepted)",
     "tolerances.resistor": "E96 thin film, ±1 %",

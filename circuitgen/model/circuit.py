@@ -16,10 +16,42 @@ from dataclasses import dataclass, field, replace
 
 from circuitgen.core.units import short
 
-__all__ = ["Component", "Circuit", "PORTS", "STAGES"]
+__all__ = ["Component", "Circuit", "PORTS", "PORT_INFO", "STAGES", "port_records"]
 
 #: Ports of the ``circuitgen_channel`` subcircuit, in order.
 PORTS = ("REF", "FSENSE", "SGP", "SGN", "SGEXC", "DRIVE", "POS", "VCC", "VEE")
+
+#: What each port is and where it rests on a bench whose cables have zero
+#: length (design.json ``ports``; independent benches rely on it): ``rest`` is
+#: the node it is tied to there ("0", or another port), or None for a port
+#: closed by what its description names (a sensor, an output left open, a
+#: supply).
+PORT_INFO: dict[str, tuple[str, str | None]] = {
+    "REF": ("position set-point input, V (position = REF × plant.dc_gain_m_per_v); "
+            "at rest 0 V", "0"),
+    "FSENSE": ("piezoelectric force sensor input: the sensor (a charge source behind "
+               "force.capacitance_f) from FSENSE to ground", None),
+    "SGP": ("strain bridge, positive node: active gauge 1 from SGP to ground", None),
+    "SGN": ("strain bridge, negative node: active gauge 2 from SGEXC to SGN", None),
+    "SGEXC": ("strain bridge excitation output, 5 V (to gauge 2)", None),
+    "DRIVE": ("output to the high-voltage amplifier's input, V (stack voltage / "
+              "plant.hv_gain)", None),
+    "POS": ("position monitor output, V (position / plant.dc_gain_m_per_v)", None),
+    "VCC": ("positive supply rail, +board.supply_v", None),
+    "VEE": ("negative supply rail, −board.supply_v", None),
+}
+
+
+def port_records(ports: tuple[str, ...]) -> list[dict[str, str | None]]:
+    """design.json's ``ports``: name, description and rest of each port, in
+    the subcircuit's order.
+
+    >>> port_records(("REF",))[0]["rest"]
+    '0'
+    """
+    return [{"name": p, "description": PORT_INFO[p][0], "rest": PORT_INFO[p][1]}
+            for p in ports]
+
 
 #: Stages of a channel in signal order: key, title.
 STAGES = (

@@ -18,7 +18,7 @@ from typing import Any
 from circuitgen.core.errors import ParameterError
 from circuitgen.core.series import CAPACITOR_SERIES, RESISTOR_SERIES, canonical_series
 from circuitgen.model.figures import spec_default, spec_source
-from circuitgen.model.parts import ROLES, Part, Reference, part
+from circuitgen.model.parts import ROLES, SUPPLY_RATINGS, Part, Reference, part
 
 __all__ = ["Plant", "Mode", "Hysteresis", "Creep", "ForceSensor", "StrainBridge", "Board",
            "Tolerances", "Limits", "Spec", "Parts", "SPEC_SETTINGS", "MAX_TOLERANCE", "Design",
@@ -309,6 +309,34 @@ def _positive(name: str, value: float, unit: str = "") -> None:
         raise ParameterError(name, value, f"must be > 0{unit}")
 
 
+#: Smallest accepted ± supply: the 5 V excitation's reference and its buffer
+#: need 5.7 V (REF5050 dropout and headroom), with margin.
+SUPPLY_MIN_V = 6.0
+
+
+def _check_supply(d: Design) -> None:
+    """The ± supply against the parts' absolute maxima (model.parts.SUPPLY_RATINGS):
+    one line naming the value and the accepted range, and the part whose
+    rating a supply reaches."""
+    names = []
+    for role in ROLES:
+        names.append(part(role, getattr(d.parts, role)).name)
+    rated = sorted(((SUPPLY_RATINGS[n].max_rail_v, n) for n in dict.fromkeys(names)
+                    if n in SUPPLY_RATINGS))
+    v = d.board.supply_v
+    hi, first = rated[0] if rated else (float("inf"), "")
+    accepted = (f"accepted: {SUPPLY_MIN_V:g} V ≤ supply < {hi:g} V (± rails; 5 V excitation "
+                f"headroom below, the {first}'s absolute maximum above)")
+    if not (isinstance(v, (int, float)) and SUPPLY_MIN_V <= v):
+        raise ParameterError("supply", f"{v:g} V", f"too low; {accepted}")
+    for max_rail, n in rated:
+        if v >= max_rail:
+            r = SUPPLY_RATINGS[n]
+            raise ParameterError("supply", f"{v:g} V",
+                                 f"puts the {n} at or past its absolute maximum supply "
+                                 f"({r.text}: {r.source}); {accepted}")
+
+
 def validate(d: Design) -> Design:
     """Check a design; raise ParameterError naming the first bad parameter."""
     if d.alpha is not None:
@@ -349,6 +377,7 @@ def validate(d: Design) -> Design:
         raise ParameterError("plant.hv_output_min_v", p.hv_output_min_v,
                              "must be < 0 V (the stack's small negative limit; DRIVE = 0 at "
                              "start-up must lie inside the range)")
+    _check_supply(d)
     swing = d.board.supply_v - 1.0
     for key in ("hv_output_min_v", "hv_output_max_v"):
         v = getattr(p, key)
@@ -396,11 +425,6 @@ def validate(d: Design) -> Design:
     if b.capacitor_series not in CAPACITOR_SERIES:
         raise ParameterError("capacitor series", b.capacitor_series,
                              f"must be one of {', '.join(CAPACITOR_SERIES)}")
-    if not 6.0 <= b.supply_v <= 18.0:
-        raise ParameterError("supply", b.supply_v,
-                             "must be 6 to 18 V (5 V excitation headroom; 36 V op-amp maximum)")
-    for role in ROLES:
-        part(role, getattr(d.parts, role))
     ref = part("reference", d.parts.reference)
     assert isinstance(ref, Reference)
     if abs(d.strain.excitation_v - ref.vout_v) > 1e-9:

@@ -16,7 +16,7 @@ from typing import Union
 from circuitgen.core.errors import ParameterError
 
 __all__ = ["OpAmp", "InAmp", "Reference", "DiodePair", "Part", "InputRating", "INPUT_RATINGS",
-           "PARTS", "part", "amplifier", "ROLES"]
+           "PARTS", "part", "amplifier", "ROLES", "SupplyRating", "SUPPLY_RATINGS"]
 
 
 @dataclass(frozen=True)
@@ -344,3 +344,44 @@ INPUT_RATINGS: dict[str, InputRating] = {
 
 
 
+@dataclass(frozen=True)
+class SupplyRating:
+    """The absolute maximum supply of a part, as its datasheet states it:
+    ``limit_v`` across ``span`` — "(V+) − (V−)" (the whole supply), "±" (each
+    rail from ground) or "VIN − GND" (a reference's input, on the positive
+    rail). A board on ± ``supply_v`` rails puts the part at or past it when
+    ``supply_v`` ≥ ``max_rail_v``."""
+
+    limit_v: float
+    span: str
+    source: str
+
+    @property
+    def max_rail_v(self) -> float:
+        """The ± rail at which the part reaches its rating, V."""
+        return self.limit_v / 2 if self.span == "(V+) − (V−)" else self.limit_v
+
+    @property
+    def text(self) -> str:
+        """``±18 V``, ``40 V (V+) − (V−)``, ``18 V VIN − GND``."""
+        return f"±{self.limit_v:g} V" if self.span == "±" else f"{self.limit_v:g} V {self.span}"
+
+
+#: Absolute maximum supplies of the library's parts (issue 19: a supply at or
+#: past one of them is refused, model.design.validate).
+SUPPLY_RATINGS: dict[str, SupplyRating] = {
+    "OPA140": SupplyRating(40.0, "(V+) − (V−)",
+                           "TI SBOS498, Absolute Maximum Ratings: supply voltage 40 V "
+                           "(±20 V)"),
+    "OPA192": SupplyRating(40.0, "(V+) − (V−)",
+                           "TI SBOS620, Absolute Maximum Ratings: supply voltage, "
+                           "VS = (V+) − (V−), 40 V"),
+    "AD8429": SupplyRating(18.0, "±",
+                           "ADI AD8429 Rev. 0, Absolute Maximum Ratings: supply voltage ±18 V"),
+    "REF5050": SupplyRating(18.0, "VIN − GND",
+                            "TI SBOS410, Absolute Maximum Ratings: input voltage +18 V"),
+    "BAV199": SupplyRating(75.0, "(V+) − (V−)",
+                           "Nexperia BAV199, Limiting values: continuous reverse voltage 75 V "
+                           "(the FSENSE clamp sits across VCC–VEE: one diode holds the whole "
+                           "span when the node is at a rail)"),
+}
