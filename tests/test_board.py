@@ -73,3 +73,85 @@ def test_design_json_describes_the_ports_in_order(ref_build):
         assert set(p) == {"name", "description", "rest"} and p["description"]
         assert p["rest"] is None or p["rest"] == "0" or p["rest"] in names
     assert ports[0]["rest"] == "0"                # REF rests at 0 V
+
+
+# --- B: the differential reference input (REF against REFN) -----------------
+
+#: the ground difference of issue 19, item 5, and the position it may move
+V_CM, D_MAX_M = 0.1, 0.3e-9
+
+
+def _cm_deck(folder, design, circuit, variants):
+    """Closed loops through the plant, one per (tag, subckt, REFN's AC): REF
+    AC V_CM, REFN as given; the displacement node P<tag>D in µm."""
+    from circuitgen.io.spice import subckt_text
+    from circuitgen.sim.benches import gauge_lines, instance_line, plant_lines
+    lines = [f".include {folder.resolve() / 'models.lib'}",
+             f".include {folder.resolve() / 'channel.cir'}",
+             f"VCC VCC 0 DC {design.board.supply_v:g}",
+             f"VEE VEE 0 DC {-design.board.supply_v:g}"]
+    for tag, ckt, refn_ac in variants:
+        s, sub = f"_{tag}", f"ch_{tag}"
+        lines += subckt_text(ckt, sub).splitlines()
+        lines += [f"VREF{s} REF{s} 0 DC 0 AC {V_CM:g}", f"VREFN{s} REFN{s} 0 DC 0 AC {refn_ac:g}",
+                  instance_line(tag, circuit.ports, sub, s, driven=("REFN",))]
+        lines += plant_lines(design, drive=f"DRIVE{s}", prefix=f"P{tag}")
+        lines.append(f"CSENSE{s} P{tag}VF FSENSE{s} {design.force.capacitance_f:g}")
+        lines += gauge_lines(design, f"P{tag}D", f"SGP{s}", f"SGN{s}", f"SGEXC{s}", tag=s)
+    return "\n".join(["* REF/REFN common mode"] + lines + [".ac dec 5 0.01 1", ".end", ""])
+
+
+def _hand_cm(ckt):
+    """POS per common volt from the four resistors by hand: ERR = k_pos·POS
+    − k_ref·REF + k_refn·REFN = 0 in the loop."""
+    r1, r2, r3, r4 = (ckt.value(f"err.r{i}") for i in (1, 2, 3, 4))
+    g = 1 + r2 / r1
+    return (r2 / r1 - r3 / (r3 + r4) * g) / (r4 / (r3 + r4) * g)
+
+
+@pytest.mark.ngspice
+def test_100_mv_on_ref_and_refn_moves_the_position_at_most_0_3_nm(ngspice, ref_build):
+    """In ngspice, the closed loop through the plant at 0.01 Hz (the DC
+    limit): 100 mV common to REF and REFN moves the displacement ≤ 0.3 nm
+    on the nominal board and on the worst corner of the difference
+    amplifier's 0.1 % resistors (R1, R3 low, R2, R4 high: ≈ 2t·V_cm·0.72 µm/V
+    = 0.144 nm, and ngspice agrees with that arithmetic to 2 %); REF alone
+    moves it by V_cm times the position scale (72 nm), so the bench sees REF."""
+    from circuitgen.io.readback import read_build
+    folder, syn = ref_build
+    d, ckt = syn.design, read_build(folder).circuit
+    t = ckt.by_role("err.r1").tolerance
+    assert t == d.tolerances.matched_resistor == 0.001
+    corner = ckt.with_values({ckt.by_role(r).ref: ckt.value(r) * (1 + s * t) for r, s in
+                              (("err.r1", -1), ("err.r2", 1), ("err.r3", -1), ("err.r4", 1))})
+    plots = ngspice.run(_cm_deck(folder, d, ckt, [("n", ckt, V_CM), ("w", corner, V_CM),
+                                                  ("r", ckt, 0.0)]))
+    v = next(v for n, v in plots if n.startswith("ac"))
+    dn, dw, dr = (abs(v[f"p{k}d"][0]) * 1e-6 for k in "nwr")    # m, at 0.01 Hz
+    scale = d.plant.dc_gain_m_per_v
+    assert dr == pytest.approx(V_CM * scale, rel=2e-3)
+    hand = abs(_hand_cm(corner)) * V_CM * scale
+    assert hand == pytest.approx(2 * t * V_CM * scale, rel=5e-3)
+    assert dw == pytest.approx(hand, rel=0.02)
+    assert dn < 0.01 * D_MAX_M and dw <= D_MAX_M
+
+
+def test_the_common_mode_check_sees_a_broken_difference_amplifier(ref_build, tmp_path):
+    """netlist.ref_common_mode_m passes on the board, fails with R4 ×10,
+    open, and with R4 to ground (the single-ended input: 72 nm)."""
+    from circuitgen.io.readback import read_build
+    from circuitgen.verify import faults
+    from circuitgen.verify.checks import VerifyResult
+    from circuitgen.verify.netlist import netlist_checks
+    folder, _ = ref_build
+    r4 = read_build(folder).circuit.by_role("err.r4")
+    cid = "netlist.ref_common_mode_m"
+    for name, mutate, status in (
+            ("unchanged", None, "PASS"),
+            ("x10", lambda c: faults.scaled(c, r4.ref, 10), "FAIL"),
+            ("open", lambda c: faults.opened(c, r4.ref), "FAIL"),
+            ("grounded", lambda c: c.replaced(r4.ref, nodes=(r4.nodes[0], "0")), "FAIL")):
+        res = VerifyResult()
+        netlist_checks(read_build(faults.write_mutant(folder, tmp_path / name, name, mutate)), res)
+        assert res[cid].status == status, (name, res[cid].value)
+    assert res[cid].value == pytest.approx(V_CM * 0.72e-6, rel=0.01)      # grounded: all of it

@@ -121,13 +121,14 @@ def test_bulk_and_reference_capacitors(ref_build):
 
 def test_worst_case_dissipation_by_hand(ref_build):
     """Hand bounds for the reference board (±15 V, 0.1 V swing): err.r1 10 kΩ
-    from REF (±14.9 V) to sum_n (= sum_p = POS/2, ±7.45 V): 22.35²/10k;
+    from REF (±14.9 V) to sum_n (= sum_p = (POS + REFN)/2, ±7.95 V with REFN,
+    the REF source's ground, within ±1 V of the board's): 22.85²/10k;
     a dummy 350 Ω at V_b/2 = 2.5 V: 2.5²/350; the integrator resistor from
     ERR (±14.9 V) to its virtual ground."""
     _, syn = ref_build
     ckt = syn.circuit
     p = resistor_dissipation_w(ckt, 15.0)
-    assert p[ckt.by_role("err.r1").ref] == pytest.approx(22.35 ** 2 / 10e3, rel=1e-6)
+    assert p[ckt.by_role("err.r1").ref] == pytest.approx(22.85 ** 2 / 10e3, rel=1e-6)
     assert p[ckt.by_role("bridge.dummy1").ref] == pytest.approx(2.5 ** 2 / 350, rel=1e-6)
     ri = ckt.by_role("int.r").value
     assert p[ckt.by_role("int.r").ref] == pytest.approx(14.9 ** 2 / ri, rel=1e-6)

@@ -186,7 +186,7 @@ def test_a_harmless_substitution_passes_with_an_info_row(paper_verified, tmp_pat
 
 @pytest.mark.parametrize("edit, what", [
     (lambda t: re.sub(r"R14 ERR int_n \S+\n", "", t), "R14"),
-    (lambda t: t.replace(" POS VCC VEE\n", " VCC VEE\n", 1), "POS"),
+    (lambda t: re.sub(r"(\.subckt .*) POS( VCC VEE)", r"\1\2", t, count=1), "POS"),
     (lambda t: t.replace(".subckt circuitgen_channel", ".subckt other"), "circuitgen_channel"),
     (lambda t: t.replace("XU9 0 int_n drv_o VCC VEE OPA192", "XU9 0 int_n drv_o VCC VEE OPA999"),
      "OPA999"),

@@ -14,12 +14,16 @@ from circuitgen.model.dc_figures import dc
 from circuitgen.model.parts import PARTS, DiodePair, InAmp, OpAmp, Reference
 from circuitgen.model.roles import bridge_amps, gain_stage, ina_gain
 
-__all__ = ["AC_COUPLED_PORTS", "DRIVE_LOAD_MIN_OHM", "resistor_dissipation_w"]
+__all__ = ["AC_COUPLED_PORTS", "DRIVE_LOAD_MIN_OHM", "RETURN_PORTS", "resistor_dissipation_w"]
 
 #: Ports whose outside is a capacitance (the piezoelectric force sensor):
 #: no DC comes in, the bias resistor holds them at ground (its ±40 V fault
 #: steps are pulses, see circuitgen/verify/protection.py).
 AC_COUPLED_PORTS = frozenset({"FSENSE"})
+#: Return ports and how far from the board's ground they are in operation, V:
+#: REFN is the REF source's ground (a ground difference, 1 V taken as the
+#: bound; the difference amplifier rejects it, docs/stages.md, grounding).
+RETURN_PORTS = {"REFN": 1.0}
 #: The smallest load DRIVE sees in operation, Ω: the HV amplifier's input
 #: (plant.hv_input_ohm, 10 kΩ by default; 1 kΩ taken for the bound).
 DRIVE_LOAD_MIN_OHM = 1e3
@@ -73,6 +77,9 @@ def _node_ranges(circuit: Circuit, supply_v: float,
                 fixed[n] = (v / 2, v / 2)
     for n in AC_COUPLED_PORTS & set(circuit.ports):
         fixed[n] = (0.0, 0.0)                      # held by the bias resistor to 0
+    for n, dv in RETURN_PORTS.items():
+        if n in circuit.ports:
+            fixed[n] = (-dv, dv)
     virtual: dict[str, str] = {}                   # -IN net -> +IN net
     inputs: set[str] = set()                       # nets that only sense
     driven: set[str] = set()                       # nets an amplifier drives

@@ -32,7 +32,7 @@ from circuitgen.core.units import parse_value, short
 from circuitgen.io.design_file import design_from_dict
 from circuitgen.io.folder import CHANNEL_FILE, DESIGN_FILE, MODELS_FILE
 from circuitgen.io.spice import CHANNEL
-from circuitgen.model.circuit import PORTS, Circuit, Component
+from circuitgen.model.circuit import BASE_PORTS, PORTS, Circuit, Component
 from circuitgen.model.design import Design, validate
 from circuitgen.model.parts import PARTS
 from circuitgen.model.roles import KEY_ROLES
@@ -77,10 +77,10 @@ def _subckt(lines: list[str], path: str) -> tuple[tuple[str, ...], list[str]]:
         raise ReadbackError(f"{path}: .subckt {CHANNEL} has no .ends")
     ports = tuple(lines[start].split()[2:])
     upper = [p.upper() for p in ports]
-    missing = [p for p in PORTS if p not in upper]
+    missing = [p for p in BASE_PORTS if p not in upper]
     if missing:
         raise ReadbackError(f"{path}: subcircuit {CHANNEL} lacks the port(s) {', '.join(missing)}"
-                            f" (has {' '.join(ports)}; needs {' '.join(PORTS)})")
+                            f" (has {' '.join(ports)}; needs {' '.join(BASE_PORTS)})")
     return tuple(PORTS[PORTS.index(p)] for p in upper if p in PORTS), lines[start + 1:end]
 
 

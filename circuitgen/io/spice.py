@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 from circuitgen.core.units import parse_value, spice_value
 from circuitgen.io.folder import CHANNEL_FILE, MODELS_FILE
-from circuitgen.model.circuit import PORTS, STAGES, Circuit, Component
+from circuitgen.model.circuit import STAGES, Circuit, Component
 
 if TYPE_CHECKING:
     from circuitgen.synth.channel import Synthesis
@@ -87,7 +87,7 @@ def channel_text(syn: Synthesis) -> str:
         f"* alpha = {r['alpha']['realized']:.5g} 1/s, fc = {r['fc']['realized']:.5g} Hz, "
         f"g_H = {r['g_h']['realized']:.5g}, g_L = {r['g_l']['realized']:.5g}, "
         f"bridge gain = {r['bridge_gain']['realized']:.5g}",
-        f"* ports: {' '.join(PORTS)}; node 0 is ground",
+        f"* ports: {' '.join(syn.circuit.ports)}; node 0 is ground",
         f"* needs the models of {MODELS_FILE}"])
 
 
@@ -108,6 +108,7 @@ def board_text(syn: Synthesis) -> str:
            f"*   CFORCE_n   the piezoelectric force sensor, {cf}F, on FSENSE; its DC path is",
            "*              the channel's own bias resistor to ground",
            "*   VREF_n     the reference (set-point) input REF at 0 V",
+           "*   VREFN_n    its return REFN, the REF source's ground, at the board's 0 V",
            "* DRIVE and POS are outputs and stay open; the loop through the stage is open",
            "* here, so DRIVE is the integrator's DC output for zero error.",
            f".include {MODELS_FILE}",
@@ -115,12 +116,14 @@ def board_text(syn: Synthesis) -> str:
            f"VCC VCC 0 DC {spice_value(v)}",
            f"VEE VEE 0 DC {spice_value(-v)}"]
     for ch in (1, 2):
-        nodes = " ".join(p if p in ("VCC", "VEE") else f"{p}_{ch}" for p in PORTS)
+        nodes = " ".join(p if p in ("VCC", "VEE") else f"{p}_{ch}" for p in syn.circuit.ports)
         out += [f"X{ch} {nodes} {CHANNEL}",
                 f"RGAUGE1_{ch} SGP_{ch} 0 {rg}",
                 f"RGAUGE2_{ch} SGEXC_{ch} SGN_{ch} {rg}",
                 f"CFORCE_{ch} FSENSE_{ch} 0 {cf}",
                 f"VREF_{ch} REF_{ch} 0 DC 0"]
+        if "REFN" in syn.circuit.ports:
+            out.append(f"VREFN_{ch} REFN_{ch} 0 DC 0")
     if any(c.role.startswith("clamp_") for c in syn.circuit.components):
         out += ["* the DRIVE clamps' resting diodes (circuitgen/limits.py) carry mA beside",
                 "* 25 TOhm leakage resistances and the integrator's open-loop gain: with",
@@ -140,7 +143,8 @@ def bench_text(syn: Synthesis) -> str:
     rg = spice_value(d.strain.gauge_ohm)
     return "\n".join([
         "* circuitgen bench: AC check of one channel in plain ngspice (ngspice -b bench.cir)",
-        "* drives REF, then the bridge (two gauges with series sources), then FSENSE",
+        "* drives REF, then the bridge (two gauges with series sources), then FSENSE;",
+        "* REFN, the return REF is received against, rests at 0",
         f".include {MODELS_FILE}",
         f".include {CHANNEL_FILE}",
         f"VCC VCC 0 DC {spice_value(v)}",
@@ -151,7 +155,7 @@ def bench_text(syn: Synthesis) -> str:
         "VGAUGE1 g1 0 DC 0 AC 0",
         f"RGAUGE2 SGEXC g2 {rg}",
         "VGAUGE2 g2 SGN DC 0 AC 0",
-        f"X1 REF FSENSE SGP SGN SGEXC DRIVE POS VCC VEE {CHANNEL}",
+        f"X1 {' '.join('0' if p == 'REFN' else p for p in syn.circuit.ports)} {CHANNEL}",
         ".control",
         "ac dec 50 0.01 100k",
         "meas ac drive100 find vm(drive) at=100",

@@ -16,10 +16,15 @@ from dataclasses import dataclass, field, replace
 
 from circuitgen.core.units import short
 
-__all__ = ["Component", "Circuit", "PORTS", "PORT_INFO", "STAGES", "port_records"]
+__all__ = ["Component", "Circuit", "BASE_PORTS", "PORTS", "PORT_INFO", "STAGES", "port_records",
+           "rest_node"]
+
+#: The nine ports every channel has had, in their order (the port contract:
+#: new ports only after VEE).
+BASE_PORTS = ("REF", "FSENSE", "SGP", "SGN", "SGEXC", "DRIVE", "POS", "VCC", "VEE")
 
 #: Ports of the ``circuitgen_channel`` subcircuit, in order.
-PORTS = ("REF", "FSENSE", "SGP", "SGN", "SGEXC", "DRIVE", "POS", "VCC", "VEE")
+PORTS = BASE_PORTS + ("REFN",)
 
 #: What each port is and where it rests on a bench whose cables have zero
 #: length (design.json ``ports``; independent benches rely on it): ``rest`` is
@@ -39,7 +44,19 @@ PORT_INFO: dict[str, tuple[str, str | None]] = {
     "POS": ("position monitor output, V (position / plant.dc_gain_m_per_v)", None),
     "VCC": ("positive supply rail, +board.supply_v", None),
     "VEE": ("negative supply rail, −board.supply_v", None),
+    "REFN": ("return of the set-point input: REF is received against REFN (a difference "
+             "amplifier), wired to the REF source's own ground; tied to 0 on a bench", "0"),
 }
+
+
+def rest_node(port: str, nets: Mapping[str, str]) -> str | None:
+    """The net a port beyond the nine (BASE_PORTS) is tied to on a bench that
+    does not drive it: its ``rest`` ("0", or the net ``nets`` gives the port
+    it rests on); None for a port a bench must close itself."""
+    if port in BASE_PORTS or port not in PORT_INFO:
+        return None
+    rest = PORT_INFO[port][1]
+    return None if rest is None else ("0" if rest == "0" else nets.get(rest, rest))
 
 
 def port_records(ports: tuple[str, ...]) -> list[dict[str, str | None]]:

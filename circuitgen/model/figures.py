@@ -225,6 +225,8 @@ for _key, _q, _u in (("alpha", _ALPHA, "1/s"), ("fc", "crossover f_c = 1/(2π R 
                      ("f_hp", "force-sensor high-pass 1/(2π R_bias C_sensor)", "Hz")):
     _add(f"netlist.{_key}_error_pct", f"{_q}: realized vs requested", "%", compared_unit=_u)
 _add("netlist.diff_balance_pct", "difference amplifier: REF gain over POS gain − 1", "%")
+_add("netlist.ref_common_mode_m", "position moved by {cm_mv:g} mV common to REF and REFN, "
+     "worst case of the difference amplifier's four resistors at their tolerance", "m")
 _add("netlist.reference_cap_min_f", "{part} output capacitance ({refs}), at least", "F", "min")
 _add("netlist.reference_cap_max_f", "{part} output capacitance ({refs}), at most", "F")
 _add("netlist.orderable_missing", "components with no orderable part", "")

@@ -35,7 +35,7 @@ from circuitgen.model.circuit import Circuit, Component
 from circuitgen.model.parts import PARTS, DiodePair, InAmp
 
 __all__ = ["KEY_ROLES", "INA_ROLES", "TOPOLOGIES", "topology_for", "GainStage", "gain_stage",
-           "bridge_amps", "ina_gain", "difference_gains", "clamp_leak_ohm",
+           "bridge_amps", "ina_gain", "difference_gains", "ref_common_mode", "clamp_leak_ohm",
            "protection_series_ohm", "force_bias_ohm"]
 
 #: Roles without which a circuit is not this board (read-back refuses it).
@@ -55,7 +55,7 @@ KEY_ROLES = {
     "pos.amp": "POS buffer", "err.r1": "difference-amplifier resistor REF–sum_n",
     "err.r2": "difference-amplifier resistor sum_n–ERR",
     "err.r3": "difference-amplifier resistor POS–sum_p",
-    "err.r4": "difference-amplifier resistor sum_p–0", "err.amp": "difference amplifier",
+    "err.r4": "difference-amplifier resistor sum_p–REFN", "err.amp": "difference amplifier",
     "int.r": "integrator resistor", "int.c": "integrator capacitor", "int.amp": "integrator op-amp",
     "drive.riso": "DRIVE isolation resistor", "clamp_hi.amp": "upper DRIVE clamp amplifier",
     "clamp_lo.amp": "lower DRIVE clamp amplifier",
@@ -159,6 +159,26 @@ def difference_gains(ckt: Circuit) -> tuple[float, float]:
     """(k_ref, k_pos) of ERR = k_pos·POS − k_ref·REF, from the four resistors."""
     r1, r2, r3, r4 = (ckt.value(f"err.r{i}") for i in (1, 2, 3, 4))
     return r2 / r1, r4 / (r3 + r4) * (1 + r2 / r1)
+
+
+def ref_common_mode(ckt: Circuit) -> float:
+    """POS per volt common to REF and REFN that the loop settles to (ERR = 0):
+    (k_ref − k_refn)/k_pos, with k_refn = R3/(R3 + R4)·(1 + R2/R1) when R4
+    returns to REFN (0 when it goes to ground: the whole ground difference
+    reaches the position). With the four resistors matched it is 0; at
+    tolerance t each, at most ≈ 2t.
+
+    >>> c = Circuit("d")
+    >>> for i, n in enumerate((("REF", "m"), ("m", "ERR"), ("POS", "p"), ("p", "REFN")), 1):
+    ...     _ = c.add("R", n, "summing", f"err.r{i}", value=10e3)
+    >>> ref_common_mode(c)
+    0.0
+    """
+    k_ref, k_pos = difference_gains(ckt)
+    r1, r2, r3, r4 = (ckt.value(f"err.r{i}") for i in (1, 2, 3, 4))
+    to_refn = "REFN" in ckt.by_role("err.r4").nodes
+    k_refn = r3 / (r3 + r4) * (1 + r2 / r1) if to_refn else 0.0
+    return (k_ref - k_refn) / k_pos
 
 
 def clamp_leak_ohm(ckt: Circuit) -> float:

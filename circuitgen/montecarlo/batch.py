@@ -37,7 +37,7 @@ from circuitgen.model.circuit import Circuit
 from circuitgen.model.design import Design
 from circuitgen.model.parts import amplifier
 from circuitgen.montecarlo.run_figures import as_built_figures, loop_figures
-from circuitgen.sim.benches import UM, gauge_lines, plant_lines
+from circuitgen.sim.benches import UM, gauge_lines, instance_line, plant_lines
 from circuitgen.sim.deck import Deck
 from circuitgen.sim.runner import Runner
 from circuitgen.sim.verification_decks import amplifier_outputs, vector_name
@@ -83,8 +83,7 @@ def _variant_lines(design: Design, circuit: Circuit, key: str) -> list[str]:
     name = f"{CHANNEL}_{key}"
     s = f"_{key}"
     lines = subckt_text(circuit, name, [f"* run {key}"]).rstrip("\n").splitlines()
-    nodes = [p if p in ("VCC", "VEE", "REF") else f"{p}{s}" for p in circuit.ports]
-    lines.append(f"X{key} {' '.join(nodes)} {name}")
+    lines.append(instance_line(key, circuit.ports, name, s, shared=("VCC", "VEE", "REF")))
     lines += plant_lines(design, drive=f"DRIVE{s}", prefix=f"P{key}_")
     lines.append(f"CSENSE{s} P{key}_VF FSENSE{s} {sv(design.force.capacitance_f)}")
     lines += gauge_lines(design, f"P{key}_D", f"SGP{s}", f"SGN{s}", f"SGEXC{s}", tag=s)

@@ -27,6 +27,7 @@ from circuitgen.analysis.clamp import CABLE_F
 from circuitgen.core.units import spice_value as sv
 from circuitgen.io.folder import CHANNEL_FILE, MODELS_FILE
 from circuitgen.io.spice import CHANNEL
+from circuitgen.model.circuit import rest_node
 from circuitgen.model.design import Design
 from circuitgen.sim.deck import Deck
 
@@ -42,10 +43,15 @@ def _files(folder: Path, channel: bool = True) -> list[Path]:
 
 
 def instance_line(name: str, ports: Sequence[str], subckt: str = CHANNEL,
-                  suffix: str = "") -> str:
+                  suffix: str = "", shared: Sequence[str] = ("VCC", "VEE"),
+                  driven: Sequence[str] = ()) -> str:
     """``X<name>`` of the channel with its ports; ``suffix`` renames every
-    port net but the supplies (several channels in one deck)."""
-    nodes = [p if p in ("VCC", "VEE") or not suffix else f"{p}{suffix}" for p in ports]
+    port net but the ``shared`` ones (several channels in one deck). A port
+    beyond the nine that the bench does not drive (not in ``driven``) is
+    tied where design.json's ``ports`` says it rests (REFN at 0:
+    model.circuit.rest_node)."""
+    nets = {p: p if p in shared or not suffix else f"{p}{suffix}" for p in ports}
+    nodes = [nets[p] if p in driven else (rest_node(p, nets) or nets[p]) for p in ports]
     return f"X{name} {' '.join(nodes)} {subckt}"
 
 

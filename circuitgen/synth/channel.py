@@ -197,13 +197,18 @@ def synthesize(d: Design) -> Synthesis:
     ckt.add("R", ("A", "X"), "filter", "filter.r", value=rc, series=rs, tolerance=tr)
     ckt.add("C", ("B", "X"), "filter", "filter.c", value=cc, series=cs, tolerance=tc)
 
-    # 6. summing stage: POS = X (buffered); ERR = POS − REF.
+    # 6. summing stage: POS = X (buffered); ERR = POS − (REF − REFN): REF is
+    #    received against its own return REFN (r4 to REFN, not to ground), so
+    #    that a voltage between the REF source's ground and the board's is
+    #    common to both and rejected by the matched ratios (docs/stages.md,
+    #    grounding: |A_cm| ≤ 2·t at tolerance t, 0.2 % at 0.1 %).
     tm = d.tolerances.matched_resistor
     ckt.add("U", ("X", "POS", "POS", "VCC", "VEE"), "summing", "pos.amp", part=op)
     ckt.add("R", ("REF", "sum_n"), "summing", "err.r1", value=R_MATCHED, series=rs, tolerance=tm)
     ckt.add("R", ("sum_n", "ERR"), "summing", "err.r2", value=R_MATCHED, series=rs, tolerance=tm)
     ckt.add("R", ("POS", "sum_p"), "summing", "err.r3", value=R_MATCHED, series=rs, tolerance=tm)
-    ckt.add("R", ("sum_p", "0"), "summing", "err.r4", value=R_MATCHED, series=rs, tolerance=tm)
+    ckt.add("R", ("sum_p", "REFN"), "summing", "err.r4", value=R_MATCHED, series=rs,
+            tolerance=tm)
     ckt.add("U", ("sum_p", "sum_n", "ERR", "VCC", "VEE"), "summing", "err.amp", part=op)
 
     # 7. integrator: DRIVE = −ERR/(s Ri Ci) = (α/s)(REF − POS).

@@ -14,10 +14,16 @@ from circuitgen.model.circuit import Circuit
 from circuitgen.model.catalog import FILM_MAX_F, RAIL_SPAN_MARGIN, bom_fields, family_of
 from circuitgen.model.figures import figure
 from circuitgen.model.parts import PARTS, Reference
-from circuitgen.model.roles import difference_gains
+from circuitgen.model.roles import difference_gains, ref_common_mode
 from circuitgen.verify.checks import VerifyResult, realization_limit_pct
 
 __all__ = ["netlist_checks"]
+
+#: the ground difference between the REF source and the board that the
+#: differential reference input must reject, and the position it may move
+#: (issue 19, item 5: 100 mV → at most 0.3 nm)
+REF_COMMON_MODE_V = 0.1
+REF_COMMON_MODE_MAX_M = 0.3e-9
 
 #: the realized figures checked against the request (netlist.<key>_error_pct)
 _REALIZED = ("alpha", "fc", "g_h", "g_l", "bridge_gain", "f_hp")
@@ -44,6 +50,17 @@ def netlist_checks(board: BuiltBoard, res: VerifyResult) -> None:
     res.add("netlist.diff_balance_pct", abs(r["diff_balance"]["error_pct"]), bal_lim + 1e-9,
             why=f"the four matched resistors at their ±{(gen.by_role('err.r1').tolerance or 0) * 100:g} % "
                 f"corners give up to {bal_lim:.3g} %; beyond it the loop holds POS at a scaled REF")
+    # the differential reference input: a ground difference common to REF and
+    # REFN, through the read-back values at their tolerance corners
+    ckt = board.circuit
+    err_refs = [ckt.by_role(f"err.r{i}").ref for i in (1, 2, 3, 4)]
+    cm = corner_worst(ref_common_mode, ckt, err_refs) * REF_COMMON_MODE_V \
+        * d.plant.dc_gain_m_per_v
+    t_max = REF_COMMON_MODE_MAX_M / (2 * REF_COMMON_MODE_V * d.plant.dc_gain_m_per_v)
+    res.add("netlist.ref_common_mode_m", cm, REF_COMMON_MODE_MAX_M, cm_mv=1e3 * REF_COMMON_MODE_V,
+            why=f"POS = (k_ref − k_refn)/k_pos·V_cm, ≈ 2t·V_cm at tolerance t, times "
+                f"{d.plant.dc_gain_m_per_v * 1e6:.3g} µm/V: matched to ±{t_max * 100:.2g} % or "
+                "better (docs/stages.md, grounding)")
     # the reference's output capacitor: its range is a datasheet rule for
     # stability, which the macro-model (an ideal regulator) cannot show
     ref_u = board.circuit.by_role("exc.ref")

@@ -323,6 +323,10 @@ def _stage_summing(dr, o):
     dr.passive(r4, n3, (x + 8, y - 3), "left")
     if r4.nodes[1] == GROUND:
         dr.ground((x + 8, y - 3))
+    elif r4.nodes[1] in PORTS:
+        # the set-point's return: REF received against REFN
+        dr.wire(r4.nodes[1], (x + 8, y - 3), (x + 8, y - 4.5))
+        dr.port(r4.nodes[1], (x + 8, y - 4.5), "down")
     dr.hint(sum_p, r4, 0, -0.12, -0.12, "right", "top")
     # - input: r1 from REF, r2 feedback
     ref_net, sum_n = r1.nodes
