@@ -155,3 +155,93 @@ def test_the_common_mode_check_sees_a_broken_difference_amplifier(ref_build, tmp
         netlist_checks(read_build(faults.write_mutant(folder, tmp_path / name, name, mutate)), res)
         assert res[cid].status == status, (name, res[cid].value)
     assert res[cid].value == pytest.approx(V_CM * 0.72e-6, rel=0.01)      # grounded: all of it
+
+
+# --- C: the POS monitor, outside the loop ------------------------------------
+
+def _load_deck(folder, design, circuit, loads):
+    """Closed loops through the plant, REF AC 1 V, one per (tag, POS load or
+    None); the displacement P<tag>D in µm, POS as pos_<tag>."""
+    from circuitgen.sim.benches import gauge_lines, instance_line, plant_lines
+    lines = [f".include {folder.resolve() / 'models.lib'}",
+             f".include {folder.resolve() / 'channel.cir'}",
+             f"VCC VCC 0 DC {design.board.supply_v:g}",
+             f"VEE VEE 0 DC {-design.board.supply_v:g}"]
+    for tag, load in loads:
+        s = f"_{tag}"
+        lines += [f"VREF{s} REF{s} 0 DC 0 AC 1", instance_line(tag, circuit.ports, suffix=s)]
+        if load is not None:
+            lines.append(f"RLOAD{s} POS{s} 0 {load:g}")
+        lines += plant_lines(design, drive=f"DRIVE{s}", prefix=f"P{tag}")
+        lines.append(f"CSENSE{s} P{tag}VF FSENSE{s} {design.force.capacitance_f:g}")
+        lines += gauge_lines(design, f"P{tag}D", f"SGP{s}", f"SGN{s}", f"SGEXC{s}", tag=s)
+    return "\n".join(["* POS loads"] + lines + [".ac dec 20 0.01 10k", ".end", ""])
+
+
+@pytest.mark.ngspice
+def test_a_short_or_50_ohm_on_pos_leaves_the_position(ngspice, ref_build):
+    """In ngspice, the closed loop through the plant, REF → d from 0.01 Hz
+    (the DC limit) to 10 kHz: POS open, shorted (1 mΩ) or into 50 Ω, the
+    displacement differs by less than 0.1 % anywhere (on main a short on
+    POS opened the loop: DRIVE to its clamp). POS into 50 Ω reads the
+    divider 50/(50 + R_iso) by hand."""
+    import numpy as np
+    from circuitgen.io.readback import read_build
+    folder, syn = ref_build
+    ckt = read_build(folder).circuit
+    plots = ngspice.run(_load_deck(folder, syn.design, ckt,
+                                   [("o", None), ("s", 1e-3), ("t", 50.0)]))
+    v = next(v for n, v in plots if n.startswith("ac"))
+    d_open = v["pod"]
+    for tag in "st":
+        assert float(np.max(np.abs(v[f"p{tag}d"] / d_open - 1))) < 1e-3, tag
+    r_iso = ckt.value("mon.riso")
+    low = v["pos_t"][0] / v["pos_o"][0]
+    assert abs(low) == pytest.approx(50 / (50 + r_iso), rel=2e-3)
+    assert abs(v["pos_s"][0]) < 1e-4 * abs(v["pos_o"][0])          # the short holds POS
+
+
+@pytest.mark.ngspice
+@pytest.mark.parametrize("fault", ["riso-x10", "riso-div10", "riso-open", "riso-shorted"])
+def test_the_pos_monitor_check_sees_each_fault_of_its_resistor(ngspice, ref_build, tmp_path,
+                                                                fault):
+    """loop.pos_monitor_load_pct, from verify's own loop_closed deck (POS
+    into 50 Ω): R_iso ×10, ÷10, open or shorted fails it; the unchanged
+    board passes."""
+    from circuitgen.io.readback import read_build
+    from circuitgen.sim.simulate import simulate
+    from circuitgen.verify import faults
+    from circuitgen.verify.checks import VerifyResult
+    from circuitgen.verify.loop import pos_monitor_check
+    folder, _ = ref_build
+    r = read_build(folder).circuit.by_role("mon.riso").ref
+    mutate = {"riso-x10": lambda c: faults.scaled(c, r, 10),
+              "riso-div10": lambda c: faults.scaled(c, r, 0.1),
+              "riso-open": lambda c: faults.opened(c, r),
+              "riso-shorted": lambda c: faults.shorted(c, r)}[fault]
+    out = {}
+    for name, m in (("unchanged", None), (fault, mutate)):
+        board = read_build(faults.write_mutant(folder, tmp_path / name, name, m))
+        res = VerifyResult()
+        pos_monitor_check(board, simulate(board, only={"loop_closed"}), res)
+        out[name] = res["loop.pos_monitor_load_pct"]
+    assert out["unchanged"].status == "PASS", out["unchanged"].value
+    assert out[fault].status == "FAIL", out[fault].value
+
+
+@pytest.mark.ngspice
+def test_a_swapped_pos_monitor_fails_the_headroom_check(ngspice, ref_build, tmp_path):
+    """The monitor's inputs swapped: a follower with positive feedback,
+    which an AC sweep about its (unstable) operating point does not see; the
+    loop's start-up from rest drives it to a rail, and verify's closed-loop
+    headroom (every amplifier's output inside its swing) fails naming it."""
+    from conftest import group_checks
+    from circuitgen.io.readback import read_build
+    from circuitgen.verify import faults
+    folder, _ = ref_build
+    u = read_build(folder).circuit.by_role("mon.amp").ref
+    mutant = faults.write_mutant(folder, tmp_path / "swap", "swap",
+                                 lambda c: faults.swapped(c, u))
+    res = group_checks(mutant, "closed loop", {"loop_closed", "loop_open", "step"})
+    assert res["loop.op_headroom_v"].status == "FAIL"
+    assert u in res["loop.op_headroom_v"].why or res["loop.step_headroom_v"].status == "FAIL"

@@ -43,7 +43,9 @@ def _dead_ends(circuit: Circuit) -> set[str]:
             sense: set[str] = set()
             if isinstance(PARTS.get(str(c.part)), OpAmp):
                 sense = {c.nodes[0]} | ({c.nodes[1]} if c.nodes[1] == c.nodes[2] else set())
-            nodes = set(c.nodes) - sense
+            # the output drives its net whatever its feedback (a follower's
+            # output is its -IN too: still a DC path)
+            nodes = (set(c.nodes) - sense) | ({c.nodes[2]} if len(c.nodes) > 2 else set())
         else:
             continue
         for n in nodes:
@@ -172,6 +174,13 @@ def resistor_dissipation_w(circuit: Circuit, supply_v: float,
         r = c.ohms_or_farads
         if dead_end & set(c.nodes):
             out[c.ref] = 0.0
+            continue
+        if c.role == "mon.riso":
+            # the POS monitor into its smallest load in operation (a 1 kΩ
+            # input, as DRIVE's); a 50 Ω termination or a short is a fault the
+            # monitor's current limit holds (65 mA: 0.42 W in 100 Ω)
+            i = (supply_v - swing_v) / (r + DRIVE_LOAD_MIN_OHM)
+            out[c.ref] = i * i * r
             continue
         if c.role == "drive.riso":
             # in series with the HV amplifier's input (≥ DRIVE_LOAD_MIN_OHM):

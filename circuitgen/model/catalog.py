@@ -401,6 +401,7 @@ ROLE_FAMILIES = {
     "filter.r": "resistor", "filter.c": "signal_cap",
     "err.": "resistor",
     "int.r": "resistor", "int.c": "signal_cap", "drive.riso": "resistor",
+    "mon.riso": "resistor",                                # POS monitor isolation, TNPW
     "clamp_hi.": "resistor", "clamp_lo.": "resistor",      # DRIVE clamp (circuitgen.analysis.clamp), TNPW
     "exc.cref": "grm_x7r", "exc.cnr": "grm_x7r",
     "dec.": "grm_x7r", "bulk.": "grm_x7r",

@@ -276,6 +276,8 @@ _add("stages.flatness_corners_db",
 _add("stages.sensor_lead_deg", "force-sensor phase lead at f_c", "°")
 
 # closed loop
+_add("loop.pos_monitor_load_pct", "POS monitor into {load:g} Ω: POS over the loop's position "
+     "estimate vs R_L/(R_L + R_iso) of the design, 1 Hz", "%")
 _add("loop.ref_to_d_mag_db", "REF→d: ngspice vs python-control |H|, 1 Hz–20 kHz", "dB")
 _add("loop.ref_to_d_phase_deg", "REF→d: ngspice vs python-control phase, 1 Hz–20 kHz", "°")
 _add("loop.resonance_error_pct", f"{_RESONANCE}: ngspice vs python-control", "%",

@@ -266,17 +266,20 @@ TRANSIENT_OP = "optran 0 0 0 20u 3m 0"
 def loop_deck(name: str, title: str, folder: Path, design: Design, ports: Sequence[str],
               analyses: Sequence[str], *, ref: str = "DC 0 AC 1", closed: bool = True,
               gauge_probe: bool = False, saves: Sequence[str] = (),
-              plant: Sequence[str] | None = None) -> Deck:
+              plant: Sequence[str] | None = None, pos_load_ohm: float | None = None) -> Deck:
     """The channel closing the loop through the plant (``closed``), or the
     plant alone driven at DRIVE by the REF source with the bridge excited
     at its nominal voltage (open loop, the paper's 'amplifier input'
     measurements). ``gauge_probe`` puts a 1 V AC source VXG1 in series
     with gauge 1 (its transfer to the displacement). ``plant``: the plant's
-    lines in place of :func:`plant_lines` (the nonlinear plant)."""
+    lines in place of :func:`plant_lines` (the nonlinear plant). ``pos_load_ohm``:
+    a load on the POS monitor (closed loop: the loop's figures are measured with it)."""
     lines = _supplies(design)
     cs = sv(design.force.capacitance_f)
     if closed:
         lines += [f"VREF REF 0 {ref}", instance_line("1", ports)]
+        if pos_load_ohm is not None:
+            lines.append(f"RPOSLOAD POS 0 {pos_load_ohm:g} noisy=0")
     else:
         lines += [f"VREF DRIVE 0 {ref}", "RFS FSENSE 0 100Meg",
                   f"VEXC SGEXC 0 DC {sv(design.strain.excitation_v)}",

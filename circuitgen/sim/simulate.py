@@ -20,7 +20,7 @@ from circuitgen.io.readback import BuiltBoard
 from circuitgen.sim.benches import UM
 from circuitgen.sim.results import Results, Spectrum, Trace
 from circuitgen.sim.runner import Runner
-from circuitgen.sim.verification_decks import build_decks
+from circuitgen.sim.verification_decks import build_decks, estimate_vector, vector_name
 
 __all__ = ["simulate", "start", "Pending", "device_ref"]
 
@@ -123,19 +123,20 @@ def _extract(name: str, p: dict[str, list[dict[str, Any]]], res: Results, board:
              info: dict[str, Any], pscale: float) -> None:
     d = board.design
     vout = info["vout"]
+    pos = estimate_vector(board.circuit)
     if name == "channel_ref":
         res.op.update({f"channel.{k}": float(np.real(v[0])) for k, v in p["op"][0].items()})
         v = p["ac"][0]
         f = np.real(v["frequency"])
-        res.add_response("integrator", f, v["drive"] / (v["ref"] - v["pos"]), "V/V")
+        res.add_response("integrator", f, v["drive"] / (v["ref"] - v[pos]), "V/V")
     elif name == "channel_strain":
         v = p["ac"][0]
         f = np.real(v["frequency"])
         diff = v["sgp"] - v["sgn"]
         res.add_response("bridge", f, diff / UM, "V/m")
         res.add_response("bridge_amp", f, v["x1.sg"] / diff, "V/V")
-        res.add_response("strain_path", f, v["pos"] / UM, "V/m")
-        res.add_response("strain_path_bridge", f, v["pos"] / diff, "V/V")
+        res.add_response("strain_path", f, v[pos] / UM, "V/m")
+        res.add_response("strain_path_bridge", f, v[pos] / diff, "V/V")
         sg_per_m = np.abs(v["x1.sg"]) / UM
         sp = _noise(p, 0, "V/√Hz", ref_of=device_ref)
         res.spectra["strain_sg"] = sp
@@ -144,8 +145,8 @@ def _extract(name: str, p: dict[str, list[dict[str, Any]]], res: Results, board:
     elif name == "channel_force":
         v = p["ac"][0]
         f = np.real(v["frequency"])
-        res.add_response("force_path", f, v["pos"] / UM, "V/m")
-        res.add_response("force_path_fsense", f, v["pos"] / v["fsense"], "V/V")
+        res.add_response("force_path", f, v[pos] / UM, "V/m")
+        res.add_response("force_path_fsense", f, v[pos] / v["fsense"], "V/V")
         res.add_response("force_sensor", f, v["x1.vf"] / v["fsrc"], "V/V")
         sp = _noise(p, 0, "V/√Hz")
         res.spectra["force_vf"] = sp
@@ -154,14 +155,19 @@ def _extract(name: str, p: dict[str, list[dict[str, Any]]], res: Results, board:
         v = p["ac"][0]
         f = np.real(v["frequency"])
         for key, *_ in info["variants"]:
-            res.add_response(f"corner_{key}_strain", f, v[f"pos_{key}s"] / UM, "V/m")
-            res.add_response(f"corner_{key}_force", f, v[f"pos_{key}f"] / v[f"fsense_{key}f"],
+            ps, pf = (estimate_vector(board.circuit, f"{key}{p}", f"_{key}{p}") for p in "sf")
+            res.add_response(f"corner_{key}_strain", f, v[ps] / UM, "V/m")
+            res.add_response(f"corner_{key}_force", f, v[pf] / v[f"fsense_{key}f"],
                              "V/V")
     elif name == "loop_closed":
         v = p["ac"][0]
         f = np.real(v["frequency"])
         res.add_response("loop_closed", f, v["pd"] * UM / v["ref"], "m/V")
         res.add_response("loop_closed_force", f, v["pvf"] / v["ref"], "V/V")
+        mon = board.circuit.find("mon.amp")
+        if mon is not None:                 # POS (loaded) over the monitor's input
+            res.add_response("pos_monitor", f,
+                             v["pos"] / v[vector_name(mon.nodes[0], board.circuit.ports)], "V/V")
         res.spectra["position"] = _noise(p, 0, "m/√Hz", UM, device_ref)
     elif name == "loop_noise_pos":
         res.spectra["pos"] = _noise(p, 0, "m/√Hz", pscale)

@@ -21,7 +21,7 @@ from circuitgen.sim.benches import channel_deck, corners_deck, loop_deck, protec
 from circuitgen.sim.deck import Deck
 from circuitgen.synth.channel import FAULT_STEP_V
 
-__all__ = ["build_decks", "TRI_HZ", "TRI_PERIODS", "TRI_MAX_STEP_S", "TRI_PP_M", "FULL_PP_M",
+__all__ = ["build_decks", "POS_LOAD_OHM", "estimate_vector", "TRI_HZ", "TRI_PERIODS", "TRI_MAX_STEP_S", "TRI_PP_M", "FULL_PP_M",
            "STEP_M", "STEP_T0", "STEP_MAX_STEP_S", "step_end_s", "PROTECTION_T0",
            "PROTECTION_RUN", "protection_nodes", "tri_source", "full_triangle", "full_step",
            "FULL_STEP_T0", "TRI_STROKE_FRACTION", "recovery_times", "recovery_under_times",
@@ -154,6 +154,18 @@ def amplifier_outputs(circuit: Circuit) -> dict[str, str]:
     return out
 
 
+def estimate_vector(ckt: Circuit, inst: str = "1", suffix: str = "") -> str:
+    """The vector of the loop's position estimate, the POS buffer's output
+    (pos_l, which the difference amplifier reads; the POS port behind the
+    monitor on a board without one): the stage figures are the loop's, not
+    the monitor's (whose extra buffer adds 0.6° at 100 kHz)."""
+    buf = ckt.find("pos.amp")
+    node = buf.nodes[2] if buf is not None else "POS"
+    if node.upper() in ckt.ports:
+        return f"{node.lower()}{suffix}"
+    return f"x{inst}.{node.lower()}"
+
+
 def vector_name(node: str, ports: tuple[str, ...], inst: str = "1") -> str:
     """ngspice's vector of a channel node seen from the deck."""
     return node.lower() if node.upper() in ports else f"x{inst}.{node.lower()}"
@@ -187,6 +199,11 @@ def corner_variants(circuit: Circuit) -> list[tuple[str, str, str, tuple[str, ..
     return out
 
 
+#: the load on the POS monitor in the closed-loop deck (issue 19: a 50 Ω
+#: termination leaves the position as it was; verify's loop.pos_monitor_load_pct)
+POS_LOAD_OHM = 50.0
+
+
 def build_decks(board: BuiltBoard) -> tuple[list[Deck], dict[str, Any]]:
     """Every deck of the verification, in run order: list of (Deck, extract)."""
     d, ckt, folder = board.design, board.circuit, board.folder
@@ -204,7 +221,8 @@ def build_decks(board: BuiltBoard) -> tuple[list[Deck], dict[str, Any]]:
     op_v = sorted(set(amp_v) | {"v(sgexc)", "v(sgp)", "v(sgn)", "v(x1.vref)"})
     decks.append(channel_deck(
         "channel_ref", "REF to DRIVE with DRIVE open: the integrator", folder, d, ports,
-        [".op", ac_ch], ref_ac=1.0, saves=sorted(set(op_v) | {"v(ref)", "v(pos)", "v(drive)"})))
+        [".op", ac_ch], ref_ac=1.0,
+        saves=sorted(set(op_v) | {"v(ref)", "v(pos)", "v(drive)", f"v({estimate_vector(ckt)})"})))
     decks.append(channel_deck(
         "channel_strain", "displacement to the gauges to POS, board alone", folder, d, ports,
         [ac_ch, f".noise v(x1.sg) VD {nz}"], displacement="strain"))
@@ -215,12 +233,13 @@ def build_decks(board: BuiltBoard) -> tuple[list[Deck], dict[str, Any]]:
     decks.append(corners_deck(
         "filter_corners", "the filter's R and C at their tolerance corners", folder, d,
         [v[:4] for v in variants], [ac_ch],
-        saves=[f"v(pos_{k}{p})" for k, *_ in variants for p in "sf"]
+        saves=[f"v({estimate_vector(ckt, f'{k}{p}', f'_{k}{p}')})" for k, *_ in variants
+               for p in "sf"]
         + [f"v(fsense_{k}f)" for k, *_ in variants]))
     decks.append(loop_deck(
-        "loop_closed", "closed loop through the plant: REF to d, noise",
-        folder, d, ports,
-        [ac_loop, f".noise v(PD) VREF {nz}"]))
+        "loop_closed", f"closed loop through the plant, POS into {POS_LOAD_OHM:g} Ohm: REF to "
+        "d, noise", folder, d, ports,
+        [ac_loop, f".noise v(PD) VREF {nz}"], pos_load_ohm=POS_LOAD_OHM))
     # one .noise per deck: ngspice 39 runs two .noise cards of a deck last first
     decks.append(loop_deck(
         "loop_noise_pos", "closed loop: noise at POS", folder, d, ports,

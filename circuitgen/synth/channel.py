@@ -22,7 +22,8 @@ from circuitgen.synth.drive_limits import design_clamp, design_r_iso
 from circuitgen.synth.values import (AVG_SOURCE_OHM, R_AVG, R_BIAS, rc_pair, stage_values)
 
 __all__ = ["synthesize", "Synthesis", "realized_as_designed", "FAULT_STEP_V",
-           "FAULT_CURRENT_MAX_A", "FAULT_MARGIN", "C_RFI_CM", "C_RFI_DIFF", "RG_TOLERANCE"]
+           "FAULT_CURRENT_MAX_A", "FAULT_MARGIN", "C_RFI_CM", "C_RFI_DIFF", "RG_TOLERANCE",
+           "R_POS_ISO"]
 
 RG_TOLERANCE = 0.001            # the in-amp's RG (10–20 Ω): thin film 0.1 %, 10 ppm/K
 C_RFI_CM = 470e-12              # RFI filter: C_C from each in-amp input to ground, C0G
@@ -43,6 +44,10 @@ C_DECOUPLE = 100e-9
 C_BULK = 10e-6          # per rail at the board entry (X7R 50 V, catalog)
 C_REF_OUT = 4.7e-6      # REF50xx output: datasheet range 1–50 µF (model.parts.PARTS)
 R_BIAS_TOLERANCE = 0.05  # the 100 MΩ class is ±5 % at best (catalog, Vishay RCHR)
+#: the POS monitor's isolation resistor: a follower into a cable's capacitance
+#: (100 pF/m) is stable behind it; 1e-4 of gain into a 1 MΩ scope, 1/3 into 50 Ω;
+#: a short takes the OPA192's 65 mA limit (0.42 W in it: a fault, not operation)
+R_POS_ISO = 100.0
 
 
 class Synthesis:
@@ -203,10 +208,14 @@ def synthesize(d: Design) -> Synthesis:
     #    common to both and rejected by the matched ratios (docs/stages.md,
     #    grounding: |A_cm| ≤ 2·t at tolerance t, 0.2 % at 0.1 %).
     tm = d.tolerances.matched_resistor
-    ckt.add("U", ("X", "POS", "POS", "VCC", "VEE"), "summing", "pos.amp", part=op)
+    #    U7 is the loop's own buffer (its output pos_l feeds the difference
+    #    amplifier); the POS port is driven by the monitor buffer of step 12,
+    #    outside the loop.
+    ckt.add("U", ("X", "pos_l", "pos_l", "VCC", "VEE"), "summing", "pos.amp", part=op)
     ckt.add("R", ("REF", "sum_n"), "summing", "err.r1", value=R_MATCHED, series=rs, tolerance=tm)
     ckt.add("R", ("sum_n", "ERR"), "summing", "err.r2", value=R_MATCHED, series=rs, tolerance=tm)
-    ckt.add("R", ("POS", "sum_p"), "summing", "err.r3", value=R_MATCHED, series=rs, tolerance=tm)
+    ckt.add("R", ("pos_l", "sum_p"), "summing", "err.r3", value=R_MATCHED, series=rs,
+            tolerance=tm)
     ckt.add("R", ("sum_p", "REFN"), "summing", "err.r4", value=R_MATCHED, series=rs,
             tolerance=tm)
     ckt.add("U", ("sum_p", "sum_n", "ERR", "VCC", "VEE"), "summing", "err.amp", part=op)
@@ -305,6 +314,18 @@ def synthesize(d: Design) -> Synthesis:
     amp_b = ckt.by_role("ina.amp_b")
     for rail in ("VCC", "VEE"):
         ckt.add("C", (rail, "0"), "supply", f"dec.{amp_b.ref}.{rail.lower()}",
+                value=C_DECOUPLE, series=cs, tolerance=0.1)
+
+    # 12. the POS monitor, outside the loop (issue 19, item 4): a follower of
+    #     pos_l, its feedback taken at its own output, and R_POS_ISO from
+    #     there to the POS port; a short, a 50 Ω load or a cable on POS loads
+    #     this buffer alone (its current limit), never the loop's pos_l.
+    ckt.add("U", ("pos_l", "pos_m", "pos_m", "VCC", "VEE"), "summing", "mon.amp", part=op)
+    ckt.add("R", ("pos_m", "POS"), "summing", "mon.riso", value=nearest(R_POS_ISO, rs),
+            series=rs, tolerance=tr)
+    mon = ckt.by_role("mon.amp")
+    for rail in ("VCC", "VEE"):
+        ckt.add("C", (rail, "0"), "supply", f"dec.{mon.ref}.{rail.lower()}",
                 value=C_DECOUPLE, series=cs, tolerance=0.1)
 
     realized = realized_figures(d, ckt, alpha, g1)

@@ -19,7 +19,7 @@ from circuitgen.model import ideal
 from circuitgen.model.figures import figure
 from circuitgen.model.parts import PARTS, amplifier
 from circuitgen.sim.results import Results
-from circuitgen.sim.verification_decks import (FULL_PP_M, STEP_M, STEP_T0, TRI_HZ, TRI_MAX_STEP_S,
+from circuitgen.sim.verification_decks import (FULL_PP_M, POS_LOAD_OHM, STEP_M, STEP_T0, TRI_HZ, TRI_MAX_STEP_S,
                                                TRI_PERIODS, TRI_PP_M, full_triangle)
 from circuitgen.verify.checks import VerifyResult
 
@@ -29,7 +29,7 @@ from circuitgen.verify.checks import VerifyResult
 if TYPE_CHECKING:
     import control
 
-__all__ = ["loop_checks", "transient_checks", "triangle_system", "headroom"]
+__all__ = ["loop_checks", "transient_checks", "triangle_system", "headroom", "pos_monitor_check"]
 
 
 def headroom(board: BuiltBoard, signals: Mapping[str, NDArray[Any]]) -> tuple[float, str]:
@@ -46,6 +46,32 @@ def headroom(board: BuiltBoard, signals: Mapping[str, NDArray[Any]]) -> tuple[fl
         if margin < worst:
             worst, who = margin, f"{c.ref} {c.part} ({c.role})"
     return worst, who
+
+
+#: the POS monitor's divider into the deck's load: R_iso's tolerance (1 %
+#: of its 2/3 share) and the follower's closed-loop output resistance leave
+#: well under 2 %; R_iso ×10, ÷10, open or shorted move it by 30 % or more
+POS_MONITOR_LIMIT_PCT = 2.0
+
+
+def pos_monitor_check(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
+    """loop.pos_monitor_load_pct: the closed loop was measured with POS into
+    POS_LOAD_OHM (its figures above are those of a loaded monitor); POS over
+    the monitor's input against the divider of the design's R_iso."""
+    if "pos_monitor" not in sim.responses:
+        return
+    rec = {c["role"]: c for c in board.record["components"]}
+    r_iso = rec["mon.riso"].get("value_si") if "mon.riso" in rec else None
+    if r_iso is None:
+        return
+    _f, h = sim.response("pos_monitor")
+    expect = POS_LOAD_OHM / (POS_LOAD_OHM + float(r_iso))
+    got = float(abs(h[0]))
+    res.add("loop.pos_monitor_load_pct", 100 * abs(got / expect - 1), POS_MONITOR_LIMIT_PCT,
+            load=POS_LOAD_OHM,
+            why=f"{got:.4g} for {expect:.4g} = {POS_LOAD_OHM:g}/({POS_LOAD_OHM:g} + "
+                f"{float(r_iso):g}) Ω: the monitor and its isolation resistor as designed; "
+                "the loop's figures here are measured with this load on POS")
 
 
 def loop_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
@@ -82,6 +108,7 @@ def loop_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
         add(cid, err, tol, reference=iv,
             why=f"ngspice {sv_:.5g} {unit}, python-control {iv:.5g} {unit}")
     add("loop.bandwidth_hz", m_sim["bandwidth_hz"], m_id["bandwidth_hz"])
+    pos_monitor_check(board, sim, res)
     z_sim, wn_sim, z_id, wn_id = dominant_fit(f, h_cl, gcl)
     res.figures["damping_ratio"] = {"ngspice_fit": z_sim, "python_control": z_id,
                                     "wn_ngspice_hz": wn_sim / 2 / math.pi,

@@ -314,6 +314,8 @@ def _stage_summing(dr, o):
     if pos_net in PORTS:
         dr.wire(pos_net, n2, (x + 4.5, y - 4.5))
         dr.port(pos_net, (x + 4.5, y - 4.5), "down")
+    else:
+        _pos_monitor(dr, pos_net, n2, (x, y))
     dpos = dr.part(diff, (x + 8.5, y), top="-")
     # + input: r3 from POS, r4 to ground
     sum_p = r3.nodes[1]
@@ -346,6 +348,28 @@ def _stage_summing(dr, o):
         dr.port(ref_net, (x + 5.5, y + 4), "up")
     dr.title(TITLES["summing"], (x - 0.5, y + 4.6))
     return {xin: bpos["+IN"]}, {err: n5}
+
+
+def _pos_monitor(dr, net, tap, o):
+    """The POS monitor under the loop's POS buffer: a follower of ``net``
+    from ``tap``, its feedback at its output, R_iso from there to the POS
+    port (issue 19: outside the loop)."""
+    mon, iso = dr.role("mon.amp"), dr.role("mon.riso")
+    if mon is None or iso is None:
+        return
+    x, y = o
+    pm = dr.part(mon, (x + 1.0, y - 6.5), top="+")
+    px, py = pm["+IN"]
+    dr.wire(net, tap, (tap[0], y - 4.2), (px - 1.0, y - 4.2), (px - 1.0, py), (px, py))
+    out_net = dr.net_of(mon, "OUT")
+    node = _follower_loop(dr, out_net, pm, below=True)
+    end = (node[0] + 3.0, node[1])
+    dr.passive(iso, node, end, "above", note="isolation")
+    port = iso.nodes[1]
+    if port in PORTS:
+        dr.wire(port, end, (end[0] + 0.5, end[1]))
+        dr.port(port, (end[0] + 0.5, end[1]), "right")
+    dr.title("POS monitor, outside the loop", (node[0] + 0.3, y - 9.8))
 
 
 def _stage_integrator(dr, o):
