@@ -245,3 +245,73 @@ def test_a_swapped_pos_monitor_fails_the_headroom_check(ngspice, ref_build, tmp_
     res = group_checks(mutant, "closed loop", {"loop_closed", "loop_open", "step"})
     assert res["loop.op_headroom_v"].status == "FAIL"
     assert u in res["loop.op_headroom_v"].why or res["loop.step_headroom_v"].status == "FAIL"
+
+
+# --- C: the bridge inputs' series resistors and clamps ---------------------------
+
+@pytest.mark.ngspice
+@pytest.mark.parametrize("sign", [1, -1])
+def test_a_30_v_fault_on_sgp_is_clamped_at_the_in_amp_node(ngspice, ref_build, sign):
+    """In ngspice: SGP driven to ±30 V behind 100 Ω (a cable fault), the
+    in-amps' node behind R_s stays within 1.25 V of its rail (the BAV199 at
+    ≤ 160 mA: 0.97 V at 10 mA, its data sheet's maximum 1 V there), and the
+    fault's current is what 100 Ω + R_s + the clamp allow by hand."""
+    import numpy as np
+    from circuitgen.io.readback import read_build
+    folder, syn = ref_build
+    d = syn.design
+    ckt = read_build(folder).circuit
+    vs, rg = d.board.supply_v, d.strain.gauge_ohm
+    deck = "\n".join([
+        "* bridge input fault", f".include {folder.resolve() / 'models.lib'}",
+        f".include {folder.resolve() / 'channel.cir'}",
+        f"VCC VCC 0 DC {vs:g}", f"VEE VEE 0 DC {-vs:g}",
+        f"VF f 0 DC {sign * 30:g}", "RF f SGP 100", "VI SGP g1 0",
+        f"RG1 g1 0 {rg:g}", f"RG2 SGEXC SGN {rg:g}", "CS FSENSE 0 30n", "VREF REF 0 0",
+        "X1 REF FSENSE SGP SGN SGEXC DRIVE POS VCC VEE 0 circuitgen_channel",
+        ".tran 2u 300u 0 2u uic", ".end", ""])
+    tr = next(v for n, v in ngspice.run(deck) if n.startswith("tran"))
+    node = float(np.real(tr["x1." + ckt.by_role("ina.rs_p").nodes[1]][-1]))
+    beyond = node - vs if sign > 0 else -vs - node
+    assert 0.3 < beyond < 1.25, node
+    i = float(np.real(tr["vi#branch"][-1]))              # into the board at SGP
+    assert abs(i) < 0.160
+
+
+def test_a_shorted_or_small_bridge_series_resistor_fails_its_check(ref_build, tmp_path):
+    """protection.bridge_series_ohm (a rule on the values read back): R_s
+    shorted or ÷10 fails, the unchanged board passes; ×10 passes this rule
+    and fails noise.circuit_adds_pct (test_bridge_series_resistor_x10_fails_the_noise_budget)."""
+    from circuitgen.io.readback import read_build
+    from circuitgen.verify import faults
+    from circuitgen.verify.checks import VerifyResult
+    from circuitgen.verify.protection import bridge_input_checks
+    folder, _ = ref_build
+    r = read_build(folder).circuit.by_role("ina.rs_n").ref
+    for name, mutate, status in (("unchanged", None, "PASS"),
+                                 ("shorted", lambda c: faults.shorted(c, r), "FAIL"),
+                                 ("div10", lambda c: faults.scaled(c, r, 0.1), "FAIL")):
+        res = VerifyResult()
+        bridge_input_checks(read_build(faults.write_mutant(folder, tmp_path / name, name,
+                                                           mutate)), res)
+        assert res["protection.bridge_series_ohm"].status == status, name
+
+
+@pytest.mark.ngspice
+def test_bridge_series_resistor_x10_fails_the_noise_budget(ngspice, ref_build, tmp_path):
+    """The strain path's added noise (ngspice .noise at SG, board alone) is
+    inside 10 % with R_s = 4.99 Ω (2·4.99 Ω against the bridge's 350 Ω adds
+    2.85 % of its noise power to the board's 16 %: by hand
+    √(1.159 + 0.0285) − 1 = 9.0 %, ngspice 9.1 %) and beyond it with one R_s
+    ×10 (√(1.159 + 0.0143 + 0.143) − 1 ≈ 14.7 %)."""
+    from conftest import group_checks
+    from circuitgen.io.readback import read_build
+    from circuitgen.verify import faults
+    folder, _ = ref_build
+    r = read_build(folder).circuit.by_role("ina.rs_p").ref
+    decks = {"channel_strain", "channel_force", "loop_closed", "loop_noise_pos", "gauge_probe"}
+    nominal = group_checks(folder, "noise", decks)["noise.circuit_adds_pct"]
+    assert nominal.status == "PASS" and 8.0 < nominal.value < 10.0, nominal.value
+    mutant = faults.write_mutant(folder, tmp_path / "x10", "x10",
+                                 lambda c: faults.scaled(c, r, 10))
+    assert group_checks(mutant, "noise", decks)["noise.circuit_adds_pct"].status == "FAIL"

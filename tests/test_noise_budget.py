@@ -98,24 +98,25 @@ def _bridge_and_circuit(syn, vectors, prefix, pick):
     return bridge, circuit
 
 
-def _hand_share_pct(n_amps, rg, r_trim_load):
+def _hand_share_pct(n_amps, rg, r_trim_load, r_series=0.0):
     """The circuit's share at 100 Hz by hand, at the in-amps' input, from the
     AD8429 data sheet (e_n 1 nV/√Hz at 1 kHz with the ≈ 10 Hz 1/f corner of
     its noise plot, i_n 1.5 pA/√Hz, output stage 45 nV/√Hz, G = 1 + 6 kΩ/RG),
     ``n_amps`` of them averaged: each one's e_n, RG noise and output noise
     uncorrelated (÷ n in power), the input currents of all n in the same
     175 Ω per side (× n in power); the trim network's R_L into the 175 Ω;
-    the bridge √(4kT·350 Ω) at 300 K. The g_L stage and the force path
-    (≈ 0.05 points) are left out."""
+    the bridge √(4kT·350 Ω) at 300 K; ``r_series`` the inputs' series
+    resistor per side (issue 19: its √(4kT·2R), and the current noise in
+    175 Ω + R). The g_L stage and the force path (≈ 0.05 points) are left out."""
     kt4 = 4 * 1.380649e-23 * 300.0
     g = 1 + 6000.0 / rg
     corner = 1 + 10.0 / 100.0                        # (1 + f_nc/f) at 100 Hz
     e_n2 = (1e-9 ** 2 / (1 + 10.0 / 1e3)) * corner   # the 1 kHz figure's white part
     rg2 = kt4 * rg * ((g - 1) / g) ** 2
     out2 = (45e-9 / g) ** 2 * corner
-    i_n2 = 2 * n_amps * (1.5e-12 * 175.0) ** 2
+    i_n2 = 2 * n_amps * (1.5e-12 * (175.0 + r_series)) ** 2
     trim2 = kt4 * r_trim_load * (175.0 / (175.0 + r_trim_load)) ** 2
-    circuit2 = (e_n2 + rg2 + out2) / n_amps + i_n2 + trim2
+    circuit2 = (e_n2 + rg2 + out2) / n_amps + i_n2 + trim2 + kt4 * 2 * r_series
     return 100 * (math.sqrt(1 + circuit2 / (kt4 * 350.0)) - 1)
 
 
@@ -150,7 +151,8 @@ def test_circuit_adds_to_the_bridge_noise_as_in_ngspice(noise_run):
     rg = [ckt.by_role(r).value for r in ("ina.rg", "ina.rg_b")]
     assert rg[0] == rg[1]
     up, lo = ckt.by_role("trim.upper").value, ckt.by_role("trim.lower").value
-    hand = _hand_share_pct(2, rg[0], ckt.by_role("trim.rbal").value + up * lo / (up + lo))
+    hand = _hand_share_pct(2, rg[0], ckt.by_role("trim.rbal").value + up * lo / (up + lo),
+                           ckt.by_role("ina.rs_p").value)
     assert 0 <= w["circuit_adds_pct"] - hand < 0.25, (w["circuit_adds_pct"], hand)
     assert 0 <= sim_pct - hand < 0.25, (sim_pct, hand)
     assert max(w["circuit_adds_pct"], sim_pct) <= 10.0

@@ -22,7 +22,10 @@ def test_two_inamps_on_the_bridge_averaged_into_sg(ref_build):
     ckt = syn.circuit
     a, b = ckt.by_role("ina.amp"), ckt.by_role("ina.amp_b")
     assert a.part == b.part == "AD8429"
-    assert a.nodes[:2] == b.nodes[:2] == ("SGP", "SGN")          # +IN, −IN
+    assert a.nodes[:2] == b.nodes[:2]                             # +IN, −IN shared
+    # each behind its bridge port's series resistor (issue 19's protection)
+    for port, node, role in (("SGP", a.nodes[0], "ina.rs_p"), ("SGN", a.nodes[1], "ina.rs_n")):
+        assert ckt.by_role(role).nodes == (port, node)
     rg_a, rg_b = ckt.by_role("ina.rg"), ckt.by_role("ina.rg_b")
     assert rg_a.value == rg_b.value >= 10.0
     assert set(rg_a.nodes) == set(a.nodes[2:4]) and set(rg_b.nodes) == set(b.nodes[2:4])

@@ -82,15 +82,15 @@ def test_circuit_noise_share_is_checked(paper_verified):
     hard check on the paper's 350 Ω bridge at issue 9's 10 %, passes, and
     agrees with the analytic budget's strain-path figure of design.json
     within 0.1 points and with its whole-board figure at POS within 0.3;
-    both near the hand value of two AD8429 (tests/test_noise_budget.py:
-    7.6 %)."""
+    both near the hand value of two AD8429 and the inputs' 4.99 Ω series
+    resistors (tests/test_noise_budget.py: 7.6 % without them, 9.0 % with)."""
     *_, out, _a, _f = paper_verified
     c = next(c for c in _rec(out)["checks"] if c["id"] == "noise.circuit_adds_pct")
     assert c["kind"] == "max" and c["limit"] == 10.0 and c["status"] == "PASS"
     budget = json.loads((out / "design.json").read_text())["noise_budget"]["at_100hz"]
     assert abs(c["value"] - budget["strain_path_adds_pct"]) < 0.1, (c["value"], budget)
     assert abs(c["value"] - budget["circuit_adds_pct"]) < 0.3, (c["value"], budget)
-    assert 7.3 < c["value"] < 8.1
+    assert 8.6 < c["value"] < 9.5
 
 
 def test_verify_json_has_ids_limits_and_reasons(verified):

@@ -77,6 +77,10 @@ def _node_ranges(circuit: Circuit, supply_v: float,
             # them a few mV; a shorted gauge, 5 V across a dummy, is a fault)
             for n in ("SGP", "SGN", "rg1", "rg2"):
                 fixed[n] = (v / 2, v / 2)
+            # the in-amps' inputs behind their series resistors: the same
+            for amp, _rg, _w in bridge_amps(circuit)[0]:
+                for n in amp.nodes[:2]:
+                    fixed[n] = (v / 2, v / 2)
     for n in AC_COUPLED_PORTS & set(circuit.ports):
         fixed[n] = (0.0, 0.0)                      # held by the bias resistor to 0
     for n, dv in RETURN_PORTS.items():

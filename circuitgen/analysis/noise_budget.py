@@ -45,7 +45,7 @@ from circuitgen.model.roles import (bridge_amps, difference_gains, force_bias_oh
 __all__ = ["pos_noise_densities", "budget", "rms_of_psd", "GROUPS", "GROUP_OF", "BoardLike",
            "clamp_current_noise", "strain_path_densities", "strain_white_input_v",
            "filter_resistor_max", "resistor_noise_shares", "round_figures", "NOISE_SHARE_MAX",
-           "SHARE_BAND_HZ"]
+           "SHARE_BAND_HZ", "sg_series_ohm"]
 
 
 class BoardLike(Protocol):
@@ -148,23 +148,31 @@ def strain_path_densities(d: Design, ckt: Circuit,
         "bridge completion resistors": np.sqrt(KT4 * r / 2) * h_b * one,
         "in-amp gain resistor RG": rg_in * h * one,
         "bridge trim network": trim * h * one,
+        "bridge input series resistors": np.sqrt(KT4 * sg_series_ohm(ckt)) * h * one,
         "in-amp input voltage noise": k_en * ina.en_in_white_v * np.sqrt(1 + ina.fnc_hz / f) * h,
-        "in-amp current noise": (ina.in_a * (r / 2) * math.sqrt(2 * len(amps)) * h * one),
+        "in-amp current noise": (ina.in_a * (r / 2 + sg_series_ohm(ckt) / 2)
+                                 * math.sqrt(2 * len(amps)) * h * one),
         "in-amp output noise": k_out * ina.en_out_v * np.sqrt(1 + ina.fnc_hz / f)
                                * abs(g_l_stage),
         "g_L stage": _stage_noise(ckt, "gain_l", f, op),
     }
 
 
+def sg_series_ohm(ckt: Circuit) -> float:
+    """The bridge inputs' series resistors, both sides (0 without them)."""
+    return sum(c.ohms_or_farads for c in ckt.components if c.role in ("ina.rs_p", "ina.rs_n"))
+
+
 def strain_white_input_v(ckt: Circuit, gauge_ohm: float) -> float:
     """White noise density at the in-amps' input (V/√Hz) of the bridge arms
-    √(4kT·R_g) and the in-amps averaged into SG: e_n·√Σw_i², the current
+    √(4kT·R_g) (with the inputs' series resistors) and the in-amps averaged into SG: e_n·√Σw_i², the current
     noise of all n of them in the 175 Ω per side, √(2n)·i_n·R_g/2, and the
     output stages' e_out·√Σw_i²/G1 (RG's own noise left out: the figure
     verify's noise.strain_white check and the Monte Carlo compare with)."""
     amps, _r = bridge_amps(ckt)
     ina = _inamp(amps[0][0].part)
     w2 = sum(w ** 2 for *_x, w in amps)
+    gauge_ohm = gauge_ohm + sg_series_ohm(ckt)
     g1 = sum(w * (1 + _inamp(a.part).gain_k_ohm / g.ohms_or_farads) for a, g, w in amps)
     return math.sqrt(KT4 * gauge_ohm + w2 * ina.en_in_white_v ** 2
                      + 2 * len(amps) * (ina.in_a * gauge_ohm / 2) ** 2
@@ -243,6 +251,7 @@ GROUP_OF = {
     "bridge gauges (off board)": "bridge", "bridge completion resistors": "bridge",
     "in-amp input voltage noise": "strain circuit", "in-amp current noise": "strain circuit",
     "in-amp gain resistor RG": "strain circuit", "bridge trim network": "strain circuit",
+    "bridge input series resistors": "strain circuit",
     "in-amp output noise": "strain circuit", "g_L stage": "strain circuit",
     "force buffer voltage noise": "force circuit", "bias resistor current noise": "force circuit",
     "force buffer current noise": "force circuit", "g_H stage": "force circuit",

@@ -360,6 +360,8 @@ _add("noise.gauge_ac_vs_python_control_pct",
      "gauge-1 transfer to displacement: .ac vs python-control", "%")
 
 # protection
+_add("protection.bridge_series_ohm", "bridge input series resistance into the in-amps' node, "
+     "smallest side, as found", "Ω", "min")
 _add("protection.fault_current_a",
      "±{step_v:g} V step behind the sensor's C: peak current into FSENSE", "A")
 _add("protection.fault_input_v", "±{step_v:g} V sensor step: the buffer's +IN beyond the rails",

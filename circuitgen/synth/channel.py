@@ -23,7 +23,7 @@ from circuitgen.synth.values import (AVG_SOURCE_OHM, R_AVG, R_BIAS, rc_pair, sta
 
 __all__ = ["synthesize", "Synthesis", "realized_as_designed", "FAULT_STEP_V",
            "FAULT_CURRENT_MAX_A", "FAULT_MARGIN", "C_RFI_CM", "C_RFI_DIFF", "RG_TOLERANCE",
-           "R_POS_ISO"]
+           "R_POS_ISO", "R_SG_SERIES"]
 
 RG_TOLERANCE = 0.001            # the in-amp's RG (10–20 Ω): thin film 0.1 %, 10 ppm/K
 C_RFI_CM = 470e-12              # RFI filter: C_C from each in-amp input to ground, C0G
@@ -48,6 +48,10 @@ R_BIAS_TOLERANCE = 0.05  # the 100 MΩ class is ±5 % at best (catalog, Vishay R
 #: (100 pF/m) is stable behind it; 1e-4 of gain into a 1 MΩ scope, 1/3 into 50 Ω;
 #: a short takes the OPA192's 65 mA limit (0.42 W in it: a fault, not operation)
 R_POS_ISO = 100.0
+#: the bridge inputs' series resistor (step 12): inside the noise budget
+R_SG_SERIES = 4.99
+#: the in-amps' input nodes behind it
+SG_IN_P, SG_IN_N = "sgp_i", "sgn_i"
 
 
 class Synthesis:
@@ -104,7 +108,7 @@ def _scaler(ckt: Circuit, d: Design, g: float, src: str, dst: str, role: str, to
 def _second_inamp(ckt: Circuit, part_name: str, rg: float, rs: str, tol: float) -> None:
     """The second in-amp on SGP/SGN with its RG, and the averaging network
     from both outputs (sga, sgb) into SG."""
-    ckt.add("U", ("SGP", "SGN", "rg1b", "rg2b", "0", "sgb", "VCC", "VEE"), "bridge_amp",
+    ckt.add("U", (SG_IN_P, SG_IN_N, "rg1b", "rg2b", "0", "sgb", "VCC", "VEE"), "bridge_amp",
             "ina.amp_b", part=part_name)
     ckt.add("R", ("rg1b", "rg2b"), "bridge_amp", "ina.rg_b", value=rg, series=rs,
             tolerance=RG_TOLERANCE)
@@ -167,7 +171,7 @@ def synthesize(d: Design) -> Synthesis:
     #    fall by √2 in the average (docs/stages.md, section 3).
     g1 = first_stage_gain(d)
     rg = ina.gain_k_ohm / (g1 - 1)
-    ckt.add("U", ("SGP", "SGN", "rg1", "rg2", "0", "sga", "VCC", "VEE"), "bridge_amp",
+    ckt.add("U", (SG_IN_P, SG_IN_N, "rg1", "rg2", "0", "sga", "VCC", "VEE"), "bridge_amp",
             "ina.amp", part=ina.name)
     tg = d.tolerances.gain_resistor
     ckt.add("R", ("rg1", "rg2"), "bridge_amp", "ina.rg", value=rg, series=rs,
@@ -299,10 +303,12 @@ def synthesize(d: Design) -> Synthesis:
     ckt.add("R", ("trim_w", "SGP"), "bridge", "trim.rbal", value=r_bal,
             series=rs, tolerance=tb)
 
-    ckt.add("C", ("SGP", "SGN"), "bridge_amp", "rfi.cd", value=C_RFI_DIFF, series=cs,
+    ckt.add("C", (SG_IN_P, SG_IN_N), "bridge_amp", "rfi.cd", value=C_RFI_DIFF, series=cs,
             tolerance=tc)
-    ckt.add("C", ("SGP", "0"), "bridge_amp", "rfi.ccp", value=C_RFI_CM, series=cs, tolerance=tc)
-    ckt.add("C", ("SGN", "0"), "bridge_amp", "rfi.ccn", value=C_RFI_CM, series=cs, tolerance=tc)
+    ckt.add("C", (SG_IN_P, "0"), "bridge_amp", "rfi.ccp", value=C_RFI_CM, series=cs,
+            tolerance=tc)
+    ckt.add("C", (SG_IN_N, "0"), "bridge_amp", "rfi.ccn", value=C_RFI_CM, series=cs,
+            tolerance=tc)
 
     # 11. the second in-amp (step 3) on the same bridge nodes, after the RFI
     #     filter, with its own RG of the same value, its decoupling, and the
@@ -327,6 +333,20 @@ def synthesize(d: Design) -> Synthesis:
     for rail in ("VCC", "VEE"):
         ckt.add("C", (rail, "0"), "supply", f"dec.{mon.ref}.{rail.lower()}",
                 value=C_DECOUPLE, series=cs, tolerance=0.1)
+
+    # 13. the bridge inputs' protection (issue 19, item 4), placed after the
+    #     rest: from each bridge port a series resistor R_SG_SERIES into the
+    #     in-amps' node, clamped there by a BAV199 pair to the rails (as
+    #     FSENSE's). The noise budget sets R: the bridge's own 350 Ω (175 Ω per
+    #     side) is the sensor; 2R in series adds 2R/350 of its noise power,
+    #     and the circuit may add at most (1.1² − 1) = 0.21 of it at 100 Hz
+    #     (noise.circuit_adds_pct), of which the rest of the board takes
+    #     0.159: 2R ≤ 0.05 × 350 Ω = 18 Ω (docs/stages.md).
+    dname_sg = part("diode", d.parts.diode).name
+    for side, port, node in (("p", "SGP", SG_IN_P), ("n", "SGN", SG_IN_N)):
+        ckt.add("R", (port, node), "bridge_amp", f"ina.rs_{side}",
+                value=nearest(R_SG_SERIES, rs), series=rs, tolerance=tr)
+        ckt.add("U", ("VEE", "VCC", node), "bridge_amp", f"ina.clamp_{side}", part=dname_sg)
 
     realized = realized_figures(d, ckt, alpha, g1)
     return Synthesis(d, ckt, realized, alpha_source)

@@ -20,20 +20,55 @@ import numpy as np
 from circuitgen.analysis.noise_budget import pos_noise_densities
 from circuitgen.core.constants import KT4
 from circuitgen.io.readback import BuiltBoard
+from circuitgen.model.circuit import Circuit
 from circuitgen.model.parts import INPUT_RATINGS, PARTS, DiodePair, OpAmp
 from circuitgen.sim.results import Results
 from circuitgen.synth.channel import FAULT_CURRENT_MAX_A, FAULT_MARGIN, FAULT_STEP_V
 from circuitgen.verify.checks import VerifyResult
 
-__all__ = ["protection_checks", "PROTECTION_SOURCES"]
+__all__ = ["protection_checks", "bridge_input_checks", "PROTECTION_SOURCES"]
 
 #: the budget's sources that the input protection adds
 PROTECTION_SOURCES = ("input protection resistors", "clamp leakage current noise")
 
 
+def _between(ckt: Circuit, a: str, b: str) -> float:
+    """The resistance of the resistors joining nets ``a`` and ``b`` directly,
+    in parallel (inf without any)."""
+    g = sum(1 / c.ohms_or_farads for c in ckt.components
+            if c.kind == "R" and set(c.nodes) == {a, b} and c.ohms_or_farads > 0)
+    return 1 / g if g > 0 else math.inf
+
+
+def bridge_input_checks(board: BuiltBoard, res: VerifyResult) -> None:
+    """protection.bridge_series_ohm: each bridge port's series resistance into
+    the in-amps' node, as found (every resistor across it counted), against
+    the band the design keeps it in: at least the design's value less its
+    tolerance (the clamp's current is shared over it; a shorted or ÷10
+    resistor leaves the in-amp pins on the clamp alone) and at most what the
+    noise budget admits (noise.circuit_adds_pct holds that side too)."""
+    ckt = board.circuit
+    rec = {c["role"]: c for c in board.record["components"]}
+    found = []
+    for side, port in (("p", "SGP"), ("n", "SGN")):
+        r, c = ckt.find(f"ina.rs_{side}"), ckt.find(f"ina.clamp_{side}")
+        if r is None or c is None or f"ina.rs_{side}" not in rec:
+            return
+        found.append((_between(ckt, port, r.nodes[1]), r, rec[f"ina.rs_{side}"]))
+    worst, r, want = min(found, key=lambda x: x[0] / float(x[2]["value_si"]))
+    lo = float(want["value_si"]) * (1 - float(want.get("tolerance") or 0.0)) * (1 - 1e-9)
+    hi_r = max(found, key=lambda x: x[0])
+    res.add("protection.bridge_series_ohm", worst, lo,
+            why=f"{r.ref} ({r.nodes[0]}–{r.nodes[1]}) {worst:.4g} Ω, at least the design's "
+                f"{float(want['value_si']):.4g} Ω less its tolerance: the BAV199 clamps the in-amp "
+                f"node and the resistor shares a fault's current with the pin's own diodes; "
+                f"the largest side is {hi_r[0]:.4g} Ω (its noise: noise.circuit_adds_pct)")
+
+
 def protection_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     d, ckt = board.design, board.circuit
     add = res.add
+    bridge_input_checks(board, res)
     vs = d.board.supply_v
     amp = ckt.by_role("force.amp")
     rating = INPUT_RATINGS.get(str(amp.part))

@@ -203,6 +203,25 @@ def _stage_bridge_amp(dr, o):
     return ins, {ra.nodes[1]: (xs + 1.5, y)}
 
 
+def _bridge_protection(dr, o):
+    """The bridge inputs' protection (issue 19): per side, the series
+    resistor from the bridge port into the in-amps' node and the BAV199
+    pair clamping that node to the rails; nets named at both ends."""
+    sides = [(dr.role(f"ina.rs_{s}"), dr.role(f"ina.clamp_{s}")) for s in "pn"]
+    if any(r is None or c is None for r, c in sides):
+        return
+    x, y = o
+    for i, (r, c) in enumerate(sides):
+        xs = x + 6.5 * i
+        dr.passive(r, (xs, y), (xs + 2.5, y), "above")
+        dr.hint(r.nodes[0], r, 0, 0.1, -0.12, "left", "top")
+        node = dr.net_of(c, "CA")
+        dr.diode_pair(c, (xs + 3.5, y))
+        dr.wire(node, (xs + 2.5, y), (xs + 3.5, y), (xs + 4.5, y))
+        dr.hint(node, c, PARTS[c.part_name].pins.index("CA"), 0.15, 0.12, "left", "bottom")
+    dr.title("Bridge inputs: series resistors and clamps", (x - 0.3, y + 2.2))
+
+
 def _inverting(dr, rin, fb, amp, o, hint_dx):
     """An inverting stage drawn left to right: ``rin`` into the −input at
     ``o``, the feedback element ``fb`` above from the −input to the output.
@@ -539,6 +558,7 @@ def full(dr: Drawer) -> None:
     it_in, _ = _stage_integrator(dr, (en[0] + 1.0, en[1]))
     _join(dr, sm_out, it_in)
     _stage_supply(dr, (x0 + 7.0, yf + 0.5))
+    _bridge_protection(dr, (x0 + 7.5, yf - 9.5))
 
 
 def stage_sheet(dr: Drawer, key: str) -> None:
@@ -549,6 +569,7 @@ def stage_sheet(dr: Drawer, key: str) -> None:
         _stage_bridge(dr, (0.0, 0.0))
     elif key == "bridge_amp":
         _stage_bridge_amp(dr, (0.0, 0.0))
+        _bridge_protection(dr, (0.0, -4.0 - _INA_B_DY - 4.0))
     elif key == "scaling":
         _gain(dr, "gain_l", (0.0, 0.0), title="g_L: strain path")
         _gain(dr, "gain_h", (0.0, -9.0), title="g_H: force path")
