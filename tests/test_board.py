@@ -315,3 +315,25 @@ def test_bridge_series_resistor_x10_fails_the_noise_budget(ngspice, ref_build, t
     mutant = faults.write_mutant(folder, tmp_path / "x10", "x10",
                                  lambda c: faults.scaled(c, r, 10))
     assert group_checks(mutant, "noise", decks)["noise.circuit_adds_pct"].status == "FAIL"
+
+
+# --- D: parts ---------------------------------------------------------------------
+
+def test_every_bom_line_says_whether_its_part_number_is_confirmed(ref_build):
+    """bom.csv's ``confirmed``: yes or no with a reason on every line; the
+    in-amp's 10.5 Ω RG at ±0.1 %/±10 ppm/K is no (TNPW 0805's grade starts
+    at 47 Ω), the X7R parts of the table yes; the 0.85 mm 1206 C0G parts
+    are on paper tape (packaging code D), the 1.6 mm ones on embossed L."""
+    import csv
+    folder, syn = ref_build
+    rows = list(csv.DictReader((folder / "bom.csv").read_text().splitlines()))
+    assert rows and all(r["confirmed"].startswith(("yes: ", "no: ")) for r in rows)
+    rg = syn.circuit.by_role("ina.rg").ref
+    line = next(r for r in rows if rg in r[next(iter(r))].split())
+    assert line["confirmed"].startswith("no: ") and "47 Ω" in line["confirmed"]
+    assert all(r["confirmed"].startswith("yes: ") for r in rows if "R71H" in r["mpn"])
+    for r in rows:
+        if r["mpn"].startswith("GRM319"):
+            assert r["mpn"].endswith("A01D"), r["mpn"]
+        elif r["mpn"].startswith("GRM31C5"):
+            assert r["mpn"].endswith("L"), r["mpn"]

@@ -24,7 +24,7 @@ CHANNELS = 2
 _UNIT = {"R": "Ω", "C": "F"}
 #: The orderable columns (circuitgen.model.catalog), after the descriptive ones.
 ORDER_COLUMNS = ("manufacturer", "mpn", "package", "tcr_ppm_per_k", "power_w", "voltage_v",
-                 "dielectric")
+                 "dielectric", "confirmed")
 
 
 def _description(c: Component) -> str:
@@ -110,7 +110,8 @@ def bom_rows(circuit: Circuit) -> list[list[str]]:
             order = bom_fields(comps[0])
         except CatalogError as exc:               # loud in the file, in verify, in the tests
             order = {k: "n/a" for k in ORDER_COLUMNS}
-            order.update(manufacturer="MISSING", mpn=f"MISSING: {exc}", package="MISSING")
+            order.update(manufacturer="MISSING", mpn=f"MISSING: {exc}", package="MISSING",
+                         confirmed="no: no orderable part")
         out.append([" ".join(c.ref for c in comps), str(len(comps)),
                     str(CHANNELS * len(comps)), val, partname, series, tol_txt, desc,
                     " ".join(stages), *(order[k] for k in ORDER_COLUMNS)])

@@ -43,7 +43,7 @@ from circuitgen.model.parts import PARTS
 
 __all__ = ["Family", "FAMILIES", "ACTIVE", "ROLE_FAMILIES", "family_of", "bom_fields",
            "tcr_ppm", "C0G_MAX_F", "FILM_MAX_F", "RAIL_SPAN_MARGIN", "NA", "value_code_r",
-           "value_code_c", "decode_r", "decode_c"]
+           "value_code_c", "decode_r", "decode_c", "confirmed", "TNPW_B_MIN_OHM"]
 
 #: Largest C0G value the signal capacitors use, F: Murata GRM31 (1206) C0G
 #: 50 V reaches 220 nF (GRM31C5C1H224JE02L, orderable); above it, film.
@@ -159,7 +159,7 @@ class Family:
 _TNPW = re.compile(r"TNPW0805(\d*[RKM]\d*)([BF])([YE])EA")
 _CRCW = re.compile(r"CRCW0805(\d*[RKM]\d*)(F)([NK])EA")
 _RCHR = re.compile(r"RCHR1206(\d*[RKM]\d*)(J)")
-_GRM_C0G = re.compile(r"GRM31[C9]5C1H(\d{3})(J)(A01|E02)L")
+_GRM_C0G = re.compile(r"GRM31[C9]5C1H(\d{3})(J)(?:A01L|E02L|A01D)")
 _GRM_X7R = re.compile(r"GRM(?:188|21B|31C|32E)R71H(\d{3})(K)(A93D|A12L)")
 _ECWF = re.compile(r"ECW-F2(\d{3})(J)B")
 
@@ -207,7 +207,10 @@ def _grm_c0g(v: float, t: str) -> str:
     # from Murata's catalogue convention, confirmed only for 100 nF and 220 nF.
     code = value_code_c(v)
     suffix = "E02" if v > 150e-9 else "A01"
-    return f"GRM31{'C' if v >= 100e-9 else '9'}5C1H{code}{t}{suffix}L"
+    # packaging: the 1.6 mm body (C) on embossed tape L, the 0.85 mm body (9)
+    # on paper tape D, as Murata's GRM3195C1H103JA01D (issue 19: not ...JA01L)
+    thick, pack = ("C", "L") if v >= 100e-9 else ("9", "D")
+    return f"GRM31{thick}5C1H{code}{t}{suffix}{pack}"
 
 
 #: X7R 50 V: one confirmed part per value (Murata product pages via
@@ -451,6 +454,39 @@ def tcr_ppm(c: Component, fam: Family) -> float | None:
     return fam.tcr_ppm_per_k
 
 
+#: TNPW part numbers seen in public BOMs (Family tnpw's source)
+_TNPW_SEEN = ("TNPW080510K0BEEA", "TNPW080510K0BYEA")
+#: TNPW 0805's ±0.1 %/±10 ppm/K (B, Y) grade starts at this value (issue 19)
+TNPW_B_MIN_OHM = 47.0
+
+
+def confirmed(c: Component, mpn: str, fam: Family | None) -> str:
+    """The BOM's ``confirmed`` column: ``yes: <what it was checked against>``
+    or ``no: <why not>``, from what this catalog's sources say of the part
+    number (nothing here is looked up again)."""
+    if fam is None:                                   # an active part
+        src = ACTIVE[str(c.part)][2]
+        return f"no: {src}" if "not looked up" in src else f"yes: {src}"
+    if fam.key == "tnpw":
+        if fam.grade(c.tolerance or 1.0) == 0.001 and (c.value or 0.0) < TNPW_B_MIN_OHM:
+            return (f"no: TNPW 0805's ±0.1 %/±10 ppm/K grade starts at {TNPW_B_MIN_OHM:g} Ω; "
+                    "this value is probably not orderable in it")
+        if mpn in _TNPW_SEEN:
+            return "yes: in public BOMs (Vishay TNPW e3, doc. 28758)"
+        return "no: form from the TNPW e3 data sheet (doc. 28758); value not checked"
+    if fam.key == "grm_x7r":
+        return "yes: Murata product page (catalog._X7R_PARTS)"
+    if mpn in ("GRM31C5C1H104JA01L", "GRM31C5C1H224JE02L", "GRM3195C1H103JA01D",
+               "GRM1885C1H471JA01D", "GRM1885C1H102JA01D"):
+        return "yes: Murata GRM C0G part number seen (catalog source)"
+    if fam.key == "bourns3296" and mpn in ("3296W-1-203LF", "3296W-1-103LF"):
+        return "yes: public distributor listings (Bourns 3296 data sheet)"
+    if "not confirmed" in fam.source.lower() or fam.key in ("grm_c0g", "grm188_c0g",
+                                                           "bourns3296", "crcw_low", "ecwf"):
+        return f"no: {fam.name} part-number form not confirmed value by value"
+    return f"yes: {fam.name} data sheet"
+
+
 def bom_fields(c: Component) -> dict[str, str]:
     """The orderable columns of one component: manufacturer, mpn, package,
     tcr_ppm_per_k, power_w, voltage_v, dielectric (``n/a`` where the column
@@ -460,7 +496,8 @@ def bom_fields(c: Component) -> dict[str, str]:
             raise CatalogError(f"{c.ref}: part {c.part} has no orderable MPN in catalog.ACTIVE")
         mpn, pkg, _src = ACTIVE[c.part]
         return {"manufacturer": PARTS[c.part].maker, "mpn": mpn, "package": pkg,
-                "tcr_ppm_per_k": NA, "power_w": NA, "voltage_v": NA, "dielectric": NA}
+                "tcr_ppm_per_k": NA, "power_w": NA, "voltage_v": NA, "dielectric": NA,
+                "confirmed": confirmed(c, mpn, None)}
     if c.role in ("trim.upper", "trim.lower") and c.tolerance is None:
         # a half of the bridge trimmer (its split is the setting): the part
         # ordered is the trimmer of the design's value (dc_figures.TRIM_OHM)
@@ -479,7 +516,7 @@ def bom_fields(c: Component) -> dict[str, str]:
         pkg = next(p for v, (_m, p) in _X7R_PARTS.items() if math.isclose(v, c.value))
     out = {"manufacturer": f"{fam.manufacturer} {fam.name}", "mpn": mpn,
            "package": pkg, "tcr_ppm_per_k": NA, "power_w": NA, "voltage_v": NA,
-           "dielectric": NA}
+           "dielectric": NA, "confirmed": confirmed(c, mpn, fam)}
     if c.kind == "R":
         out.update(tcr_ppm_per_k=f"{tcr_ppm(c, fam):g}", power_w=f"{fam.power_w:g}")
     else:
