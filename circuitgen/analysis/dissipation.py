@@ -14,12 +14,16 @@ from circuitgen.model.dc_figures import dc
 from circuitgen.model.parts import PARTS, DiodePair, InAmp, OpAmp, Reference
 from circuitgen.model.roles import bridge_amps, gain_stage, ina_gain
 
-__all__ = ["AC_COUPLED_PORTS", "DRIVE_LOAD_MIN_OHM", "resistor_dissipation_w"]
+__all__ = ["AC_COUPLED_PORTS", "DRIVE_LOAD_MIN_OHM", "RETURN_PORTS", "resistor_dissipation_w"]
 
 #: Ports whose outside is a capacitance (the piezoelectric force sensor):
 #: no DC comes in, the bias resistor holds them at ground (its ±40 V fault
 #: steps are pulses, see circuitgen/verify/protection.py).
 AC_COUPLED_PORTS = frozenset({"FSENSE"})
+#: Return ports and how far from the board's ground they are in operation, V:
+#: REFN is the REF source's ground (a ground difference, 1 V taken as the
+#: bound; the difference amplifier rejects it, docs/stages.md, grounding).
+RETURN_PORTS = {"REFN": 1.0}
 #: The smallest load DRIVE sees in operation, Ω: the HV amplifier's input
 #: (plant.hv_input_ohm, 10 kΩ by default; 1 kΩ taken for the bound).
 DRIVE_LOAD_MIN_OHM = 1e3
@@ -39,7 +43,9 @@ def _dead_ends(circuit: Circuit) -> set[str]:
             sense: set[str] = set()
             if isinstance(PARTS.get(str(c.part)), OpAmp):
                 sense = {c.nodes[0]} | ({c.nodes[1]} if c.nodes[1] == c.nodes[2] else set())
-            nodes = set(c.nodes) - sense
+            # the output drives its net whatever its feedback (a follower's
+            # output is its -IN too: still a DC path)
+            nodes = (set(c.nodes) - sense) | ({c.nodes[2]} if len(c.nodes) > 2 else set())
         else:
             continue
         for n in nodes:
@@ -71,8 +77,15 @@ def _node_ranges(circuit: Circuit, supply_v: float,
             # them a few mV; a shorted gauge, 5 V across a dummy, is a fault)
             for n in ("SGP", "SGN", "rg1", "rg2"):
                 fixed[n] = (v / 2, v / 2)
+            # the in-amps' inputs behind their series resistors: the same
+            for amp, _rg, _w in bridge_amps(circuit)[0]:
+                for n in amp.nodes[:2]:
+                    fixed[n] = (v / 2, v / 2)
     for n in AC_COUPLED_PORTS & set(circuit.ports):
         fixed[n] = (0.0, 0.0)                      # held by the bias resistor to 0
+    for n, dv in RETURN_PORTS.items():
+        if n in circuit.ports:
+            fixed[n] = (-dv, dv)
     virtual: dict[str, str] = {}                   # -IN net -> +IN net
     inputs: set[str] = set()                       # nets that only sense
     driven: set[str] = set()                       # nets an amplifier drives
@@ -165,6 +178,13 @@ def resistor_dissipation_w(circuit: Circuit, supply_v: float,
         r = c.ohms_or_farads
         if dead_end & set(c.nodes):
             out[c.ref] = 0.0
+            continue
+        if c.role == "mon.riso":
+            # the POS monitor into its smallest load in operation (a 1 kΩ
+            # input, as DRIVE's); a 50 Ω termination or a short is a fault the
+            # monitor's current limit holds (65 mA: 0.42 W in 100 Ω)
+            i = (supply_v - swing_v) / (r + DRIVE_LOAD_MIN_OHM)
+            out[c.ref] = i * i * r
             continue
         if c.role == "drive.riso":
             # in series with the HV amplifier's input (≥ DRIVE_LOAD_MIN_OHM):

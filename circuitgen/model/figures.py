@@ -225,6 +225,8 @@ for _key, _q, _u in (("alpha", _ALPHA, "1/s"), ("fc", "crossover f_c = 1/(2π R 
                      ("f_hp", "force-sensor high-pass 1/(2π R_bias C_sensor)", "Hz")):
     _add(f"netlist.{_key}_error_pct", f"{_q}: realized vs requested", "%", compared_unit=_u)
 _add("netlist.diff_balance_pct", "difference amplifier: REF gain over POS gain − 1", "%")
+_add("netlist.ref_common_mode_m", "position moved by {cm_mv:g} mV common to REF and REFN, "
+     "worst case of the difference amplifier's four resistors at their tolerance", "m")
 _add("netlist.reference_cap_min_f", "{part} output capacitance ({refs}), at least", "F", "min")
 _add("netlist.reference_cap_max_f", "{part} output capacitance ({refs}), at most", "F")
 _add("netlist.orderable_missing", "components with no orderable part", "")
@@ -274,6 +276,8 @@ _add("stages.flatness_corners_db",
 _add("stages.sensor_lead_deg", "force-sensor phase lead at f_c", "°")
 
 # closed loop
+_add("loop.pos_monitor_load_pct", "POS monitor into {load:g} Ω: POS over the loop's position "
+     "estimate vs R_L/(R_L + R_iso) of the design, 1 Hz", "%")
 _add("loop.ref_to_d_mag_db", "REF→d: ngspice vs python-control |H|, 1 Hz–20 kHz", "dB")
 _add("loop.ref_to_d_phase_deg", "REF→d: ngspice vs python-control phase, 1 Hz–20 kHz", "°")
 _add("loop.resonance_error_pct", f"{_RESONANCE}: ngspice vs python-control", "%",
@@ -356,6 +360,8 @@ _add("noise.gauge_ac_vs_python_control_pct",
      "gauge-1 transfer to displacement: .ac vs python-control", "%")
 
 # protection
+_add("protection.bridge_series_ohm", "bridge input series resistance into the in-amps' node, "
+     "smallest side, as found", "Ω", "min")
 _add("protection.fault_current_a",
      "±{step_v:g} V step behind the sensor's C: peak current into FSENSE", "A")
 _add("protection.fault_input_v", "±{step_v:g} V sensor step: the buffer's +IN beyond the rails",

@@ -27,6 +27,7 @@ from circuitgen.analysis.clamp import CABLE_F
 from circuitgen.core.units import spice_value as sv
 from circuitgen.io.folder import CHANNEL_FILE, MODELS_FILE
 from circuitgen.io.spice import CHANNEL
+from circuitgen.model.circuit import rest_node
 from circuitgen.model.design import Design
 from circuitgen.sim.deck import Deck
 
@@ -42,10 +43,15 @@ def _files(folder: Path, channel: bool = True) -> list[Path]:
 
 
 def instance_line(name: str, ports: Sequence[str], subckt: str = CHANNEL,
-                  suffix: str = "") -> str:
+                  suffix: str = "", shared: Sequence[str] = ("VCC", "VEE"),
+                  driven: Sequence[str] = ()) -> str:
     """``X<name>`` of the channel with its ports; ``suffix`` renames every
-    port net but the supplies (several channels in one deck)."""
-    nodes = [p if p in ("VCC", "VEE") or not suffix else f"{p}{suffix}" for p in ports]
+    port net but the ``shared`` ones (several channels in one deck). A port
+    beyond the nine that the bench does not drive (not in ``driven``) is
+    tied where design.json's ``ports`` says it rests (REFN at 0:
+    model.circuit.rest_node)."""
+    nets = {p: p if p in shared or not suffix else f"{p}{suffix}" for p in ports}
+    nodes = [nets[p] if p in driven else (rest_node(p, nets) or nets[p]) for p in ports]
     return f"X{name} {' '.join(nodes)} {subckt}"
 
 
@@ -260,17 +266,20 @@ TRANSIENT_OP = "optran 0 0 0 20u 3m 0"
 def loop_deck(name: str, title: str, folder: Path, design: Design, ports: Sequence[str],
               analyses: Sequence[str], *, ref: str = "DC 0 AC 1", closed: bool = True,
               gauge_probe: bool = False, saves: Sequence[str] = (),
-              plant: Sequence[str] | None = None) -> Deck:
+              plant: Sequence[str] | None = None, pos_load_ohm: float | None = None) -> Deck:
     """The channel closing the loop through the plant (``closed``), or the
     plant alone driven at DRIVE by the REF source with the bridge excited
     at its nominal voltage (open loop, the paper's 'amplifier input'
     measurements). ``gauge_probe`` puts a 1 V AC source VXG1 in series
     with gauge 1 (its transfer to the displacement). ``plant``: the plant's
-    lines in place of :func:`plant_lines` (the nonlinear plant)."""
+    lines in place of :func:`plant_lines` (the nonlinear plant). ``pos_load_ohm``:
+    a load on the POS monitor (closed loop: the loop's figures are measured with it)."""
     lines = _supplies(design)
     cs = sv(design.force.capacitance_f)
     if closed:
         lines += [f"VREF REF 0 {ref}", instance_line("1", ports)]
+        if pos_load_ohm is not None:
+            lines.append(f"RPOSLOAD POS 0 {pos_load_ohm:g} noisy=0")
     else:
         lines += [f"VREF DRIVE 0 {ref}", "RFS FSENSE 0 100Meg",
                   f"VEXC SGEXC 0 DC {sv(design.strain.excitation_v)}",

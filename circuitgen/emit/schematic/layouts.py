@@ -205,6 +205,25 @@ def _stage_bridge_amp(dr, o):
     return ins, {ra.nodes[1]: (xs + 1.5, y)}
 
 
+def _bridge_protection(dr, o):
+    """The bridge inputs' protection (issue 19): per side, the series
+    resistor from the bridge port into the in-amps' node and the BAV199
+    pair clamping that node to the rails; nets named at both ends."""
+    sides = [(dr.role(f"ina.rs_{s}"), dr.role(f"ina.clamp_{s}")) for s in "pn"]
+    if any(r is None or c is None for r, c in sides):
+        return
+    x, y = o
+    for i, (r, c) in enumerate(sides):
+        xs = x + 6.5 * i
+        dr.passive(r, (xs, y), (xs + 2.5, y), "above")
+        dr.hint(r.nodes[0], r, 0, 0.1, -0.12, "left", "top")
+        node = dr.net_of(c, "CA")
+        dr.diode_pair(c, (xs + 3.5, y))
+        dr.wire(node, (xs + 2.5, y), (xs + 3.5, y), (xs + 4.5, y))
+        dr.hint(node, c, PARTS[c.part_name].pins.index("CA"), 0.15, 0.12, "left", "bottom")
+    dr.title("Bridge inputs: series resistors and clamps", (x - 0.3, y + 2.2))
+
+
 def _inverting(dr, rin, fb, amp, o, hint_dx):
     """An inverting stage drawn left to right: ``rin`` into the −input at
     ``o``, the feedback element ``fb`` above from the −input to the output.
@@ -317,6 +336,8 @@ def _stage_summing(dr, o):
     if pos_net in PORTS:
         dr.wire(pos_net, n2, (x + 4.5, y - 4.5))
         dr.port(pos_net, (x + 4.5, y - 4.5), "down")
+    else:
+        _pos_monitor(dr, pos_net, n2, (x, y))
     dpos = dr.part(diff, (x + 8.5, y), top="-")
     # + input: r3 from POS, r4 to ground
     sum_p = r3.nodes[1]
@@ -326,6 +347,10 @@ def _stage_summing(dr, o):
     dr.passive(r4, n3, (x + 8, y - 3), "left")
     if r4.nodes[1] == GROUND:
         dr.ground((x + 8, y - 3))
+    elif r4.nodes[1] in PORTS:
+        # the set-point's return: REF received against REFN
+        dr.wire(r4.nodes[1], (x + 8, y - 3), (x + 8, y - 4.5))
+        dr.port(r4.nodes[1], (x + 8, y - 4.5), "down")
     dr.hint(sum_p, r4, 0, -0.12, -0.12, "right", "top")
     # - input: r1 from REF, r2 feedback
     ref_net, sum_n = r1.nodes
@@ -345,6 +370,28 @@ def _stage_summing(dr, o):
         dr.port(ref_net, (x + 5.5, y + 4), "up")
     dr.title(TITLES["summing"], (x - 0.5, y + 4.6))
     return {xin: bpos["+IN"]}, {err: n5}
+
+
+def _pos_monitor(dr, net, tap, o):
+    """The POS monitor under the loop's POS buffer: a follower of ``net``
+    from ``tap``, its feedback at its output, R_iso from there to the POS
+    port (issue 19: outside the loop)."""
+    mon, iso = dr.role("mon.amp"), dr.role("mon.riso")
+    if mon is None or iso is None:
+        return
+    x, y = o
+    pm = dr.part(mon, (x + 1.0, y - 6.5), top="+")
+    px, py = pm["+IN"]
+    dr.wire(net, tap, (tap[0], y - 4.2), (px - 1.0, y - 4.2), (px - 1.0, py), (px, py))
+    out_net = dr.net_of(mon, "OUT")
+    node = _follower_loop(dr, out_net, pm, below=True)
+    end = (node[0] + 3.0, node[1])
+    dr.passive(iso, node, end, "above", note="isolation")
+    port = iso.nodes[1]
+    if port in PORTS:
+        dr.wire(port, end, (end[0] + 0.5, end[1]))
+        dr.port(port, (end[0] + 0.5, end[1]), "right")
+    dr.title("POS monitor, outside the loop", (node[0] + 0.3, y - 9.8))
 
 
 def _stage_integrator(dr, o):
@@ -527,6 +574,7 @@ def full(dr: Drawer) -> None:
     it_in, _ = _stage_integrator(dr, (en[0] + 1.0, en[1]))
     _join(dr, sm_out, it_in)
     _stage_supply(dr, (x0 + 7.0, yf + 0.5))
+    _bridge_protection(dr, (x0 + 7.5, yf - 9.5))
 
 
 def stage_sheet(dr: Drawer, key: str) -> None:
@@ -537,6 +585,7 @@ def stage_sheet(dr: Drawer, key: str) -> None:
         _stage_bridge(dr, (0.0, 0.0))
     elif key == "bridge_amp":
         _stage_bridge_amp(dr, (0.0, 0.0))
+        _bridge_protection(dr, (0.0, -4.0 - _INA_B_DY - 4.0))
     elif key == "scaling":
         _gain(dr, "gain_l", (0.0, 0.0), title="g_L: strain path")
         _gain(dr, "gain_h", (0.0, -9.0), title="g_H: force path")
