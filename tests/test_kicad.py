@@ -290,8 +290,8 @@ def test_erc_reference_design_no_errors(kicad_ref):
     for nodes, _ in elements.values():
         for n in nodes:
             pins[n] = pins.get(n, 0) + 1
-    one_pin_ports = {p for p in json.loads((folder / "design.json").read_text())["ports"]
-                     if pins.get(p) == 1}
+    one_pin_ports = {p["name"] for p in json.loads((folder / "design.json").read_text())["ports"]
+                     if pins.get(p["name"]) == 1}
     found = _warnings(erc)
     assert len(found) == warnings
     assert {(rule, re.sub(r"_\d+$", "", label)) for rule, label in found} == {
