@@ -119,3 +119,32 @@ def test_model_meets_the_datasheet_density_at_its_frequency(ngspice, name):
 def test_noise_resistor_value_is_en_squared_over_4kt():
     """5.1 nV/√Hz ↔ 1569 Ω at 27 °C (hand value)."""
     assert abs((5.1e-9) ** 2 / KT4 - 1569) < 2
+
+
+@pytest.mark.ngspice
+def test_inamp_voltage_and_current_noise_with_their_corners(ngspice):
+    """The AD8429 model alone, each input fed through R = 10 kΩ, G = 100 (a
+    noiseless RG): .noise referred to the input against the datasheet figures
+    by hand, √(e_n(f)² + (e_no(f)/G)² + 2·(i_n(f)·R)² + 2·4kTR), with
+    e_n(f) = e_n,w·√(1 + f_nc/f) and i_n(f) = i_n,w·√(1 + f_nc,i/f): at
+    0.1 Hz and 1 Hz the current noise's 1/f part dominates, at 1 kHz the
+    resistors' and the white current noise."""
+    p = PARTS["AD8429"]
+    rg, r = 60.4, 10e3
+    g = 1 + p.gain_k_ohm / rg
+    deck = _deck("AD8429", ["VP src 0 DC 0 AC 1", f"RS1 src inp {r:g}", f"RS2 inn 0 {r:g}",
+                            f"RG rg1 rg2 {rg} noisy=0",
+                            "XU inp inn rg1 rg2 0 out vcc vee AD8429"],
+                 [".noise v(out) VP dec 10 0.1 10k 1"])
+    sp = next(v for n, v in ngspice.run(deck) if "onoise_spectrum" in v)
+    f, n = np.real(sp["frequency"]), np.real(sp["onoise_spectrum"])
+    en_w = p.en_in_v / math.sqrt(1 + p.fnc_hz / 1e3)          # the 1 kHz figures, 1/f out
+    in_w = p.in_a / math.sqrt(1 + p.in_fnc_hz / 1e3)
+    for f0 in (0.1, 1.0, 1e3):
+        en2 = en_w ** 2 * (1 + p.fnc_hz / f0) + (p.en_out_v / g) ** 2 * (1 + p.fnc_hz / f0)
+        in2 = in_w ** 2 * (1 + p.in_fnc_hz / f0)
+        expect = math.sqrt(en2 + 2 * in2 * r ** 2 + 2 * KT4 * r)
+        got = float(np.exp(np.interp(math.log(f0), np.log(f), np.log(n)))) / g
+        assert abs(got / expect - 1) < 0.03, (f0, got, expect)
+    # the 1 kHz figures are the datasheet's: 1 nV/√Hz and 1.5 pA/√Hz
+    assert (p.en_in_v, p.in_a) == (1.0e-9, 1.5e-12)

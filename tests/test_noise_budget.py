@@ -101,7 +101,8 @@ def _bridge_and_circuit(syn, vectors, prefix, pick):
 def _hand_share_pct(n_amps, rg, r_trim_load):
     """The circuit's share at 100 Hz by hand, at the in-amps' input, from the
     AD8429 data sheet (e_n 1 nV/√Hz at 1 kHz with the ≈ 10 Hz 1/f corner of
-    its noise plot, i_n 1.5 pA/√Hz, output stage 45 nV/√Hz, G = 1 + 6 kΩ/RG),
+    its noise plot, i_n 1.5 pA/√Hz at 1 kHz with the ≈ 100 Hz 1/f corner of its
+    current-noise plot, output stage 45 nV/√Hz, G = 1 + 6 kΩ/RG),
     ``n_amps`` of them averaged: each one's e_n, RG noise and output noise
     uncorrelated (÷ n in power), the input currents of all n in the same
     175 Ω per side (× n in power); the trim network's R_L into the 175 Ω;
@@ -113,17 +114,18 @@ def _hand_share_pct(n_amps, rg, r_trim_load):
     e_n2 = (1e-9 ** 2 / (1 + 10.0 / 1e3)) * corner   # the 1 kHz figure's white part
     rg2 = kt4 * rg * ((g - 1) / g) ** 2
     out2 = (45e-9 / g) ** 2 * corner
-    i_n2 = 2 * n_amps * (1.5e-12 * 175.0) ** 2
+    i_n2 = 2 * n_amps * (1.5e-12 * 175.0) ** 2 / (1 + 100.0 / 1e3) * (1 + 100.0 / 100.0)
     trim2 = kt4 * r_trim_load * (175.0 / (175.0 + r_trim_load)) ** 2
     circuit2 = (e_n2 + rg2 + out2) / n_amps + i_n2 + trim2
     return 100 * (math.sqrt(1 + circuit2 / (kt4 * 350.0)) - 1)
 
 
 def test_hand_share_one_and_two_in_amps():
-    """One AD8429 at RG = 10.5 Ω adds 11.5 % (over issue 9's 10 %); two in
-    parallel ≈ 7.6 %: the brief's estimate (e_n and RG ÷ √2, i_n × √2)."""
+    """One AD8429 at RG = 10.5 Ω adds 12.4 % (over issue 9's 10 %); two in
+    parallel ≈ 9.4 %: the brief's estimate (e_n and RG ÷ √2, i_n × √2; the
+    current noise at 100 Hz with its 1/f part, issue 21)."""
     one, two = _hand_share_pct(1, 10.5, 48.9e3), _hand_share_pct(2, 10.5, 48.9e3)
-    assert 11.0 < one < 12.0 and 7.3 < two < 7.9, (one, two)
+    assert 12.0 < one < 12.9 and 9.1 < two < 9.8, (one, two)
 
 
 @pytest.mark.ngspice

@@ -83,14 +83,14 @@ def test_circuit_noise_share_is_checked(paper_verified):
     agrees with the analytic budget's strain-path figure of design.json
     within 0.1 points and with its whole-board figure at POS within 0.3;
     both near the hand value of two AD8429 (tests/test_noise_budget.py:
-    7.6 %)."""
+    9.44 % with the current noise's 1/f part)."""
     *_, out, _a, _f = paper_verified
     c = next(c for c in _rec(out)["checks"] if c["id"] == "noise.circuit_adds_pct")
     assert c["kind"] == "max" and c["limit"] == 10.0 and c["status"] == "PASS"
     budget = json.loads((out / "design.json").read_text())["noise_budget"]["at_100hz"]
     assert abs(c["value"] - budget["strain_path_adds_pct"]) < 0.1, (c["value"], budget)
     assert abs(c["value"] - budget["circuit_adds_pct"]) < 0.3, (c["value"], budget)
-    assert 7.3 < c["value"] < 8.1
+    assert 9.1 < c["value"] < 9.8
 
 
 def test_verify_json_has_ids_limits_and_reasons(verified):
@@ -337,3 +337,19 @@ def test_dc_checks_and_budget_in_verify_json(paper_verified):
     assert ids["dc.drift_m_per_k"]["value"] <= 5e-9
     dj = json.loads((out / "design.json").read_text())["dc_budget"]
     assert dj["trim_range_m"] == pytest.approx(fig["trim_range_m"], rel=1e-3)
+
+
+def test_built_in_noise_is_not_optimistic_against_the_vendor_in_amp(paper_verified):
+    """Issue 21: ADI's own AD8429 model, swapped into the reference build
+    (ngspice 39, the issue's measurement), gives a closed-loop 6σ of 525 pm,
+    a strain-path 1/f corner of 4.47 Hz and 9.82 % added at 100 Hz; the
+    built-in models (white current noise) gave 374 pm, 0.71 Hz and 7.66 %.
+    With the in-amp's 1/f current noise the built-in models are to give at
+    least 85 % of the vendor's 6σ, and the circuit still inside its 10 %."""
+    *_, out, _, _ = paper_verified
+    rec = _rec(out)
+    f = rec["figures"]
+    assert f["closed_loop_noise"]["six_sigma_pp_m"] >= 0.85 * 525e-12
+    assert 0.5 < f["strain_noise"]["corner_hz"] / 4.47 < 2.0
+    share = f["circuit_noise_share"]["circuit_adds_pct"]
+    assert 0.8 < share / 9.82 < 1.02 and _status(rec)["noise.circuit_adds_pct"] == "PASS"

@@ -149,7 +149,7 @@ def strain_path_densities(d: Design, ckt: Circuit,
         "in-amp gain resistor RG": rg_in * h * one,
         "bridge trim network": trim * h * one,
         "in-amp input voltage noise": k_en * ina.en_in_white_v * np.sqrt(1 + ina.fnc_hz / f) * h,
-        "in-amp current noise": (ina.in_a * (r / 2) * math.sqrt(2 * len(amps)) * h * one),
+        "in-amp current noise": ina.in_at(f) * (r / 2) * math.sqrt(2 * len(amps)) * h,
         "in-amp output noise": k_out * ina.en_out_v * np.sqrt(1 + ina.fnc_hz / f)
                                * abs(g_l_stage),
         "g_L stage": _stage_noise(ckt, "gain_l", f, op),
@@ -167,7 +167,7 @@ def strain_white_input_v(ckt: Circuit, gauge_ohm: float) -> float:
     w2 = sum(w ** 2 for *_x, w in amps)
     g1 = sum(w * (1 + _inamp(a.part).gain_k_ohm / g.ohms_or_farads) for a, g, w in amps)
     return math.sqrt(KT4 * gauge_ohm + w2 * ina.en_in_white_v ** 2
-                     + 2 * len(amps) * (ina.in_a * gauge_ohm / 2) ** 2
+                     + 2 * len(amps) * (ina.in_white_a * gauge_ohm / 2) ** 2
                      + w2 * (ina.en_out_v / g1) ** 2)
 
 
@@ -229,7 +229,7 @@ def pos_noise_densities(syn: BoardLike, f: ArrayLike) -> dict[str, NDArray[np.fl
     out.update({
         "force buffer voltage noise": _en(buf, f) * h_h,
         "bias resistor current noise": np.sqrt(KT4 / rb) * zs * h_h,
-        "force buffer current noise": buf.in_a * zs * h_h,
+        "force buffer current noise": buf.in_at(f) * zs * h_h,
         "input protection resistors": np.sqrt(KT4 * protection_series_ohm(ckt)) * h_h,
         "clamp leakage current noise": clamp_current_noise(ckt) * zs * h_h,
         "g_H stage": _stage_noise(ckt, "gain_h", f, op) * fh,

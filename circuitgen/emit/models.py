@@ -42,7 +42,7 @@ def _g(x: float) -> str:
 
 
 def _core(name: str, *, aol: float, gbw: float, sr: float, swing: float, en: float, fnc: float,
-          i_n: float, rout: float, comment: str) -> list[str]:
+          i_n: float, rout: float, comment: str, i_fnc: float = 0.0) -> list[str]:
     gm = aol / _R_GAIN
     c1 = gm / (2 * math.pi * gbw)
     imax = sr * c1
@@ -56,13 +56,27 @@ def _core(name: str, *, aol: float, gbw: float, sr: float, swing: float, en: flo
              f".model rnz_{name} R (kf={_g(kf)} af=2)",
              f"Vnz_dc nref 0 DC {_g(ren * _I_NOISE)}",
              "Enz inp_i inp nv nref 1"]
-    if i_n > 0:
+    if i_n > 0 and i_fnc <= 0:
         gn = i_n / math.sqrt(KT4 * _R_INOISE)
         lines += [f"* input current noise {i_n * 1e15:.3g} fA/rtHz at each input",
                   f"Rnoise_inp np 0 {_g(_R_INOISE)}",
                   f"Gnz_inp inp 0 np 0 {_g(gn)}",
                   f"Rnoise_inn nn 0 {_g(_R_INOISE)}",
                   f"Gnz_inn inn 0 nn 0 {_g(gn)}"]
+    elif i_n > 0:
+        # as the voltage noise: a DC current through each generator resistor
+        # gives it flicker noise meeting its thermal noise at i_fnc; a
+        # noiseless source takes the DC back out of the G source's control
+        gn = i_n / math.sqrt(KT4 * _R_INOISE)
+        kfi = KT4 * i_fnc / (_R_INOISE * _I_NOISE ** 2)
+        lines += [f"* input current noise {i_n * 1e15:.3g} fA/rtHz white at each input, "
+                  f"1/f corner {i_fnc:g} Hz",
+                  f".model rnzi_{name} R (kf={_g(kfi)} af=2)",
+                  f"Vnzi_dc niref 0 DC {_g(_R_INOISE * _I_NOISE)}"]
+        for pin, node in (("inp", "np"), ("inn", "nn")):
+            lines += [f"Inzi_{pin} 0 {node} DC {_g(_I_NOISE)}",
+                      f"Rnoise_{pin} {node} 0 rnzi_{name} r={_g(_R_INOISE)}",
+                      f"Gnz_{pin} {pin} 0 {node} niref {_g(gn)}"]
     lines += [f"* gain node: Aol {20 * math.log10(aol):.4g} dB, GBW {gbw / 1e6:g} MHz, "
               f"SR {sr / 1e6:g} V/us",
               "Rdiff inp_i inn 1e12 noisy=0",
@@ -81,8 +95,8 @@ def _core(name: str, *, aol: float, gbw: float, sr: float, swing: float, en: flo
 def opamp_model(p: OpAmp) -> list[str]:
     """The lines of an op-amp's macro-model subcircuit ``<name> inp inn out vcc vee``."""
     return _core(p.name, aol=10 ** (p.aol_db / 20), gbw=p.gbw_hz, sr=p.slew_v_per_s,
-                 swing=p.swing_v, en=p.en_white_v, fnc=p.fnc_hz, i_n=p.in_a,
-                 rout=p.rout_ohm, comment=f"{p.name} ({p.maker}): {p.kind}. {p.datasheet}")
+                 swing=p.swing_v, en=p.en_white_v, fnc=p.fnc_hz, i_n=p.in_white_a,
+                 i_fnc=p.in_fnc_hz, rout=p.rout_ohm, comment=f"{p.name} ({p.maker}): {p.kind}. {p.datasheet}")
 
 
 def inamp_model(p: InAmp) -> list[str]:
@@ -96,7 +110,8 @@ def inamp_model(p: InAmp) -> list[str]:
     lines: list[str] = []
     lines += _core(f"{p.name}_in", aol=1e6, gbw=100 * p.bw_hz_g100, sr=p.slew_v_per_s,
                    swing=p.swing_v, en=p.en_in_white_v / math.sqrt(2), fnc=p.fnc_hz,
-                   i_n=p.in_a, rout=1.0, comment=f"{p.name} input amplifier")
+                   i_n=p.in_white_a, i_fnc=p.in_fnc_hz, rout=1.0,
+                   comment=f"{p.name} input amplifier")
     lines += _core(f"{p.name}_out", aol=1e6, gbw=2 * p.bw_hz_g1, sr=p.slew_v_per_s,
                    swing=p.swing_v, en=p.en_out_v / 2, fnc=p.fnc_hz, i_n=0.0,
                    rout=1.0, comment=f"{p.name} difference amplifier")

@@ -13,6 +13,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Union
 
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
 from circuitgen.core.errors import ParameterError
 
 __all__ = ["OpAmp", "InAmp", "Reference", "DiodePair", "Part", "InputRating", "INPUT_RATINGS",
@@ -39,12 +42,22 @@ class OpAmp:
     sources: dict[str, str] = field(default_factory=dict)
     pins: tuple[str, ...] = ("+IN", "-IN", "OUT", "V+", "V-")
     en_at_hz: float = 1e3  # frequency at which the datasheet gives en_v, Hz
+    in_fnc_hz: float = 0.0  # 1/f corner of the current noise (0: white), Hz; in_a is at 1 kHz
 
     @property
     def en_white_v(self) -> float:
         """White voltage noise: the datasheet's density at en_at_hz with the
         1/f part taken out, e_n/√(1 + f_nc/f)."""
         return self.en_v / (1 + self.fnc_hz / self.en_at_hz) ** 0.5
+
+    @property
+    def in_white_a(self) -> float:
+        """White current noise: the 1 kHz figure with its 1/f part taken out."""
+        return self.in_a / (1 + self.in_fnc_hz / 1e3) ** 0.5
+
+    def in_at(self, f: ArrayLike) -> NDArray[np.float64]:
+        """Current noise density (A/√Hz) at the frequencies ``f``, 1/f part included."""
+        return self.in_white_a * np.sqrt(1 + self.in_fnc_hz / np.asarray(f, dtype=float))
 
 
 @dataclass(frozen=True)
@@ -58,7 +71,8 @@ class InAmp:
     en_in_v: float         # input-stage noise at 1 kHz, V/√Hz (referred to input)
     en_out_v: float        # output-stage noise, V/√Hz (referred to output)
     fnc_hz: float          # 1/f corner of the input noise, Hz
-    in_a: float            # input current noise density, A/√Hz
+    in_a: float            # input current noise density at 1 kHz, A/√Hz
+    in_fnc_hz: float       # 1/f corner of the current noise, Hz
     bw_hz_g100: float      # −3 dB bandwidth at G = 100, Hz
     bw_hz_g1: float        # −3 dB bandwidth at G = 1, Hz
     slew_v_per_s: float
@@ -71,6 +85,19 @@ class InAmp:
     def en_in_white_v(self) -> float:
         """White input noise: the 1 kHz figure with the 1/f part taken out."""
         return self.en_in_v / (1 + self.fnc_hz / 1e3) ** 0.5
+
+    @property
+    def in_white_a(self) -> float:
+        """White current noise: the 1 kHz figure with its 1/f part taken out."""
+        return self.in_a / (1 + self.in_fnc_hz / 1e3) ** 0.5
+
+    def in_at(self, f: ArrayLike) -> NDArray[np.float64]:
+        """Current noise density (A/√Hz) at the frequencies ``f``, 1/f part included.
+
+        >>> print(f"{float(PARTS['AD8429'].in_at(1e3)[()]) * 1e12:.3g} pA/rtHz")
+        1.5 pA/rtHz
+        """
+        return self.in_white_a * np.sqrt(1 + self.in_fnc_hz / np.asarray(f, dtype=float))
 
 
 @dataclass(frozen=True)
@@ -171,6 +198,7 @@ PARTS: dict[str, Part] = {
             "fnc_hz": "derived: 0.1–10 Hz noise 250 nV p-p (÷6.6 → 38 nV RMS) "
                       "with 5.1 nV/√Hz at 1 kHz gives a 1/f corner ≈ 10 Hz",
             "in_a": "input current noise density, 0.8 fA/√Hz at 1 kHz",
+            "in_fnc_hz": "0, white: JFET input, the gate leakage's shot noise (no 1/f part given)",
             "iout_a": "short-circuit current, ±36 mA",
         }),
     "OPA192": OpAmp(
@@ -189,22 +217,35 @@ PARTS: dict[str, Part] = {
                       "with 5.5 nV/√Hz at 1 kHz gives a 1/f corner ≈ 380 Hz "
                       "(check the 0.1–10 Hz figure against the current datasheet)",
             "in_a": "input current noise density, 1.5 fA/√Hz",
+            "in_fnc_hz": "0, white: CMOS input, shot noise (no 1/f part given)",
             "iout_a": "short-circuit current, ±65 mA",
         }),
     "AD8429": InAmp(
         name="AD8429", maker="Analog Devices",
         kind="ultralow-noise instrumentation amplifier, G = 1 + 6 kΩ/RG",
         gain_k_ohm=6000.0, en_in_v=1.0e-9, en_out_v=45e-9, fnc_hz=10.0,
-        in_a=1.5e-12, bw_hz_g100=1.2e6, bw_hz_g1=15e6, slew_v_per_s=22e6,
+        in_a=1.5e-12, in_fnc_hz=100.0, bw_hz_g100=1.2e6, bw_hz_g1=15e6, slew_v_per_s=22e6,
         swing_v=1.2,
-        datasheet="ADI AD8429 Rev. 0 data sheet, Features and Specifications",
+        datasheet="ADI AD8429 data sheet, Rev. B: Features, Specifications (Table 2, ±15 V) and Typical Performance "
+                  "Characteristics",
         sources={
             "gain_k_ohm": "gain equation G = 1 + 6 kΩ/RG",
-            "en_in_v": "input voltage noise, 1 nV/√Hz at 1 kHz",
-            "en_out_v": "output voltage noise, 45 nV/√Hz",
-            "fnc_hz": "read from the voltage-noise spectral density plot "
-                      "(approximate, ≈10 Hz)",
-            "in_a": "input current noise, 1.5 pA/√Hz",
+            "en_in_v": "Specifications, noise: input voltage noise e_ni 1 nV/√Hz at 1 kHz",
+            "en_out_v": "Specifications, noise: output voltage noise e_no 45 nV/√Hz",
+            "fnc_hz": "read from the Typical Performance Characteristics figure 'Voltage Noise "
+                      "Spectral Density vs. Frequency' (RTI, G = 1000: the 1 nV/√Hz floor meets "
+                      "the 1/f slope near 10 Hz); the 0.1–10 Hz RTI figure at G = 1000 "
+                      "(≈ 50 nV p-p, ÷ 6.6 → 7.6 nV RMS) gives the same: σ² = e_n²·(f_nc·ln 100 + "
+                      "9.9 Hz) → f_nc ≈ 10 Hz. The figure's number and page, and the 50 nV p-p, were "
+                      "not confirmed against the PDF in this session",
+            "in_a": "Specifications, noise: current noise spectral density 1.5 pA/√Hz at 1 kHz",
+            "in_fnc_hz": "read from the Typical Performance Characteristics figure 'Current Noise "
+                         "Spectral Density vs. Frequency': the 1.5 pA/√Hz floor meets the 1/f rise "
+                         "near 100 Hz (≈ 15 pA/√Hz at 1 Hz). Cross-checked with ADI's own SPICE "
+                         "model (issue 21: the strain path's density at SG with it, 3.54 µV/√Hz "
+                         "at 1 Hz and 10.3 at 0.1 Hz, implies 96–100 Hz). The figure's number and "
+                         "page were not confirmed against the PDF in this session; the "
+                         "specifications' 0.1–10 Hz current-noise p-p figure was not used",
             "bw_hz_g100": "−3 dB bandwidth 1.2 MHz at G = 100",
             "bw_hz_g1": "−3 dB bandwidth 15 MHz at G = 1",
             "slew_v_per_s": "slew rate, 22 V/µs",
