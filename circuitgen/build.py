@@ -29,8 +29,10 @@ from circuitgen.emit.models import models_text
 from circuitgen.emit.schematic import render_svgs
 from circuitgen.io.bom import bom_csv, component_records
 from circuitgen.io.folder import (BENCH_FILE, BOARD_FILE, BOM_FILE, CHANNEL_FILE, DESIGN_FILE,
+                                  SPICEINIT_FILE,
                                   MODELS_FILE, stale, write_build)
 from circuitgen.io.spice import bench_text, board_text, channel_text
+from circuitgen.io.vendor_models import spiceinit_text
 from circuitgen.model.design import SOURCES, Design, placed_parts, validate
 from circuitgen.synth.channel import Synthesis, synthesize
 
@@ -104,6 +106,8 @@ def render(design: Design, schematics: bool = True) -> BuildOutput:
         DESIGN_FILE: json.dumps(record, indent=2, ensure_ascii=False) + "\n",
         BOM_FILE: bom_csv(syn.circuit),
     }
+    if spiceinit_text(syn.design.models):        # vendor models asking for an ngbehavior
+        files[SPICEINIT_FILE] = spiceinit_text(syn.design.models)
     if schematics:
         files.update(_svgs(syn, (files[CHANNEL_FILE], files[DESIGN_FILE])))
     return BuildOutput(syn, files, record)

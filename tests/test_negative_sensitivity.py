@@ -14,7 +14,12 @@ from circuitgen.model.design import Design
 from circuitgen.sim.benches import UM, gauge_lines
 from conftest import cli_without_schematics
 
-CASES = {"force": "[force]\nsensitivity_v_per_m = -684210.5\n",
+#: the force case's inverting g_H stage leaves the in-amps RG = 21.5 Ω (G1 = 280: the only
+#: E96 RG whose g_L ratio matches g_H's realization), whose strain-path noise share at
+#: 100 Hz is 10.25 % with the AD8429's 1/f current noise (issue 21; 9.4 % at RG = 10.5 Ω):
+#: its [spec] asks 10.5 % (this test is about the signs, docs/stages.md says why)
+CASES = {"force": "[force]\nsensitivity_v_per_m = -684210.5\n"
+                  "[spec]\ncircuit_noise_adds_pct = 10.5\n",
          "strain": "[strain]\nsensitivity_v_per_m = -363300.0\n"}
 
 

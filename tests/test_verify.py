@@ -212,15 +212,16 @@ def test_verify_needs_a_design(tmp_path):
 
 
 def test_failing_simulation_is_one_line_and_writes_nothing(tmp_path, ngspice, monkeypatch):
-    """A deck ngspice rejects (a resistor without a value) stops verify with
-    one line naming ngspice, and neither verify.json nor results.npz is
-    written."""
+    """A deck ngspice rejects (an instance of a subcircuit nobody defines)
+    stops verify with one line naming ngspice, and neither verify.json nor
+    results.npz is written. (A deck ngspice merely finds no solution for
+    fails its groups by name instead: tests/test_vendor_models.py.)"""
     out = tmp_path / "b"
     build(Design(alpha=7700.0, fc_hz=10.0), out, schematics=False)
     from circuitgen.sim.deck import Deck
     real = Deck.text
     monkeypatch.setattr(Deck, "text", lambda self, base=None: real(self, base).replace(
-        ".end\n", "RBROKEN 1 2\n.end\n"))
+        ".end\n", "XBROKEN 1 2 nosuchsubckt\n.end\n"))
     code, _, err = _run(["verify", str(out)])
     assert code == 3
     lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith(("[", " ", "verify:",
@@ -244,7 +245,9 @@ def test_decks_run_alone_in_plain_ngspice(paper_verified, tmp_path):
     from circuitgen.sim.rawfile import read_raw
     from circuitgen.sim.ngspice import run_batch
     res = Results.load(moved / src.name / "results.npz")
-    assert [p.stem for p in decks] == sorted(res.decks)
+    # and each closed-loop deck's transient operating point (<deck>_op.cir, issue 21)
+    assert [p.stem for p in decks if not p.stem.endswith("_op")] == sorted(res.decks)
+    assert {p.stem for p in decks if p.stem.endswith("_op")} >= {"loop_closed_op"}
     for raw in (moved / "decks").glob("*.raw"):
         raw.unlink()
     for p in decks:

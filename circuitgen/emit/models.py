@@ -24,12 +24,13 @@ import math
 from collections.abc import Sequence
 
 from circuitgen.core.constants import KT4, VT
-from circuitgen.model.design import Design
+from circuitgen.io.vendor_models import TERMINALS, vendor_text
+from circuitgen.model.design import Design, ModelFile
 from circuitgen.model.design import placed_parts
 from circuitgen.model.parts import DiodePair, InAmp, OpAmp, Part, Reference
 
 __all__ = ["opamp_model", "inamp_model", "reference_model", "diode_pair_model", "library",
-           "models_text"]
+           "models_text", "vendor_model"]
 
 _R_GAIN = 1e6          # gain-node resistance, Ω
 _I_NOISE = 1e-3        # DC current through the voltage-noise resistor, A
@@ -213,6 +214,47 @@ def library(parts: Sequence[Part]) -> str:
     return "\n".join(lines)
 
 
+def vendor_model(m: ModelFile, taken: Sequence[str] = ()) -> list[str]:
+    """A vendor's model for part ``m.part``: a wrapper subcircuit with
+    circuitgen's terminals (io.vendor_models.TERMINALS) around the vendor's
+    subcircuit, whose terminals ``m.pins`` names, then the vendor file's
+    text as it is (its ``.end`` left out). A vendor subcircuit named like a
+    subcircuit of ``taken`` (the wrapper's own name, another part's) is
+    renamed ``<name>_vendor`` in its ``.subckt``/``.ends`` lines."""
+    ours = TERMINALS[m.part]
+    text = vendor_text(m)
+    clash = {t.lower() for t in (m.part, *taken)}
+    sub = m.subckt
+    body: list[str] = []
+    for raw in text.splitlines():
+        tok = raw.split()
+        low = [t.lower() for t in tok]
+        if low[:1] == [".end"]:
+            continue
+        if low[:1] in ([".subckt"], [".ends"]) and len(tok) > 1 and low[1] in clash:
+            raw = raw.replace(tok[1], f"{tok[1]}_vendor", 1)
+            if low[1] == m.subckt.lower():
+                sub = f"{tok[1]}_vendor"
+        body.append(raw.rstrip())
+    head = [f"* {m.part}: the vendor model {m.file} (sha256 {m.sha256}), subcircuit {m.subckt}",
+            f"* terminals {' '.join(m.pins)}, through a wrapper in circuitgen's order"
+            + (f"; needs ngspice's 'set ngbehavior={m.ngbehavior}' (.spiceinit)"
+               if m.ngbehavior else ""),
+            f".subckt {m.part} {' '.join(ours)}",
+            f"Xvendor {' '.join(m.pins)} {sub}",
+            f".ends {m.part}",
+            f"* ---- {m.file} ----"]
+    return head + body + [f"* ---- end of {m.file} ----", ""]
+
+
 def models_text(d: Design) -> str:
-    """models.lib of a design: the model of every part it places."""
-    return library(placed_parts(d))
+    """models.lib of a design: the model of every part it places, a vendor's
+    where the design file's ``[models]`` gives one (a wrapper around it)."""
+    placed = placed_parts(d)
+    vendor = {m.part: m for m in d.models}
+    text = library([p for p in placed if p.name not in vendor])
+    names = [p.name for p in placed]
+    for p in placed:
+        if p.name in vendor:
+            text += "\n" + "\n".join(vendor_model(vendor[p.name], names))
+    return text

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from circuitgen.core.errors import DesignFileError, ParameterError
+from circuitgen.io.vendor_models import parse_models
 from circuitgen.model.design import (MODE_KEYS, PLANT_TABLES, SPEC_SETTINGS, Board, Design,
                                      ForceSensor, Limits, Mode, Parts, Plant, Spec, StrainBridge,
                                      Tolerances, spec_keys)
@@ -57,20 +58,22 @@ def load_design(path: str | Path) -> Design:
     if _RECORD in data:
         raise DesignFileError(f"{path}: unknown key {_RECORD!r}: a requirement is a key "
                               "set in [spec]")
-    return design_from_dict(data, origin=str(path))
+    return design_from_dict(data, origin=str(path), base=Path(path).parent)
 
 
-def design_from_toml(text: str, origin: str = "design") -> Design:
+def design_from_toml(text: str, origin: str = "design", base: str | Path | None = None) -> Design:
     """The design a TOML text describes (over the defaults); DesignFileError
-    if it is not valid TOML or names an unknown key."""
+    if it is not valid TOML or names an unknown key. ``base``: the folder
+    ``[models]`` files are relative to (the current one if None)."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise DesignFileError(f"{origin}: not a valid TOML file ({exc})") from None
-    return design_from_dict(data, origin=origin)
+    return design_from_dict(data, origin=origin, base=base)
 
 
-def design_from_dict(data: Mapping[str, Any], origin: str = "design") -> Design:
+def design_from_dict(data: Mapping[str, Any], origin: str = "design",
+                     base: str | Path | None = None) -> Design:
     """Apply a nested mapping (as read from TOML or design.json) to the defaults.
 
     ``spec_required`` is the sorted keys given in ``[spec]`` (less the noise
@@ -90,6 +93,8 @@ def design_from_dict(data: Mapping[str, Any], origin: str = "design") -> Design:
             required = tuple(sorted(set(val)))
         elif key in _TOP:
             top[key] = None if val is None else _number(key, val)
+        elif key == "models":               # vendor models (issue 21): io.vendor_models
+            top[key] = parse_models(val, Path.cwd() if base is None else base, origin)
         elif key in _SECTIONS:
             if not isinstance(val, dict):
                 raise DesignFileError(f"{origin}: [{key}] must be a table")
@@ -117,7 +122,8 @@ def design_from_dict(data: Mapping[str, Any], origin: str = "design") -> Design:
                 top[_RECORD] = tuple(sorted(k for k in kw if k not in SPEC_SETTINGS))
         else:
             raise DesignFileError(
-                f"{origin}: unknown key {key!r}; accepted: {', '.join(sorted(_TOP | set(_SECTIONS)))}")
+                f"{origin}: unknown key {key!r}; accepted: "
+                f"{', '.join(sorted(_TOP | set(_SECTIONS) | {'models'}))}")
     if required is not None:
         top[_RECORD] = required
     return replace(d, **top)

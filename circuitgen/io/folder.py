@@ -27,7 +27,8 @@ from circuitgen.core.atomic import write_atomic
 __all__ = ["OutputFile", "REGISTRY", "register", "entry_of", "stale", "write_build",
            "BOARD_FILE", "CHANNEL_FILE", "MODELS_FILE", "BENCH_FILE", "DESIGN_FILE", "BOM_FILE",
            "SCHEMATIC_FILE", "SCHEMATIC_STAGE_FILES", "schematic_file", "VERIFY_FILE",
-           "RESULTS_FILE", "REPORT_FILE", "REPORT_DIR", "MONTECARLO_FILE", "MONTECARLO_CSV"]
+           "RESULTS_FILE", "REPORT_FILE", "REPORT_DIR", "MONTECARLO_FILE", "MONTECARLO_CSV",
+           "SPICEINIT_FILE"]
 
 
 @dataclass(frozen=True)
@@ -69,6 +70,8 @@ BOARD_FILE = register("board.cir", "both channels, supplies and sensors at rest"
 CHANNEL_FILE = register("channel.cir", "the circuitgen_channel subcircuit", "build")
 MODELS_FILE = register("models.lib", "the macro-models", "build")
 BENCH_FILE = register("bench.cir", "an AC check for plain ngspice", "build")
+SPICEINIT_FILE = register(".spiceinit", "ngspice's start-up file: the vendor models' "
+                          "ngbehavior (only with [models] asking for one)", "build")
 DESIGN_FILE = register("design.json", "inputs, realized values, budgets, components", "build")
 BOM_FILE = register("bom.csv", "bill of materials of the two-channel board", "build")
 SCHEMATIC_FILE = register("schematic.svg", "the channel's schematic", "build")

@@ -23,7 +23,7 @@ from circuitgen.model.parts import ROLES, Part, Reference, part
 __all__ = ["Plant", "Mode", "Hysteresis", "Creep", "ForceSensor", "StrainBridge", "Board",
            "Tolerances", "Limits", "Spec", "Parts", "SPEC_SETTINGS", "MAX_TOLERANCE", "Design",
            "MODE_KEYS", "PLANT_TABLES", "default_design", "placed_parts", "spec_keys", "validate",
-           "SOURCES"]
+           "SOURCES", "ModelFile"]
 
 
 @dataclass(frozen=True)
@@ -190,6 +190,27 @@ class Parts:
 
 
 @dataclass(frozen=True)
+class ModelFile:
+    """A vendor's SPICE model for one library part (the design file's
+    ``[models.<part>]``, issue 21): every instance of the part uses it,
+    through a wrapper subcircuit with circuitgen's terminal order.
+
+    ``file`` as the design file gives it (relative to the design file),
+    ``path`` where it was found, ``subckt`` the vendor's subcircuit, ``pins``
+    its terminals in its own order named with circuitgen's terminal names
+    for the part, ``ngbehavior`` ngspice's compatibility mode (``ps``, ``lt``,
+    …; empty: none), ``sha256`` the file's digest when it was read."""
+
+    part: str
+    file: str
+    path: str
+    subckt: str
+    pins: tuple[str, ...]
+    ngbehavior: str = ""
+    sha256: str = ""
+
+
+@dataclass(frozen=True)
 class Design:
     alpha: float | None = None              # integrator gain, 1/s; None = optimum
     fc_hz: float = 10.0                     # §5: crossover 10 Hz
@@ -202,6 +223,7 @@ class Design:
     parts: Parts = field(default_factory=Parts)
     spec: Spec = field(default_factory=Spec)
     spec_required: tuple[str, ...] = ()     # sorted [spec] keys the user set (not the band)
+    models: tuple[ModelFile, ...] = ()      # vendor models ([models]), by part
 
     # derived quantities ------------------------------------------------
     @property
@@ -221,8 +243,13 @@ class Design:
 
     def to_dict(self) -> dict[str, Any]:
         """The design as nested dicts (design.json's inputs); ``plant.modes``
-        only when there are higher modes."""
+        only when there are higher modes, ``models`` only when there are
+        vendor models."""
         out = asdict(self)
+        del out["models"]
+        if self.models:                         # {part: entry}, only when there are some
+            out["models"] = {m.part: {k: v for k, v in asdict(m).items() if k != "part"}
+                             for m in self.models}
         if not self.plant.modes:
             del out["plant"]["modes"]
         for key in PLANT_TABLES:

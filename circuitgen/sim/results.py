@@ -77,6 +77,9 @@ class Results:
     digest: str = ""
     decks: list[str] = field(default_factory=list)
     timing: dict[str, Any] = field(default_factory=dict)
+    #: {deck name: why} of the decks ngspice failed on: their figures are
+    #: missing, and the checks that need them fail by name (<group>.evaluation)
+    failed: dict[str, str] = field(default_factory=dict)
 
     def add_response(self, name: str, f_hz: ArrayLike, h: ArrayLike, unit: str) -> None:
         """Keep a response (a python-control FrequencyResponseData) by name."""
@@ -92,6 +95,7 @@ class Results:
         traces: dict[str, Any] = {}
         spectra: dict[str, Any] = {}
         head = {"digest": self.digest, "decks": self.decks, "timing": self.timing,
+                "failed": self.failed,
                 "units": self.units, "op": self.op, "responses": responses,
                 "traces": traces, "spectra": spectra}
         for k, frd in self.responses.items():
@@ -129,7 +133,7 @@ class Results:
         with np.load(path, allow_pickle=False) as z:
             head = json.loads(bytes(z["header"]).decode("utf-8"))
             res = cls(op=head["op"], digest=head["digest"], decks=head["decks"],
-                      timing=head["timing"])
+                      timing=head["timing"], failed=head.get("failed", {}))
             for k in head["responses"]:
                 res.add_response(k, z[f"r.{k}.f"], z[f"r.{k}.h"], head["units"][k])
             for k, meta in head["traces"].items():

@@ -5,15 +5,20 @@ raw files read back: the simulated decks are the files a user reruns.
 from __future__ import annotations
 
 import os
+import re
 import threading
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from circuitgen.core.atomic import write_atomic
 from circuitgen.core.errors import SimulationError
+from circuitgen.io.folder import SPICEINIT_FILE
 from circuitgen.sim.deck import Deck
 from circuitgen.sim.ngspice import fatal_lines, run_batch
 from circuitgen.sim.rawfile import read_raw
@@ -37,8 +42,10 @@ class Runner:
     files a user reruns. Keeps the wall time and the number of runs."""
 
     def __init__(self, workdir: str | Path, jobs: int | None = None,
-                 start_jobs: int | None = None) -> None:
+                 start_jobs: int | None = None, spiceinit: str = "") -> None:
         self.workdir = Path(workdir)
+        #: the workdir's .spiceinit (vendor models' ngbehavior), '' none
+        self.spiceinit = spiceinit
         self.jobs = jobs or max(1, min(2, os.cpu_count() or 1))
         self._held = self.jobs - min(self.jobs, start_jobs or self.jobs)
         self._slots = threading.Semaphore(self.jobs - self._held)
@@ -57,6 +64,44 @@ class Runner:
             return self._run(deck)
 
     def _run(self, deck: Deck) -> dict[str, list[dict[str, Any]]]:
+        if not _linearized_after_optran(deck):
+            return self._batch(deck)
+        # a true DC point first (issue 21): ngspice 39 keeps the capacitors'
+        # transient term 2C/Δt of the transient op in a junction's
+        # small-signal conductance, so an .ac or .noise linearized right
+        # after optran is wrong wherever a diode stores charge. The transient
+        # op's solution becomes the nodesets of a plain DC operating point.
+        nodesets = self._first_solution(deck)
+        if nodesets:
+            true_dc = replace(deck, lines=[*deck.lines, *nodesets],
+                              setup=[c for c in deck.setup if not c.startswith("optran")])
+            write_atomic(self.workdir, {f"{deck.name}.cir": true_dc.text(self.workdir)})
+            try:
+                return self._batch(true_dc)
+            except SimulationError:
+                pass
+            # no DC point from there: the transient op's, as before (written back)
+            write_atomic(self.workdir, {f"{deck.name}.cir": deck.text(self.workdir)})
+        return self._batch(deck)
+
+    def _first_solution(self, deck: Deck) -> list[str]:
+        """``.nodeset`` lines of every node from the deck's transient
+        operating point (``<name>_op.cir``, kept beside the deck); [] when
+        it fails."""
+        name = f"{deck.name}_op"
+        first = replace(deck, name=name, title=f"{deck.title}: its transient operating point",
+                        analyses=[], saves=[],
+                        setup=[*deck.setup, "op", f"write {name}.raw"])
+        write_atomic(self.workdir, {f"{name}.cir": first.text(self.workdir)})
+        code, output = run_batch(self.workdir / f"{name}.cir", timeout=DECK_TIMEOUT_S)
+        raw = self.workdir / f"{name}.raw"
+        if code != 0 or fatal_lines(output.splitlines()) or not raw.exists():
+            return []
+        _, vec = read_raw(raw)
+        return [f".nodeset v({k})={float(np.real(v[0])):.9g}" for k, v in vec.items()
+                if "(" not in k and "#" not in k and k.lower() != "time"]
+
+    def _batch(self, deck: Deck) -> dict[str, list[dict[str, Any]]]:
         path = self.workdir / f"{deck.name}.cir"
         code, output = run_batch(path, timeout=DECK_TIMEOUT_S)
         bad = fatal_lines(output.splitlines())
@@ -75,7 +120,10 @@ class Runner:
         """Write the decks and run them in the background; a Future of
         {deck name: {plot kind: [vectors of each plot]}}."""
         self._t = time.perf_counter()
-        write_atomic(self.workdir, {f"{dk.name}.cir": dk.text(self.workdir) for dk in decks})
+        files = {f"{dk.name}.cir": dk.text(self.workdir) for dk in decks}
+        if self.spiceinit:
+            files[SPICEINIT_FILE] = self.spiceinit
+        write_atomic(self.workdir, files)
         # longest first, so that the processes finish together
         order = sorted(decks, key=lambda dk: -_cost(dk))
         self._pool = ThreadPoolExecutor(self.jobs)
@@ -107,6 +155,36 @@ class Gather:
         out = {n: f.result() for n, f in zip(self.names, self.futures)}
         self.runner.seconds += time.perf_counter() - self.runner._t
         return out
+
+    def settled(self) -> tuple[Plots, dict[str, str]]:
+        """({deck name: plots} of the decks that ran, {deck name: why} of
+        those ngspice found no solution for: no convergence, a timestep too
+        small, a singular matrix, the deck timeout), waiting for every deck;
+        any other failure (a deck ngspice rejects) is raised."""
+        out: Plots = {}
+        failed: dict[str, str] = {}
+        for n, f in zip(self.names, self.futures):
+            try:
+                out[n] = f.result()
+            except SimulationError as exc:
+                if not NO_SOLUTION.search(str(exc)):
+                    raise
+                failed[n] = str(exc)
+        self.runner.seconds += time.perf_counter() - self.runner._t
+        return out, failed
+
+
+#: what ngspice says when it finds no solution for a deck (and run_batch's
+#: timeout): the deck's figures are missing, verify goes on (issue 21)
+NO_SOLUTION = re.compile(r"timestep too small|singular matrix|no convergence|"
+                         r"stepping failed|ran over \d+ s|iteration limit", re.IGNORECASE)
+
+
+def _linearized_after_optran(deck: Deck) -> bool:
+    """Whether the deck finds its operating point by the transient op and
+    then runs a small-signal analysis (.ac, .noise) on it."""
+    return (any(c.startswith("optran") for c in deck.setup)
+            and any(not a.lower().startswith(".tran") for a in deck.analyses))
 
 
 def _cost(deck: Deck) -> int:

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from circuitgen.io.readback import BuiltBoard
+from circuitgen.io.vendor_models import spiceinit_text
 from circuitgen.sim.benches import UM
 from circuitgen.sim.results import Results, Spectrum, Trace
 from circuitgen.sim.runner import Runner
@@ -75,7 +76,8 @@ class Pending:
         if decks_dir is None:
             self._tmp = tempfile.TemporaryDirectory(prefix="circuitgen-decks-")
             decks_dir = self._tmp.name
-        self.runner = Runner(decks_dir, jobs, start_jobs)
+        self.runner = Runner(decks_dir, jobs, start_jobs,
+                             spiceinit=spiceinit_text(board.design.models))
         self._future = self.runner.start(self.decks)
 
     def widen(self) -> None:
@@ -85,14 +87,17 @@ class Pending:
     def result(self) -> Results:
         """Wait for every deck; the Results."""
         try:
-            plots = self._future.result()
+            plots, failed = self._future.settled()
         finally:
             self.runner.close()
             if self._tmp is not None:
                 self._tmp.cleanup()
-        res = Results(digest=self.board.digest, decks=[dk.name for dk in self.decks])
+        res = Results(digest=self.board.digest, decks=[dk.name for dk in self.decks],
+                      failed=failed)
         pscale = self.board.design.plant.dc_gain_m_per_v
         for dk in self.decks:
+            if dk.name in failed:
+                continue
             _extract(dk.name, plots[dk.name], res, self.board, self.info, pscale)
         res.timing = {"simulate_s": time.perf_counter() - self.t0,
                       "ngspice_s": self.runner.seconds, "runs": self.runner.runs,

@@ -61,7 +61,12 @@ def check_results(board: BuiltBoard, sim: Results) -> VerifyResult:
                 fn(board, sim, res)
         except (ArithmeticError, ValueError, IndexError, KeyError, np.linalg.LinAlgError) as exc:
             # a board so broken that a figure cannot be computed fails, by name
-            res.add(evaluation_id(name), float("nan"), 0.0, why=f"{type(exc).__name__}: {exc}")
+            why = f"{type(exc).__name__}: {exc}"
+            if sim.failed:          # a deck ngspice failed on: its figures are missing
+                first = next(iter(sim.failed.values()))
+                why = (f"ngspice failed on {len(sim.failed)} deck(s), "
+                       f"{', '.join(sim.failed)}: first {first}; here {why}")
+            res.add(evaluation_id(name), float("nan"), 0.0, why=why)
     return res
 
 

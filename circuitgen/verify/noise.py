@@ -204,7 +204,11 @@ def design_pos_sigma(board: BuiltBoard) -> float:
     ckt = design_circuit(board.record["components"])
     with tempfile.TemporaryDirectory(prefix="circuitgen-designed-") as tmp:
         (Path(tmp) / CHANNEL_FILE).write_text(subckt_text(ckt), encoding="utf-8")
-        (Path(tmp) / MODELS_FILE).write_text(models_text(board.design), encoding="utf-8")
+        # the generated models; with vendor models ([models]) the build's own
+        # models.lib, which holds their text (the vendor files are not read again)
+        models = (models_text(board.design) if not board.design.models
+                  else (board.folder / MODELS_FILE).read_text(encoding="utf-8"))
+        (Path(tmp) / MODELS_FILE).write_text(models, encoding="utf-8")
         ref = replace(board, folder=Path(tmp), circuit=ckt, differences=[],
                       realized=realized_as_designed(board.design, ckt, board.alpha_requested))
         return simulate(ref, only={"loop_noise_pos"}).spectra["pos"].total

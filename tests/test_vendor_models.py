@@ -1,0 +1,203 @@
+"""Vendor SPICE models through the design file's [models] table (issue 21),
+with the vendor-style test models of tests/data/vendor_models/ (written
+here, not a vendor's: PSpice syntax, their own pin orders and names, diodes
+that store charge): refusals, the wrappers, design.json's record, and the
+closed loop against the built-in models in ngspice."""
+
+import hashlib
+import io
+import re
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from circuitgen.cli import main
+
+DATA = Path(__file__).with_name("data") / "vendor_models"
+DESIGN = DATA / "design.toml"
+#: the small-signal decks: stages, filter corners, the loop open and closed
+SMALL_SIGNAL = {"channel_ref", "channel_strain", "channel_force", "filter_corners",
+                "loop_closed", "loop_open"}
+
+
+def _entry(part, **kw):
+    lines = [f"[models.{part}]"] + [f"{k} = {v!r}".replace("'", '"') for k, v in kw.items()]
+    return "\n".join(lines) + "\n"
+
+
+def _refused(tmp_path, text):
+    """(exit status, stderr) of a build of ``text`` (a design file beside copies
+    of the test models), and whether it wrote anything."""
+    for f in DATA.glob("tst_*"):
+        shutil.copy(f, tmp_path / f.name)
+    cfg = tmp_path / "d.toml"
+    cfg.write_text(text)
+    err = io.StringIO()
+    code = main(["build", "--no-verify", "--config", str(cfg), "--out", str(tmp_path / "out")],
+                stdout=io.StringIO(), stderr=err)
+    return code, err.getvalue().strip(), (tmp_path / "out").exists()
+
+
+OPA = dict(file="tst_opamp.lib", subckt="TSTOPA", pins=["inp", "inn", "vcc", "vee", "out"])
+
+
+@pytest.mark.parametrize("change, words", [
+    ({"file": "missing.lib"}, ["models.OPA192.file", "missing.lib", "no such file"]),
+    ({"subckt": "OPA192X"}, ["models.OPA192.subckt", "OPA192X", "not defined", "tstopa"]),
+    ({"pins": ["inp", "inn", "vcc", "vee"]}, ["models.OPA192.pins", "4 names", "5 terminals"]),
+    ({"pins": ["inp", "inn", "vcc", "vee", "rg1"]}, ["models.OPA192.pins", "rg1",
+                                                      "inp, inn, out, vcc, vee"]),
+    ({"ngbehavior": "pspice"}, ["models.OPA192.ngbehavior", "pspice", "ps"]),
+])
+def test_a_bad_entry_is_refused_in_one_line(tmp_path, change, words):
+    code, err, wrote = _refused(tmp_path, _entry("OPA192", **{**OPA, **change}))
+    assert code == 2 and len(err.splitlines()) == 1 and not wrote, err
+    assert all(w in err for w in words), err
+
+
+def test_unknown_key_and_unknown_part_are_refused(tmp_path):
+    code, err, _ = _refused(tmp_path, _entry("OPA192", **OPA, model="x"))
+    assert code == 2 and "unknown key models.OPA192.model" in err, err
+    code, err, _ = _refused(tmp_path, _entry("LM741", **OPA))
+    assert code == 2 and "models.LM741" in err and "not a library part" in err, err
+
+
+@pytest.fixture(scope="module")
+def vendor_build(tmp_path_factory):
+    """The reference design with the vendor-style AD8429, OPA192 and BAV199
+    (every instance), and the same design with the built-in models."""
+    from circuitgen.build import build
+    from circuitgen.io.design_file import load_design
+    from circuitgen.model.design import Design
+    root = tmp_path_factory.mktemp("vendor")
+    build(load_design(DESIGN), root / "vendor", schematics=False)
+    build(Design(alpha=7700.0, fc_hz=10.0), root / "builtin", schematics=False)
+    return root / "vendor", root / "builtin"
+
+
+def test_every_instance_uses_the_vendor_model_through_a_wrapper(vendor_build):
+    import json
+    vendor, builtin = vendor_build
+    lib = (vendor / "models.lib").read_text()
+    # the wrappers: circuitgen's terminals outside, the vendor's order inside
+    assert ".subckt AD8429 inp inn rg1 rg2 ref out vcc vee\nXvendor inn rg2 rg1 inp vee ref " \
+           "out vcc TSTINA\n.ends AD8429" in lib
+    assert ".subckt OPA192 inp inn out vcc vee\nXvendor inp inn vcc vee out TSTOPA" in lib
+    assert ".subckt BAV199 a k ca\nXvendor ca a k TSTDIODE" in lib
+    assert "TT=1U" in lib and ".SUBCKT TSTINA_AMP" in lib       # the vendor text, in the build
+    assert "rnz_AD8429_in" not in lib and "rnz_OPA192" not in lib and "rnz_OPA140" in lib
+    # the channel's instances are the built-in build's: the clamp amplifiers (U10, U12) and
+    # the clamp diodes are OPA192 and BAV199 instances like every other
+    assert (vendor / "channel.cir").read_text() == (builtin / "channel.cir").read_text()
+    ch = (vendor / "channel.cir").read_text()
+    assert re.search(r"^XU12 .* OPA192$", ch, re.M) and re.search(r"^XU14 .* BAV199$", ch, re.M)
+    # design.json records what was used, with the file's digest (by hand here)
+    rec = json.loads((vendor / "design.json").read_text())["inputs"]["models"]
+    assert set(rec) == {"AD8429", "OPA192", "BAV199"}
+    assert rec["AD8429"]["sha256"] == hashlib.sha256((DATA / "tst_inamp.cir").read_bytes()
+                                                     ).hexdigest()
+    assert rec["AD8429"]["pins"] == ["inn", "rg2", "rg1", "inp", "vee", "ref", "out", "vcc"]
+    assert "models" not in json.loads((builtin / "design.json").read_text())["inputs"]
+    # the ngbehavior a model asks for: ngspice's start-up file, in the build
+    assert (vendor / ".spiceinit").read_text().splitlines()[-1] == "set ngbehavior=ps"
+    assert not (builtin / ".spiceinit").exists()
+
+
+def test_the_build_reads_back_without_the_vendor_files(vendor_build, tmp_path):
+    """design.json's record is enough: the folder moved, the test models not
+    at hand, verify's readback still has the design's models."""
+    from circuitgen.io.readback import read_build
+    moved = tmp_path / "moved"
+    shutil.copytree(vendor_build[0], moved)
+    b = read_build(moved)
+    assert [m.part for m in b.design.models] == ["AD8429", "OPA192", "BAV199"]
+    assert not b.differences
+
+
+@pytest.fixture(scope="module")
+def small_signal(vendor_build, tmp_path_factory):
+    """The small-signal decks of both builds in ngspice, the checks on them;
+    the vendor build's decks kept in a folder."""
+    from circuitgen.io.readback import read_build
+    from circuitgen.sim.simulate import simulate
+    from circuitgen.verify import check_results
+    decks = tmp_path_factory.mktemp("vendor_decks")
+    out = {}
+    for name, folder in zip(("vendor", "builtin"), vendor_build):
+        b = read_build(folder)
+        sim = simulate(b, decks_dir=decks if name == "vendor" else None, only=SMALL_SIGNAL)
+        out[name] = (sim, check_results(b, sim))
+    return out, decks
+
+
+@pytest.mark.ngspice
+def test_small_signal_figures_agree_with_the_built_in_models(small_signal):
+    """Issue 21's measure with real vendor models: α and f_c within 0.1 %,
+    the closed-loop bandwidth within 1 %, the damping within 0.5 dB."""
+    out, _ = small_signal
+    v = {k: {c.id: c.value for c in r.checks} for k, (_s, r) in out.items()}
+    assert abs(v["vendor"]["stages.alpha"] / v["builtin"]["stages.alpha"] - 1) < 1e-3
+    # f_c: each one's measured crossover against the same realized value, in %
+    assert abs(v["vendor"]["stages.fc_error_pct"] - v["builtin"]["stages.fc_error_pct"]) < 0.1
+    assert abs(v["vendor"]["loop.bandwidth_hz"] / v["builtin"]["loop.bandwidth_hz"] - 1) < 0.01
+    assert abs(v["vendor"]["loop.damping_error_db"] - v["builtin"]["loop.damping_error_db"]) < 0.5
+    assert all(c.status == "PASS" for c in out["vendor"][1].checks
+               if c.id.startswith(("loop.", "stages.")) and c.kind != "info")
+
+
+def _closed_loop_gain(f, h):
+    """|REF → d| over its DC value between 5 and 100 Hz: the largest."""
+    h = np.abs(h) / abs(h[0])
+    return float(h[(f > 5) & (f < 100)].max())
+
+
+@pytest.mark.ngspice
+def test_a_charge_storing_clamp_diode_makes_no_false_peak(small_signal):
+    """The force clamp (and the DRIVE clamps) with a diode that stores
+    charge (TT = 1 µs, CJO 1.9 pF): linearized after the transient op, its
+    conductance keeps the capacitors' 2C/Δt term and the closed loop shows a
+    false peak near 30 Hz (issue 21); linearized at a true DC point (the
+    transient op's solution as nodesets) it is flat there as it must be
+    (the loop's |T| ≈ 1 far below its 2 kHz bandwidth). The deck verify
+    ran is rerun here with the transient op put back: the peak appears."""
+    from circuitgen.sim.ngspice import run_batch
+    from circuitgen.sim.rawfile import read_raw
+    out, decks = small_signal
+    f, h = out["vendor"][0].response("loop_closed")
+    assert _closed_loop_gain(f, h) < 1.01
+    text = (decks / "loop_closed.cir").read_text()
+    assert ".nodeset" in text and "optran" not in text       # the deck a user reruns
+    old = "\n".join(ln for ln in text.splitlines() if not ln.startswith(".nodeset"))
+    old = old.replace("set filetype=binary", "set filetype=binary\noptran 0 0 0 20u 3m 0")
+    old = old.replace("loop_closed.", "after_optran.")
+    (decks / "after_optran.cir").write_text(old)
+    code, _log = run_batch(decks / "after_optran.cir")
+    _, vec = read_raw(decks / "after_optran.ac1.raw")
+    fa = np.real(vec["frequency"])
+    assert code == 0 and _closed_loop_gain(fa, vec["pd"] / vec["ref"]) > 1.3
+
+
+@pytest.mark.ngspice
+def test_a_model_ngspice_cannot_solve_fails_by_name(tmp_path):
+    """A vendor model with a node on capacitors only (no DC path): ngspice
+    fails on every deck that places it; verify still runs every check group,
+    exits 1 (not 3, a simulator failure) and names the groups it could not
+    evaluate, with the deck and ngspice's reason."""
+    shutil.copy(DATA / "tst_broken.lib", tmp_path)
+    (tmp_path / "d.toml").write_text(
+        "alpha = 7700\nfc_hz = 10\n" + _entry("OPA140", file="tst_broken.lib",
+                                              subckt="TSTBROKEN",
+                                              pins=["inp", "inn", "out", "vcc", "vee"]))
+    out = tmp_path / "b"
+    assert main(["build", "--no-verify", "--config", str(tmp_path / "d.toml"), "--out",
+                 str(out)], stdout=io.StringIO(), stderr=io.StringIO()) == 0
+    so, se = io.StringIO(), io.StringIO()
+    assert main(["verify", str(out)], stdout=so, stderr=se) == 1
+    import json
+    rec = json.loads((out / "verify.json").read_text())
+    ev = {c["id"]: c for c in rec["checks"] if c["id"].endswith(".evaluation")}
+    assert "stages.evaluation" in ev or "ac.evaluation" in ev, sorted(ev)
+    why = next(iter(ev.values()))["why"]
+    assert "ngspice failed on" in why and "singular matrix" in why and "channel_ref" in why
