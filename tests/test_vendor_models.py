@@ -158,7 +158,8 @@ def test_a_charge_storing_clamp_diode_makes_no_false_peak(small_signal):
     """The force clamp (and the DRIVE clamps) with a diode that stores
     charge (TT = 1 µs, CJO 1.9 pF): linearized after the transient op, its
     conductance keeps the capacitors' 2C/Δt term and the closed loop shows a
-    false peak near 30 Hz (issue 21); linearized at a true DC point (the
+    false peak near 30 Hz (issue 21: +20 dB with a vendor BAV199; +4 % here,
+    the size depends on the transient op's last step); linearized at a true DC point (the
     transient op's solution as nodesets) it is flat there as it must be
     (the loop's |T| ≈ 1 far below its 2 kHz bandwidth). The deck verify
     ran is rerun here with the transient op put back: the peak appears."""
@@ -176,7 +177,8 @@ def test_a_charge_storing_clamp_diode_makes_no_false_peak(small_signal):
     code, _log = run_batch(decks / "after_optran.cir")
     _, vec = read_raw(decks / "after_optran.ac1.raw")
     fa = np.real(vec["frequency"])
-    assert code == 0 and _closed_loop_gain(fa, vec["pd"] / vec["ref"]) > 1.3
+    # measured: 1.042 (ngspice 39; with a test op-amp that slewed 1000 × too slowly, 1.6)
+    assert code == 0 and _closed_loop_gain(fa, vec["pd"] / vec["ref"]) > 1.02
 
 
 @pytest.mark.ngspice
@@ -201,3 +203,17 @@ def test_a_model_ngspice_cannot_solve_fails_by_name(tmp_path):
     assert "stages.evaluation" in ev or "ac.evaluation" in ev, sorted(ev)
     why = next(iter(ev.values()))["why"]
     assert "ngspice failed on" in why and "singular matrix" in why and "channel_ref" in why
+
+
+@pytest.mark.ngspice
+def test_noise_of_a_vendor_junction_is_counted_once(small_signal):
+    """The test in-amp makes its noise (1 nV/√Hz and 1.5 pA/√Hz at 1 kHz, with
+    the 10 Hz and 100 Hz corners of the AD8429's figures) from biased diodes,
+    as vendor models do; ngspice lists each diode's noise as a total and as
+    its parts (_id, _rs, _1overf). Counted once, the circuit's share at SG is
+    the built-in model's within 0.3 points (counted twice it was 15.2 %)."""
+    out, _ = small_signal
+    v = {k: {c.id: c.value for c in r.checks} for k, (_s, r) in out.items()}
+    assert abs(v["vendor"]["noise.circuit_adds_pct"] - v["builtin"]["noise.circuit_adds_pct"]) < 0.3
+    sg = out["vendor"][0].spectra["strain_sg"]
+    assert {"U4", "U15"} <= set(sg.devices)

@@ -29,10 +29,18 @@ def _noise(plots: dict[str, list[dict[str, Any]]], index: int, unit: str, scale:
            ref_of: Callable[[str], str] | None = None) -> Spectrum:
     """The index-th .noise of a deck: spectrum plot then totals plot."""
     sp, tot = plots["noise"][2 * index], plots["noise"][2 * index + 1]
+
+    def part(k: str, keys: Any) -> bool:
+        """Whether ``k`` is one part of a device's noise listed beside its total
+        (a resistor's _thermal, _1overf; a diode's _rs, _id, _1overf; a
+        transistor's _rb, _ic, …: a vendor model's junctions, issue 21)."""
+        base = k.rsplit("_", 1)[0]
+        return (k.endswith(("_thermal", "_1overf"))
+                or (base in keys and base not in ("onoise", "onoise_total")))
     contrib: dict[str, float] = {}
     if ref_of is not None:
         for k, val in tot.items():
-            if k.startswith("onoise_total_") and not k.endswith(("_thermal", "_1overf")):
+            if k.startswith("onoise_total_") and not part(k, tot):
                 ref = ref_of(k[len("onoise_total_"):])
                 contrib[ref] = contrib.get(ref, 0.0) + (float(np.real(val[0])) * scale) ** 2
         contrib = {k: float(np.sqrt(v)) for k, v in sorted(contrib.items(), key=lambda kv: -kv[1])}
@@ -41,7 +49,7 @@ def _noise(plots: dict[str, list[dict[str, Any]]], index: int, unit: str, scale:
     if ref_of is not None:          # the board's parts too, each reference's devices summed
         power: dict[str, Any] = {}
         for k, v in sp.items():
-            if k.startswith("onoise_") and "." in k and not k.endswith(("_thermal", "_1overf")):
+            if k.startswith("onoise_") and "." in k and not part(k, sp):
                 ref = ref_of(k[len("onoise_"):])
                 power[ref] = power.get(ref, 0.0) + (np.real(v) * scale) ** 2
         devices.update({ref: np.sqrt(p) for ref, p in power.items() if ref not in devices})
