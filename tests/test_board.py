@@ -300,10 +300,10 @@ def test_a_shorted_or_small_bridge_series_resistor_fails_its_check(ref_build, tm
 @pytest.mark.ngspice
 def test_bridge_series_resistor_x10_fails_the_noise_budget(ngspice, ref_build, tmp_path):
     """The strain path's added noise (ngspice .noise at SG, board alone) is
-    inside 10 % with R_s = 4.99 Ω (2·4.99 Ω against the bridge's 350 Ω adds
-    2.85 % of its noise power to the board's 16 %: by hand
-    √(1.159 + 0.0285) − 1 = 9.0 %, ngspice 9.1 %) and beyond it with one R_s
-    ×10 (√(1.159 + 0.0143 + 0.143) − 1 ≈ 14.7 %)."""
+    inside 10 % with R_s = 1 Ω (by hand 9.74 %, tests/test_noise_budget.py,
+    with the in-amps' 1/f current noise in 175 Ω + R_s) and beyond it with one
+    R_s ×10 (10 Ω on one side: its 4kT·10 Ω alone adds 10/350 = 2.9 % of the
+    bridge's noise power, √(1.198 + 0.029 + …) − 1 > 10.7 %)."""
     from conftest import group_checks
     from circuitgen.io.readback import read_build
     from circuitgen.verify import faults
@@ -311,7 +311,7 @@ def test_bridge_series_resistor_x10_fails_the_noise_budget(ngspice, ref_build, t
     r = read_build(folder).circuit.by_role("ina.rs_p").ref
     decks = {"channel_strain", "channel_force", "loop_closed", "loop_noise_pos", "gauge_probe"}
     nominal = group_checks(folder, "noise", decks)["noise.circuit_adds_pct"]
-    assert nominal.status == "PASS" and 8.0 < nominal.value < 10.0, nominal.value
+    assert nominal.status == "PASS" and 9.3 < nominal.value < 10.0, nominal.value
     mutant = faults.write_mutant(folder, tmp_path / "x10", "x10",
                                  lambda c: faults.scaled(c, r, 10))
     assert group_checks(mutant, "noise", decks)["noise.circuit_adds_pct"].status == "FAIL"

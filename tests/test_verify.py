@@ -82,15 +82,16 @@ def test_circuit_noise_share_is_checked(paper_verified):
     hard check on the paper's 350 Ω bridge at issue 9's 10 %, passes, and
     agrees with the analytic budget's strain-path figure of design.json
     within 0.1 points and with its whole-board figure at POS within 0.3;
-    both near the hand value of two AD8429 and the inputs' 4.99 Ω series
-    resistors (tests/test_noise_budget.py: 7.6 % without them, 9.0 % with)."""
+    both near the hand value of two AD8429 (with the current noise's 1/f part, issue 21)
+    and the inputs' 1 Ω series resistors (tests/test_noise_budget.py: 9.44 % without them,
+    9.74 % with))."""
     *_, out, _a, _f = paper_verified
     c = next(c for c in _rec(out)["checks"] if c["id"] == "noise.circuit_adds_pct")
     assert c["kind"] == "max" and c["limit"] == 10.0 and c["status"] == "PASS"
     budget = json.loads((out / "design.json").read_text())["noise_budget"]["at_100hz"]
     assert abs(c["value"] - budget["strain_path_adds_pct"]) < 0.1, (c["value"], budget)
     assert abs(c["value"] - budget["circuit_adds_pct"]) < 0.3, (c["value"], budget)
-    assert 8.6 < c["value"] < 9.5
+    assert 9.3 < c["value"] < 10.0
 
 
 def test_verify_json_has_ids_limits_and_reasons(verified):
@@ -249,15 +250,16 @@ def test_verify_needs_a_design(tmp_path):
 
 
 def test_failing_simulation_is_one_line_and_writes_nothing(tmp_path, ngspice, monkeypatch):
-    """A deck ngspice rejects (a resistor without a value) stops verify with
-    one line naming ngspice, and neither verify.json nor results.npz is
-    written."""
+    """A deck ngspice rejects (an instance of a subcircuit nobody defines)
+    stops verify with one line naming ngspice, and neither verify.json nor
+    results.npz is written. (A deck ngspice merely finds no solution for
+    fails its groups by name instead: tests/test_vendor_models.py.)"""
     out = tmp_path / "b"
     build(Design(alpha=7700.0, fc_hz=10.0), out, schematics=False)
     from circuitgen.sim.deck import Deck
     real = Deck.text
     monkeypatch.setattr(Deck, "text", lambda self, base=None: real(self, base).replace(
-        ".end\n", "RBROKEN 1 2\n.end\n"))
+        ".end\n", "XBROKEN 1 2 nosuchsubckt\n.end\n"))
     code, _, err = _run(["verify", str(out)])
     assert code == 3
     lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith(("[", " ", "verify:",
@@ -281,7 +283,9 @@ def test_decks_run_alone_in_plain_ngspice(paper_verified, tmp_path):
     from circuitgen.sim.rawfile import read_raw
     from circuitgen.sim.ngspice import run_batch
     res = Results.load(moved / src.name / "results.npz")
-    assert [p.stem for p in decks] == sorted(res.decks)
+    # and each closed-loop deck's transient operating point (<deck>_op.cir, issue 21)
+    assert [p.stem for p in decks if not p.stem.endswith("_op")] == sorted(res.decks)
+    assert {p.stem for p in decks if p.stem.endswith("_op")} >= {"loop_closed_op"}
     for raw in (moved / "decks").glob("*.raw"):
         raw.unlink()
     for p in decks:
@@ -374,3 +378,19 @@ def test_dc_checks_and_budget_in_verify_json(paper_verified):
     assert ids["dc.drift_m_per_k"]["value"] <= 5e-9
     dj = json.loads((out / "design.json").read_text())["dc_budget"]
     assert dj["trim_range_m"] == pytest.approx(fig["trim_range_m"], rel=1e-3)
+
+
+def test_built_in_noise_is_not_optimistic_against_the_vendor_in_amp(paper_verified):
+    """Issue 21: ADI's own AD8429 model, swapped into the reference build
+    (ngspice 39, the issue's measurement), gives a closed-loop 6σ of 525 pm,
+    a strain-path 1/f corner of 4.47 Hz and 9.82 % added at 100 Hz; the
+    built-in models (white current noise) gave 374 pm, 0.71 Hz and 7.66 %.
+    With the in-amp's 1/f current noise the built-in models are to give at
+    least 85 % of the vendor's 6σ, and the circuit still inside its 10 %."""
+    *_, out, _, _ = paper_verified
+    rec = _rec(out)
+    f = rec["figures"]
+    assert f["closed_loop_noise"]["six_sigma_pp_m"] >= 0.85 * 525e-12
+    assert 0.5 < f["strain_noise"]["corner_hz"] / 4.47 < 2.0
+    share = f["circuit_noise_share"]["circuit_adds_pct"]
+    assert 0.8 < share / 9.82 < 1.02 and _status(rec)["noise.circuit_adds_pct"] == "PASS"

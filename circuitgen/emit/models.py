@@ -24,12 +24,13 @@ import math
 from collections.abc import Sequence
 
 from circuitgen.core.constants import KT4, VT
-from circuitgen.model.design import Design
+from circuitgen.io.vendor_models import TERMINALS, vendor_text
+from circuitgen.model.design import Design, ModelFile
 from circuitgen.model.design import placed_parts
 from circuitgen.model.parts import DiodePair, InAmp, OpAmp, Part, Reference
 
 __all__ = ["opamp_model", "inamp_model", "reference_model", "diode_pair_model", "library",
-           "models_text"]
+           "models_text", "vendor_model"]
 
 _R_GAIN = 1e6          # gain-node resistance, Ω
 _I_NOISE = 1e-3        # DC current through the voltage-noise resistor, A
@@ -42,7 +43,7 @@ def _g(x: float) -> str:
 
 
 def _core(name: str, *, aol: float, gbw: float, sr: float, swing: float, en: float, fnc: float,
-          i_n: float, rout: float, comment: str) -> list[str]:
+          i_n: float, rout: float, comment: str, i_fnc: float = 0.0) -> list[str]:
     gm = aol / _R_GAIN
     c1 = gm / (2 * math.pi * gbw)
     imax = sr * c1
@@ -56,13 +57,27 @@ def _core(name: str, *, aol: float, gbw: float, sr: float, swing: float, en: flo
              f".model rnz_{name} R (kf={_g(kf)} af=2)",
              f"Vnz_dc nref 0 DC {_g(ren * _I_NOISE)}",
              "Enz inp_i inp nv nref 1"]
-    if i_n > 0:
+    if i_n > 0 and i_fnc <= 0:
         gn = i_n / math.sqrt(KT4 * _R_INOISE)
         lines += [f"* input current noise {i_n * 1e15:.3g} fA/rtHz at each input",
                   f"Rnoise_inp np 0 {_g(_R_INOISE)}",
                   f"Gnz_inp inp 0 np 0 {_g(gn)}",
                   f"Rnoise_inn nn 0 {_g(_R_INOISE)}",
                   f"Gnz_inn inn 0 nn 0 {_g(gn)}"]
+    elif i_n > 0:
+        # as the voltage noise: a DC current through each generator resistor
+        # gives it flicker noise meeting its thermal noise at i_fnc; a
+        # noiseless source takes the DC back out of the G source's control
+        gn = i_n / math.sqrt(KT4 * _R_INOISE)
+        kfi = KT4 * i_fnc / (_R_INOISE * _I_NOISE ** 2)
+        lines += [f"* input current noise {i_n * 1e15:.3g} fA/rtHz white at each input, "
+                  f"1/f corner {i_fnc:g} Hz",
+                  f".model rnzi_{name} R (kf={_g(kfi)} af=2)",
+                  f"Vnzi_dc niref 0 DC {_g(_R_INOISE * _I_NOISE)}"]
+        for pin, node in (("inp", "np"), ("inn", "nn")):
+            lines += [f"Inzi_{pin} 0 {node} DC {_g(_I_NOISE)}",
+                      f"Rnoise_{pin} {node} 0 rnzi_{name} r={_g(_R_INOISE)}",
+                      f"Gnz_{pin} {pin} 0 {node} niref {_g(gn)}"]
     lines += [f"* gain node: Aol {20 * math.log10(aol):.4g} dB, GBW {gbw / 1e6:g} MHz, "
               f"SR {sr / 1e6:g} V/us",
               "Rdiff inp_i inn 1e12 noisy=0",
@@ -81,8 +96,8 @@ def _core(name: str, *, aol: float, gbw: float, sr: float, swing: float, en: flo
 def opamp_model(p: OpAmp) -> list[str]:
     """The lines of an op-amp's macro-model subcircuit ``<name> inp inn out vcc vee``."""
     return _core(p.name, aol=10 ** (p.aol_db / 20), gbw=p.gbw_hz, sr=p.slew_v_per_s,
-                 swing=p.swing_v, en=p.en_white_v, fnc=p.fnc_hz, i_n=p.in_a,
-                 rout=p.rout_ohm, comment=f"{p.name} ({p.maker}): {p.kind}. {p.datasheet}")
+                 swing=p.swing_v, en=p.en_white_v, fnc=p.fnc_hz, i_n=p.in_white_a,
+                 i_fnc=p.in_fnc_hz, rout=p.rout_ohm, comment=f"{p.name} ({p.maker}): {p.kind}. {p.datasheet}")
 
 
 def inamp_model(p: InAmp) -> list[str]:
@@ -96,7 +111,8 @@ def inamp_model(p: InAmp) -> list[str]:
     lines: list[str] = []
     lines += _core(f"{p.name}_in", aol=1e6, gbw=100 * p.bw_hz_g100, sr=p.slew_v_per_s,
                    swing=p.swing_v, en=p.en_in_white_v / math.sqrt(2), fnc=p.fnc_hz,
-                   i_n=p.in_a, rout=1.0, comment=f"{p.name} input amplifier")
+                   i_n=p.in_white_a, i_fnc=p.in_fnc_hz, rout=1.0,
+                   comment=f"{p.name} input amplifier")
     lines += _core(f"{p.name}_out", aol=1e6, gbw=2 * p.bw_hz_g1, sr=p.slew_v_per_s,
                    swing=p.swing_v, en=p.en_out_v / 2, fnc=p.fnc_hz, i_n=0.0,
                    rout=1.0, comment=f"{p.name} difference amplifier")
@@ -198,6 +214,47 @@ def library(parts: Sequence[Part]) -> str:
     return "\n".join(lines)
 
 
+def vendor_model(m: ModelFile, taken: Sequence[str] = ()) -> list[str]:
+    """A vendor's model for part ``m.part``: a wrapper subcircuit with
+    circuitgen's terminals (io.vendor_models.TERMINALS) around the vendor's
+    subcircuit, whose terminals ``m.pins`` names, then the vendor file's
+    text as it is (its ``.end`` left out). A vendor subcircuit named like a
+    subcircuit of ``taken`` (the wrapper's own name, another part's) is
+    renamed ``<name>_vendor`` in its ``.subckt``/``.ends`` lines."""
+    ours = TERMINALS[m.part]
+    text = vendor_text(m)
+    clash = {t.lower() for t in (m.part, *taken)}
+    sub = m.subckt
+    body: list[str] = []
+    for raw in text.splitlines():
+        tok = raw.split()
+        low = [t.lower() for t in tok]
+        if low[:1] == [".end"]:
+            continue
+        if low[:1] in ([".subckt"], [".ends"]) and len(tok) > 1 and low[1] in clash:
+            raw = raw.replace(tok[1], f"{tok[1]}_vendor", 1)
+            if low[1] == m.subckt.lower():
+                sub = f"{tok[1]}_vendor"
+        body.append(raw.rstrip())
+    head = [f"* {m.part}: the vendor model {m.file} (sha256 {m.sha256}), subcircuit {m.subckt}",
+            f"* terminals {' '.join(m.pins)}, through a wrapper in circuitgen's order"
+            + (f"; needs ngspice's 'set ngbehavior={m.ngbehavior}' (.spiceinit)"
+               if m.ngbehavior else ""),
+            f".subckt {m.part} {' '.join(ours)}",
+            f"Xvendor {' '.join(m.pins)} {sub}",
+            f".ends {m.part}",
+            f"* ---- {m.file} ----"]
+    return head + body + [f"* ---- end of {m.file} ----", ""]
+
+
 def models_text(d: Design) -> str:
-    """models.lib of a design: the model of every part it places."""
-    return library(placed_parts(d))
+    """models.lib of a design: the model of every part it places, a vendor's
+    where the design file's ``[models]`` gives one (a wrapper around it)."""
+    placed = placed_parts(d)
+    vendor = {m.part: m for m in d.models}
+    text = library([p for p in placed if p.name not in vendor])
+    names = [p.name for p in placed]
+    for p in placed:
+        if p.name in vendor:
+            text += "\n" + "\n".join(vendor_model(vendor[p.name], names))
+    return text

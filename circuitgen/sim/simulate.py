@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from circuitgen.io.readback import BuiltBoard
+from circuitgen.io.vendor_models import spiceinit_text
 from circuitgen.sim.benches import UM
 from circuitgen.sim.results import Results, Spectrum, Trace
 from circuitgen.sim.runner import Runner
@@ -28,10 +29,18 @@ def _noise(plots: dict[str, list[dict[str, Any]]], index: int, unit: str, scale:
            ref_of: Callable[[str], str] | None = None) -> Spectrum:
     """The index-th .noise of a deck: spectrum plot then totals plot."""
     sp, tot = plots["noise"][2 * index], plots["noise"][2 * index + 1]
+
+    def part(k: str, keys: Any) -> bool:
+        """Whether ``k`` is one part of a device's noise listed beside its total
+        (a resistor's _thermal, _1overf; a diode's _rs, _id, _1overf; a
+        transistor's _rb, _ic, …: a vendor model's junctions, issue 21)."""
+        base = k.rsplit("_", 1)[0]
+        return (k.endswith(("_thermal", "_1overf"))
+                or (base in keys and base not in ("onoise", "onoise_total")))
     contrib: dict[str, float] = {}
     if ref_of is not None:
         for k, val in tot.items():
-            if k.startswith("onoise_total_") and not k.endswith(("_thermal", "_1overf")):
+            if k.startswith("onoise_total_") and not part(k, tot):
                 ref = ref_of(k[len("onoise_total_"):])
                 contrib[ref] = contrib.get(ref, 0.0) + (float(np.real(val[0])) * scale) ** 2
         contrib = {k: float(np.sqrt(v)) for k, v in sorted(contrib.items(), key=lambda kv: -kv[1])}
@@ -40,7 +49,7 @@ def _noise(plots: dict[str, list[dict[str, Any]]], index: int, unit: str, scale:
     if ref_of is not None:          # the board's parts too, each reference's devices summed
         power: dict[str, Any] = {}
         for k, v in sp.items():
-            if k.startswith("onoise_") and "." in k and not k.endswith(("_thermal", "_1overf")):
+            if k.startswith("onoise_") and "." in k and not part(k, sp):
                 ref = ref_of(k[len("onoise_"):])
                 power[ref] = power.get(ref, 0.0) + (np.real(v) * scale) ** 2
         devices.update({ref: np.sqrt(p) for ref, p in power.items() if ref not in devices})
@@ -75,7 +84,8 @@ class Pending:
         if decks_dir is None:
             self._tmp = tempfile.TemporaryDirectory(prefix="circuitgen-decks-")
             decks_dir = self._tmp.name
-        self.runner = Runner(decks_dir, jobs, start_jobs)
+        self.runner = Runner(decks_dir, jobs, start_jobs,
+                             spiceinit=spiceinit_text(board.design.models))
         self._future = self.runner.start(self.decks)
 
     def widen(self) -> None:
@@ -85,14 +95,17 @@ class Pending:
     def result(self) -> Results:
         """Wait for every deck; the Results."""
         try:
-            plots = self._future.result()
+            plots, failed = self._future.settled()
         finally:
             self.runner.close()
             if self._tmp is not None:
                 self._tmp.cleanup()
-        res = Results(digest=self.board.digest, decks=[dk.name for dk in self.decks])
+        res = Results(digest=self.board.digest, decks=[dk.name for dk in self.decks],
+                      failed=failed)
         pscale = self.board.design.plant.dc_gain_m_per_v
         for dk in self.decks:
+            if dk.name in failed:
+                continue
             _extract(dk.name, plots[dk.name], res, self.board, self.info, pscale)
         res.timing = {"simulate_s": time.perf_counter() - self.t0,
                       "ngspice_s": self.runner.seconds, "runs": self.runner.runs,

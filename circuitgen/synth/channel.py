@@ -50,7 +50,7 @@ R_BIAS_TOLERANCE = 0.05  # the 100 MΩ class is ±5 % at best (catalog, Vishay R
 #: a short takes the OPA192's 65 mA limit (0.42 W in it: a fault, not operation)
 R_POS_ISO = 100.0
 #: the bridge inputs' series resistor (step 12): inside the noise budget
-R_SG_SERIES = 4.99
+R_SG_SERIES = 1.0
 #: the in-amps' input nodes behind it
 SG_IN_P, SG_IN_N = "sgp_i", "sgn_i"
 
@@ -351,10 +351,11 @@ def synthesize(d: Design) -> Synthesis:
     #     rest: from each bridge port a series resistor R_SG_SERIES into the
     #     in-amps' node, clamped there by a BAV199 pair to the rails (as
     #     FSENSE's). The noise budget sets R: the bridge's own 350 Ω (175 Ω per
-    #     side) is the sensor; 2R in series adds 2R/350 of its noise power,
-    #     and the circuit may add at most (1.1² − 1) = 0.21 of it at 100 Hz
-    #     (noise.circuit_adds_pct), of which the rest of the board takes
-    #     0.159: 2R ≤ 0.05 × 350 Ω = 18 Ω (docs/stages.md).
+    #     side) is the sensor; 2R in series adds 2R/350 of its noise power
+    #     and the in-amps' current noise in R, and the circuit may add at most
+    #     (1.1² − 1) = 0.21 of it at 100 Hz (noise.circuit_adds_pct), of which
+    #     the rest of the board takes 0.198 with the in-amps' 1/f current
+    #     noise (issue 21): R ≤ 1.8 Ω; 1 Ω gives 9.74 % by hand (docs/stages.md).
     dname_sg = part("diode", d.parts.diode).name
     for side, port, node in (("p", "SGP", SG_IN_P), ("n", "SGN", SG_IN_N)):
         ckt.add("R", (port, node), "bridge_amp", f"ina.rs_{side}",
