@@ -12,7 +12,13 @@ The deck starts Newton from the nominal board's operating point
 nominal circuit made once per Monte Carlo): without it ngspice needs
 gmin and source stepping for each loop, four times the whole AC time.
 Each run's operating point is still its own circuit's (a nodeset is a
-starting guess, released before the solution).
+starting guess, released before the solution), and it is checked against
+the run's own physics (:func:`_op_false`: its bridge null, or where its
+DRIVE clamp holds it): where Newton fails, ngspice falls back to gmin and
+source stepping and then to a 10 µs transient, whose end is the loop at
+rest, not a DC point; such a run is solved again alone, then from its own
+transient start-up (:func:`_resolve`), else its figures are NaN with the
+reason.
 
 A :class:`Plan` carries the build's files as text, so a worker on another
 machine (Dask) needs nothing but the plan.
@@ -45,6 +51,7 @@ from circuitgen.sim.benches import UM, gauge_lines, instance_line, plant_lines
 from circuitgen.sim.deck import Deck
 from circuitgen.sim.runner import Runner
 from circuitgen.sim.verification_decks import amplifier_outputs, vector_name
+from circuitgen.synth.channel import realized_as_designed
 from circuitgen.verify.checks import Check
 
 # python-control is imported inside the functions that use it: with scipy.signal and
@@ -236,19 +243,28 @@ def sweep_deck(folder: str | Path, design: Design, base: Circuit, runs: Sequence
 OP_MATCH = (1e-3, 2e-8)
 
 
+def _bridge_ask_m(design: Design, circuit: Circuit) -> float | None:
+    """The displacement that nulls the bridge (REF = 0), whatever DRIVE it
+    asks: d = −V_b·(R_g/(R_a + R_g) − R_b/(R_g + R_b))/S_b (None without
+    completion resistors)."""
+    ra, rb = circuit.find("bridge.dummy1"), circuit.find("bridge.dummy2")
+    if ra is None or rb is None:
+        return None
+    s = design.strain
+    r_g = s.gauge_ohm
+    return (-s.excitation_v * (r_g / (ra.ohms_or_farads + r_g) - rb.ohms_or_farads
+                               / (r_g + rb.ohms_or_farads)) / (s.sensitivity_v_per_m / s.amp_gain))
+
+
 def bridge_offset_m(design: Design, circuit: Circuit) -> float | None:
     """The displacement at which the loop nulls the bridge (REF = 0): the
     completion resistors' imbalance over the bridge sensitivity,
     d = −V_b·(R_g/(R_a + R_g) − R_b/(R_g + R_b))/S_b; None when the DRIVE
     it asks is outside the DRIVE clamps' window (the clamp holds the loop)
     or the board has no completion resistors."""
-    ra, rb = circuit.find("bridge.dummy1"), circuit.find("bridge.dummy2")
-    if ra is None or rb is None:
+    d = _bridge_ask_m(design, circuit)
+    if d is None:
         return None
-    s = design.strain
-    r_g = s.gauge_ohm
-    d = (-s.excitation_v * (r_g / (ra.ohms_or_farads + r_g) - rb.ohms_or_farads
-                            / (r_g + rb.ohms_or_farads)) / (s.sensitivity_v_per_m / s.amp_gain))
     cf = clamp_figures(design, circuit)
     if cf is not None:
         lo, hi = (v * cf.get("iso_gain", 1.0) for v in cf["window_v"])
@@ -257,21 +273,89 @@ def bridge_offset_m(design: Design, circuit: Circuit) -> float | None:
     return d
 
 
-def _op_false(design: Design, circuit: Circuit, d_op: float) -> str | None:
-    want = bridge_offset_m(design, circuit)
-    if want is None or abs(d_op - want) <= OP_MATCH[0] * abs(want) + OP_MATCH[1]:
+def held_range_m(design: Design, circuit: Circuit) -> tuple[float, float] | None:
+    """Where the operating point of a run outside the clamps' window
+    (:func:`bridge_offset_m` None) must be, m: between the displacement its
+    bridge asks and the one at its own threshold on that side (this
+    circuit's values, not the window's worst corner). Held, the clamp
+    amplifier is past its threshold by (V_F + I·R_s)/G and the ERR current
+    I it cancels is the stage short of its bridge null; a loop the clamp
+    does not reach sits at its bridge null, inside the range too. None
+    without clamps or completion resistors, or inside the window."""
+    ask = _bridge_ask_m(design, circuit)
+    cf = clamp_figures(design, circuit)
+    if ask is None or cf is None or bridge_offset_m(design, circuit) is not None:
         return None
-    return (f"ngspice's .op found d = {d_op * 1e6:.4g} µm where the bridge formula asks "
-            f"{want * 1e6:.4g} µm (DRIVE {want / design.plant.dc_gain_m_per_v:.4g} V): not the "
-            "point the loop holds; its loop figures are not this board's")
+    side = "lo" if ask < 0 else "hi"
+    at_th = cf[side]["threshold_v"] * cf.get("iso_gain", 1.0) * design.plant.dc_gain_m_per_v
+    return min(ask, at_th), max(ask, at_th)
+
+
+def _op_false(design: Design, circuit: Circuit, d_op: float) -> str | None:
+    """Why ngspice's operating point (displacement ``d_op``) is not this
+    run's, or None: inside the window its bridge null (:data:`OP_MATCH`),
+    outside it within :func:`held_range_m`."""
+    g = design.plant.dc_gain_m_per_v
+    want = bridge_offset_m(design, circuit)
+    if want is not None:
+        if abs(d_op - want) <= OP_MATCH[0] * abs(want) + OP_MATCH[1]:
+            return None
+        return (f"ngspice's .op found d = {d_op * 1e6:.4g} µm where the bridge formula asks "
+                f"{want * 1e6:.4g} µm (DRIVE {want / g:.4g} V): not the "
+                "point the loop holds; its loop figures are not this board's")
+    held = held_range_m(design, circuit)
+    if held is None:
+        return None
+    lo, hi = held
+    tol = OP_MATCH[0] * max(abs(lo), abs(hi)) + OP_MATCH[1]
+    if lo - tol <= d_op <= hi + tol:
+        return None
+    return (f"ngspice's .op found d = {d_op * 1e6:.4g} µm (DRIVE {d_op / g:.4g} V) where the "
+            f"DRIVE clamp holds the loop between {lo * 1e6:.4g} and {hi * 1e6:.4g} µm (DRIVE "
+            f"{lo / g:.4g} … {hi / g:.4g} V: the threshold and the bridge's ask): not a DC "
+            "point of this board; its loop figures are not this board's")
+
+
+#: the re-solve of a run whose operating point is not its own: ngspice's
+#: transient operating point from rest (no Newton, gmin or source stepping)
+#: for this many time constants 1/(2π f_c) of the run's complementary
+#: filter, then Newton from there (a .nodeset of every node). Run 95 of
+#: seed 1, held by the lower clamp 0.09 V past its threshold: Newton from
+#: the nominal point, gmin and source stepping fail, and ngspice's own
+#: fallback, a 10 µs transient, ends on the point at rest (d ≈ 0, the clamp
+#: at its rail); after 10 ms of transient Newton still fails, after 30,
+#: 50 or 100 ms it converges to the held point (d = −0.7852 µm, DRIVE
+#: −1.091 V, V(A) = V(pos_l), the filter at DC)
+RESOLVE_TIME_CONSTANTS = 5.0
+RESOLVE_STEP_S = 20e-6
+
+
+def _resolve(tmp: Path, design: Design, ckt: Circuit, fc_hz: float,
+             name: str) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(.op, .ac) of one run in a deck of its own, Newton from its own
+    transient start-up (:data:`RESOLVE_TIME_CONSTANTS`)."""
+    t_stop = RESOLVE_TIME_CONSTANTS / (2 * math.pi * fc_hz)
+    start = batch_deck(tmp, design, [ckt], analyses=(".op",))
+    start.saves = []
+    start.setup = [f"optran 0 0 0 {RESOLVE_STEP_S:.6g} {t_stop:.6g} 0"]
+    work = tmp / name
+    work.mkdir()
+    op0 = Runner(work / "start", jobs=1).run_all([start])["mc_batch"]["op"][0]
+    nodeset = {k: float(np.real(x[0])) for k, x in op0.items()
+               if not k.startswith("i(") and "#" not in k}
+    one = Runner(work / "newton", jobs=1).run_all(
+        [batch_deck(tmp, design, [ckt], nodeset)])["mc_batch"]
+    return one["op"][0], one["ac"][0]
 
 
 def evaluate_batch(plan: Plan, items: Batch) -> list[RunFigures]:
     """Figures of the runs ``items`` [(index, {ref: value})] of a Plan, one
     ngspice process for the batch (:func:`sweep_deck`): a list of (index,
     figures, {figure: why it is NaN}, verify's checks). A run whose
-    operating point is not its bridge's is run again in a deck of its own;
-    if it is still not, its figures are NaN with the reason."""
+    operating point is not its own (:func:`_op_false`: its bridge null, or
+    where the DRIVE clamp holds it) is run again in a deck of its own, then
+    from its own transient start-up (:func:`_resolve`); if it is still not,
+    its figures are NaN with the reason."""
     with tempfile.TemporaryDirectory(prefix="circuitgen-mc-") as tmp:
         board = _board_of(plan, tmp)
         circuits = [board.circuit.with_values(vals) for _, vals in items]
@@ -281,15 +365,19 @@ def evaluate_batch(plan: Plan, items: Batch) -> list[RunFigures]:
                           plan.nodeset)
         plots = Runner(work, jobs=1).run_all([deck])["mc_batch"]
         out: list[RunFigures] = []
+        d_key = f"p{_key(0)}_d"
         for j, ((index, _), ckt) in enumerate(zip(items, circuits)):
             op, ac = plots["op"][j], plots["ac"][j]
-            d_op = float(np.real(op[f"p{_key(0)}_d"][0])) * UM
-            if len(items) > 1 and _op_false(board.design, ckt, d_op):
+            if len(items) > 1 and _op_false(board.design, ckt, float(np.real(op[d_key][0])) * UM):
                 alone = Path(tmp) / f"alone{j}"
                 alone.mkdir()
                 one = Runner(alone, jobs=1).run_all(
                     [batch_deck(tmp, board.design, [ckt], plan.nodeset)])["mc_batch"]
                 op, ac = one["op"][0], one["ac"][0]
+            if _op_false(board.design, ckt, float(np.real(op[d_key][0])) * UM):
+                fc = realized_as_designed(board.design, ckt, board.alpha_requested)
+                op, ac = _resolve(Path(tmp), board.design, ckt, fc["fc"]["realized"],
+                                  f"resolve{j}")
             out.append(_run_figures(plan, board, index, ckt, op, ac))
     return out
 
