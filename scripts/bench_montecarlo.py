@@ -51,12 +51,13 @@ def main():
         base = None
         print(f"montecarlo, reference design, {a.runs} runs, {os.cpu_count()} cores, "
               f"load average {os.getloadavg()[0]:.2f} at start")
-        records = {}
+        records, yields, failures = {}, {}, {}
         for k in (int(x) for x in a.workers.split(",")):
             dt, cpu = _wall([CG, "montecarlo", str(out), "--runs", str(a.runs), "--seed", "1",
                              "--workers", str(k), "--no-worst-case"])
             rec = json.loads((out / "montecarlo.json").read_text())
             records[k] = rec["runs"]
+            yields[k], failures[k] = rec["yield"], rec["failures"]
             base = base or dt
             print(f"  --workers {k}: {dt:6.1f} s whole process, {a.runs / dt:6.1f} runs/s, "
                   f"speedup {base / dt:4.2f} × (runs alone {rec['timing']['runs_s']:.1f} s); "
@@ -65,10 +66,17 @@ def main():
             if k == 2 and a.runs == 1000:
                 print(f"    target 1000 runs ≤ 20 s with 2 workers: "
                       f"{'met' if dt <= 20 else 'not met'} ({dt:.1f} s, on this machine's load)")
+        first = next(iter(records))
         for k, rec_runs in records.items():
             bad = sum(bool(r["not_extracted"]) for r in rec_runs)
             print(f"  --workers {k}: {bad} of {a.runs} runs without loop figures (NaN, with "
                   "the reason in montecarlo.json)")
+        # the yield with no [spec] key set (verify's PASS/FAIL checks only):
+        # not 0 on the reference design; which checks the failing runs fail
+        print(f"  yield with no [spec] key set: {yields[first]:.1%} of {a.runs} runs "
+              f"({round(yields[first] * a.runs)} passing); failing runs by check: "
+              + ", ".join(f"{cid} {n}" for cid, n in sorted(
+                  failures[first].items(), key=lambda kv: -kv[1])))
         ks = list(records)
         print(f"  same runs for every worker count: "
               f"{all(records[k] == records[ks[0]] for k in ks)}")

@@ -406,14 +406,25 @@ def test_min_yield_not_met_is_exit_1(one_worker_run):
         assert "below --min-yield" in out and "most failed: " in out
 
 
-def test_the_criteria_are_verifys_pass_fail_checks(one_worker, built, ref):
+def test_the_criteria_are_verifys_pass_fail_checks(one_worker, built, ref, plan):
     """With no [spec] set the runs are held to verify's PASS/FAIL checks by
-    their ids, no paper figure (INFO in verify) among them, and the yield
-    is not 0; α's realization fails exactly the runs whose α, by hand from
-    their own R, C and k_pos, is more than 1 % from the request (verify's
-    E96 limit)."""
+    their ids, no paper figure (INFO in verify) among them. α's and f_c's
+    realization fail exactly the runs whose α (their own R, C, k_pos and
+    R_iso) or f_c = 1/(2π R C) is, by hand, more than 1 % from the request
+    (verify's E96 limit), f_hp's those whose 1/(2π R_b C_s) is; a run fails
+    when a criterion fails, and the yield is the share of runs none fails.
+    A run that passes every criterion checkable by hand here (those three,
+    its bridge's untrimmed offset ≤ 1 µm and its DRIVE inside the clamps'
+    window) is counted as passing: the module's runs that do, and the
+    nominal board as a run (its α, f_c, f_hp within the limit by hand, its
+    bridge balanced: d = 0), so with no [spec] key the yield is not 0 by
+    construction. (The yield itself, ≈ 9 % of 1000 runs: the 5 %
+    capacitors and the 100 MΩ bias move α, f_c and f_hp past 1 %, is
+    scripts/bench_montecarlo.py's; 8 runs give 0 with odds ≈ 0.47.)"""
+    from circuitgen.analysis.clamp import clamp_figures
     from circuitgen.io.readback import read_build
     from circuitgen.model.figures import check_figure
+    from circuitgen.montecarlo.batch import evaluate_batch
     from circuitgen.verify.checks import realization_limit_pct
     rec, _ = one_worker
     crit = rec["criteria"]
@@ -425,18 +436,51 @@ def test_the_criteria_are_verifys_pass_fail_checks(one_worker, built, ref):
                 "netlist.fc_error_pct", "stages.path_mismatch_pct", "noise.circuit_adds_pct",
                 "limits.clamp_margin_v", "closed.evaluation"):
         assert cid in crit
-    assert rec["yield"] > 0
     board = read_build(built)
-    lim = realization_limit_pct(board.design)
+    d = board.design
+    lim = realization_limit_pct(d)
     a_req = board.alpha_requested
-    for r in rec["runs"]:
-        v = r["values"]
+    r_b = board.circuit.by_role("force.rbias").ref
+    v_b, r_g, s_b = 5.0, 350.0, 0.3633e6 / 2000
+
+    def by_hand(v):
+        """{check id: passes} of the criteria checked by hand, for values v."""
         alpha = (_k_pos_of(v, ref) * _iso(v[ref["drive.riso"]])
                  / (v[ref["int.r"]] * v[ref["int.c"]]))
-        assert r["checks"]["netlist.alpha_error_pct"] == (abs(alpha / a_req - 1) * 100 <= lim)
+        fc = 1 / (2 * math.pi * v[ref["filter.r"]] * v[ref["filter.c"]])
+        f_hp = 1 / (2 * math.pi * v[r_b] * d.force.capacitance_f)
+        err = {"alpha": abs(alpha / a_req - 1) * 100, "fc": abs(fc / 10.0 - 1) * 100,
+               "f_hp": abs(f_hp / d.f_hp_hz - 1) * 100}
+        # f_hp: the input clamp's leakage (≈ 25 TΩ) beside R_b moves it by
+        # 1e-5: a run that close to the limit is not judged by hand
+        out = {f"netlist.{k}_error_pct": e <= lim for k, e in err.items()
+               if k != "f_hp" or abs(e - lim) > 1e-2}
+        r_a, r_bb = v[ref["bridge.dummy1"]], v[ref["bridge.dummy2"]]
+        d_bridge = -v_b * (r_g / (r_a + r_g) - r_bb / (r_g + r_bb)) / s_b
+        cf = clamp_figures(d, board.circuit.with_values(v))
+        lo, hi = (w * cf["iso_gain"] for w in cf["window_v"])
+        out["inside"] = abs(d_bridge) <= 1e-6 and lo < d_bridge / d.plant.dc_gain_m_per_v < hi
+        return out
+
+    for r in rec["runs"]:
+        hand = by_hand(r["values"])
+        for cid, ok in hand.items():
+            if cid != "inside":
+                assert r["checks"][cid] == ok, (r["index"], cid)
         assert r["passed"] == all(r["checks"].values()) == (not r["failed"])
+        if all(hand.values()) and len(hand) == 4:
+            assert r["passed"], (r["index"], r["failed"])
+    assert rec["yield"] == sum(not r["failed"] for r in rec["runs"]) / RUNS
     for cid, n in rec["failures"].items():
         assert n == sum(not r["checks"][cid] for r in rec["runs"])
+    # the nominal board as a run: every criterion passes
+    nominal = {c.ref: c.value for c in board.circuit.components if c.kind in ("R", "C")}
+    hand = by_hand(nominal)
+    assert all(hand.values()) and len(hand) == 4, hand
+    [(_i, _figs, notes, checks)] = evaluate_batch(plan, [(0, nominal)])
+    assert not notes and checks and [c.id for c in checks if not c.passed] == []
+    # every criterion made (closed.evaluation only where figures are missing)
+    assert {c.id for c in checks if c.kind != "info"} == set(crit) - {"closed.evaluation"}
 
 
 def test_a_spec_key_set_fails_runs(built, tmp_path):
