@@ -16,7 +16,7 @@ starting guess, released before the solution), and it is checked against
 the run's own physics (:func:`_op_false`: its bridge null, or where its
 DRIVE clamp holds it): where Newton fails, ngspice falls back to gmin and
 source stepping and then to a 10 µs transient, whose end is the loop at
-rest, not a DC point; such a run is solved again alone, then from its own
+rest, not a DC point; such a run is solved again alone from its own
 transient start-up (:func:`_resolve`), else its figures are NaN with the
 reason.
 
@@ -353,7 +353,7 @@ def evaluate_batch(plan: Plan, items: Batch) -> list[RunFigures]:
     ngspice process for the batch (:func:`sweep_deck`): a list of (index,
     figures, {figure: why it is NaN}, verify's checks). A run whose
     operating point is not its own (:func:`_op_false`: its bridge null, or
-    where the DRIVE clamp holds it) is run again in a deck of its own, then
+    where the DRIVE clamp holds it) is solved again in a deck of its own
     from its own transient start-up (:func:`_resolve`); if it is still not,
     its figures are NaN with the reason."""
     with tempfile.TemporaryDirectory(prefix="circuitgen-mc-") as tmp:
@@ -368,12 +368,8 @@ def evaluate_batch(plan: Plan, items: Batch) -> list[RunFigures]:
         d_key = f"p{_key(0)}_d"
         for j, ((index, _), ckt) in enumerate(zip(items, circuits)):
             op, ac = plots["op"][j], plots["ac"][j]
-            if len(items) > 1 and _op_false(board.design, ckt, float(np.real(op[d_key][0])) * UM):
-                alone = Path(tmp) / f"alone{j}"
-                alone.mkdir()
-                one = Runner(alone, jobs=1).run_all(
-                    [batch_deck(tmp, board.design, [ckt], plan.nodeset)])["mc_batch"]
-                op, ac = one["op"][0], one["ac"][0]
+            # (run again alone from the nominal point, as before, none of the
+            # 17 such runs of 1000 of seed 1 came right: 1.3 s each for nothing)
             if _op_false(board.design, ckt, float(np.real(op[d_key][0])) * UM):
                 fc = realized_as_designed(board.design, ckt, board.alpha_requested)
                 op, ac = _resolve(Path(tmp), board.design, ckt, fc["fc"]["realized"],
