@@ -420,7 +420,7 @@ def test_the_criteria_are_verifys_pass_fail_checks(one_worker, built, ref, plan)
     bridge balanced: d = 0), so with no [spec] key the yield is not 0 by
     construction. (The yield itself, ≈ 9 % of 1000 runs: the 5 %
     capacitors and the 100 MΩ bias move α, f_c and f_hp past 1 %, is
-    scripts/bench_montecarlo.py's; 8 runs give 0 with odds ≈ 0.47.)"""
+    scripts/bench_montecarlo.py's: 7.2 % of seed 1; 8 runs give 0 with odds ≈ 0.5.)"""
     from circuitgen.analysis.clamp import clamp_figures
     from circuitgen.io.readback import read_build
     from circuitgen.model.figures import check_figure
