@@ -21,10 +21,8 @@ A refusal is one line naming the key, its value and what is accepted.
 from __future__ import annotations
 
 import hashlib
-import re
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
 
 from circuitgen.core.errors import DesignFileError
 from circuitgen.model.design import ModelFile

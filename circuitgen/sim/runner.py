@@ -81,14 +81,23 @@ class Runner:
         # op's solution becomes the nodesets of a plain DC operating point.
         nodesets = self._first_solution(deck)
         if nodesets:
+            dc_raw = f"{deck.name}_dc.raw"
             true_dc = replace(deck, lines=[*deck.lines, *nodesets],
-                              setup=[c for c in deck.setup if not c.startswith("optran")])
+                              setup=[*(c for c in deck.setup if not c.startswith("optran")),
+                                     "op", f"write {dc_raw}"])
             write_atomic(self.workdir, {f"{deck.name}.cir": true_dc.text(self.workdir)})
             try:
-                return self._batch(true_dc)
+                plots = self._batch(true_dc)
             except SimulationError:
-                pass
-            # no DC point from there: the transient op's, as before (written back)
+                plots = {}
+            # the nodesets only start Newton: a loop with a clamp or an
+            # integrator may still converge to another solution (a latched
+            # one) than the transient op's; that point is not the board's
+            if plots and _same_point(read_raw(self.workdir / f"{deck.name}_op.raw")[1],
+                                     read_raw(self.workdir / dc_raw)[1]):
+                return plots
+            # no DC point, or another one, from there: the transient op's, as
+            # before (written back)
             write_atomic(self.workdir, {f"{deck.name}.cir": deck.text(self.workdir)})
         return self._batch(deck)
 
@@ -193,6 +202,19 @@ OP_TIMEOUT_S = 60.0
 #: timeout): the deck's figures are missing, verify goes on (issue 21)
 NO_SOLUTION = re.compile(r"timestep too small|singular matrix|no convergence|"
                          r"stepping failed|ran over \d+ s|iteration limit", re.IGNORECASE)
+
+
+def _same_point(a: dict[str, Any], b: dict[str, Any], atol_v: float = 1e-3,
+                rtol: float = 1e-3) -> bool:
+    """Whether two operating points (raw-file vectors) agree on every node
+    voltage they share: within ``atol_v`` + ``rtol`` of the larger."""
+    for k in a.keys() & b.keys():
+        if "(" in k or "#" in k or k.lower() == "time":
+            continue
+        x, y = float(np.real(a[k][0])), float(np.real(b[k][0]))
+        if abs(x - y) > atol_v + rtol * max(abs(x), abs(y)):
+            return False
+    return True
 
 
 def _transient_after_optran(deck: Deck) -> bool:

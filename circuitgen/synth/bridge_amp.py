@@ -95,8 +95,6 @@ def first_stage_rgs(d: Design) -> tuple[float, float, float]:
         return abs(math.log(scaler_realized(want, series, AVG_SOURCE_OHM) / want) - gh_err)
     errs = [(err(v, v), v) for v in cands]
     good = [v for e, v in errs if e <= 1e-4]
-    if good:
-        return min(good), min(good), 0.0
 
     def aimed(ra: float, rb: float) -> float:
         # the g_L stage asked for g_H's realization error at once: how close
@@ -109,9 +107,16 @@ def first_stage_rgs(d: Design) -> tuple[float, float, float]:
     pairs = [(aimed(a, b), a + b, a, b) for i, a in enumerate(cands)
              for b in cands[i:] if b <= a * PAIR_SPREAD * (1 + 1e-9)]
     matched = [(s_, a, b) for e, s_, a, b in pairs if e <= 1e-4]
-    if matched:                       # the highest gain (least noise) that matches
-        _s, ra, rb = min(matched)
-        return ra, rb, gh_err
+    # the highest gain (least noise) that matches, one RG or a pair: a single
+    # RG far above the ideal costs noise (RG's own and the in-amps' output
+    # noise referred through a lower G1: RG 20.5 Ω instead of a pair near
+    # 10.5 Ω added 10.5 % at 100 Hz, over noise.circuit_adds_pct's 10 %); one
+    # RG wins a tie
+    best = min([(2 * v, 0, v, v) for v in good] + [(s_, 1, a, b) for s_, a, b in matched],
+               default=None)
+    if best is not None:
+        _s, pair, ra, rb = best
+        return ra, rb, gh_err if pair else 0.0
     e_pair, _s, ra, rb = min(pairs)
     e_one, rg = min(errs)
     return (ra, rb, gh_err) if e_pair < e_one else (rg, rg, 0.0)
