@@ -8,7 +8,8 @@ For every α × f_c it builds the design into a temporary folder, runs
 
 - verify: PASS, or the ids of the failing checks;
 - the largest capacitor in the filter and integrator stages (limit 1 µF);
-- the smallest resistor of the channel (limit 10 Ω);
+- the smallest resistor of the channel (limit 10 Ω), but the bridge inputs'
+  1 Ω protection resistors (R_SG_SERIES: a noise budget sets them, not a gain);
 - the BOM: every line has manufacturer, mpn and package, resistor lines a TCR
   and a power rating, capacitor lines a voltage rating and a dielectric.
 
@@ -59,7 +60,8 @@ def check_design(alpha, fc, tmp):
     ckt = syn.circuit
     caps = [c.value for c in ckt.components
             if c.kind == "C" and c.stage in ("filter", "integrator")]
-    res_min = min(c.value for c in ckt.components if c.kind == "R")
+    res_min = min(c.value for c in ckt.components
+                  if c.kind == "R" and not c.role.startswith("ina.rs_"))
     return {"alpha": alpha, "fc": fc, "passed": res.passed,
             "failed": [c.id for c in res.failed], "c_max_f": max(caps),
             "r_min_ohm": res_min, "bom_gaps": bom_gaps(out / "bom.csv")}
