@@ -15,6 +15,7 @@ from circuitgen.io.readback import BuiltBoard
 from circuitgen.model import ideal
 from circuitgen.model.figures import BEYOND_SWEEP
 from circuitgen.model.parts import PARTS, DiodePair, OpAmp
+from circuitgen.model.roles import gain_stage
 from circuitgen.sim.results import Results
 from circuitgen.sim.verification_decks import ac_start_hz, vector_name
 from circuitgen.synth.channel import C_RFI_CM, C_RFI_DIFF
@@ -140,8 +141,16 @@ def stage_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     fs, gain = sim.response("bridge_amp")
     band = (fs >= 0.01) & (fs <= 1e3)
     g_r = r["bridge_gain"]["realized"]
-    add("stages.bridge_gain_error_pct", float(np.max(np.abs(np.abs(gain[band]) / g_r - 1)) * 100),
-        1.0, reference=g_r, why="finite loop gain of the in-amp at G ≈ 2000 (≈ 0.2 %)")
+    # at SG, behind the averaging network's source resistance: an inverting
+    # g_L stage's input resistor loads it (R_in/(R_in + r_src): 1.1 % with
+    # R_in 4.5 kΩ behind 50 Ω); a non-inverting one does not
+    g_l_stage = gain_stage(ckt, "gain_l")
+    r_in = g_l_stage.r.get("rin") if g_l_stage.topology == "inverting" else None
+    g_sg = g_r * (r_in / (r_in + g_l_stage.r_src) if r_in else 1.0)
+    add("stages.bridge_gain_error_pct", float(np.max(np.abs(np.abs(gain[band]) / g_sg - 1)) * 100),
+        1.0, reference=g_sg,
+        why="finite loop gain of the in-amp at G ≈ 2000 (≈ 0.2 %); the in-amps' mean 1 + K/RG "
+            "at SG, under an inverting g_L stage's input resistor")
     loss = -ideal.db(gain / gain[0])
     # at G1 ≤ 601 the −3 dB point may lie beyond the sweep: then the sweep's
     # end is a lower bound, and said so
