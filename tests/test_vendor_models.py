@@ -177,8 +177,10 @@ def test_a_charge_storing_clamp_diode_makes_no_false_peak(small_signal):
     code, _log = run_batch(decks / "after_optran.cir")
     _, vec = read_raw(decks / "after_optran.ac1.raw")
     fa = np.real(vec["frequency"])
-    # measured: 1.042 (ngspice 39; with a test op-amp that slewed 1000 × too slowly, 1.6)
-    assert code == 0 and _closed_loop_gain(fa, vec["pd"] / vec["ref"]) > 1.02
+    # outside the 1 % the true DC point's loop is inside: measured 1.042 (ngspice 39) on
+    # the board of issue 21's branch, 1.017 with the bridge inputs' series resistors and
+    # clamps of issue 19 (with a test op-amp that slewed 1000 × too slowly, 1.6)
+    assert code == 0 and _closed_loop_gain(fa, vec["pd"] / vec["ref"]) > 1.01
 
 
 @pytest.mark.ngspice

@@ -204,10 +204,14 @@ NO_SOLUTION = re.compile(r"timestep too small|singular matrix|no convergence|"
                          r"stepping failed|ran over \d+ s|iteration limit", re.IGNORECASE)
 
 
-def _same_point(a: dict[str, Any], b: dict[str, Any], atol_v: float = 1e-3,
-                rtol: float = 1e-3) -> bool:
+def _same_point(a: dict[str, Any], b: dict[str, Any], atol_v: float = 0.1,
+                rtol: float = 0.02) -> bool:
     """Whether two operating points (raw-file vectors) agree on every node
-    voltage they share: within ``atol_v`` + ``rtol`` of the larger."""
+    voltage they share: within ``atol_v`` + ``rtol`` of the larger. Coarse
+    on purpose: the transient op ends before a loop has settled (with the
+    vendor-style test models the actuator's 5.9 mV against 0.5 µV at DC, a
+    clamp amplifier at its rail 19 mV apart), while a latched solution is
+    volts away (DRIVE 14.8 V against 0.3 mV)."""
     for k in a.keys() & b.keys():
         if "(" in k or "#" in k or k.lower() == "time":
             continue
