@@ -212,6 +212,24 @@ def test_sections_present(made):
     assert got == {k: float(rp.fmt(v * 1e12)) for k, v in contrib.items()}
 
 
+@pytest.mark.ngspice
+def test_gauge_rows_name_the_designs_gauge_resistance(made):
+    """The noise table names the off-board gauges by the design's
+    strain.gauge_ohm, not a fixed 350 Ω (a 120 Ω bridge read "350 Ω")."""
+    from dataclasses import replace
+    from circuitgen.io.readback import read_build
+    from circuitgen.report.html import contrib_html
+    from circuitgen.verify.checks import VerifyResult
+    out = made[0]
+    res = VerifyResult.load(out / "verify.json")
+    board = read_build(out)
+    d = board.design
+    html = contrib_html(res, replace(board, design=replace(d, strain=replace(d.strain,
+                                                                             gauge_ohm=120.0))))
+    assert "strain gauge 1 (120 Ω" in html and "350 Ω" not in html
+    assert f"strain gauge 1 ({d.strain.gauge_ohm:g} Ω" in contrib_html(res, board)
+
+
 def _check(vj, check_id):
     return next(c["value"] for c in vj["checks"] if c["id"] == check_id)
 

@@ -74,6 +74,9 @@ def test_every_check_passes(verified):
     failed = [c["id"] for c in rec["checks"] if c["status"] == "FAIL"]
     assert code == 0 and not failed, failed
     assert "read back" in err and "simulate:" in err        # progress on the terminal
+    # which fits a 120-column terminal, as the table does (the deck list was 230
+    # characters), but for a line that names the folder (a path is not broken)
+    assert max(len(line) for line in err.splitlines() if str(out) not in line) <= 120, err
     assert "PASS" in stdout
 
 

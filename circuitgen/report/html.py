@@ -181,7 +181,8 @@ def contrib_html(res: VerifyResult, board: BuiltBoard) -> str:
         if c is not None:
             what = c.label + f" ({c.stage}: {c.role})"
         elif ref.startswith("RGAUGE"):
-            what = f"strain gauge {ref[-1]} (350 Ω, off board, sensor noise)"
+            what = (f"strain gauge {ref[-1]} ({board.design.strain.gauge_ohm:g} Ω, off board, "
+                    "sensor noise)")
         else:
             what = "testbench"
         rows.append([ref, what, _num(v * 1e12), _num(100 * (v / sigma) ** 2)])

@@ -9,6 +9,7 @@ is also kept as a file that plain ``ngspice -b`` runs alone.
 from __future__ import annotations
 
 import tempfile
+import textwrap
 import time
 from collections.abc import Callable, Collection
 from pathlib import Path
@@ -77,9 +78,11 @@ class Pending:
         self.decks, self.info = build_decks(board)
         if only is not None:
             self.decks = [dk for dk in self.decks if dk.name in only]
-        (progress or (lambda msg: None))(
+        # wrapped to a 120-column terminal, as verify's table (issue 18)
+        (progress or (lambda msg: None))(textwrap.fill(
             f"simulate: {len(self.decks)} ngspice decks "
-            f"({', '.join(dk.name for dk in self.decks)})")
+            f"({', '.join(dk.name for dk in self.decks)})", 120, subsequent_indent="      ",
+            break_on_hyphens=False, break_long_words=False))
         self._tmp: tempfile.TemporaryDirectory[str] | None = None
         if decks_dir is None:
             self._tmp = tempfile.TemporaryDirectory(prefix="circuitgen-decks-")
