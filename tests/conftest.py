@@ -298,3 +298,20 @@ def interp_log(f, y, f0):
     import numpy as np
     lf = np.log(f)
     return (np.interp(np.log(f0), lf, y.real) + 1j * np.interp(np.log(f0), lf, y.imag))
+
+
+def one_error_line(err, *words):
+    """The one line of a refusal on stderr (``circuitgen: error: …``), with
+    each of ``words`` in it; returned."""
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("circuitgen: error: "), err
+    for w in words:
+        assert w in lines[0], err
+    return lines[0]
+
+
+def tree(path):
+    """Every path under ``path`` with its bytes (None for folders): what a
+    refused command must leave as it was."""
+    return {str(p.relative_to(path)): (None if p.is_dir() else p.read_bytes())
+            for p in sorted(path.rglob("*"))}

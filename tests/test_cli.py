@@ -12,6 +12,8 @@ from circuitgen.core.series import SERIES
 from circuitgen.model.circuit import STAGES
 from circuitgen.emit.kicad import have_symbols
 from conftest import cli_without_schematics
+from conftest import one_error_line as _one_error_line
+from conftest import tree as _tree
 
 #: the one test here that reads what a build draws; every other one builds
 #: without the schematics (drawing is most of a build's time)
@@ -263,20 +265,6 @@ def test_build_without_ngspice_says_how_to_install_and_writes_nothing(tmp_path, 
 
 
 # --- hardening (issue #8) ---------------------------------------------------
-
-def _one_error_line(err, *words):
-    lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("circuitgen: error: "), err
-    for w in words:
-        assert w in lines[0], err
-    return lines[0]
-
-
-def _tree(path):
-    """Every path under ``path`` with its bytes (None for folders)."""
-    return {str(p.relative_to(path)): (None if p.is_dir() else p.read_bytes())
-            for p in sorted(path.rglob("*"))}
-
 
 def test_out_naming_a_file_is_refused(tmp_path):
     f = tmp_path / "file.txt"

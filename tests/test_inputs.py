@@ -21,6 +21,8 @@ from circuitgen.io.design_file import load_design
 from circuitgen.io.frf_csv import read_frf
 from circuitgen.sim.ngspice import fatal_lines, run_batch
 from test_identify import _csv
+from conftest import one_error_line as _one_error_line
+from conftest import tree as _tree
 
 #: the spaces test reads the verified reference build (conftest.ref_verified)
 #: and the netlist tests copy the reference build: one worker makes both
@@ -31,20 +33,6 @@ def _run(argv):
     out, err = io.StringIO(), io.StringIO()
     code = main(argv, stdout=out, stderr=err)
     return code, out.getvalue(), err.getvalue()
-
-
-def _one_error_line(err, *words):
-    lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("circuitgen: error: "), err
-    for w in words:
-        assert w in lines[0], err
-    return lines[0]
-
-
-def _tree(path):
-    """Every path under ``path`` with its bytes (None for folders)."""
-    return {str(p.relative_to(path)): (None if p.is_dir() else p.read_bytes())
-            for p in sorted(path.rglob("*"))}
 
 
 # --- paths with spaces and non-ASCII letters -----------------------------------
