@@ -117,9 +117,7 @@ class Runner:
         raw = self.workdir / f"{name}.raw"
         if code != 0 or fatal_lines(output.splitlines()) or not raw.exists():
             return []
-        _, vec = read_raw(raw)
-        return [f".nodeset v({k})={float(np.real(v[0])):.9g}" for k, v in vec.items()
-                if "(" not in k and "#" not in k and k.lower() != "time"]
+        return [f".nodeset v({k})={v:.9g}" for k, v in _node_voltages(read_raw(raw)[1]).items()]
 
     def _batch(self, deck: Deck) -> dict[str, list[dict[str, Any]]]:
         path = self.workdir / f"{deck.name}.cir"
@@ -212,13 +210,16 @@ def _same_point(a: dict[str, Any], b: dict[str, Any], atol_v: float = 0.1,
     vendor-style test models the actuator's 5.9 mV against 0.5 µV at DC, a
     clamp amplifier at its rail 19 mV apart), while a latched solution is
     volts away (DRIVE 14.8 V against 0.3 mV)."""
-    for k in a.keys() & b.keys():
-        if "(" in k or "#" in k or k.lower() == "time":
-            continue
-        x, y = float(np.real(a[k][0])), float(np.real(b[k][0]))
-        if abs(x - y) > atol_v + rtol * max(abs(x), abs(y)):
-            return False
-    return True
+    va, vb = _node_voltages(a), _node_voltages(b)
+    return all(abs(va[k] - vb[k]) <= atol_v + rtol * max(abs(va[k]), abs(vb[k]))
+               for k in va.keys() & vb.keys())
+
+
+def _node_voltages(vec: dict[str, Any]) -> dict[str, float]:
+    """{node: volts} of an operating point's raw-file vectors: the node
+    voltages only (no branch currents, no internal #branch, no time)."""
+    return {k: float(np.real(v[0])) for k, v in vec.items()
+            if "(" not in k and "#" not in k and k.lower() != "time"}
 
 
 def _transient_after_optran(deck: Deck) -> bool:
