@@ -148,3 +148,54 @@ def test_inamp_voltage_and_current_noise_with_their_corners(ngspice):
         assert abs(got / expect - 1) < 0.03, (f0, got, expect)
     # the 1 kHz figures are the datasheet's: 1 nV/√Hz and 1.5 pA/√Hz
     assert (p.en_in_v, p.in_a) == (1.0e-9, 1.5e-12)
+
+
+#: a test circuit of each part, its inputs off zero (the op-amps' and the
+#: in-amp's outputs at a few volts, the reference at its 5 V)
+_NOISELESS_BENCHES = {
+    "OPA140": ["VIN in 0 DC 0.3 AC 1", "R1 in m 10k noisy=0", "R2 m out 47k noisy=0",
+               "XU 0 m out vcc vee OPA140"],
+    "OPA192": ["VIN in 0 DC -0.2 AC 1", "R1 in m 1k noisy=0", "R2 m out 33k noisy=0",
+               "XU 0 m out vcc vee OPA192"],
+    "AD8429": ["VP inp 0 DC 0.01 AC 0.5", "VN inn 0 DC -0.01 AC -0.5", "RG rg1 rg2 60.4 noisy=0",
+               "XU inp inn rg1 rg2 0 out vcc vee AD8429"],
+    "REF5050": ["XU vcc out 0 nr REF5050", "CNR nr 0 1u", "RL out 0 1k noisy=0",
+                "VIN in 0 DC 0 AC 1", "RIN in nr 1Meg noisy=0"],
+}
+
+
+@pytest.mark.ngspice
+@pytest.mark.parametrize("name", sorted(_NOISELESS_BENCHES))
+def test_the_noiseless_models_are_the_same_circuit_at_dc_and_in_ac(ngspice, name):
+    """models.lib without its noise generators (emit.models.NOISELESS, for
+    Monte Carlo's decks, which run no .noise): the same subcircuits and
+    ports, none of the generators, and each part's test circuit gives the
+    same operating point (every node within 1 µV) and the same .ac
+    response (1e-9) as with them; in .noise (the bench's resistors
+    noiseless) the part makes its noise with them, none without."""
+    from circuitgen.emit.models import NOISELESS
+    full, bare = library([PARTS[name]]), library([PARTS[name]], noise=False)
+    heads = [ln for ln in full.splitlines() if ln.lower().startswith((".subckt", ".ends"))]
+    assert heads == [ln for ln in bare.splitlines() if ln.lower().startswith((".subckt", ".ends"))]
+    assert NOISELESS in bare and NOISELESS not in full
+    gens = ("rnoise", "inz", "gnz", "enz", "vnz", "ebg", ".model rnz")
+    assert not [ln for ln in bare.lower().splitlines() if ln.startswith(gens)]
+    assert [ln for ln in full.lower().splitlines() if ln.startswith(gens)]
+
+    def run(lib, analyses):
+        deck = "\n".join([f"* {name} noiseless", lib, "VCC vcc 0 DC 15", "VEE vee 0 DC -15",
+                          *_NOISELESS_BENCHES[name], *analyses, ".end", ""])
+        return ngspice.run(deck)
+    (_, op_f), (_, ac_f) = run(full, [".op", ".ac dec 10 1 10Meg"])
+    (_, op_b), (_, ac_b) = run(bare, [".op", ".ac dec 10 1 10Meg"])
+    top = [k for k in op_b if k in ("out", "m", "nr", "in", "inp", "inn")]
+    assert "out" in top
+    for k in top:
+        assert float(np.real(op_b[k][0])) == pytest.approx(float(np.real(op_f[k][0])), abs=1e-6), k
+    assert np.allclose(ac_b["out"], ac_f["out"], rtol=1e-9, atol=1e-15)
+    probe = [".noise v(out) VIN lin 2 1k 2k 1"] if name != "AD8429" else \
+        [".noise v(out) VP lin 2 1k 2k 1"]
+    noisy = next(v for n, v in run(full, probe) if "onoise_spectrum" in v)
+    quiet = next(v for n, v in run(bare, probe) if "onoise_spectrum" in v)
+    assert np.all(np.real(noisy["onoise_spectrum"]) > 1e-9)           # V/√Hz at the output
+    assert np.all(np.real(quiet["onoise_spectrum"]) < 1e-6 * np.real(noisy["onoise_spectrum"]))

@@ -664,6 +664,38 @@ def test_a_runs_figures_on_its_grid_are_those_on_verifys_grid(built, plan):
     assert AC_COARSE.split()[2] == "20"
 
 
+def test_the_runs_decks_are_the_models_without_noise_generators(built, plan):
+    """The runs run no .noise: the plan's models.lib is the build's without
+    its noise generators (emit.models.NOISELESS; 176 circuit equations
+    where the reference loop had 312). Runs 0, 1 and 63 of seed 1 (63 near
+    the lower DRIVE clamp, walked) give the figures the build's own
+    models.lib gives to 1e-4 (ngspice's Newton stops within reltol 1e-3 of
+    either system's point; measured over runs 0-319: 6.6e-5 for the DC
+    displacement, 2.8e-5 for ζ) and every check the same verdict. A
+    models.lib edited by hand is the one simulated."""
+    from dataclasses import replace
+    from circuitgen.emit.models import NOISELESS, models_text
+    from circuitgen.io.folder import MODELS_FILE
+    from circuitgen.io.readback import read_build
+    from circuitgen.montecarlo.batch import evaluate_batch, sweep_models
+    board = read_build(built)
+    own = (built / MODELS_FILE).read_text(encoding="utf-8")
+    assert plan.files[MODELS_FILE] == models_text(board.design, noise=False) != own
+    assert NOISELESS in plan.files[MODELS_FILE] and NOISELESS not in own
+    edited = own + "* a line of the user's\n"
+    assert sweep_models(board, edited) == edited
+    draws = draw_runs(board.circuit, 64, 1)
+    items = [(i, draws[i].values) for i in (0, 1, 63)]
+    ours = evaluate_batch(plan, items)
+    theirs = evaluate_batch(replace(plan, files={**plan.files, MODELS_FILE: own}), items)
+    for (i, figs, notes, checks), (j, want, notes1, checks1) in zip(ours, theirs):
+        assert i == j and notes == notes1 == {}
+        assert set(figs) == set(want)
+        for k, v in figs.items():
+            assert v == pytest.approx(want[k], rel=1e-4, abs=1e-15), (i, k)
+        assert [(c.id, c.passed) for c in checks] == [(c.id, c.passed) for c in checks1]
+
+
 def test_a_run_near_the_clamp_is_solved_by_continuation(built, plan, monkeypatch):
     """Run 63 of seed 1 asks DRIVE −1.02 V, 0.04 V inside the lower clamp's
     threshold (run 104's −1.04 V before the force sensor's presence
@@ -716,7 +748,7 @@ def test_the_nominal_op_without_gmin_stepping_is_ngspices_whole_sequence(built, 
     from circuitgen.sim.runner import Runner
     board = read_build(built)
     (tmp_path / "fast").mkdir()
-    fast = mb._nominal_op(board, tmp_path / "fast")
+    fast = mb._nominal_op(board, board.folder, tmp_path / "fast")
     # found without the fallback (the whole sequence's deck is not written)
     assert (tmp_path / "fast" / "first" / "mc_batch.op1.raw").exists()
     assert not (tmp_path / "fast" / "mc_batch.cir").exists()

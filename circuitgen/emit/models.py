@@ -29,7 +29,7 @@ from circuitgen.model.design import Design, ModelFile
 from circuitgen.model.design import placed_parts
 from circuitgen.model.parts import DiodePair, InAmp, OpAmp, Part, Reference
 
-__all__ = ["opamp_model", "inamp_model", "reference_model", "diode_pair_model", "library",
+__all__ = ["NOISELESS", "opamp_model", "inamp_model", "reference_model", "diode_pair_model", "library",
            "models_text", "vendor_model"]
 
 _R_GAIN = 1e6          # gain-node resistance, Ω
@@ -37,20 +37,33 @@ _I_NOISE = 1e-3        # DC current through the voltage-noise resistor, A
 _R_INOISE = 1e3        # current-noise generator resistance, Ω
 _G_CLAMP = 100.0       # swing clamp conductance, S
 
+#: ``noise=False``: the macro-models without their noise generators, for
+#: decks that run no ``.noise`` (Monte Carlo's). At DC and in ``.ac`` the
+#: generators are inert (their DC currents are taken back out by their
+#: noiseless sources, no AC source drives them), so every node voltage and
+#: transfer function is the same, with fewer circuit equations. The
+#: library's header says which it is.
+NOISELESS = "* without the noise generators (for decks without .noise)"
+
 
 def _g(x: float) -> str:
     return f"{x:.6g}"
 
 
 def _core(name: str, *, aol: float, gbw: float, sr: float, swing: float, en: float, fnc: float,
-          i_n: float, rout: float, comment: str, i_fnc: float = 0.0) -> list[str]:
+          i_n: float, rout: float, comment: str, i_fnc: float = 0.0,
+          noise: bool = True) -> list[str]:
     gm = aol / _R_GAIN
     c1 = gm / (2 * math.pi * gbw)
     imax = sr * c1
     ren = en ** 2 / KT4
     kf = KT4 * fnc / (ren * _I_NOISE ** 2)
-    lines = [f"* {comment}",
-             f".subckt {name} inp inn out vcc vee",
+    head = [f"* {comment}", f".subckt {name} inp inn out vcc vee"]
+    if not noise:
+        # the same circuit without its noise generators (NOISELESS)
+        return head + _gain_lines(name, gm=gm, imax=imax, c1=c1, swing=swing, rout=rout,
+                                  aol=aol, gbw=gbw, sr=sr, inp="inp")
+    lines = [*head,
              f"* input voltage noise {en * 1e9:.3g} nV/rtHz white, 1/f corner {fnc:g} Hz",
              f"Inz_en 0 nv DC {_g(_I_NOISE)}",
              f"Rnoise_en nv 0 rnz_{name} r={_g(ren)}",
@@ -78,29 +91,38 @@ def _core(name: str, *, aol: float, gbw: float, sr: float, swing: float, en: flo
             lines += [f"Inzi_{pin} 0 {node} DC {_g(_I_NOISE)}",
                       f"Rnoise_{pin} {node} 0 rnzi_{name} r={_g(_R_INOISE)}",
                       f"Gnz_{pin} {pin} 0 {node} niref {_g(gn)}"]
-    lines += [f"* gain node: Aol {20 * math.log10(aol):.4g} dB, GBW {gbw / 1e6:g} MHz, "
-              f"SR {sr / 1e6:g} V/us",
-              "Rdiff inp_i inn 1e12 noisy=0",
-              f"Bgm 0 n1 I={_g(imax)}*tanh({_g(gm / imax)}*(V(inp_i)-V(inn)))",
-              f"R1 n1 0 {_g(_R_GAIN)} noisy=0",
-              f"C1 n1 0 {_g(c1)}",
-              f"* output swing to within {swing:g} V of each rail",
-              f"Bclamp n1 0 I={_g(_G_CLAMP)}*(uramp(V(n1)-V(vcc)+{_g(swing)})"
-              f"-uramp(V(vee)+{_g(swing)}-V(n1)))",
-              "Eout no 0 n1 0 1",
-              f"Rout no out {_g(rout)} noisy=0",
-              f".ends {name}", ""]
-    return lines
+    return lines + _gain_lines(name, gm=gm, imax=imax, c1=c1, swing=swing, rout=rout,
+                               aol=aol, gbw=gbw, sr=sr, inp="inp_i")
 
 
-def opamp_model(p: OpAmp) -> list[str]:
-    """The lines of an op-amp's macro-model subcircuit ``<name> inp inn out vcc vee``."""
+def _gain_lines(name: str, *, gm: float, imax: float, c1: float, swing: float, rout: float,
+                aol: float, gbw: float, sr: float, inp: str) -> list[str]:
+    """The core's gain node, swing clamp and output, from its input ``inp``
+    (+IN behind the voltage-noise source, or +IN itself)."""
+    return [f"* gain node: Aol {20 * math.log10(aol):.4g} dB, GBW {gbw / 1e6:g} MHz, "
+            f"SR {sr / 1e6:g} V/us",
+            f"Rdiff {inp} inn 1e12 noisy=0",
+            f"Bgm 0 n1 I={_g(imax)}*tanh({_g(gm / imax)}*(V({inp})-V(inn)))",
+            f"R1 n1 0 {_g(_R_GAIN)} noisy=0",
+            f"C1 n1 0 {_g(c1)}",
+            f"* output swing to within {swing:g} V of each rail",
+            f"Bclamp n1 0 I={_g(_G_CLAMP)}*(uramp(V(n1)-V(vcc)+{_g(swing)})"
+            f"-uramp(V(vee)+{_g(swing)}-V(n1)))",
+            "Eout no 0 n1 0 1",
+            f"Rout no out {_g(rout)} noisy=0",
+            f".ends {name}", ""]
+
+
+def opamp_model(p: OpAmp, noise: bool = True) -> list[str]:
+    """The lines of an op-amp's macro-model subcircuit ``<name> inp inn out vcc vee``
+    (``noise`` False: without its noise generators, :data:`NOISELESS`)."""
     return _core(p.name, aol=10 ** (p.aol_db / 20), gbw=p.gbw_hz, sr=p.slew_v_per_s,
                  swing=p.swing_v, en=p.en_white_v, fnc=p.fnc_hz, i_n=p.in_white_a,
-                 i_fnc=p.in_fnc_hz, rout=p.rout_ohm, comment=f"{p.name} ({p.maker}): {p.kind}. {p.datasheet}")
+                 i_fnc=p.in_fnc_hz, rout=p.rout_ohm, noise=noise,
+                 comment=f"{p.name} ({p.maker}): {p.kind}. {p.datasheet}")
 
 
-def inamp_model(p: InAmp) -> list[str]:
+def inamp_model(p: InAmp, noise: bool = True) -> list[str]:
     """Three-op-amp structure: two input amplifiers whose internal feedback
     resistors (gain_k/2 each) and the external RG set G = 1 + gain_k/RG, and a
     unity difference amplifier. The input amplifiers' GBW is G·BW at G = 100,
@@ -111,11 +133,11 @@ def inamp_model(p: InAmp) -> list[str]:
     lines: list[str] = []
     lines += _core(f"{p.name}_in", aol=1e6, gbw=100 * p.bw_hz_g100, sr=p.slew_v_per_s,
                    swing=p.swing_v, en=p.en_in_white_v / math.sqrt(2), fnc=p.fnc_hz,
-                   i_n=p.in_white_a, i_fnc=p.in_fnc_hz, rout=1.0,
+                   i_n=p.in_white_a, i_fnc=p.in_fnc_hz, rout=1.0, noise=noise,
                    comment=f"{p.name} input amplifier")
     lines += _core(f"{p.name}_out", aol=1e6, gbw=2 * p.bw_hz_g1, sr=p.slew_v_per_s,
                    swing=p.swing_v, en=p.en_out_v / 2, fnc=p.fnc_hz, i_n=0.0,
-                   rout=1.0, comment=f"{p.name} difference amplifier")
+                   rout=1.0, noise=noise, comment=f"{p.name} difference amplifier")
     lines += [f"* {p.name} ({p.maker}): {p.kind}. {p.datasheet}",
               f".subckt {p.name} inp inn rg1 rg2 ref out vcc vee",
               f"Xa1 inp rg1 o1 vcc vee {p.name}_in",
@@ -131,7 +153,7 @@ def inamp_model(p: InAmp) -> list[str]:
     return lines
 
 
-def reference_model(p: Reference) -> list[str]:
+def reference_model(p: Reference, noise: bool = True) -> list[str]:
     """Regulator (an ideal source within the dropout) with two white noise
     sources referred to the output: the bandgap's (en_bg_v) through the
     internal R_NR to the TRIM/NR pin, where an external capacitor low-passes
@@ -144,9 +166,13 @@ def reference_model(p: Reference) -> list[str]:
     point holds (ngspice's transient operating point lasts microseconds)."""
     r_bg = p.en_bg_v ** 2 / KT4
     r_amp = p.en_amp_v ** 2 / KT4
-    return [f"* {p.name} ({p.maker}): {p.kind}. {p.datasheet}",
+    head = [f"* {p.name} ({p.maker}): {p.kind}. {p.datasheet}",
             f".subckt {p.name} vin out gnd nr",
-            f"Breg bg gnd V=min({_g(p.vout_v)}, max(V(vin,gnd)-{_g(p.dropout_v)}, 0))",
+            f"Breg bg gnd V=min({_g(p.vout_v)}, max(V(vin,gnd)-{_g(p.dropout_v)}, 0))"]
+    if not noise:               # NOISELESS: R_NR to ground, the output at the pin's sum
+        return [*head, f"Rnr gnd nr {_g(p.r_nr_ohm)} noisy=0", "Enr nb bg nr gnd 1",
+                "Rout nb out 0.05 noisy=0", f".ends {p.name}", ""]
+    return [*head,
             f"* bandgap noise {p.en_bg_v * 1e6:.3g} uV/rtHz (white) through R_NR to TRIM/NR",
             f"Rnoise_bg nbg gnd {_g(r_bg)}",
             "Ebg nrs gnd nbg gnd 1",
@@ -197,18 +223,20 @@ def diode_pair_model(p: DiodePair) -> list[str]:
     return lines
 
 
-def library(parts: Sequence[Part]) -> str:
-    """Text of the model library for the given part objects."""
+def library(parts: Sequence[Part], noise: bool = True) -> str:
+    """Text of the model library for the given part objects (``noise``
+    False: :data:`NOISELESS`)."""
     lines = ["* circuitgen model library: macro-models from datasheet figures",
              "* (see circuitgen/parts.py for each figure and its source).",
-             "* Written for ngspice 39; native elements only.", ""]
+             "* Written for ngspice 39; native elements only.",
+             *([] if noise else [NOISELESS]), ""]
     for p in parts:
         if isinstance(p, OpAmp):
-            lines += opamp_model(p)
+            lines += opamp_model(p, noise)
         elif isinstance(p, InAmp):
-            lines += inamp_model(p)
+            lines += inamp_model(p, noise)
         elif isinstance(p, Reference):
-            lines += reference_model(p)
+            lines += reference_model(p, noise)
         elif isinstance(p, DiodePair):
             lines += diode_pair_model(p)
     return "\n".join(lines)
@@ -247,12 +275,14 @@ def vendor_model(m: ModelFile, taken: Sequence[str] = ()) -> list[str]:
     return head + body + [f"* ---- end of {m.file} ----", ""]
 
 
-def models_text(d: Design) -> str:
+def models_text(d: Design, noise: bool = True) -> str:
     """models.lib of a design: the model of every part it places, a vendor's
-    where the design file's ``[models]`` gives one (a wrapper around it)."""
+    where the design file's ``[models]`` gives one (a wrapper around it).
+    ``noise`` False: circuitgen's own models :data:`NOISELESS` (a vendor's
+    as it is)."""
     placed = placed_parts(d)
     vendor = {m.part: m for m in d.models}
-    text = library([p for p in placed if p.name not in vendor])
+    text = library([p for p in placed if p.name not in vendor], noise)
     names = [p.name for p in placed]
     for p in placed:
         if p.name in vendor:
