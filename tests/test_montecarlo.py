@@ -292,6 +292,49 @@ def test_three_runs_agree_with_a_full_verify_within_half_a_percent(one_worker, b
 
 
 @pytest.mark.slow
+def test_a_thousand_runs_lie_where_their_parts_put_them(built, tmp_path):
+    """1000 runs of seed 2 with two workers (issue 18: runs 95 and 484 of
+    seed 1 once read ζ 1.21/1.51 where 0.1-1 % parts cannot move it by
+    0.8). Each run's ngspice ζ lies within 0.01 of the least-damped pair of
+    its own model as built (python-control's poles of the run's α, f_c, g_L,
+    g_H: an independent path; verify allows 0.02), so the runs' spread of ζ
+    is the parts' own; damping and bandwidth stay within 3 % and 2 % of the
+    median (measured 1.23 % and 0.64 %; ζ 4.51 %, its model 4.49 %). A run
+    without figures is held by a DRIVE clamp and says so (measured: 5)."""
+    import control
+    from circuitgen.io.readback import read_build
+    from circuitgen.model import ideal
+    from circuitgen.montecarlo.run_figures import as_built_figures
+    dst = _copy(built, tmp_path, "thousand")
+    code, out, err = _run(["montecarlo", str(dst), "--runs", "1000", "--seed", "2",
+                           "--workers", "2", "--no-worst-case"])
+    assert code == 0, err
+    runs = json.loads((dst / "montecarlo.json").read_text())["runs"]
+    board = read_build(built)
+    keys = ("damping_ratio", "damping_db", "bandwidth_hz")
+    rows, held = [], []
+    for r in runs:
+        f = r["figures"]
+        if any(f[k] is None or math.isnan(f[k]) for k in keys):
+            held.append(r)
+            continue
+        realized, _ = as_built_figures(board.design, board.circuit.with_values(r["values"]),
+                                       board.alpha_requested)
+        a, est = ideal.as_built(realized)
+        poles = control.poles(ideal.closed_loop(board.design, a, **est)[0])
+        pair = poles[np.abs(poles.imag) > 1e-6 * np.abs(poles)]
+        z_model = float(np.min(-pair.real / np.abs(pair)))
+        assert abs(f["damping_ratio"] - z_model) < 0.01, (r["index"], f["damping_ratio"], z_model)
+        rows.append([f[k] for k in keys])
+    x = np.array(rows)
+    dev = np.abs(x / np.median(x, axis=0) - 1).max(axis=0)
+    assert dev[1] < 0.03 and dev[2] < 0.02, dev
+    assert len(held) < 20
+    for r in held:
+        assert "DRIVE clamp" in " ".join(r["not_extracted"].values()), r["index"]
+
+
+@pytest.mark.slow
 def test_two_processes_and_worst_case(one_worker, built, ref, tmp_path):
     """--workers 2 gives the same runs (the first W2_RUNS of the module's
     record, two a process) and the statistics of those runs; the worst-case
