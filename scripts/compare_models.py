@@ -36,7 +36,8 @@ def main() -> int:
     ap.add_argument("design", help="a design file with a [models] table")
     ap.add_argument("--out", default=None, help="folder for the two builds (default: temporary)")
     ap.add_argument("--skip", default="",
-                    help="decks to leave out, comma-separated (default: none)")
+                    help="decks to leave out by name or bench (protection_step: both of its "
+                         "decks), comma-separated (default: none)")
     ap.add_argument("--all", action="store_true", help="print every check, not only those that move")
     ap.add_argument("--json", default=None, help="also write the table as JSON here")
     args = ap.parse_args()
@@ -49,7 +50,9 @@ def main() -> int:
     build(vendor_design, root / "vendor", schematics=False)
     vendor = read_build(root / "vendor")
     skip = {s for s in args.skip.split(",") if s}
-    names = {dk.name for dk in build_decks(vendor)[0]} - skip
+    # a deck is left out by its name or its bench's (protection_step: both channels)
+    names = {dk.name for dk in build_decks(vendor)[0] if dk.name not in skip
+             and dk.bench not in skip}
     got = {}
     for name, b in (("vendor", vendor), ("built-in", builtin_board(vendor, root / "built-in"))):
         sim = simulate(b, only=names, progress=lambda m, n=name: print(f"  {n}: {m}",

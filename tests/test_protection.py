@@ -191,6 +191,33 @@ def test_mutants_fail_the_protection_checks(ref_build, tmp_path):
     assert r2["protection.fault_input_v"].value > 20.0   # ≈ 40 − 15 V on the pin
 
 
+def test_each_case_of_a_bench_is_a_deck_of_its_own(ref_build):
+    """The protection step's two channels, the open-gauge detection's four
+    cases and the force sensor's two each run in a deck of their own, one
+    channel instance each (in one deck the channels share one Newton system:
+    with the vendor-style test models the two protection channels took 248 s
+    together, 7.3 + 7.9 s apart, docs/models.md), the deck's bench named by
+    its group, which ``simulate(only=...)`` selects."""
+    from circuitgen.io.readback import read_build
+    from circuitgen.sim.verification_decks import build_decks
+    out, _ = ref_build
+    decks, _ = build_decks(read_build(out))
+    groups: dict[str, list[str]] = {}
+    for dk in decks:
+        groups.setdefault(dk.bench, []).append(dk.name)
+    assert groups["protection_step"] == ["protection_step_p", "protection_step_n"]
+    assert groups["fault_open"] == [f"fault_open_{t}" for t in ("n", "g1", "g2", "gu")]
+    assert groups["fault_force"] == ["fault_force_c", "fault_force_e"]
+    for dk in decks:
+        if dk.group:
+            text = dk.text()
+            assert text.count(" circuitgen_channel\n") == 1, dk.name
+            assert dk.name.startswith(dk.group + "_")
+        else:
+            assert dk.bench == dk.name
+    assert len({dk.name for dk in decks}) == len(decks)
+
+
 def _fig17_deck(out, design, channel):
     """The open-loop 196 V step of Fig. 17 on the stage's own plant (linear),
     the force sensor on the board's FSENSE, DRIVE of the board left open."""

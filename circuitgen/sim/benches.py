@@ -36,7 +36,8 @@ from circuitgen.synth.force_detect import (C_SENSOR_TOLERANCE, FORCE_CABLE_F_PER
 
 __all__ = ["gauge_lines", "plant_lines", "input_lines", "hv_current_limit", "channel_deck",
            "corners_deck", "loop_deck", "instance_line", "protection_deck", "fault_deck",
-           "OPEN_GAUGE_CASES", "FORCE_OPEN_CASES", "PROTECTION_RISE_S", "force_open_deck", "UM"]
+           "OPEN_GAUGE_CASES", "FORCE_OPEN_CASES", "PROTECTION_CASES", "PROTECTION_RISE_S",
+           "force_open_deck", "UM"]
 
 #: Displacement nodes are in µm: 1 V = 1 µm.
 UM = 1e-6
@@ -330,18 +331,25 @@ def loop_deck(name: str, title: str, folder: Path, design: Design, ports: Sequen
 PROTECTION_RISE_S = 1e-6
 
 
+#: the input protection's cases of :func:`protection_deck`: tag -> the sign of the step
+PROTECTION_CASES = {"p": 1, "n": -1}
+
+
 def protection_deck(name: str, title: str, folder: Path, design: Design, ports: Sequence[str],
                     analyses: Sequence[str], *, step_v: float, t_step: float,
-                    nodes: Sequence[str] = (), rise_s: float = PROTECTION_RISE_S) -> Deck:
-    """The input protection's fault (issue 9): two channels, DRIVE open,
-    each with its force sensor's source stepping by +``step_v`` (``X fp``)
-    and −``step_v`` (``X fn``) at ``t_step`` behind the sensor capacitance;
-    a 0 V source ``VIF_p``/``VIF_n`` in series measures the current into
-    FSENSE. ``nodes``: channel nodes whose voltages are kept (``x fp.<node>``)."""
+                    nodes: Sequence[str] = (), rise_s: float = PROTECTION_RISE_S,
+                    cases: Sequence[str] = tuple(PROTECTION_CASES), group: str = "") -> Deck:
+    """The input protection's fault (issue 9): a channel per case of
+    ``cases``, DRIVE open, its force sensor's source stepping by +``step_v``
+    (``X fp``) or −``step_v`` (``X fn``) at ``t_step`` behind the sensor
+    capacitance; a 0 V source ``VIF_p``/``VIF_n`` in series measures the
+    current into FSENSE. ``nodes``: channel nodes whose voltages are kept
+    (``x fp.<node>``)."""
     lines = _supplies(design)
     cs = sv(design.force.capacitance_f)
     saves = []
-    for tag, sign in (("p", 1), ("n", -1)):
+    for tag in cases:
+        sign = PROTECTION_CASES[tag]
         s = f"_{tag}"
         lines += [f"VREF{s} REF{s} 0 DC 0",
                   f"VFS{s} fsrc{s} 0 PULSE(0 {sign * step_v:g} {t_step:g} {rise_s:g} "
@@ -354,7 +362,7 @@ def protection_deck(name: str, title: str, folder: Path, design: Design, ports: 
     # the operating point with DRIVE open: the integrators at their rails
     # (Newton, gmin and source stepping fail, as in the closed loop)
     return Deck(name, title, _files(folder), lines, list(analyses), saves,
-                setup=[TRANSIENT_OP])
+                setup=[TRANSIENT_OP], group=group)
 
 
 #: the open-gauge cases of :func:`fault_deck`: tag -> (what, the gauges open)
@@ -363,12 +371,15 @@ OPEN_GAUGE_CASES = {"n": ("nominal bridge", ()), "g1": ("gauge 1 open", (1,)),
 
 
 def fault_deck(name: str, title: str, folder: Path, design: Design, ports: Sequence[str],
-               analyses: Sequence[str]) -> Deck:
+               analyses: Sequence[str], cases: Sequence[str] = tuple(OPEN_GAUGE_CASES),
+               group: str = "") -> Deck:
     """The open-gauge detection (issue 19, item 4): one channel per case of
-    OPEN_GAUGE_CASES, DRIVE open, REF at 0, the displacement at 0, each
-    with its open gauges 1 TΩ; saved: each case's FAULT (``fault_<tag>``)."""
+    ``cases`` (OPEN_GAUGE_CASES' tags), DRIVE open, REF at 0, the
+    displacement at 0, each with its open gauges 1 TΩ; saved: each case's
+    FAULT (``fault_<tag>``)."""
     lines = _supplies(design)
-    for tag, (_what, opened) in OPEN_GAUGE_CASES.items():
+    for tag in cases:
+        _what, opened = OPEN_GAUGE_CASES[tag]
         s = f"_{tag}"
         g = gauge_lines(design, "0", f"SGP{s}", f"SGN{s}", f"SGEXC{s}", tag=s)
         for i in opened:            # RGAUGE<i>: the line's last field is its resistance
@@ -378,9 +389,10 @@ def fault_deck(name: str, title: str, folder: Path, design: Design, ports: Seque
                   f"CSENSE{s} fsrc{s} FSENSE{s} {sv(design.force.capacitance_f)}", *g,
                   instance_line(tag, ports, suffix=s)]
         lines += input_lines(design, f"DRIVE{s}", f"P{tag}")
-    saves = [f"v(fault_{tag})" for tag in OPEN_GAUGE_CASES]
+    saves = [f"v(fault_{tag})" for tag in cases]
     # the operating point with DRIVE open: the integrators at their rails
-    return Deck(name, title, _files(folder), lines, list(analyses), saves, setup=[TRANSIENT_OP])
+    return Deck(name, title, _files(folder), lines, list(analyses), saves, setup=[TRANSIENT_OP],
+                group=group)
 
 
 #: the force sensor's cases of :func:`force_open_deck`: tag -> (what, the
@@ -392,7 +404,8 @@ FORCE_OPEN_CASES = {"c": "sensor connected, its capacitance at its smallest",
 
 
 def force_open_deck(name: str, title: str, folder: Path, design: Design, ports: Sequence[str],
-                    analyses: Sequence[str], cases: Sequence[str] = ("c", "e")) -> Deck:
+                    analyses: Sequence[str], cases: Sequence[str] = ("c", "e"),
+                    group: str = "") -> Deck:
     """The force sensor's presence detection (issue 19, item 4): one channel
     per case of ``cases`` (FORCE_OPEN_CASES' tags; verify runs the two worst, c
     and e: each oscillating instance sets every instance's time steps), DRIVE open, REF at 0, from rest (a
@@ -414,4 +427,4 @@ def force_open_deck(name: str, title: str, folder: Path, design: Design, ports: 
         lines += [instance_line(f"f{tag}", ports, suffix=s),
                   *input_lines(design, f"DRIVE{s}", f"Pf{tag}")]
     saves = [f"v(fault_f{tag})" for tag in cases]
-    return Deck(name, title, _files(folder), lines, list(analyses), saves)
+    return Deck(name, title, _files(folder), lines, list(analyses), saves, group=group)

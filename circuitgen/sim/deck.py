@@ -52,6 +52,18 @@ class Deck:
     saves: list[str] = field(default_factory=list)
     #: .control commands before the analyses (e.g. ``optran …``)
     setup: list[str] = field(default_factory=list)
+    #: the bench this deck is one case of (``fault_open`` for ``fault_open_g1``):
+    #: each case in a deck of its own, one Newton system each (with several
+    #: channels in one deck every channel takes the time steps and Newton
+    #: iterations the hardest one needs: a vendor-style model's protection
+    #: step took 248 s in one deck, 7.3 + 7.9 s in two); "" for a deck that
+    #: is its own bench
+    group: str = ""
+
+    @property
+    def bench(self) -> str:
+        """The bench this deck belongs to: its group, or its own name."""
+        return self.group or self.name
 
     def text(self, base: str | Path | None = None) -> str:
         """The deck for the shared ngspice (``base`` None: absolute includes)

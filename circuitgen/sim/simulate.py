@@ -19,7 +19,8 @@ import numpy as np
 
 from circuitgen.io.readback import BuiltBoard
 from circuitgen.io.vendor_models import spiceinit_text
-from circuitgen.sim.benches import FORCE_OPEN_CASES, UM
+from circuitgen.sim.benches import FORCE_OPEN_CASES, PROTECTION_CASES, UM
+from circuitgen.sim.deck import Deck
 from circuitgen.sim.results import Results, Spectrum, Trace
 from circuitgen.sim.runner import Runner
 from circuitgen.sim.trim import TRIM_DECK, Trim, trim_board, trimmed_decks
@@ -96,7 +97,7 @@ class Pending:
         self.decks, self.info = build_decks(decks_board)
         self.decks = trimmed_decks(self.decks, board, decks_board, decks_dir)
         if only is not None:
-            self.decks = [dk for dk in self.decks if dk.name in only]
+            self.decks = [dk for dk in self.decks if dk.name in only or dk.group in only]
         # wrapped to a 120-column terminal, as verify's table (issue 18)
         say(textwrap.fill(
             f"simulate: {len(self.decks)} ngspice decks "
@@ -128,7 +129,7 @@ class Pending:
         for dk in self.decks:
             if dk.name in failed:
                 continue
-            _extract(dk.name, plots[dk.name], res, self.board, self.info, pscale)
+            _extract(dk, plots[dk.name], res, self.board, self.info, pscale)
         res.timing = {"simulate_s": time.perf_counter() - self.t0,
                       "ngspice_s": self.runner.seconds, "runs": self.runner.runs,
                       "jobs": self.runner.jobs}
@@ -158,8 +159,11 @@ def simulate(board: BuiltBoard, decks_dir: str | Path | None = None,
     return start(board, decks_dir, progress, jobs, only=only, trim=trim).result()
 
 
-def _extract(name: str, p: dict[str, list[dict[str, Any]]], res: Results, board: BuiltBoard,
+def _extract(deck: Deck, p: dict[str, list[dict[str, Any]]], res: Results, board: BuiltBoard,
              info: dict[str, Any], pscale: float) -> None:
+    """The figures of one deck's plots into ``res``, by its bench (a case's
+    deck of a bench of several, Deck.group: its own trace, ``<deck name>``)."""
+    name = deck.bench
     d = board.design
     vout = info["vout"]
     pos = estimate_vector(board.circuit)
@@ -224,7 +228,7 @@ def _extract(name: str, p: dict[str, list[dict[str, Any]]], res: Results, board:
         v = p["tran"][0]
         sig: dict[str, Any] = {}
         units: dict[str, str] = {}
-        for tag in "pn":
+        for tag in (t for t in PROTECTION_CASES if f"fsense_{t}" in v):
             sig[f"i_{tag}"] = np.real(v[f"i(vif_{tag})"] if f"i(vif_{tag})" in v
                                       else v[f"vif_{tag}#branch"])
             sig[f"fsense_{tag}"] = np.real(v[f"fsense_{tag}"])
@@ -234,7 +238,7 @@ def _extract(name: str, p: dict[str, list[dict[str, Any]]], res: Results, board:
                        else f"xf{tag}.{node.lower()}")
                 sig[f"{key}_{tag}"] = np.real(v[vec])
                 units[f"{key}_{tag}"] = "V"
-        res.traces["protection_step"] = Trace(np.real(v["time"]), sig, units)
+        res.traces[deck.name] = Trace(np.real(v["time"]), sig, units)
     elif name == "fault_open":              # the open-gauge detection: FAULT per case (V)
         res.op.update({f"fault.{k[2:-1] if k.startswith('v(') else k}": float(np.real(v[0]))
                        for k, v in p["op"][0].items() if "fault" in k})
@@ -242,8 +246,8 @@ def _extract(name: str, p: dict[str, list[dict[str, Any]]], res: Results, board:
         v = p["tran"][0]
         t = np.real(v["time"])
         got = [k for k in FORCE_OPEN_CASES if f"fault_f{k}" in v]
-        res.traces["fault_force"] = Trace(t, {k: np.real(v[f"fault_f{k}"]) for k in got},
-                                          {k: "V" for k in got})
+        res.traces[deck.name] = Trace(t, {k: np.real(v[f"fault_f{k}"]) for k in got},
+                                      {k: "V" for k in got})
     elif name in info["nonlinear"]:         # Figs. 16, 17: d (m) and the input (V)
         v = p["tran"][0]
         u = v.get("ref", v.get("drive"))

@@ -17,9 +17,9 @@ from circuitgen.model.circuit import Circuit
 from circuitgen.model.design import Design
 from circuitgen.model.parts import PARTS
 from circuitgen.sim.actuator import nonlinear_decks
-from circuitgen.sim.benches import (channel_deck, corners_deck, fault_deck, force_open_deck,
-                                    loop_deck,
-                                    protection_deck)
+from circuitgen.sim.benches import (FORCE_OPEN_CASES, OPEN_GAUGE_CASES, PROTECTION_CASES,
+                                    channel_deck, corners_deck, fault_deck, force_open_deck,
+                                    loop_deck, protection_deck)
 from circuitgen.sim.deck import Deck
 from circuitgen.synth.channel import FAULT_STEP_V
 
@@ -302,21 +302,29 @@ def build_decks(board: BuiltBoard) -> tuple[list[Deck], dict[str, Any]]:
             f"{t_under:.9g} {mid:.9g} {t_under + 1e-6:.9g} {under:.9g} "
             f"{t_back2:.9g} {under:.9g} {t_back2 + 1e-6:.9g} {mid:.9g})",
         saves=["v(pd)", "v(ref)", "v(drive)"] + amp_v))
+    # the benches of several cases: a deck a case (Deck.group)
     pnodes = protection_nodes(ckt)
-    decks.append(protection_deck(
-        "protection_step", f"input protection: ±{FAULT_STEP_V:g} V step of the force sensor's "
-        "source behind its capacitance", folder, d, ports,
-        [f".tran 1u {PROTECTION_T0 + PROTECTION_RUN:g} 0 5u"], step_v=FAULT_STEP_V,
-        t_step=PROTECTION_T0, nodes=[n for n in pnodes.values() if n.upper() not in ports]))
+    for tag, sign in PROTECTION_CASES.items():
+        decks.append(protection_deck(
+            f"protection_step_{tag}", f"input protection: {'+' if sign > 0 else '−'}"
+            f"{FAULT_STEP_V:g} V step of the force sensor's source behind its capacitance",
+            folder, d, ports, [f".tran 1u {PROTECTION_T0 + PROTECTION_RUN:g} 0 5u"],
+            step_v=FAULT_STEP_V, t_step=PROTECTION_T0,
+            nodes=[n for n in pnodes.values() if n.upper() not in ports], cases=(tag,),
+            group="protection_step"))
     if "FAULT" in ports:
-        decks.append(fault_deck(
-            "fault_open", "open-gauge detection: FAULT with the bridge whole, a gauge open, "
-            "the cable unplugged (DRIVE open)", folder, d, ports, [".op"]))
+        for tag, (what, _opened) in OPEN_GAUGE_CASES.items():
+            decks.append(fault_deck(
+                f"fault_open_{tag}", f"open-gauge detection: FAULT with the {what} (DRIVE open)",
+                folder, d, ports, [".op"], cases=(tag,), group="fault_open"))
     if ckt.find("fsd.amp") is not None and "FAULT" in ports:
-        decks.append(force_open_deck(
-            "fault_force", "force-sensor presence detection: FAULT with the sensor connected, "
-            "unplugged at the cable's far end and at the connector (DRIVE open)", folder, d,
-            ports, [f".tran {FORCE_OPEN_STEP_S:g} {FORCE_OPEN_RUN_S:g} 0 {FORCE_OPEN_STEP_S:g} uic"]))
+        # the two worst cases (at the connector the loop gain is larger)
+        for tag in ("c", "e"):
+            decks.append(force_open_deck(
+                f"fault_force_{tag}", f"force-sensor presence detection: FAULT with the "
+                f"{FORCE_OPEN_CASES[tag]} (DRIVE open)", folder, d, ports,
+                [f".tran {FORCE_OPEN_STEP_S:g} {FORCE_OPEN_RUN_S:g} 0 {FORCE_OPEN_STEP_S:g} uic"],
+                cases=(tag,), group="fault_force"))
     # the paper's nonlinear tests (Figs. 16, 17) when the design has the
     # actuator's hysteresis or creep
     nl = nonlinear_decks(board)

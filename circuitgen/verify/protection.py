@@ -22,7 +22,7 @@ from circuitgen.core.constants import KT4
 from circuitgen.io.readback import BuiltBoard
 from circuitgen.model.circuit import Circuit
 from circuitgen.model.parts import INPUT_RATINGS, PARTS, DiodePair, OpAmp
-from circuitgen.sim.benches import PROTECTION_RISE_S
+from circuitgen.sim.benches import FORCE_OPEN_CASES, PROTECTION_RISE_S
 from circuitgen.sim.results import Results
 from circuitgen.synth.board import board_hardware
 from circuitgen.synth.channel import FAULT_CURRENT_MAX_A, FAULT_MARGIN, FAULT_STEP_V
@@ -128,15 +128,20 @@ def force_open_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> Non
                 f"{FORCE_CABLE_MAX_M:g} m of cable ({cable * 1e12:.0f} pF and the node's own) "
                 f"|L| = {fig['loop_gain_disconnected_min']:.3g}: a factor {MARGIN_MIN:g} at "
                 "least each way from the trip point |L| = 1")
-    tr = sim.traces.get("fault_force")
-    if tr is None:
-        return
-    t = np.asarray(tr.t)
-    last = t >= t[-1] - FORCE_TRIP_WINDOW_S
-    half = t >= t[-1] / 2
+    # a deck a case (sim.verification_decks: fault_force_c, fault_force_e)
     name = {"u": "open", "e": "cable", "c": "connected"}
-    got = {name[k]: float(np.max(np.asarray(tr[k])[half]) if k == "c"
-                          else np.min(np.asarray(tr[k])[last])) for k in tr.signals}
+    got: dict[str, float] = {}
+    for k in FORCE_OPEN_CASES:
+        tr = sim.traces.get(f"fault_force_{k}")
+        if tr is None or k not in tr.signals:
+            continue
+        t = np.asarray(tr.t)
+        last = t >= t[-1] - FORCE_TRIP_WINDOW_S
+        half = t >= t[-1] / 2
+        got[name[k]] = float(np.max(np.asarray(tr[k])[half]) if k == "c"
+                             else np.min(np.asarray(tr[k])[last]))
+    if not got:
+        return
     res.figures["force_detect"].update({f"fault_{k}_v": v for k, v in got.items()})
     trip = (f"{how}: unplugged it oscillates and clips, a BAV199 pair holds FAULT at the "
             "OPA192's high level less two drops; tripped at least")
@@ -164,12 +169,13 @@ def protection_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> Non
     rl, rp, clamp = (ckt.find(r) for r in ("force.rlimit", "force.rpin", "force.clamp"))
     r_lim = rl.ohms_or_farads if rl is not None else 0.0
     r_pin = rp.ohms_or_farads if rp is not None else 0.0
-    tr = sim.traces["protection_step"]
-    i_peak = float(max(np.max(np.abs(tr["i_p"])), np.max(np.abs(tr["i_n"]))))
-    pin = np.concatenate([tr["pin_p"], tr["pin_n"]])
+    # a deck a step (sim.verification_decks: protection_step_p, protection_step_n)
+    tp, tn = sim.traces["protection_step_p"], sim.traces["protection_step_n"]
+    i_peak = float(max(np.max(np.abs(tp["i_p"])), np.max(np.abs(tn["i_n"]))))
+    pin = np.concatenate([tp["pin_p"], tn["pin_n"]])
     excursion = float(max(np.max(pin) - vs, -vs - np.min(pin), 0.0))
-    clamp_v = float(max(np.max(tr["clamp_p"]) - vs, -vs - np.min(tr["clamp_n"]))) \
-        if "clamp_p" in tr.signals else float("nan")
+    clamp_v = float(max(np.max(tp["clamp_p"]) - vs, -vs - np.min(tn["clamp_n"]))) \
+        if "clamp_p" in tp.signals else float("nan")
     hand_r = (FAULT_STEP_V - vs - clamp_v) / r_lim if r_lim > 0 else float("inf")
     # the presence detector's C_inj on FSENSE (synth.force_detect) carries the
     # step's displacement current into the OPA192's output, not into the
