@@ -232,7 +232,10 @@ def _fig17_deck(out, design, channel):
     lines += [f"CSENSE PVF FSENSE {design.force.capacitance_f:g}"]
     lines += gauge_lines(design, "PD")
     lines += [f"X1 REF FSENSE SGP SGN SGEXC DRIVE_OPEN POS VCC VEE 0 SGPC SGNC FAULT {CHANNEL}",
-              ".tran 2u 20m 0 5u", ".end", ""]
+              # 3 ms after the step: the +IN's peaks are 0.2 and 0.39 ms after it
+              # (the first swings of the stage's ring), the same to the last digit
+              # as over 19 ms
+              ".tran 2u 4m 0 5u", ".end", ""]
     return "\n".join(lines)
 
 
