@@ -132,3 +132,42 @@ def test_open_gauge_trips_fault_and_a_cut_sense_resistor_fails(ref_build, tmp_pa
         assert rm[f"protection.fault_{tag}_v"].status == "FAIL"
         assert abs(rm[f"protection.fault_{tag}_v"].value) < 0.5
     assert rm["protection.fault_nominal_v"].status == "PASS"
+
+
+def test_the_comparators_trip_level_lies_between_operation_and_the_swing(ref_build, tmp_path):
+    """The open-gauge comparator's trip level at the first in-amp's output,
+    by hand from the reference's parts: V_th = 5 V·34.8/(15 + 34.8) kΩ =
+    3.4940 V behind R_th = 15‖34.8 = 10.48 kΩ, loaded by R_g + R_f = 1.01 MΩ:
+    3.4940·1 MΩ/1.02048 MΩ = 3.4238 V at the comparator, × (20 + 10)/10 =
+    10.271 V at the in-amp, between its operation (half the 13.8 V swing and
+    the stroke's share) and the swing. R43 or R44 × 10 (the two divider
+    faults verify passed, scripts/fault_campaign.py) bring it to ≈ 4.1 V and
+    ≈ 2.8 V, below operation: protection.fault_trip_margin_v fails, from the
+    values alone."""
+    from circuitgen.io.readback import read_build
+    from circuitgen.verify.checks import VerifyResult
+    from circuitgen.verify.faults import scaled, write_mutant
+    from circuitgen.verify.protection import fault_trip_check, fault_trip_levels
+    out, syn = ref_build
+    ckt = syn.circuit
+    want = {"fault.rsense_a": 20e3, "fault.rsense_b": 10e3, "fault.rth_hi": 15e3,
+            "fault.rth_lo": 34.8e3, "fault.rg": 10e3, "fault.rf": 1e6}
+    assert {r: ckt.by_role(r).value for r in want} == want
+    t = fault_trip_levels(read_build(out))
+    assert t["nominal"] == pytest.approx(10.271, abs=2e-3)
+    assert t["lo"] < t["nominal"] < t["hi"] and t["hi"] / t["lo"] - 1 < 0.05
+    assert t["swing"] == pytest.approx(13.8)
+    assert t["operation"] < t["lo"] and t["hi"] < t["swing"]
+    res = VerifyResult()
+    fault_trip_check(read_build(out), res)
+    assert res["protection.fault_trip_margin_v"].status == "PASS"
+    for role, hand in (("fault.rsense_b", 3.4238 * 1.2), ("fault.rth_hi", None)):
+        ref = ckt.by_role(role).ref
+        m = write_mutant(out, tmp_path / ref, f"{ref} x10", lambda k, r=ref: scaled(k, r, 10))
+        tm = fault_trip_levels(read_build(m))
+        if hand is not None:
+            assert tm["nominal"] == pytest.approx(hand, rel=1e-3)
+        assert tm["nominal"] < 0.6 * t["operation"]
+        rm = VerifyResult()
+        fault_trip_check(read_build(m), rm)
+        assert rm["protection.fault_trip_margin_v"].status == "FAIL", role

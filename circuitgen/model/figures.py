@@ -399,6 +399,9 @@ for _tag, _case in (("g1", "gauge 1 open"), ("g2", "gauge 2 open"),
                     ("gu", "bridge cable unplugged")):
     _add(f"protection.fault_{_tag}_v", f"{_case}: FAULT (ngspice), at least", "V", "min")
 _add("protection.fault_nominal_v", "FAULT with the bridge whole (ngspice), at most", "V")
+_add("protection.fault_trip_margin_v", "open-gauge comparator's trip level at the in-amp's "
+     "output (values read back, at their tolerance): its least distance inside [operation's "
+     "most, the swing]", "V", "min")
 _add("protection.fault_force_open_v", "force sensor unplugged at the far end of the longest "
      "cable: FAULT (ngspice), its least over the run's last 20 µs", "V", "min")
 _add("protection.fault_force_connected_v", "force sensor connected at its smallest capacitance: "

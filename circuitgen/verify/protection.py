@@ -13,15 +13,19 @@ case), the pin current is at most the excursion beyond the rail / R_pin.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
 
+from circuitgen.analysis.bridge import bridge_sensitivity
+from circuitgen.analysis.clamp import drive_range
 from circuitgen.analysis.noise_budget import pos_noise_densities
 from circuitgen.core.constants import KT4
 from circuitgen.io.readback import BuiltBoard
 from circuitgen.model.circuit import Circuit
-from circuitgen.model.parts import INPUT_RATINGS, PARTS, DiodePair, OpAmp
+from circuitgen.model.parts import INPUT_RATINGS, PARTS, DiodePair, InAmp, OpAmp, Reference
+from circuitgen.model.roles import ina_gain
 from circuitgen.sim.benches import FORCE_OPEN_CASES, PROTECTION_RISE_S
 from circuitgen.sim.results import Results
 from circuitgen.synth.board import board_hardware
@@ -78,6 +82,60 @@ FAULT_TRIPPED_MIN_V = 5.0
 FAULT_WHOLE_MAX_V = 0.5
 
 
+def fault_trip_levels(board: BuiltBoard) -> dict[str, float] | None:
+    """The open-gauge comparator's trip level at the first in-amp's output
+    (V), from the values read back: the comparator (gain 1 + R_f/R_g around
+    its threshold) turns when the divided output R_b/(R_a + R_b)·sga reaches
+    V_th·R_f/(R_g + R_f + R_th), V_th and R_th the Thevenin source of the
+    reference's divider R_hi/R_lo (R_g and R_f load it); with every divider
+    resistor at its tolerance corners (``lo``, ``hi``, and ``nominal``), the
+    in-amp's swing and the most it gives in operation: half the swing
+    (dc.ina_linear_untrimmed's limit) and the whole stroke's share, G1·S_b·
+    (D_hi − D_lo)·k. None without the comparator."""
+    ckt, d = board.circuit, board.design
+    roles = ("fault.rth_hi", "fault.rth_lo", "fault.rsense_a", "fault.rsense_b")
+    found = [ckt.find(r) for r in (*roles, "fault.rg", "fault.rf")]
+    comps = [c for c in found if c is not None]
+    if ckt.find("fault.cmp") is None or len(comps) < len(found):
+        return None
+    ref = PARTS[str(ckt.by_role("exc.ref").part)]
+    assert isinstance(ref, Reference)
+    rg, rf = (float(c.ohms_or_farads) for c in comps[4:])
+
+    def level(rhi: float, rlo: float, ra: float, rb: float) -> float:
+        v_th, r_th = ref.vout_v * rlo / (rhi + rlo), rhi * rlo / (rhi + rlo)
+        return v_th * rf / (rg + rf + r_th) * (ra + rb) / rb
+
+    base = [float(c.ohms_or_farads) for c in comps[:4]]
+    tol = [float(c.tolerance or 0.0) for c in comps[:4]]
+    corners = [level(*(v * (1 + s * t) for v, s, t in zip(base, signs, tol)))
+               for signs in itertools.product((-1, 1), repeat=4)]
+    ina = PARTS[str(ckt.by_role("ina.amp").part)]
+    assert isinstance(ina, InAmp)
+    swing = d.board.supply_v - ina.swing_v
+    lo, hi = drive_range(d)
+    stroke = abs(ina_gain(ckt) * bridge_sensitivity(d)) * (hi - lo) * d.plant.dc_gain_m_per_v
+    return {"nominal": level(*base), "lo": min(corners), "hi": max(corners), "swing": swing,
+            "operation": swing / 2 + stroke, "stroke": stroke}
+
+
+def fault_trip_check(board: BuiltBoard, res: VerifyResult) -> None:
+    """protection.fault_trip_margin_v: the trip level inside [the most the
+    in-amp gives in operation, its swing], its resistors at their corners
+    (:func:`fault_trip_levels`): below, a board in operation reads FAULT;
+    above, an open gauge does not."""
+    t = fault_trip_levels(board)
+    if t is None:
+        return
+    res.figures["fault_trip"] = t
+    margin = min(t["lo"] - t["operation"], t["swing"] - t["hi"])
+    res.add("protection.fault_trip_margin_v", margin, 0.0,
+            why=f"trip at the in-amp's output {t['nominal']:.4g} V ({t['lo']:.4g}–{t['hi']:.4g} V "
+                f"at the divider resistors' tolerance); in operation at most half its swing "
+                f"and the stroke's {t['stroke']:.3g} V = {t['operation']:.4g} V, an open gauge "
+                f"drives it to its swing {t['swing']:.4g} V")
+
+
 def fault_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     """protection.fault_*: the open-gauge detection (issue 19, item 4) in
     ngspice (deck fault_open): FAULT tripped with gauge 1, gauge 2 or both
@@ -85,19 +143,20 @@ def fault_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
     got = {k.split(".", 1)[1]: v for k, v in sim.op.items() if k.startswith("fault.")}
     if not got:
         return
-    d = board.design
-    vb = d.strain.excitation_v
     res.figures["fault"] = got
-    thr = (f"thresholds V_b·3/4 = {0.75 * vb:g} V on SGP (gauge 1 open pulls it to ≈ V_b) and "
-           f"V_b/4 = {0.25 * vb:g} V on SGN (gauge 2 open pulls it to 0), both {0.25 * vb:g} V "
-           "from the bridge's V_b/2")
+    t = fault_trip_levels(board)
+    thr = ("one comparator on the first in-amp's output" if t is None else
+           f"one comparator on the first in-amp's output, tripping at {t['nominal']:.3g} V of "
+           f"its {t['swing']:.3g} V swing")
     for tag in ("g1", "g2", "gu"):
         res.add(f"protection.fault_{tag}_v", got.get(f"fault_{tag}", float("nan")),
-                FAULT_TRIPPED_MIN_V, why=f"{thr}; tripped: a comparator at its high rail "
-                                         "less a diode drop, into 10 kΩ")
+                FAULT_TRIPPED_MIN_V, why=f"{thr}: an open gauge puts ≥ 2.5 V across the bridge "
+                                         "and the in-amps at their swing; tripped: the "
+                                         "comparator at its high rail less a diode drop, into "
+                                         "10 kΩ")
     res.add("protection.fault_nominal_v", got.get("fault_n", float("nan")), FAULT_WHOLE_MAX_V,
-            why=f"{thr}; the bridge nodes sit within ±10 mV of V_b/2 (signal and untrimmed "
-                "offset), so neither comparator trips")
+            why=f"{thr}: with the bridge whole the in-amp's output is its offset, far below, "
+                "and FAULT the diodes' leakage")
 
 
 #: the windows of deck fault_force that its FAULT figures are read over:
@@ -161,6 +220,7 @@ def protection_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> Non
     d, ckt = board.design, board.circuit
     add = res.add
     bridge_input_checks(board, res)
+    fault_trip_check(board, res)
     fault_checks(board, sim, res)
     force_open_checks(board, sim, res)
     vs = d.board.supply_v
