@@ -107,3 +107,39 @@ def test_limits_checks_on_the_reference_design(ref_verified):
     assert np.max(np.abs(d[late] - 4.25 * 0.72e-6)) < 0.02 * 8.28e-6
     assert checks["limits.full_step_drive_peak_v"]["status"] == "PASS"
     assert checks["limits.recovery_s"]["status"] == "PASS"
+
+
+@pytest.mark.slow
+@pytest.mark.ngspice
+def test_a_slow_loops_long_recovery_run_takes_longer_steps_and_the_same_figures(tmp_path):
+    """α = 50: the recovery run lasts 0.97 s and takes steps of at most
+    t_end/LONG_RUN_STEPS = 24 µs rather than 10 µs (the reference's runs,
+    17 ms at most, keep 10 µs): against the same run in 10 µs steps, the
+    recovery time within 0.5 % and the clamp's hold error within 10 % (5 µs
+    against 10 µs moved it by 20 % on α = 7700 and 30000)."""
+    import circuitgen.sim.verification_decks as vd
+    from circuitgen.build import build
+    from circuitgen.io.readback import read_build
+    from circuitgen.sim.simulate import simulate
+    from circuitgen.verify import check_results
+    from conftest import without_kicad_project
+    with without_kicad_project():
+        build(Design(alpha=50.0, fc_hz=10.0), tmp_path / "a50", schematics=False)
+    board = read_build(tmp_path / "a50")
+    decks = {dk.name: dk for dk in vd.build_decks(board)[0]}
+    t_end = float(decks["recovery"].analyses[0].split()[2])
+    assert t_end > 0.9 and vd.long_run_step_s(t_end) == pytest.approx(t_end / 40000)
+    assert decks["recovery"].analyses[0].split()[1] == f"{t_end / 40000:g}"
+    only = {"step", "triangle_closed", "triangle_full", "full_step", "recovery"}
+    got = {}
+    for steps in (vd.LONG_RUN_STEPS, 10 ** 9):          # 10**9: every run at 10 µs
+        vd.LONG_RUN_STEPS, keep = steps, vd.LONG_RUN_STEPS
+        try:
+            res = check_results(board, simulate(board, only=only))
+        finally:
+            vd.LONG_RUN_STEPS = keep
+        got[steps] = {c.id: c.value for c in res.checks}
+    ours, fine = got[vd.LONG_RUN_STEPS], got[10 ** 9]
+    assert ours["limits.recovery_s"] == pytest.approx(fine["limits.recovery_s"], rel=5e-3)
+    assert ours["limits.clamp_hold_error_v"] == pytest.approx(fine["limits.clamp_hold_error_v"],
+                                                              rel=0.1)

@@ -24,7 +24,8 @@ from circuitgen.sim.deck import Deck
 from circuitgen.synth.channel import FAULT_STEP_V
 
 __all__ = ["build_decks", "POS_LOAD_OHM", "estimate_vector", "TRI_HZ", "TRI_PERIODS", "TRI_MAX_STEP_S", "TRI_PP_M", "FULL_PP_M",
-           "STEP_M", "STEP_T0", "FORCE_OPEN_STEP_S", "FORCE_OPEN_RUN_S", "STEP_MAX_STEP_S", "step_end_s", "PROTECTION_T0",
+           "STEP_M", "STEP_T0", "FORCE_OPEN_STEP_S", "FORCE_OPEN_RUN_S", "STEP_MAX_STEP_S", "LONG_RUN_STEPS",
+           "long_run_step_s", "step_end_s", "PROTECTION_T0",
            "PROTECTION_RUN", "protection_nodes", "tri_source", "full_triangle", "full_step",
            "FULL_STEP_T0", "TRI_STROKE_FRACTION", "recovery_times", "recovery_under_times",
            "RECOVERY_OVER", "amplifier_outputs", "vector_name", "ac_start_hz",
@@ -48,6 +49,25 @@ TRI_MAX_STEP_S = {"triangle_open": 2e-6, "triangle_closed": 4e-6, "triangle_full
 #: and recovery time ≤ 1 %, DRIVE's range 1 %, the clamp's hold error
 #: 7.1 → 5.8 mV (α = 7700) and 8.9 → 11.5 mV (α = 30000) of its 30 mV limit
 STEP_MAX_STEP_S = 10e-6
+#: a longer run of those decks takes steps of at most its length over this
+#: many, where that exceeds STEP_MAX_STEP_S: only the slow loops' runs (α
+#: below ≈ 120 /s; at α = 7700 the longest, the recovery, is 17 ms). The
+#: recovery run of α = 50 (0.97 s) in 24 µs steps rather than 10 µs:
+#: 12.3 → 4.8 s of ngspice, limits.recovery_s moved by 1.3e-4 and the
+#: clamp's hold error 8.86 → 8.64 mV of its 30 mV limit (5 µs against 10 µs
+#: moved it by 20 %, above)
+LONG_RUN_STEPS = 40000
+
+
+def long_run_step_s(t_end_s: float) -> float:
+    """The step limit of a step, full-range step or recovery run lasting
+    ``t_end_s``: :data:`STEP_MAX_STEP_S`, or ``t_end_s``/:data:`LONG_RUN_STEPS`
+    when that is longer.
+
+    >>> long_run_step_s(0.02), round(long_run_step_s(0.96779) * 1e6, 2)
+    (1e-05, 24.19)
+    """
+    return max(STEP_MAX_STEP_S, t_end_s / LONG_RUN_STEPS)
 TRI_PP_M = 600e-9                       # Fig. 15: 600 nm p-p
 FULL_PP_M = 10e-6                       # §2: the 10 µm range
 STEP_M = 100e-9                         # small-signal step
@@ -259,10 +279,11 @@ def build_decks(board: BuiltBoard) -> tuple[list[Deck], dict[str, Any]]:
         [f".ac dec 20 {spec.noise_band_min_hz:g} {spec.noise_band_max_hz:g}"], ref="DC 0",
         gauge_probe=True, saves=["v(pd)"]))
     step_v = STEP_M / pscale
+    t_step_end = step_end_s(board.realized['alpha']['realized'])
+    h_step = long_run_step_s(t_step_end)
     decks.append(loop_deck(
         "step", f"closed loop: {STEP_M * 1e9:g} nm step at {STEP_T0 * 1e3:g} ms", folder, d,
-        ports, [f".tran {STEP_MAX_STEP_S:g} {step_end_s(board.realized['alpha']['realized']):.6g} "
-                f"0 {STEP_MAX_STEP_S:g} uic"],
+        ports, [f".tran {h_step:g} {t_step_end:.6g} 0 {h_step:g} uic"],
         ref=f"PULSE(0 {step_v:.9g} {STEP_T0:g} 1u 1u 1 2)",
         saves=["v(pd)", "v(ref)"] + amp_v))
     per = 1 / TRI_HZ
@@ -284,7 +305,7 @@ def build_decks(board: BuiltBoard) -> tuple[list[Deck], dict[str, Any]]:
     decks.append(loop_deck(
         "full_step", f"closed loop: full-range step {bottom:.3g} V to {top:.3g} V at "
                      f"{FULL_STEP_T0 * 1e3:g} ms", folder, d, ports,
-        [f".tran {STEP_MAX_STEP_S:g} {end:.6g} 0 {STEP_MAX_STEP_S:g} uic"],
+        [f".tran {long_run_step_s(end):g} {end:.6g} 0 {long_run_step_s(end):g} uic"],
         ref=f"PULSE({bottom:.9g} {top:.9g} {FULL_STEP_T0:g} 1u 1u 1 2)",
         saves=["v(pd)", "v(ref)", "v(drive)"] + amp_v))
     lo, hi = drive_range(d)
@@ -296,7 +317,7 @@ def build_decks(board: BuiltBoard) -> tuple[list[Deck], dict[str, Any]]:
         "recovery", f"closed loop: REF {mid:.3g} V, {over:.3g} V (beyond the range) from "
                     f"{t_over * 1e3:g} ms, back at {t_back * 1e3:.4g} ms, {under:.3g} V from "
                     f"{t_under * 1e3:.4g} ms, back at {t_back2 * 1e3:.4g} ms", folder, d, ports,
-        [f".tran {STEP_MAX_STEP_S:g} {t_end:.6g} 0 {STEP_MAX_STEP_S:g} uic"],
+        [f".tran {long_run_step_s(t_end):g} {t_end:.6g} 0 {long_run_step_s(t_end):g} uic"],
         ref=f"PWL(0 {mid:.9g} {t_over:.9g} {mid:.9g} {t_over + 1e-6:.9g} {over:.9g} "
             f"{t_back:.9g} {over:.9g} {t_back + 1e-6:.9g} {mid:.9g} "
             f"{t_under:.9g} {mid:.9g} {t_under + 1e-6:.9g} {under:.9g} "
