@@ -58,16 +58,6 @@ STEP_MAX_STEP_S = 10e-6
 #: moved it by 20 %, above)
 LONG_RUN_STEPS = 40000
 
-
-def long_run_step_s(t_end_s: float) -> float:
-    """The step limit of a step, full-range step or recovery run lasting
-    ``t_end_s``: :data:`STEP_MAX_STEP_S`, or ``t_end_s``/:data:`LONG_RUN_STEPS`
-    when that is longer.
-
-    >>> long_run_step_s(0.02), round(long_run_step_s(0.96779) * 1e6, 2)
-    (1e-05, 24.19)
-    """
-    return max(STEP_MAX_STEP_S, t_end_s / LONG_RUN_STEPS)
 TRI_PP_M = 600e-9                       # Fig. 15: 600 nm p-p
 FULL_PP_M = 10e-6                       # §2: the 10 µm range
 STEP_M = 100e-9                         # small-signal step
@@ -78,11 +68,22 @@ STEP_RUN_MAX = 0.5                      # and at most 0.5 s (α ≥ 16 1/s settl
 #: refines at the 1 µs edge itself; against 2 µs no protection figure moves
 #: by 0.2 %)
 PROTECTION_T0, PROTECTION_RUN = 1e-4, 2e-3
-#: the force sensor's presence detection (deck fault_force): from rest, the
-#: detector's loop (≈ 22 kHz, 45 µs a period) in steps of at most 1 µs, for
-#: 1.5 ms: its build-up and the hold capacitor's charge (response time,
-#: docs/stages.md) with 1 ms to spare
+#: the force sensor's presence detection (decks fault_force_<case>): from
+#: rest, the detector's loop (117.5 kHz, 8.5 µs a period) in steps of at most
+#: 1 µs, for 0.15 ms: its build-up and the hold capacitor's charge (FAULT
+#: ≥ 5 V 42 µs after the supplies' start, docs/stages.md) with 0.1 ms to spare
 FORCE_OPEN_STEP_S, FORCE_OPEN_RUN_S = 1e-6, 0.15e-3
+
+
+def long_run_step_s(t_end_s: float) -> float:
+    """The step limit of a step, full-range step or recovery run lasting
+    ``t_end_s``: :data:`STEP_MAX_STEP_S`, or ``t_end_s``/:data:`LONG_RUN_STEPS`
+    when that is longer.
+
+    >>> long_run_step_s(0.02), round(long_run_step_s(0.96779) * 1e6, 2)
+    (1e-05, 24.19)
+    """
+    return max(STEP_MAX_STEP_S, t_end_s / LONG_RUN_STEPS)
 
 
 def step_end_s(alpha: float) -> float:
@@ -301,23 +302,25 @@ def build_decks(board: BuiltBoard) -> tuple[list[Deck], dict[str, Any]]:
             ref=tri_source(pp / 2 / pscale, TRI_HZ, centre), closed=closed,
             saves=["v(pd)"] + (amp_v + ["v(drive)"] if closed else [])))
     bottom, top = full_step(d, ckt)
-    end = FULL_STEP_T0 + step_end_s(board.realized['alpha']['realized']) - STEP_T0
+    end = FULL_STEP_T0 + t_step_end - STEP_T0
+    h_full = long_run_step_s(end)
     decks.append(loop_deck(
         "full_step", f"closed loop: full-range step {bottom:.3g} V to {top:.3g} V at "
                      f"{FULL_STEP_T0 * 1e3:g} ms", folder, d, ports,
-        [f".tran {long_run_step_s(end):g} {end:.6g} 0 {long_run_step_s(end):g} uic"],
+        [f".tran {h_full:g} {end:.6g} 0 {h_full:g} uic"],
         ref=f"PULSE({bottom:.9g} {top:.9g} {FULL_STEP_T0:g} 1u 1u 1 2)",
         saves=["v(pd)", "v(ref)", "v(drive)"] + amp_v))
     lo, hi = drive_range(d)
     t_over, t_back, t_end, _lim = recovery_times(board.realized['alpha']['realized'])
     t_under, t_back2 = recovery_under_times(board.realized['alpha']['realized'])
+    h_rec = long_run_step_s(t_end)
     over = hi + RECOVERY_OVER * (hi - lo)
     under = lo - RECOVERY_OVER * (hi - lo)
     decks.append(loop_deck(
         "recovery", f"closed loop: REF {mid:.3g} V, {over:.3g} V (beyond the range) from "
                     f"{t_over * 1e3:g} ms, back at {t_back * 1e3:.4g} ms, {under:.3g} V from "
                     f"{t_under * 1e3:.4g} ms, back at {t_back2 * 1e3:.4g} ms", folder, d, ports,
-        [f".tran {long_run_step_s(t_end):g} {t_end:.6g} 0 {long_run_step_s(t_end):g} uic"],
+        [f".tran {h_rec:g} {t_end:.6g} 0 {h_rec:g} uic"],
         ref=f"PWL(0 {mid:.9g} {t_over:.9g} {mid:.9g} {t_over + 1e-6:.9g} {over:.9g} "
             f"{t_back:.9g} {over:.9g} {t_back + 1e-6:.9g} {mid:.9g} "
             f"{t_under:.9g} {mid:.9g} {t_under + 1e-6:.9g} {under:.9g} "

@@ -34,8 +34,9 @@ from circuitgen.synth.force_detect import (FORCE_CABLE_F_PER_M, FORCE_CABLE_MAX_
                                            C_SENSOR_TOLERANCE, detector_figures)
 from circuitgen.verify.checks import VerifyResult
 
-__all__ = ["protection_checks", "bridge_input_checks", "fault_checks", "force_open_checks", "PROTECTION_SOURCES",
-           "FAULT_TRIPPED_MIN_V", "FAULT_WHOLE_MAX_V"]
+__all__ = ["protection_checks", "bridge_input_checks", "fault_checks", "fault_trip_check",
+           "fault_trip_levels", "force_open_checks", "PROTECTION_SOURCES", "FAULT_TRIPPED_MIN_V",
+           "FAULT_WHOLE_MAX_V"]
 
 #: the budget's sources that the input protection adds
 PROTECTION_SOURCES = ("input protection resistors", "clamp leakage current noise")
@@ -159,10 +160,11 @@ def fault_checks(board: BuiltBoard, sim: Results, res: VerifyResult) -> None:
                 "and FAULT the diodes' leakage")
 
 
-#: the windows of deck fault_force that its FAULT figures are read over:
-#: tripped, its least over the last 50 µs (a period of the detector's
-#: oscillation and more: the hold capacitor's ripple in it); whole, its most
-#: over the run's second half (past the supplies' start-up from rest)
+#: the windows of decks fault_force_<case> that their FAULT figures are read
+#: over: tripped, its least over the last 20 µs (two periods of the
+#: detector's oscillation and more: the hold capacitor's ripple in it);
+#: whole, its most over the run's second half (past the supplies' start-up
+#: from rest)
 FORCE_TRIP_WINDOW_S = 20e-6
 
 
